@@ -1,0 +1,34 @@
+/* cli.h — shared pieces of the thin CLI: the subcommand table entry, a progress renderer and small helpers.
+ * No algorithm lives in the CLI: it parses arguments, calls the public API and prints. */
+#ifndef PCANBNN_CLI_H
+#define PCANBNN_CLI_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "pcanbnn.h"
+
+/* One subcommand: `pcanbnn NAME ARGS...`. run() gets argv with argv[0] = NAME; returns the exit code. */
+typedef struct cli_command {
+    const char *name;
+    const char *summary; /* one line for `pcanbnn --help` */
+    int (*run)(int argc, char **argv);
+} cli_command_t;
+
+/* A pcanbnn_progress_fn that draws a bar with ETA on a TTY (stderr) and plain lines otherwise
+ * (about every 10 %). Pass NULL as `user`. Call cli_progress_done() after the work finishes. */
+int cli_progress(void *user, const char *stage, uint64_t done, uint64_t total);
+void cli_progress_done(void);
+
+/* Print "pcanbnn NAME: <what>: <status text>: <detail>" to stderr and return exit code 1. */
+int cli_fail(const char *cmd, const char *what, pcanbnn_status_t st);
+
+/* Make a context from the global options (--backend, --device) that pcanbnn.c parsed. */
+pcanbnn_status_t cli_context(pcanbnn_context_t **out);
+
+/* Global options set by pcanbnn.c before a subcommand runs. */
+extern const char *cli_opt_backend; /* "auto" (default), "opencl", "host" */
+extern const char *cli_opt_device;  /* NULL or a device spec */
+extern int cli_opt_quiet;
+
+#endif
