@@ -8,6 +8,7 @@
 #          V=1                         show full commands
 #          ARCH=-march=native          target CPU flags (set ARCH= for a portable build)
 #          PREFIX=/usr/local           for install
+#          ONLY="src/core src/capi ..."   build the library from those folders only (module work)
 #
 # Layout: every src/**/*.c and src/**/*.cpp goes into the library; tests/test_*.c are one cmocka program each;
 # bench/bench_X.c is a benchmark, linked with its parts bench/X_*.c and bench/common.c; cli/pcanbnn.c + cli/cmd_*.c is the CLI
@@ -73,6 +74,12 @@ LIB_C := $(sort $(shell find src -name '*.c'))
 LIB_CXX := $(sort $(shell find src -name '*.cpp'))
 ifeq ($(NO_OPENCL),1)
 LIB_C := $(filter-out src/cl/%,$(LIB_C))
+endif
+# ONLY="src/core src/capi src/dataset" limits the library to those folders (for working on one module while
+# others are in progress); src/core and src/capi/error.c are always needed.
+ifneq ($(ONLY),)
+LIB_C := $(filter $(addsuffix /%,$(ONLY)),$(LIB_C))
+LIB_CXX := $(filter $(addsuffix /%,$(ONLY)),$(LIB_CXX))
 endif
 KERNELS := $(sort $(wildcard kernels/*.cl))
 GEN_KERNELS := $(BUILD)/gen/kernels_embedded.c
