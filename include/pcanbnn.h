@@ -255,6 +255,12 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_hamdb_scores(pcanbnn_hamd
 /* ==== section: vfc ==== */
 /* ==== end: vfc ==== */
 
+/* ==== section: parts ==== */
+/* ==== end: parts ==== */
+
+/* ==== section: cnn ==== */
+/* ==== end: cnn ==== */
+
 /* ==== section: features ==== */
 /* ==== end: features ==== */
 
