@@ -31,6 +31,14 @@ pcanbnn_status_t clrt_program(cl_runtime_t *rt, const char *name, const char *op
 /* Options of the last program built under `name`, or NULL. */
 const char *clrt_program_options(const cl_runtime_t *rt, const char *name);
 
+/* Build every embedded program with its default knobs (proves the device builds our programs). */
+pcanbnn_status_t clrt_warmup(cl_runtime_t *rt);
+/* Name of the i-th embedded program, or NULL past the end. */
+const char *clrt_program_name(int i);
+/* Path of the cache file that holds program `name` built with `options` on this device. */
+pcanbnn_status_t clrt_cache_file(const cl_runtime_t *rt, const char *name, const char *options, char *buf,
+                                 size_t size);
+
 /* Embedded source of kernels/<name>.cl, or NULL. */
 const char *clrt_source(const char *name, size_t *len);
 

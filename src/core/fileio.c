@@ -167,7 +167,7 @@ pcanbnn_status_t fio_writer_commit(fio_writer_t *w)
 
 pcanbnn_status_t fio_write_file(const char *path, const void *data, size_t len)
 {
-    fio_writer_t *w;
+    fio_writer_t *w = NULL;
     pcanbnn_status_t st = fio_writer_open(&w, path);
     if (st) return st;
     st = fio_writer_write(w, data, len);

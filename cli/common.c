@@ -1,0 +1,99 @@
+/* common.c — CLI support: context from global options, error printing, progress bar with ETA. */
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+const char *cli_opt_backend = "auto";
+const char *cli_opt_device = NULL;
+int cli_opt_quiet = 0;
+
+int cli_fail(const char *cmd, const char *what, pcanbnn_status_t st)
+{
+    const char *d = pcanbnn_last_error();
+    fprintf(stderr, "pcanbnn %s: %s: %s%s%s\n", cmd, what, pcanbnn_status_string(st), d[0] ? ": " : "", d);
+    return 1;
+}
+
+pcanbnn_status_t cli_context(pcanbnn_context_t **out)
+{
+    pcanbnn_backend_t b = PCANBNN_BACKEND_AUTO;
+    if (!strcmp(cli_opt_backend, "opencl")) b = PCANBNN_BACKEND_OPENCL;
+    else if (!strcmp(cli_opt_backend, "host")) b = PCANBNN_BACKEND_HOST;
+    else if (strcmp(cli_opt_backend, "auto")) {
+        fprintf(stderr, "pcanbnn: --backend must be auto, opencl or host (got '%s')\n", cli_opt_backend);
+        return PCANBNN_ERR_INVALID_ARGUMENT;
+    }
+    return pcanbnn_context_create(out, b, cli_opt_device);
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static struct {
+    char stage[64];
+    double start, last_draw;
+    int last_decile;
+    int drawn;
+} bar;
+
+static void fmt_time(char *buf, size_t n, double s)
+{
+    if (s < 0 || s > 1e7) snprintf(buf, n, "--:--");
+    else if (s >= 3600) snprintf(buf, n, "%d:%02d:%02d", (int)s / 3600, ((int)s / 60) % 60, (int)s % 60);
+    else snprintf(buf, n, "%02d:%02d", (int)s / 60, (int)s % 60);
+}
+
+int cli_progress(void *user, const char *stage, uint64_t done, uint64_t total)
+{
+    (void)user;
+    if (cli_opt_quiet) return 0;
+    double t = now_s();
+    if (strncmp(bar.stage, stage, sizeof bar.stage - 1)) {
+        if (bar.drawn && isatty(2)) fputc('\n', stderr);
+        snprintf(bar.stage, sizeof bar.stage, "%s", stage);
+        bar.start = t;
+        bar.last_draw = 0;
+        bar.last_decile = -1;
+        bar.drawn = 0;
+    }
+    double frac = total ? (double)done / (double)total : 0.0;
+    if (frac > 1) frac = 1;
+    double el = t - bar.start;
+    double eta = frac > 0 ? el * (1 - frac) / frac : -1;
+    char e1[32], e2[32];
+    fmt_time(e1, sizeof e1, el);
+    fmt_time(e2, sizeof e2, eta);
+    if (isatty(2)) {
+        if (t - bar.last_draw < 0.1 && done != total) return 0;
+        bar.last_draw = t;
+        int width = 30, fill = (int)(frac * width + 0.5);
+        char b[64];
+        for (int i = 0; i < width; i++) b[i] = i < fill ? '#' : '.';
+        b[width] = 0;
+        fprintf(stderr, "\r%-12s [%s] %5.1f%% %llu/%llu elapsed %s eta %s ", stage, b, 100 * frac,
+                (unsigned long long)done, (unsigned long long)total, e1, e2);
+        bar.drawn = 1;
+    } else {
+        int dec = (int)(frac * 10);
+        if (dec != bar.last_decile) {
+            bar.last_decile = dec;
+            fprintf(stderr, "%s: %llu/%llu (%.0f%%) elapsed %s eta %s\n", stage, (unsigned long long)done,
+                    (unsigned long long)total, 100 * frac, e1, e2);
+        }
+    }
+    fflush(stderr);
+    return 0;
+}
+
+void cli_progress_done(void)
+{
+    if (bar.drawn && isatty(2) && !cli_opt_quiet) fputc('\n', stderr);
+    memset(&bar, 0, sizeof bar);
+}

@@ -1,0 +1,169 @@
+/* context.c — context create/destroy, backend choice (auto → OpenCL if a device builds our programs, else host
+ * with one warning line), options by key, device description. */
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "capi/error.h"
+#include "core/context.h"
+#ifndef PCANBNN_NO_OPENCL
+#include "cl/cl_runtime.h"
+#endif
+
+#define MAX_THREADS 1024
+
+PCANBNN_API const char *pcanbnn_backend_name(pcanbnn_backend_t backend)
+{
+    switch (backend) {
+    case PCANBNN_BACKEND_AUTO: return "auto";
+    case PCANBNN_BACKEND_OPENCL: return "opencl";
+    case PCANBNN_BACKEND_HOST: return "host";
+    }
+    return "unknown";
+}
+
+int ctx_threads(const pcanbnn_context_t *ctx)
+{
+    if (ctx && ctx->threads > 0) return ctx->threads;
+    int n = omp_get_num_procs();
+    return n > 0 ? n : 1;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_create(pcanbnn_context_t **out, pcanbnn_backend_t backend,
+                                                    const char *device)
+{
+    ARG_CHECK(out, "pcanbnn_context_create: out is NULL");
+    ARG_CHECK(backend == PCANBNN_BACKEND_AUTO || backend == PCANBNN_BACKEND_OPENCL || backend == PCANBNN_BACKEND_HOST,
+              "pcanbnn_context_create: unknown backend %d (expected auto=0, opencl=1, host=2)", (int)backend);
+    pcanbnn_context_t *ctx = calloc(1, sizeof *ctx);
+    if (!ctx) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_context_create: out of memory");
+    pthread_mutex_init(&ctx->lock, NULL);
+    ctx->backend = PCANBNN_BACKEND_HOST;
+    if (backend != PCANBNN_BACKEND_HOST) {
+#ifdef PCANBNN_NO_OPENCL
+        if (backend == PCANBNN_BACKEND_OPENCL) {
+            pthread_mutex_destroy(&ctx->lock);
+            free(ctx);
+            return err_set(PCANBNN_ERR_UNSUPPORTED, "this build of pcanbnn has no OpenCL backend (NO_OPENCL=1)");
+        }
+#else
+        const char *spec = device ? device : getenv("PCANBNN_DEVICE");
+        pcanbnn_status_t st = clrt_create(&ctx->cl, spec);
+        if (st == PCANBNN_OK) {
+            st = clrt_warmup(ctx->cl);
+            if (st != PCANBNN_OK) {
+                clrt_destroy(ctx->cl);
+                ctx->cl = NULL;
+            }
+        }
+        if (st == PCANBNN_OK) {
+            ctx->backend = PCANBNN_BACKEND_OPENCL;
+        } else if (backend == PCANBNN_BACKEND_OPENCL) {
+            pthread_mutex_destroy(&ctx->lock);
+            free(ctx);
+            return st == PCANBNN_ERR_BUILD ? st : err_prefix(st, "OpenCL backend unavailable");
+        } else {
+            log_msg(PCANBNN_LOG_WARN, "OpenCL unavailable, using the host backend: %s", pcanbnn_last_error());
+            pcanbnn_clear_error();
+        }
+#endif
+    }
+    (void)device;
+    *out = ctx;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API void pcanbnn_context_destroy(pcanbnn_context_t *ctx)
+{
+    if (!ctx) return;
+#ifndef PCANBNN_NO_OPENCL
+    clrt_destroy(ctx->cl);
+#endif
+    pthread_mutex_destroy(&ctx->lock);
+    free(ctx);
+}
+
+PCANBNN_API pcanbnn_backend_t pcanbnn_context_backend(const pcanbnn_context_t *ctx)
+{
+    return ctx ? ctx->backend : PCANBNN_BACKEND_HOST;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_option_bounds(pcanbnn_option_t key, int64_t *min_value,
+                                                           int64_t *max_value)
+{
+    ARG_CHECK(min_value && max_value, "pcanbnn_context_option_bounds: NULL output");
+    switch (key) {
+    case PCANBNN_OPT_THREADS:
+        *min_value = 0;
+        *max_value = MAX_THREADS;
+        return PCANBNN_OK;
+    }
+    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown context option key %d", (int)key);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_set_option(pcanbnn_context_t *ctx, pcanbnn_option_t key,
+                                                        int64_t value)
+{
+    int64_t lo, hi;
+    ARG_CHECK(ctx, "pcanbnn_context_set_option: ctx is NULL");
+    pcanbnn_status_t st = pcanbnn_context_option_bounds(key, &lo, &hi);
+    if (st) return st;
+    ARG_CHECK(value >= lo && value <= hi, "context option %d: value %lld outside [%lld, %lld]", (int)key,
+              (long long)value, (long long)lo, (long long)hi);
+    switch (key) {
+    case PCANBNN_OPT_THREADS: ctx->threads = (int)value; break;
+    }
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_get_option(const pcanbnn_context_t *ctx, pcanbnn_option_t key,
+                                                        int64_t *value)
+{
+    ARG_CHECK(ctx && value, "pcanbnn_context_get_option: NULL argument");
+    switch (key) {
+    case PCANBNN_OPT_THREADS: *value = ctx->threads; return PCANBNN_OK;
+    }
+    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown context option key %d", (int)key);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_device(const pcanbnn_context_t *ctx, pcanbnn_device_info_t *info)
+{
+    ARG_CHECK(ctx && info, "pcanbnn_context_device: NULL argument");
+#ifndef PCANBNN_NO_OPENCL
+    if (ctx->cl) {
+        clrt_device_info(ctx->cl, info);
+        return PCANBNN_OK;
+    }
+#endif
+    return err_set(PCANBNN_ERR_UNSUPPORTED, "the context uses the host backend: no OpenCL device");
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_program_options(pcanbnn_context_t *ctx, const char *program,
+                                                             char *buf, size_t size)
+{
+    ARG_CHECK(ctx && program && buf && size, "pcanbnn_context_program_options: NULL argument or zero size");
+#ifndef PCANBNN_NO_OPENCL
+    if (ctx->cl) {
+        const char *o = clrt_program_options(ctx->cl, program);
+        if (!o) return err_set(PCANBNN_ERR_NOT_FOUND, "program '%s' has not been built by this context", program);
+        strncpy(buf, o, size - 1);
+        buf[size - 1] = 0;
+        return PCANBNN_OK;
+    }
+#endif
+    return err_set(PCANBNN_ERR_UNSUPPORTED, "the context uses the host backend: no OpenCL programs");
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_warmup(pcanbnn_context_t *ctx)
+{
+    ARG_CHECK(ctx, "pcanbnn_context_warmup: ctx is NULL");
+#ifndef PCANBNN_NO_OPENCL
+    if (ctx->cl) {
+        pthread_mutex_lock(&ctx->lock);
+        pcanbnn_status_t st = clrt_warmup(ctx->cl);
+        pthread_mutex_unlock(&ctx->lock);
+        return st;
+    }
+#endif
+    return PCANBNN_OK;
+}
