@@ -1,0 +1,250 @@
+/* test_sift.c — the OpenCV SIFT adapter: detection on a generated textured image, the ratio test against a
+ * shifted copy, RANSAC verification, drawing, and errors that name the path. */
+#define _DEFAULT_SOURCE /* mkdtemp */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "capi/error.h"
+#include "cv/sift.h"
+
+#define W 640
+#define H 480
+#define SHIFT_X 23
+#define SHIFT_Y 11
+#define NBLOBS 1500
+
+static char dir_path[256];
+static char path_a[320], path_b[320], path_png[320];
+static double blobs[4 * NBLOBS];
+
+static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
+static double urand(void)
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 7;
+    rng_state ^= rng_state << 17;
+    return (double)(rng_state >> 11) / 9007199254740992.0;
+}
+
+/* A deterministic texture: random Gaussian blobs of many sizes over a smooth gradient. Image b is image a
+ * translated: b(x, y) = a(x + SHIFT_X, y + SHIFT_Y), so a point p of b shows the scene point p + shift of a. */
+static double texture(double x, double y)
+{
+    double v = 60.0 + 0.05 * x + 0.03 * y;
+    for (int i = 0; i < NBLOBS; i++) {
+        const double *b = blobs + 4 * i;
+        double dx = x - b[0], dy = y - b[1];
+        double r2 = dx * dx + dy * dy;
+        if (r2 > 9 * b[2] * b[2]) continue;
+        v += b[3] * exp(-r2 / (2 * b[2] * b[2]));
+    }
+    return v < 0 ? 0 : v > 255 ? 255 : v;
+}
+
+static int write_pgm(const char *path, int dx, int dy)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f) return -1;
+    fprintf(f, "P5\n%d %d\n255\n", W, H);
+    unsigned char *row = malloc(W);
+    for (int y = 0; y < H; y++) {
+        for (int x = 0; x < W; x++) row[x] = (unsigned char)lrint(texture(x + dx, y + dy));
+        if (fwrite(row, 1, W, f) != W) { free(row); fclose(f); return -1; }
+    }
+    free(row);
+    return fclose(f);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(dir_path, sizeof dir_path, "/tmp/pcanbnn_test_sift_XXXXXX");
+    if (!mkdtemp(dir_path)) return -1;
+    for (int i = 0; i < NBLOBS; i++) {
+        blobs[4 * i] = urand() * (W + 2 * SHIFT_X) - SHIFT_X;
+        blobs[4 * i + 1] = urand() * (H + 2 * SHIFT_Y) - SHIFT_Y;
+        blobs[4 * i + 2] = 1.5 + 10.0 * urand() * urand();
+        blobs[4 * i + 3] = (urand() - 0.5) * 180.0;
+    }
+    snprintf(path_a, sizeof path_a, "%s/a.pgm", dir_path);
+    snprintf(path_b, sizeof path_b, "%s/b.pgm", dir_path);
+    snprintf(path_png, sizeof path_png, "%s/matches.png", dir_path);
+    if (write_pgm(path_a, 0, 0) || write_pgm(path_b, SHIFT_X, SHIFT_Y)) return -1;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    unlink(path_a);
+    unlink(path_b);
+    unlink(path_png);
+    rmdir(dir_path);
+    return 0;
+}
+
+/* Detect + match a → b; returns the number of putative matches and the share consistent with the shift. */
+static void shifted_pair(cv_keypoints_t *ka, cv_keypoints_t *kb, uint32_t **pairs, size_t *n)
+{
+    assert_int_equal(cvsift_detect(path_a, 0, ka), PCANBNN_OK);
+    assert_int_equal(cvsift_detect(path_b, 0, kb), PCANBNN_OK);
+    assert_true(ka->n > 200);
+    assert_true(kb->n > 200);
+    assert_int_equal(cvsift_match(ka, kb, 1.5, pairs, n), PCANBNN_OK);
+}
+
+static void test_detect_and_match_shift(void **state)
+{
+    (void)state;
+    cv_keypoints_t ka, kb;
+    uint32_t *pairs = NULL;
+    size_t n = 0;
+    shifted_pair(&ka, &kb, &pairs, &n);
+    size_t good = 0;
+    for (size_t i = 0; i < n; i++) {
+        uint32_t ia = pairs[2 * i], ib = pairs[2 * i + 1];
+        assert_true(ia < ka.n && ib < kb.n);
+        if (i) assert_true(ia > pairs[2 * (i - 1)]); /* ordered by ia, one match per a keypoint */
+        double ex = kb.xy[2 * ib] + SHIFT_X - ka.xy[2 * ia], ey = kb.xy[2 * ib + 1] + SHIFT_Y - ka.xy[2 * ia + 1];
+        if (ex * ex + ey * ey < 2.0 * 2.0) good++;
+    }
+    print_message("keypoints %zu / %zu, putative matches %zu, consistent with the shift %zu\n", ka.n, kb.n, n,
+                  good);
+    assert_true(n > 150);
+    assert_true(good >= 0.9 * n);
+    /* descriptors are SIFT's: 128 non-negative values, not all zero */
+    double s = 0;
+    for (int j = 0; j < 128; j++) {
+        assert_true(ka.desc[j] >= 0);
+        s += ka.desc[j];
+    }
+    assert_true(s > 0);
+
+    /* a stricter ratio keeps a subset */
+    uint32_t *p2 = NULL;
+    size_t n2 = 0;
+    assert_int_equal(cvsift_match(&ka, &kb, 3.0, &p2, &n2), PCANBNN_OK);
+    assert_true(n2 <= n && n2 > 0);
+    free(p2);
+    free(pairs);
+    cvsift_free(&ka);
+    cvsift_free(&kb);
+    assert_null(ka.xy);
+    assert_int_equal(ka.n, 0);
+}
+
+static void test_max_keypoints(void **state)
+{
+    (void)state;
+    cv_keypoints_t k;
+    assert_int_equal(cvsift_detect(path_a, 100, &k), PCANBNN_OK);
+    assert_true(k.n >= 90 && k.n <= 110); /* OpenCV keeps ties at the cut, so allow a few */
+    cvsift_free(&k);
+}
+
+static void test_ransac_and_draw(void **state)
+{
+    (void)state;
+    cv_keypoints_t ka, kb;
+    uint32_t *pairs = NULL;
+    size_t n = 0;
+    shifted_pair(&ka, &kb, &pairs, &n);
+    double *x1 = malloc(n * 2 * sizeof *x1), *x2 = malloc(n * 2 * sizeof *x2);
+    uint8_t *mask = malloc(n);
+    for (size_t i = 0; i < n; i++) {
+        for (int d = 0; d < 2; d++) {
+            x1[2 * i + d] = ka.xy[2 * pairs[2 * i] + d];
+            x2[2 * i + d] = kb.xy[2 * pairs[2 * i + 1] + d];
+        }
+    }
+    /* one gross outlier must be rejected */
+    x2[0] = x1[0] + 300;
+    x2[1] = x1[1] - 200;
+    size_t inl = 0;
+    assert_int_equal(cvsift_ransac_fundamental(x1, x2, n, 3.0, 0.99, mask, &inl), PCANBNN_OK);
+    print_message("RANSAC inliers %zu of %zu\n", inl, n);
+    assert_true(inl >= 0.8 * n);
+    assert_int_equal(mask[0], 0);
+    /* fewer than 8 matches: nothing verified, not an error */
+    assert_int_equal(cvsift_ransac_fundamental(x1, x2, 7, 3.0, 0.99, mask, &inl), PCANBNN_OK);
+    assert_int_equal(inl, 0);
+
+    assert_int_equal(cvsift_draw_matches(path_a, path_b, x1, x2, mask, n, path_png), PCANBNN_OK);
+    struct stat st;
+    assert_int_equal(stat(path_png, &st), 0);
+    assert_true(st.st_size > 1000);
+    cv_keypoints_t kp; /* the drawing is an image twice as wide */
+    assert_int_equal(cvsift_detect(path_png, 10, &kp), PCANBNN_OK);
+    cvsift_free(&kp);
+    free(x1);
+    free(x2);
+    free(mask);
+    free(pairs);
+    cvsift_free(&ka);
+    cvsift_free(&kb);
+}
+
+static void test_errors_name_the_path(void **state)
+{
+    (void)state;
+    cv_keypoints_t k = {0, NULL, NULL};
+    char missing[400];
+    snprintf(missing, sizeof missing, "%s/no_such_image.png", dir_path);
+    assert_int_equal(cvsift_detect(missing, 0, &k), PCANBNN_ERR_NOT_FOUND);
+    assert_non_null(strstr(pcanbnn_last_error(), missing));
+    assert_null(k.xy);
+
+    char junk[400];
+    snprintf(junk, sizeof junk, "%s/junk.png", dir_path);
+    FILE *f = fopen(junk, "wb");
+    assert_non_null(f);
+    fputs("this is not an image", f);
+    fclose(f);
+    assert_int_equal(cvsift_detect(junk, 0, &k), PCANBNN_ERR_IO);
+    assert_non_null(strstr(pcanbnn_last_error(), junk));
+    unlink(junk);
+
+    assert_int_equal(cvsift_detect(dir_path, 0, &k), PCANBNN_ERR_IO); /* a folder */
+    assert_int_equal(cvsift_detect(NULL, 0, &k), PCANBNN_ERR_INVALID_ARGUMENT);
+
+    uint32_t *pairs;
+    size_t n;
+    cv_keypoints_t empty = {0, NULL, NULL};
+    assert_int_equal(cvsift_match(&empty, &empty, 1.5, &pairs, &n), PCANBNN_OK);
+    assert_int_equal(n, 0);
+    assert_int_equal(cvsift_match(&empty, &empty, 0.5, &pairs, &n), PCANBNN_ERR_INVALID_ARGUMENT);
+}
+
+static void test_flat_image_has_no_keypoints(void **state)
+{
+    (void)state;
+    uint8_t *img = malloc(200 * 100);
+    memset(img, 128, 200 * 100);
+    cv_keypoints_t k;
+    assert_int_equal(cvsift_detect_gray(img, 100, 200, 200, 0, &k), PCANBNN_OK);
+    assert_int_equal(k.n, 0);
+    cvsift_free(&k);
+    free(img);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_detect_and_match_shift),
+        cmocka_unit_test(test_max_keypoints),
+        cmocka_unit_test(test_ransac_and_draw),
+        cmocka_unit_test(test_errors_name_the_path),
+        cmocka_unit_test(test_flat_image_has_no_keypoints),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
