@@ -256,12 +256,145 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_hamdb_scores(pcanbnn_hamd
 /* ==== end: vfc ==== */
 
 /* ==== section: parts ==== */
+
+/** Part proposers (ALGORITHMS.md §4.3). */
+typedef enum pcanbnn_proposer {
+    PCANBNN_PROPOSER_EDGEBOXES = 0,        /* EdgeBoxes on Sobel edges, model-free, deterministic (default) */
+    PCANBNN_PROPOSER_SELECTIVE_SEARCH = 1, /* Selective Search, fast mode; its order is its score */
+    PCANBNN_PROPOSER_BING = 2              /* OpenCV ObjectnessBING; needs its trained model folder */
+} pcanbnn_proposer_t;
+
+/** Options of a part proposer, set by key (pcanbnn_parts_option_bounds gives the valid range). */
+typedef enum pcanbnn_parts_option {
+    PCANBNN_PARTS_CANDIDATES = 1,      /* windows taken by objectness score before the re-rank (default 100) */
+    PCANBNN_PARTS_KEEP = 2,            /* windows kept after the re-rank (default 20) */
+    PCANBNN_PARTS_ORDER = 3,           /* re-rank: 0 area descending (default), 1 area ascending, 2 score only */
+    PCANBNN_PARTS_WHOLE_IMAGE = 4,     /* 1 (default): part 0 is the whole image; 0: proposals only */
+    PCANBNN_PARTS_MIN_BOX_AREA = 5,    /* smallest window area in pixels (default 1000) */
+    PCANBNN_PARTS_MAX_ASPECT_X100 = 6  /* largest max(w/h, h/w), times 100 (default 300) */
+} pcanbnn_parts_option_t;
+
+typedef struct pcanbnn_parts pcanbnn_parts_t;
+
+/** Create a part proposer: per image, the top CANDIDATES windows by objectness, re-ranked by area, the first
+ *  KEEP kept, and the whole image in front as part 0 (21 parts with the defaults; fewer when the image yields
+ *  fewer windows). `model_dir` is used by BING only (the folder with the ObjNessB2W8* files, e.g.
+ *  /usr/share/doc/opencv-doc/examples/saliency/ObjectnessTrainedModel; copied; NULL for the others): a missing
+ *  folder or file fails here with PCANBNN_ERR_NOT_FOUND. The caller owns *out (pcanbnn_parts_destroy). One
+ *  object may be used by several threads at once as long as no option is being set. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_parts_create(pcanbnn_parts_t **out,
+                                                                   pcanbnn_proposer_t proposer,
+                                                                   const char *model_dir);
+PCANBNN_API void pcanbnn_parts_destroy(pcanbnn_parts_t *parts);
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_set_option(pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
+                                                      int64_t value);
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_get_option(const pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
+                                                      int64_t *value);
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_option_bounds(pcanbnn_parts_option_t key, int64_t *min_value,
+                                                         int64_t *max_value);
+/** Most parts one image can get with the current options: KEEP + WHOLE_IMAGE (21 by default). */
+PCANBNN_API size_t pcanbnn_parts_max(const pcanbnn_parts_t *parts);
+/** Parts of one 8-bit BGR image: width × height pixels, rows `stride` bytes apart (≥ 3 · width); borrowed.
+ *  boxes (caller-owned, room for `capacity` ≥ pcanbnn_parts_max rows) receives *count rows of (x, y, w, h) in
+ *  pixels; scores (NULL allowed, `capacity` floats) the proposer's score per row (+INFINITY for the whole
+ *  image; 1/(1 + rank) for proposers without scores). Deterministic for the same input and options. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_parts_propose(const pcanbnn_parts_t *parts, int32_t *boxes,
+                                                                    float *scores, size_t capacity, size_t *count,
+                                                                    const uint8_t *bgr, int width, int height,
+                                                                    size_t stride);
+/** Same for an image file (any format OpenCV reads, converted to BGR). An unreadable file fails with
+ *  PCANBNN_ERR_NOT_FOUND or PCANBNN_ERR_FORMAT and names the path. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_parts_propose_file(const pcanbnn_parts_t *parts,
+                                                                         int32_t *boxes, float *scores,
+                                                                         size_t capacity, size_t *count,
+                                                                         const char *path);
+/** Static name of a proposer ("edgeboxes", "selective-search", "bing"), NULL for an unknown value. */
+PCANBNN_API const char *pcanbnn_proposer_name(pcanbnn_proposer_t proposer);
+/** Proposer from its name ("edgeboxes", "selective-search" or "ss", "bing"). */
+PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbnn_proposer_t *out);
+
 /* ==== end: parts ==== */
 
 /* ==== section: cnn ==== */
 /* ==== end: cnn ==== */
 
 /* ==== section: features ==== */
+
+/* ---- feature files: per image, its part boxes and one descriptor per part ---- */
+
+typedef struct pcanbnn_features pcanbnn_features_t;
+
+/** Open and validate a feature file (magic, version, shape, checksums); arrays are memory-mapped, read-only.
+ *  A truncated or damaged file fails (PCANBNN_ERR_FORMAT / _CHECKSUM / _VERSION) with a detail naming the file
+ *  and the damaged part. The caller owns *out (pcanbnn_features_destroy). Read-only: shareable across threads. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_features_open(pcanbnn_features_t **out, const char *path);
+PCANBNN_API void pcanbnn_features_destroy(pcanbnn_features_t *feats);
+/** Shape: number of images, of parts over all images, and descriptor length. Any pointer may be NULL. */
+PCANBNN_API void pcanbnn_features_info(const pcanbnn_features_t *feats, size_t *n_images, size_t *n_parts,
+                                       size_t *dim);
+/** n_images + 1 part offsets: image i owns parts off[i] .. off[i+1]), its part 0 (the whole image) first.
+ *  Borrowed from the object, valid until pcanbnn_features_destroy. */
+PCANBNN_API const uint32_t *pcanbnn_features_offsets(const pcanbnn_features_t *feats);
+/** n_parts × 4 boxes (x, y, w, h) in pixels of the original image; borrowed as above. */
+PCANBNN_API const int32_t *pcanbnn_features_boxes(const pcanbnn_features_t *feats);
+/** n_parts × dim descriptors, row-major, 64-byte aligned; borrowed as above. */
+PCANBNN_API const float *pcanbnn_features_descriptors(const pcanbnn_features_t *feats);
+/** Copy `count` descriptor rows starting at part `first` into out (count × dim floats, caller-owned). */
+PCANBNN_API pcanbnn_status_t pcanbnn_features_read(const pcanbnn_features_t *feats, float *out, size_t first,
+                                                   size_t count);
+/** Path of image i as given to the extractor; NULL when i is out of range. Borrowed as above. */
+PCANBNN_API const char *pcanbnn_features_image_name(const pcanbnn_features_t *feats, size_t i);
+/** Name of the model that made the descriptors, and of the proposer of the boxes; borrowed as above. */
+PCANBNN_API const char *pcanbnn_features_model(const pcanbnn_features_t *feats);
+PCANBNN_API const char *pcanbnn_features_proposer(const pcanbnn_features_t *feats);
+
+/* ---- codecs: PCA + binary codes (ALGORITHMS.md §2) ---- */
+
+/** Binarisers of the first PCA coordinates z (bit i = 1 when column i of z · R is ≥ 0). */
+typedef enum pcanbnn_binarizer {
+    PCANBNN_BINARIZER_ITQ = 0,     /* iterative quantisation (Gong & Lazebnik), b ≤ PCA dims (default) */
+    PCANBNN_BINARIZER_SRP = 1,     /* sign random projection of all PCA dims, R i.i.d. N(0,1); any b */
+    PCANBNN_BINARIZER_PCA_RR = 2,  /* PCA + Haar-random rotation of the first b coords, b ≤ PCA dims */
+    PCANBNN_BINARIZER_PCA_SIGN = 3 /* signs of the first b PCA coords, b ≤ PCA dims */
+} pcanbnn_binarizer_t;
+
+/** Static name ("itq", "srp", "pcarr", "pcasign"); NULL for an unknown value. */
+PCANBNN_API const char *pcanbnn_binarizer_name(pcanbnn_binarizer_t binarizer);
+/** Binariser from its name (as above). */
+PCANBNN_API pcanbnn_status_t pcanbnn_binarizer_from_name(const char *name, pcanbnn_binarizer_t *out);
+
+typedef struct pcanbnn_codec pcanbnn_codec_t;
+
+/** Train a codec on X (n × D floats, row-major, borrowed; the database features): mean, PCA to `pca_dims`
+ *  (covariance with divisor n, eigenvectors by decreasing eigenvalue, largest-magnitude entry positive, no
+ *  whitening), then `bits` (1..64) binary code bits by `binarizer`, with random parts drawn from `seed`.
+ *  flags: PCANBNN_PROJECT_L2_BEFORE (L2-normalise rows before the mean, also in training) and
+ *  PCANBNN_PROJECT_L2_AFTER (L2-normalise projected rows; codes are unaffected). Needs n ≥ 2 and
+ *  pca_dims ≤ D. Encoding runs on ctx's project kernel; ctx must outlive the codec. Caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_train(pcanbnn_codec_t **out, pcanbnn_context_t *ctx,
+                                                                  const float *X, size_t n, size_t D,
+                                                                  size_t pca_dims, unsigned bits,
+                                                                  pcanbnn_binarizer_t binarizer, uint64_t seed,
+                                                                  unsigned flags);
+/** Save atomically to a codec file (mean, projection, rotation, settings; magic, version, checksum). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_save(const pcanbnn_codec_t *codec, const char *path);
+/** Load a codec file; a damaged file is refused with a detail naming it. ctx as for train. Caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_load(pcanbnn_codec_t **out, pcanbnn_context_t *ctx,
+                                                                 const char *path);
+PCANBNN_API void pcanbnn_codec_destroy(pcanbnn_codec_t *codec);
+/** Settings of a codec; any pointer may be NULL. */
+PCANBNN_API void pcanbnn_codec_info(const pcanbnn_codec_t *codec, size_t *D, size_t *pca_dims, unsigned *bits,
+                                    pcanbnn_binarizer_t *binarizer, unsigned *flags);
+/** The first min(count, pca_dims) PCA eigenvalues (training-set variances along the axes), into out. */
+PCANBNN_API pcanbnn_status_t pcanbnn_codec_eigenvalues(const pcanbnn_codec_t *codec, double *out, size_t count);
+/** codes (n words, caller-owned; uint32_t when bits ≤ 32, else uint64_t, bit i LSB first) of X (n × D,
+ *  borrowed). Not thread-safe on one codec (it owns a projector); use one codec per thread. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_encode(pcanbnn_codec_t *codec, void *codes,
+                                                                   const float *X, size_t n);
+/** Z (n × pca_dims, caller-owned) = PCA projection of X (n × D, borrowed), with the codec's L2 flags. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_project(pcanbnn_codec_t *codec, float *Z,
+                                                                    const float *X, size_t n);
+
 /* ==== end: features ==== */
 
 /* ==== section: map ==== */
