@@ -1,0 +1,306 @@
+/* test_featfile.c — feature file: bit-identical round trip, damaged files refused, atomic writes, accessors. */
+#define _GNU_SOURCE
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "capi/error.h"
+#include "features/featset.h"
+#include "pcanbnn.h"
+
+static char dir[256];
+
+static const char *tmp_path(const char *name)
+{
+    static char buf[4][512];
+    static int k;
+    k = (k + 1) % 4;
+    snprintf(buf[k], sizeof buf[k], "%s/%s", dir, name);
+    return buf[k];
+}
+
+static uint64_t rng = 0x9E3779B97F4A7C15ull;
+static uint32_t next_u32(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return (uint32_t)(rng >> 11);
+}
+
+/* n_images images with 1..21 parts each, dim floats per part. */
+static void make_set(feat_set_t *fs, uint32_t n_images, uint32_t dim)
+{
+    uint32_t *cnt = malloc((n_images + 1) * sizeof *cnt);
+    uint32_t total = 0;
+    for (uint32_t i = 0; i < n_images; i++) {
+        cnt[i] = 1 + next_u32() % 21;
+        total += cnt[i];
+    }
+    assert_int_equal(featset_alloc(fs, n_images, total, dim), PCANBNN_OK);
+    uint32_t o = 0;
+    for (uint32_t i = 0; i < n_images; i++) {
+        fs->off[i] = o;
+        o += cnt[i];
+        char nm[64];
+        snprintf(nm, sizeof nm, "images/%04u_frame.png", i * 7 + 3);
+        fs->names[i] = strdup(nm);
+    }
+    assert_int_equal(fs->off[n_images], total);
+    for (uint32_t p = 0; p < total * 4; p++) fs->boxes[p] = (int32_t)(next_u32() % 640) - 5;
+    for (size_t p = 0; p < (size_t)total * dim; p++) fs->desc[p] = (float)((int32_t)next_u32()) * 1e-9f;
+    fs->model = strdup("efficientnet-lite0");
+    fs->proposer = strdup("edgeboxes");
+    free(cnt);
+}
+
+static uint8_t *slurp(const char *path, size_t *len)
+{
+    char *buf = NULL;
+    assert_int_equal(fio_read_file(path, &buf, len), PCANBNN_OK);
+    return (uint8_t *)buf;
+}
+
+static void spit(const char *path, const uint8_t *data, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(data, 1, len, f), len);
+    fclose(f);
+}
+
+static void assert_sets_equal(const feat_set_t *a, const feat_set_t *b)
+{
+    assert_int_equal(a->n_images, b->n_images);
+    assert_int_equal(a->dim, b->dim);
+    assert_memory_equal(a->off, b->off, (a->n_images + 1) * sizeof(uint32_t));
+    uint32_t P = a->off[a->n_images];
+    if (P) {
+        assert_memory_equal(a->boxes, b->boxes, (size_t)P * 4 * sizeof(int32_t));
+        assert_memory_equal(a->desc, b->desc, (size_t)P * a->dim * sizeof(float));
+    }
+    for (uint32_t i = 0; i < a->n_images; i++) assert_string_equal(a->names[i], b->names[i]);
+    assert_string_equal(a->model, b->model);
+    assert_string_equal(a->proposer, b->proposer);
+}
+
+static void test_round_trip_bit_identical(void **state)
+{
+    (void)state;
+    feat_set_t fs, rd, rd2;
+    make_set(&fs, 37, 1280);
+    const char *p1 = tmp_path("a.feat"), *p2 = tmp_path("b.feat");
+    assert_int_equal(featfile_write(p1, &fs), PCANBNN_OK);
+    assert_int_equal(featfile_open(p1, &rd), PCANBNN_OK);
+    assert_true(rd.mapped);
+    assert_sets_equal(&fs, &rd);
+    /* descriptor rows are 64-byte aligned in the map */
+    assert_int_equal((uintptr_t)rd.desc % 64, 0);
+    /* loaded-then-saved is bit-identical (ALGORITHMS.md §5.3) */
+    assert_int_equal(featfile_write(p2, &rd), PCANBNN_OK);
+    size_t n1, n2;
+    uint8_t *b1 = slurp(p1, &n1), *b2 = slurp(p2, &n2);
+    assert_int_equal(n1, n2);
+    assert_memory_equal(b1, b2, n1);
+    assert_int_equal(featfile_open(p2, &rd2), PCANBNN_OK);
+    assert_sets_equal(&rd, &rd2);
+    free(b1);
+    free(b2);
+    featset_free(&rd2);
+    featset_free(&rd);
+    featset_free(&fs);
+    featset_free(&fs); /* second free of a zeroed struct is harmless */
+    featset_free(NULL);
+}
+
+static void test_empty_and_missing_strings(void **state)
+{
+    (void)state;
+    feat_set_t fs, rd;
+    assert_int_equal(featset_alloc(&fs, 0, 0, 4), PCANBNN_OK);
+    const char *p = tmp_path("empty.feat");
+    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK); /* NULL model/proposer are stored as "" */
+    assert_int_equal(featfile_open(p, &rd), PCANBNN_OK);
+    assert_int_equal(rd.n_images, 0);
+    assert_int_equal(rd.off[0], 0);
+    assert_string_equal(rd.model, "");
+    assert_string_equal(rd.proposer, "");
+    featset_free(&rd);
+    featset_free(&fs);
+    /* images with NULL names and zero parts */
+    assert_int_equal(featset_alloc(&fs, 3, 0, 2), PCANBNN_OK);
+    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
+    assert_int_equal(featfile_open(p, &rd), PCANBNN_OK);
+    assert_int_equal(rd.n_images, 3);
+    for (int i = 0; i < 3; i++) assert_string_equal(rd.names[i], "");
+    featset_free(&rd);
+    featset_free(&fs);
+}
+
+static void test_truncated_refused(void **state)
+{
+    (void)state;
+    feat_set_t fs, rd;
+    make_set(&fs, 9, 64);
+    const char *p = tmp_path("t.feat"), *q = tmp_path("t_cut.feat");
+    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
+    size_t n;
+    uint8_t *b = slurp(p, &n);
+    size_t cuts[] = {0, 5, 11, 100, 191, 192, 300, n / 2, n - 4, n - 1};
+    for (size_t c = 0; c < sizeof cuts / sizeof cuts[0]; c++) {
+        spit(q, b, cuts[c]);
+        pcanbnn_clear_error();
+        pcanbnn_status_t st = featfile_open(q, &rd);
+        assert_int_equal(st, PCANBNN_ERR_FORMAT);
+        assert_non_null(strstr(pcanbnn_last_error(), q)); /* the detail names the file */
+    }
+    spit(q, b, n - 1);
+    assert_int_equal(featfile_open(q, &rd), PCANBNN_ERR_FORMAT);
+    assert_non_null(strstr(pcanbnn_last_error(), "truncated"));
+    /* trailing bytes are refused too */
+    uint8_t *longer = calloc(1, n + 8);
+    memcpy(longer, b, n);
+    spit(q, longer, n + 8);
+    assert_int_equal(featfile_open(q, &rd), PCANBNN_ERR_FORMAT);
+    free(longer);
+    free(b);
+    featset_free(&fs);
+}
+
+static void test_bit_flips_refused(void **state)
+{
+    (void)state;
+    feat_set_t fs, rd;
+    make_set(&fs, 5, 16);
+    const char *p = tmp_path("f.feat"), *q = tmp_path("f_bad.feat");
+    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
+    size_t n;
+    uint8_t *b = slurp(p, &n);
+    uint8_t *c = malloc(n);
+    /* every byte of a small file, one bit each: all refused, none crash */
+    for (size_t i = 0; i < n; i++) {
+        memcpy(c, b, n);
+        c[i] ^= (uint8_t)(1u << (i % 8));
+        spit(q, c, n);
+        pcanbnn_status_t st = featfile_open(q, &rd);
+        if (st == PCANBNN_OK) fail_msg("bit flip at byte %zu of %zu was accepted", i, n);
+        assert_true(st == PCANBNN_ERR_FORMAT || st == PCANBNN_ERR_CHECKSUM || st == PCANBNN_ERR_VERSION);
+    }
+    /* a flip inside the descriptors names the section */
+    memcpy(c, b, n);
+    c[n / 2] ^= 0x10;
+    spit(q, c, n);
+    assert_int_equal(featfile_open(q, &rd), PCANBNN_ERR_CHECKSUM);
+    assert_non_null(strstr(pcanbnn_last_error(), "section"));
+    free(c);
+    free(b);
+    featset_free(&fs);
+}
+
+static void test_wrong_version_refused(void **state)
+{
+    (void)state;
+    feat_set_t fs, rd;
+    make_set(&fs, 3, 8);
+    const char *p = tmp_path("v.feat");
+    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
+    size_t n;
+    uint8_t *b = slurp(p, &n);
+    b[8] = 2; /* version 2, with a correct header checksum */
+    uint32_t crc = fio_crc32c(0, b, 188);
+    for (int i = 0; i < 4; i++) b[188 + i] = (uint8_t)(crc >> (8 * i));
+    spit(p, b, n);
+    assert_int_equal(featfile_open(p, &rd), PCANBNN_ERR_VERSION);
+    assert_non_null(strstr(pcanbnn_last_error(), "version 2"));
+    memcpy(b, "PCNBCODC", 8); /* another file type */
+    spit(p, b, n);
+    assert_int_equal(featfile_open(p, &rd), PCANBNN_ERR_FORMAT);
+    assert_non_null(strstr(pcanbnn_last_error(), "magic"));
+    assert_int_equal(featfile_open(tmp_path("does_not_exist.feat"), &rd), PCANBNN_ERR_NOT_FOUND);
+    free(b);
+    featset_free(&fs);
+}
+
+static void test_failed_write_keeps_old_file(void **state)
+{
+    (void)state;
+    feat_set_t fs, bad, rd;
+    make_set(&fs, 4, 8);
+    const char *p = tmp_path("keep.feat");
+    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
+    size_t n0;
+    uint8_t *b0 = slurp(p, &n0);
+    make_set(&bad, 4, 8);
+    bad.off[2] = bad.off[3] + 1; /* non-monotone offsets */
+    assert_int_equal(featfile_write(p, &bad), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "off["));
+    assert_int_equal(featfile_write(tmp_path("no/such/dir/x.feat"), &fs), PCANBNN_ERR_IO);
+    size_t n1;
+    uint8_t *b1 = slurp(p, &n1);
+    assert_int_equal(n0, n1);
+    assert_memory_equal(b0, b1, n0);
+    assert_int_equal(featfile_open(p, &rd), PCANBNN_OK);
+    featset_free(&rd);
+    free(b0);
+    free(b1);
+    featset_free(&bad);
+    featset_free(&fs);
+}
+
+static void test_public_accessors(void **state)
+{
+    (void)state;
+    feat_set_t fs;
+    make_set(&fs, 6, 32);
+    const char *p = tmp_path("pub.feat");
+    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
+    pcanbnn_features_t *f = NULL;
+    assert_int_equal(pcanbnn_features_open(&f, p), PCANBNN_OK);
+    size_t ni, np, dim;
+    pcanbnn_features_info(f, &ni, &np, &dim);
+    assert_int_equal(ni, 6);
+    assert_int_equal(np, fs.off[6]);
+    assert_int_equal(dim, 32);
+    assert_memory_equal(pcanbnn_features_offsets(f), fs.off, 7 * sizeof(uint32_t));
+    assert_memory_equal(pcanbnn_features_boxes(f), fs.boxes, np * 4 * sizeof(int32_t));
+    assert_memory_equal(pcanbnn_features_descriptors(f), fs.desc, np * 32 * sizeof(float));
+    float *row = malloc(2 * 32 * sizeof(float));
+    assert_int_equal(pcanbnn_features_read(f, row, 1, 2), PCANBNN_OK);
+    assert_memory_equal(row, fs.desc + 32, 2 * 32 * sizeof(float));
+    assert_int_equal(pcanbnn_features_read(f, row, np - 1, 2), PCANBNN_ERR_INVALID_ARGUMENT);
+    free(row);
+    assert_string_equal(pcanbnn_features_image_name(f, 5), fs.names[5]);
+    assert_null(pcanbnn_features_image_name(f, 6));
+    assert_string_equal(pcanbnn_features_model(f), "efficientnet-lite0");
+    assert_string_equal(pcanbnn_features_proposer(f), "edgeboxes");
+    pcanbnn_features_destroy(f);
+    pcanbnn_features_destroy(NULL);
+    pcanbnn_features_t *g = (pcanbnn_features_t *)(uintptr_t)1;
+    assert_int_equal(pcanbnn_features_open(&g, tmp_path("missing.feat")), PCANBNN_ERR_NOT_FOUND);
+    assert_true(g == (pcanbnn_features_t *)(uintptr_t)1); /* output untouched on failure */
+    featset_free(&fs);
+}
+
+int main(void)
+{
+    snprintf(dir, sizeof dir, "/tmp/test_featfile.XXXXXX");
+    if (!mkdtemp(dir)) return 1;
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_round_trip_bit_identical), cmocka_unit_test(test_empty_and_missing_strings),
+        cmocka_unit_test(test_truncated_refused),        cmocka_unit_test(test_bit_flips_refused),
+        cmocka_unit_test(test_wrong_version_refused),    cmocka_unit_test(test_failed_write_keeps_old_file),
+        cmocka_unit_test(test_public_accessors),
+    };
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    char cmd[300];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0) return 1;
+    return rc;
+}
