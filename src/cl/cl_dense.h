@@ -1,0 +1,34 @@
+/* cl_dense.h — the dense layer on OpenCL: weights uploaded once into kernels/dense.cl's panel layout, one call
+ * = pack X, GEMM with bias and activation, optional mean-pool, read back (internal). */
+#ifndef PCANBNN_CL_DENSE_H
+#define PCANBNN_CL_DENSE_H
+
+#include <stddef.h>
+
+#include "cl/cl_runtime.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct cl_dense cl_dense_t;
+
+/* Build (or fetch) the "dense" program and upload W (N × K row-major) and bias (N floats or NULL), repacked.
+ * `threads` host threads repack W. Arguments are checked by the caller. *out is owned by the caller. */
+pcanbnn_status_t cl_dense_create(cl_dense_t **out, cl_runtime_t *rt, const float *W, const float *bias, size_t N,
+                                 size_t K, pcanbnn_activation_t act, int threads);
+void cl_dense_destroy(cl_dense_t *d);
+
+/* Y (B × N, or (B / pool) × N means of `pool` consecutive activated rows) = act(X · Wᵀ + b), X is B × K.
+ * The caller holds the context lock (the object's kernels and scratch buffers are not thread-safe) and has
+ * checked B ≥ 1, pool ≥ 1, B % pool == 0. */
+pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_t B, size_t pool);
+
+/* Build options the object's program was built with (e.g. "-DMR=12 -DNR=32 -DKC=384"); static storage. */
+const char *cl_dense_options(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

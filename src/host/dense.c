@@ -1,0 +1,208 @@
+/* dense.c — host twin of kernels/dense.cl (see dense.h for the scheme). */
+#include "host/dense.h"
+
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "capi/error.h"
+
+#define MR HOST_DENSE_MR
+#define NR HOST_DENSE_NR
+#define KC HOST_DENSE_KC
+#define NV (NR / 16)
+
+/* Rows of X sharing one K block: their MR × KC slices (336 × 384 × 4 B ≈ 0.5 MiB) stay in L2 while a panel's
+ * KC × NR slice of W stays in L1. */
+#define HOST_BLOCK_ROWS 336
+
+typedef float v16f __attribute__((vector_size(64)));
+typedef int32_t v16i __attribute__((vector_size(64)));
+
+/* -std=c11 turns floating-point contraction off in GCC; the register tile wants a*b+c fused (twice the
+ * throughput, and the same rounding as the kernel's fma()). */
+#if defined(__GNUC__) && !defined(__clang__)
+#define FUSED __attribute__((optimize("fp-contract=fast")))
+#else
+#define FUSED
+#endif
+
+static void *alloc_aligned(size_t n_floats)
+{
+    size_t bytes = (n_floats * sizeof(float) + 63) & ~(size_t)63;
+    return aligned_alloc(64, bytes ? bytes : 64);
+}
+
+void host_dense_pack_w(float *wp, const float *W, size_t N, size_t K, size_t nr, int threads)
+{
+    const size_t np = (N + nr - 1) / nr;
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (size_t j = 0; j < np; j++) {
+        float *panel = wp + j * K * nr;
+        const size_t cols = N - j * nr < nr ? N - j * nr : nr;
+        /* Read each W row once, contiguously; write with stride nr (the panel stays in cache for K·nr ≤ a few MB). */
+        for (size_t c = 0; c < cols; c++) {
+            const float *row = W + (j * nr + c) * K;
+            for (size_t k = 0; k < K; k++) panel[k * nr + c] = row[k];
+        }
+        for (size_t c = cols; c < nr; c++)
+            for (size_t k = 0; k < K; k++) panel[k * nr + c] = 0.0f;
+    }
+}
+
+void host_dense_blocking(size_t tiles, size_t np, size_t mr, size_t max_rows, size_t min_items,
+                         size_t *tiles_per_block, size_t *blocks)
+{
+    size_t max_tiles = max_rows / mr ? max_rows / mr : 1;
+    size_t nb = (tiles + max_tiles - 1) / max_tiles;
+    /* Few column panels (N small, e.g. the PCA head): split the rows further so that every core has work. */
+    if (nb * np < min_items) nb = (min_items + np - 1) / np;
+    if (nb > tiles) nb = tiles;
+    if (nb < 1) nb = 1;
+    size_t tpb = (tiles + nb - 1) / nb;
+    *tiles_per_block = tpb;
+    *blocks = (tiles + tpb - 1) / tpb;
+}
+
+pcanbnn_status_t host_dense_init(host_dense_t *h, const float *W, const float *bias, size_t N, size_t K,
+                                 pcanbnn_activation_t act, int threads)
+{
+    memset(h, 0, sizeof *h);
+    const size_t np = (N + NR - 1) / NR;
+    h->N = N;
+    h->K = K;
+    h->Npad = np * NR;
+    h->act = act;
+    h->wp = alloc_aligned(h->Npad * K);
+    h->bias = alloc_aligned(h->Npad);
+    if (!h->wp || !h->bias) {
+        host_dense_release(h);
+        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "dense: cannot allocate %zu × %zu packed weights", N, K);
+    }
+    host_dense_pack_w(h->wp, W, N, K, NR, threads);
+    for (size_t n = 0; n < h->Npad; n++) h->bias[n] = bias && n < N ? bias[n] : 0.0f;
+    return PCANBNN_OK;
+}
+
+void host_dense_release(host_dense_t *h)
+{
+    if (!h) return;
+    free(h->wp);
+    free(h->bias);
+    h->wp = h->bias = NULL;
+}
+
+/* Xp[t][k][r] = X[t·MR + r][k], zero rows beyond B. */
+static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles, int threads)
+{
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (size_t t = 0; t < tiles; t++) {
+        float *o = xp + t * K * MR;
+        for (size_t r = 0; r < MR; r++) {
+            const size_t row = t * MR + r;
+            if (row < B) {
+                const float *x = X + row * K;
+                for (size_t k = 0; k < K; k++) o[k * MR + r] = x[k];
+            } else {
+                for (size_t k = 0; k < K; k++) o[k * MR + r] = 0.0f;
+            }
+        }
+    }
+}
+
+/* One MR × NR register tile over one K block: c (row stride ldc) = (first ? bias : c) + x · w, then the
+ * activation if this is the last block. x: MR-interleaved rows, w: NR-interleaved columns, both at the block. */
+FUSED static void tile(float *c, size_t ldc, const float *x, const float *w, size_t kn, const float *bias,
+                       int last, pcanbnn_activation_t act)
+{
+    v16f acc[MR][NV];
+    if (bias) {
+        for (int v = 0; v < NV; v++) {
+            v16f b;
+            memcpy(&b, bias + 16 * v, sizeof b);
+            for (int r = 0; r < MR; r++) acc[r][v] = b;
+        }
+    } else {
+        for (int r = 0; r < MR; r++)
+            for (int v = 0; v < NV; v++) memcpy(&acc[r][v], c + r * ldc + 16 * v, sizeof(v16f));
+    }
+    for (size_t k = 0; k < kn; k++) {
+        v16f wv[NV];
+        for (int v = 0; v < NV; v++) memcpy(&wv[v], w + k * NR + 16 * v, sizeof(v16f));
+        for (int r = 0; r < MR; r++) {
+            const float xr = x[k * MR + r];
+            for (int v = 0; v < NV; v++) acc[r][v] += wv[v] * xr;
+        }
+    }
+    if (last && act != PCANBNN_ACT_NONE) {
+        const v16f zero = {0};
+        const v16f six = zero + 6.0f;
+        for (int r = 0; r < MR; r++)
+            for (int v = 0; v < NV; v++) {
+                /* Select with lane masks (C has no vector ?:); NaN compares false, so it maps to 0 as the
+                 * kernel's fmax does. */
+                v16i a = (v16i)acc[r][v] & (acc[r][v] > zero);
+                if (act == PCANBNN_ACT_RELU6) {
+                    const v16i lt = (v16f)a < six;
+                    a = (a & lt) | ((v16i)six & ~lt);
+                }
+                acc[r][v] = (v16f)a;
+            }
+    }
+    for (int r = 0; r < MR; r++)
+        for (int v = 0; v < NV; v++) memcpy(c + r * ldc + 16 * v, &acc[r][v], sizeof(v16f));
+}
+
+pcanbnn_status_t host_dense_forward(const host_dense_t *h, float *Y, const float *X, size_t B, size_t pool,
+                                    int threads)
+{
+    const size_t K = h->K, N = h->N, Npad = h->Npad;
+    const size_t tiles = (B + MR - 1) / MR;
+    const size_t np = Npad / NR;
+    float *xp = alloc_aligned(tiles * MR * K);
+    float *cbuf = alloc_aligned(tiles * MR * Npad);
+    if (!xp || !cbuf) {
+        free(xp);
+        free(cbuf);
+        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "dense: cannot allocate scratch for %zu rows", B);
+    }
+    pack_x(xp, X, B, K, tiles, threads);
+
+    size_t tpb, nb;
+    host_dense_blocking(tiles, np, MR, HOST_BLOCK_ROWS, 4 * (size_t)threads, &tpb, &nb);
+    const size_t items = np * nb;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (size_t item = 0; item < items; item++) {
+        const size_t jp = item % np, ib = item / np;
+        const size_t t0 = ib * tpb, t1 = t0 + tpb < tiles ? t0 + tpb : tiles;
+        const float *panel = h->wp + jp * K * NR;
+        for (size_t k0 = 0; k0 < K; k0 += KC) {
+            const size_t kn = K - k0 < KC ? K - k0 : KC;
+            const int last = k0 + KC >= K;
+            for (size_t t = t0; t < t1; t++)
+                tile(cbuf + t * MR * Npad + jp * NR, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn,
+                     k0 == 0 ? h->bias + jp * NR : NULL, last, h->act);
+        }
+    }
+
+    if (pool <= 1) {
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (size_t b = 0; b < B; b++) memcpy(Y + b * N, cbuf + b * Npad, N * sizeof(float));
+    } else {
+        const size_t groups = B / pool;
+        const float inv = 1.0f / (float)pool;
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (size_t g = 0; g < groups; g++) {
+            float *y = Y + g * N;
+            for (size_t n = 0; n < N; n++) y[n] = 0.0f;
+            for (size_t p = 0; p < pool; p++) {
+                const float *c = cbuf + (g * pool + p) * Npad;
+                for (size_t n = 0; n < N; n++) y[n] += c[n];
+            }
+            for (size_t n = 0; n < N; n++) y[n] *= inv;
+        }
+    }
+    free(xp);
+    free(cbuf);
+    return PCANBNN_OK;
+}

@@ -1,0 +1,352 @@
+/* test_dense.c — the dense layer: OpenCL and host against a double-precision reference and against each other on
+ * random data and edge shapes (B = 1, K and N off every tile size, K over several K blocks, pool > 1, each
+ * activation, bias NULL, scratch reuse across calls, concurrent calls), and bad arguments.
+ *
+ * Tolerance: both backends sum bias + Σ_k x_k w_k in fp32 with fused multiply-adds in order k = 0 .. K-1; the
+ * rounding error is a few ulps of Σ_k |x_k w_k| (it grows like √K relative to that sum), so we allow
+ * 1e-6 + 1e-5 · (Σ_k |x_k w_k| + |b|) per output. A missing or doubled term shows as ~Σ/K, far above that for the
+ * K used here (≤ 9216 → ≥ 1.1e-4 · Σ). OpenCL and host, summing in the same order, must agree within the same
+ * margin (in practice they agree to a few ulps). */
+#include <math.h>
+#include <pthread.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "pcanbnn.h"
+
+typedef struct shape {
+    size_t B, K, N, pool;
+    pcanbnn_activation_t act;
+    int with_bias;
+} shape_t;
+
+/* Tile sizes in use: MR = 12, NR = 32, KC = 384 (both backends); the shapes straddle all of them. */
+static const shape_t shapes[] = {
+    {1, 1, 1, 1, PCANBNN_ACT_NONE, 1},      /* smallest */
+    {1, 37, 5, 1, PCANBNN_ACT_RELU, 0},     /* B = 1, no bias */
+    {13, 385, 33, 1, PCANBNN_ACT_RELU6, 1}, /* one row, column and k past a tile / block */
+    {24, 768, 64, 1, PCANBNN_ACT_NONE, 1},  /* exact multiples of every tile */
+    {30, 100, 50, 3, PCANBNN_ACT_RELU, 1},  /* pool 3 */
+    {21, 500, 70, 21, PCANBNN_ACT_RELU6, 0},/* pool = B: one image's 21 parts */
+    {50, 1000, 300, 5, PCANBNN_ACT_NONE, 1},
+    {7, 2000, 17, 7, PCANBNN_ACT_RELU, 1},  /* N < one panel: rows split for parallelism */
+    {400, 300, 40, 1, PCANBNN_ACT_RELU, 1}, /* B over one row block (336) */
+    {11, 9216, 45, 1, PCANBNN_ACT_RELU6, 1},/* the fc6 K: 24 K blocks */
+};
+
+static uint64_t rng_state;
+static float frand(void) /* uniform in [-1, 1) */
+{
+    rng_state = rng_state * 6364136223846793005ull + 1442695040888963407ull;
+    return (float)((rng_state >> 40) * (1.0 / 8388608.0) - 1.0);
+}
+
+typedef struct data {
+    shape_t s;
+    float *X, *W, *b;
+    double *ref, *tol; /* (B / pool) × N */
+} data_t;
+
+static double act_d(double v, pcanbnn_activation_t act)
+{
+    if (act != PCANBNN_ACT_NONE && !(v > 0)) v = 0;
+    if (act == PCANBNN_ACT_RELU6 && v > 6) v = 6;
+    return v;
+}
+
+static void data_make(data_t *d, const shape_t *s, uint64_t seed)
+{
+    d->s = *s;
+    rng_state = seed;
+    d->X = malloc(s->B * s->K * sizeof(float));
+    d->W = malloc(s->N * s->K * sizeof(float));
+    d->b = s->with_bias ? malloc(s->N * sizeof(float)) : NULL;
+    const size_t G = s->B / s->pool;
+    d->ref = calloc(G * s->N, sizeof(double));
+    d->tol = calloc(G * s->N, sizeof(double));
+    assert_non_null(d->X);
+    assert_non_null(d->W);
+    assert_non_null(d->ref);
+    assert_non_null(d->tol);
+    /* W and b first: with one seed, shapes that differ only in B share W and b. */
+    for (size_t i = 0; i < s->N * s->K; i++) d->W[i] = frand();
+    if (d->b) {
+        assert_non_null(d->b);
+        for (size_t n = 0; n < s->N; n++) d->b[n] = 2.0f * frand();
+    }
+    for (size_t i = 0; i < s->B * s->K; i++) d->X[i] = frand();
+    for (size_t r = 0; r < s->B; r++)
+        for (size_t n = 0; n < s->N; n++) {
+            double acc = d->b ? d->b[n] : 0.0, mag = d->b ? fabs(d->b[n]) : 0.0;
+            for (size_t k = 0; k < s->K; k++) {
+                const double p = (double)d->X[r * s->K + k] * (double)d->W[n * s->K + k];
+                acc += p;
+                mag += fabs(p);
+            }
+            const size_t g = r / s->pool;
+            d->ref[g * s->N + n] += act_d(acc, s->act) / (double)s->pool;
+            d->tol[g * s->N + n] += (1e-6 + 1e-5 * mag) / (double)s->pool;
+        }
+}
+
+static void data_free(data_t *d)
+{
+    free(d->X);
+    free(d->W);
+    free(d->b);
+    free(d->ref);
+    free(d->tol);
+}
+
+/* Every output within its tolerance of the reference; reports the first miss. */
+static void check_close(const data_t *d, const float *Y, const char *what)
+{
+    const size_t G = d->s.B / d->s.pool;
+    for (size_t i = 0; i < G * d->s.N; i++) {
+        const double e = fabs((double)Y[i] - d->ref[i]);
+        if (!(e <= d->tol[i])) {
+            fail_msg("%s: B=%zu K=%zu N=%zu pool=%zu act=%d bias=%d: Y[%zu][%zu] = %.7g, reference %.7g "
+                     "(error %.3g > %.3g)",
+                     what, d->s.B, d->s.K, d->s.N, d->s.pool, (int)d->s.act, d->s.with_bias, i / d->s.N,
+                     i % d->s.N, (double)Y[i], d->ref[i], e, d->tol[i]);
+        }
+    }
+}
+
+static float *run_forward(pcanbnn_context_t *ctx, const data_t *d)
+{
+    const shape_t *s = &d->s;
+    pcanbnn_dense_t *dense = NULL;
+    assert_int_equal(pcanbnn_dense_create(&dense, ctx, d->W, d->b, s->N, s->K, s->act), PCANBNN_OK);
+    assert_non_null(dense);
+    const size_t G = s->B / s->pool;
+    float *Y = malloc(G * s->N * sizeof(float));
+    assert_non_null(Y);
+    for (size_t i = 0; i < G * s->N; i++) Y[i] = NAN;
+    pcanbnn_status_t st = pcanbnn_dense_forward(dense, Y, d->X, s->B, s->pool);
+    if (st != PCANBNN_OK) fail_msg("forward failed: %s: %s", pcanbnn_status_string(st), pcanbnn_last_error());
+    pcanbnn_dense_destroy(dense);
+    return Y;
+}
+
+static pcanbnn_context_t *opencl_or_skip(void)
+{
+    pcanbnn_context_t *ctx = NULL;
+    pcanbnn_status_t st = pcanbnn_context_create(&ctx, PCANBNN_BACKEND_OPENCL, NULL);
+    if (st != PCANBNN_OK) {
+        print_message("no OpenCL device (%s: %s): OpenCL dense cases skipped\n", pcanbnn_status_string(st),
+                      pcanbnn_last_error());
+        return NULL;
+    }
+    return ctx;
+}
+
+static void test_host_vs_reference(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *ctx = NULL;
+    assert_int_equal(pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL), PCANBNN_OK);
+    for (size_t i = 0; i < sizeof shapes / sizeof shapes[0]; i++) {
+        data_t d;
+        data_make(&d, &shapes[i], 1000 + i);
+        float *Y = run_forward(ctx, &d);
+        check_close(&d, Y, "host");
+        free(Y);
+        data_free(&d);
+    }
+    pcanbnn_context_destroy(ctx);
+}
+
+static void test_opencl_vs_reference_and_host(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *cl = opencl_or_skip();
+    if (!cl) skip();
+    assert_int_equal(pcanbnn_context_backend(cl), PCANBNN_BACKEND_OPENCL);
+    pcanbnn_context_t *host = NULL;
+    assert_int_equal(pcanbnn_context_create(&host, PCANBNN_BACKEND_HOST, NULL), PCANBNN_OK);
+    for (size_t i = 0; i < sizeof shapes / sizeof shapes[0]; i++) {
+        data_t d;
+        data_make(&d, &shapes[i], 1000 + i);
+        float *Yc = run_forward(cl, &d);
+        check_close(&d, Yc, "opencl");
+        float *Yh = run_forward(host, &d);
+        const size_t n = d.s.B / d.s.pool * d.s.N;
+        for (size_t j = 0; j < n; j++) {
+            const double e = fabs((double)Yc[j] - (double)Yh[j]);
+            if (!(e <= d.tol[j]))
+                fail_msg("opencl vs host: shape %zu output %zu: %.7g vs %.7g", i, j, (double)Yc[j], (double)Yh[j]);
+        }
+        free(Yc);
+        free(Yh);
+        data_free(&d);
+    }
+    char opts[256];
+    assert_int_equal(pcanbnn_context_program_options(cl, "dense", opts, sizeof opts), PCANBNN_OK);
+    assert_non_null(strstr(opts, "-DMR="));
+    pcanbnn_context_destroy(host);
+    pcanbnn_context_destroy(cl);
+}
+
+/* One object, calls of growing then shrinking B (the OpenCL scratch is regrown, then reused), pool changing. */
+static void reuse_on(pcanbnn_context_t *ctx)
+{
+    const size_t K = 200, N = 70;
+    const size_t Bs[] = {5, 60, 3, 60, 12};
+    const size_t pools[] = {1, 4, 1, 1, 6};
+    data_t d[5];
+    for (int i = 0; i < 5; i++) {
+        shape_t s = {Bs[i], K, N, pools[i], PCANBNN_ACT_RELU, 1};
+        data_make(&d[i], &s, 77); /* same seed: same W and b */
+    }
+    pcanbnn_dense_t *dense = NULL;
+    assert_int_equal(pcanbnn_dense_create(&dense, ctx, d[0].W, d[0].b, N, K, PCANBNN_ACT_RELU), PCANBNN_OK);
+    for (int i = 0; i < 5; i++) {
+        float *Y = malloc(Bs[i] / pools[i] * N * sizeof(float));
+        assert_non_null(Y);
+        assert_int_equal(pcanbnn_dense_forward(dense, Y, d[i].X, Bs[i], pools[i]), PCANBNN_OK);
+        check_close(&d[i], Y, "reuse");
+        free(Y);
+    }
+    pcanbnn_dense_destroy(dense);
+    for (int i = 0; i < 5; i++) data_free(&d[i]);
+}
+
+static void test_reuse(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *ctx = NULL;
+    assert_int_equal(pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL), PCANBNN_OK);
+    reuse_on(ctx);
+    pcanbnn_context_destroy(ctx);
+    if ((ctx = opencl_or_skip())) {
+        reuse_on(ctx);
+        pcanbnn_context_destroy(ctx);
+    }
+}
+
+typedef struct worker {
+    pcanbnn_dense_t *dense;
+    const data_t *d;
+    int ok;
+} worker_t;
+
+static void *worker_run(void *arg)
+{
+    worker_t *w = arg;
+    const size_t n = w->d->s.B / w->d->s.pool * w->d->s.N;
+    float *Y = malloc(n * sizeof(float));
+    w->ok = Y != NULL;
+    for (int it = 0; it < 4 && w->ok; it++) {
+        if (pcanbnn_dense_forward(w->dense, Y, w->d->X, w->d->s.B, w->d->s.pool) != PCANBNN_OK) w->ok = 0;
+        for (size_t i = 0; i < n && w->ok; i++)
+            if (!(fabs((double)Y[i] - w->d->ref[i]) <= w->d->tol[i])) w->ok = 0;
+    }
+    free(Y);
+    return NULL;
+}
+
+/* Two threads share one object (the documented threading contract): results stay right. */
+static void concurrent_on(pcanbnn_context_t *ctx)
+{
+    shape_t s1 = {26, 400, 90, 1, PCANBNN_ACT_NONE, 1}, s2 = {26, 400, 90, 13, PCANBNN_ACT_NONE, 1};
+    data_t d1, d2;
+    data_make(&d1, &s1, 5);
+    data_make(&d2, &s2, 5); /* same W, b and X; pooled */
+    pcanbnn_dense_t *dense = NULL;
+    assert_int_equal(pcanbnn_dense_create(&dense, ctx, d1.W, d1.b, 90, 400, PCANBNN_ACT_NONE), PCANBNN_OK);
+    worker_t w1 = {dense, &d1, 0}, w2 = {dense, &d2, 0};
+    pthread_t t1, t2;
+    assert_int_equal(pthread_create(&t1, NULL, worker_run, &w1), 0);
+    assert_int_equal(pthread_create(&t2, NULL, worker_run, &w2), 0);
+    pthread_join(t1, NULL);
+    pthread_join(t2, NULL);
+    assert_true(w1.ok);
+    assert_true(w2.ok);
+    pcanbnn_dense_destroy(dense);
+    data_free(&d1);
+    data_free(&d2);
+}
+
+static void test_concurrent(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *ctx = NULL;
+    assert_int_equal(pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL), PCANBNN_OK);
+    concurrent_on(ctx);
+    pcanbnn_context_destroy(ctx);
+    if ((ctx = opencl_or_skip())) {
+        concurrent_on(ctx);
+        pcanbnn_context_destroy(ctx);
+    }
+}
+
+#define EXPECT_INVALID(call)                                                  \
+    do {                                                                      \
+        pcanbnn_clear_error();                                                \
+        assert_int_equal((call), PCANBNN_ERR_INVALID_ARGUMENT);               \
+        assert_true(pcanbnn_last_error()[0] != '\0');                         \
+    } while (0)
+
+static void bad_arguments_on(pcanbnn_context_t *ctx)
+{
+    float W[6] = {1, 2, 3, 4, 5, 6}, b[2] = {0, 1}, X[12] = {0}, Y[8];
+    pcanbnn_dense_t *sentinel = (pcanbnn_dense_t *)(uintptr_t)0x1234, *dense = sentinel;
+    EXPECT_INVALID(pcanbnn_dense_create(NULL, ctx, W, b, 2, 3, PCANBNN_ACT_NONE));
+    EXPECT_INVALID(pcanbnn_dense_create(&dense, NULL, W, b, 2, 3, PCANBNN_ACT_NONE));
+    EXPECT_INVALID(pcanbnn_dense_create(&dense, ctx, NULL, b, 2, 3, PCANBNN_ACT_NONE));
+    EXPECT_INVALID(pcanbnn_dense_create(&dense, ctx, W, b, 0, 3, PCANBNN_ACT_NONE));
+    EXPECT_INVALID(pcanbnn_dense_create(&dense, ctx, W, b, 2, 0, PCANBNN_ACT_NONE));
+    EXPECT_INVALID(pcanbnn_dense_create(&dense, ctx, W, b, 2, 3, (pcanbnn_activation_t)7));
+    EXPECT_INVALID(pcanbnn_dense_create(&dense, ctx, W, b, (size_t)1 << 20, (size_t)1 << 20, PCANBNN_ACT_NONE));
+    assert_ptr_equal(dense, sentinel); /* failure leaves the output as it was */
+    assert_non_null(strstr(pcanbnn_last_error(), "2^31"));
+
+    dense = NULL;
+    assert_int_equal(pcanbnn_dense_create(&dense, ctx, W, b, 2, 3, PCANBNN_ACT_NONE), PCANBNN_OK);
+    EXPECT_INVALID(pcanbnn_dense_forward(NULL, Y, X, 4, 1));
+    EXPECT_INVALID(pcanbnn_dense_forward(dense, NULL, X, 4, 1));
+    EXPECT_INVALID(pcanbnn_dense_forward(dense, Y, NULL, 4, 1));
+    EXPECT_INVALID(pcanbnn_dense_forward(dense, Y, X, 0, 1));
+    EXPECT_INVALID(pcanbnn_dense_forward(dense, Y, X, 4, 0));
+    EXPECT_INVALID(pcanbnn_dense_forward(dense, Y, X, 4, 3));
+    assert_non_null(strstr(pcanbnn_last_error(), "multiple of pool"));
+    EXPECT_INVALID(pcanbnn_dense_forward(dense, Y, X, (size_t)1 << 40, 1));
+    /* A valid call still works after the refusals: X = rows of zeros → Y = bias. */
+    assert_int_equal(pcanbnn_dense_forward(dense, Y, X, 4, 2), PCANBNN_OK);
+    assert_true(Y[0] == 0.0f && Y[1] == 1.0f && Y[2] == 0.0f && Y[3] == 1.0f);
+    pcanbnn_dense_destroy(dense);
+    pcanbnn_dense_destroy(NULL); /* no-op */
+}
+
+static void test_bad_arguments(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *ctx = NULL;
+    assert_int_equal(pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL), PCANBNN_OK);
+    bad_arguments_on(ctx);
+    pcanbnn_context_destroy(ctx);
+    if ((ctx = opencl_or_skip())) {
+        bad_arguments_on(ctx);
+        pcanbnn_context_destroy(ctx);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_host_vs_reference),
+        cmocka_unit_test(test_opencl_vs_reference_and_host),
+        cmocka_unit_test(test_reuse),
+        cmocka_unit_test(test_concurrent),
+        cmocka_unit_test(test_bad_arguments),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
