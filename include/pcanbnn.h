@@ -250,6 +250,159 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_hamdb_scores(pcanbnn_hamd
 /* ==== end: kernels ==== */
 
 /* ==== section: dataset ==== */
+
+/* ---- posed image datasets ----
+ * A dataset is an ordered list of views: an image file, a 2-D viewpoint on the ground plane (x, y in metres;
+ * heading in degrees, 0 = +x, counter-clockwise) and a traversal id (the paper's viewpoint paths #1..#3 are
+ * traversals 0..2 here). */
+
+typedef struct pcanbnn_dataset pcanbnn_dataset_t;
+
+/** One view: plain data filled by pcanbnn_dataset_view. `image` is borrowed from the dataset and stays valid
+ *  until the dataset is destroyed or grows (pcanbnn_dataset_add may move it). For readers, `image` is the path
+ *  as found on disk (CSV-relative names joined to the CSV's folder). Where a call takes a view only as a pose
+ *  (the geometry and overlap calls), `image` may be NULL. */
+typedef struct pcanbnn_view {
+    const char *image;
+    double x, y;        /* metres */
+    double heading_deg; /* 0 = +x, counter-clockwise; any real value (not wrapped) */
+    int traversal;      /* path id, ≥ 0 */
+} pcanbnn_view_t;
+
+/** Reader flag: do not check that each image file exists (by default a missing image fails the read with
+ *  PCANBNN_ERR_NOT_FOUND naming its path). */
+#define PCANBNN_DATASET_NO_IMAGE_CHECK 1u
+
+/** An empty dataset. The caller owns *out (pcanbnn_dataset_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_create(pcanbnn_dataset_t **out);
+/** Destroy a dataset; NULL is a no-op. */
+PCANBNN_API void pcanbnn_dataset_destroy(pcanbnn_dataset_t *ds);
+/** Append a view; `image` (non-empty) is copied. heading_deg and x, y must be finite, traversal ≥ 0. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_add(pcanbnn_dataset_t *ds, const char *image,
+                                                                  double x, double y, double heading_deg,
+                                                                  int traversal);
+/** Number of views (0 for NULL). */
+PCANBNN_API size_t pcanbnn_dataset_size(const pcanbnn_dataset_t *ds);
+/** Copy view i (0 ≤ i < size) into *view; view->image is borrowed from ds (see pcanbnn_view_t). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_view(const pcanbnn_dataset_t *ds, size_t i,
+                                                                   pcanbnn_view_t *view);
+
+/** Read a CSV file with the header `image,x,y,heading_deg[,traversal]` (columns in any order, named exactly so;
+ *  extra columns are ignored; traversal defaults to 0). Image paths are relative to the CSV's folder unless
+ *  absolute. Fields may be double-quoted ("" inside quotes is a quote). Blank lines and lines starting with '#'
+ *  are skipped. Errors name the file, line and field (PCANBNN_ERR_FORMAT); an empty file or one without data
+ *  rows is PCANBNN_ERR_FORMAT. On success the caller owns *out; on failure *out is untouched. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_csv(pcanbnn_dataset_t **out,
+                                                                       const char *path, unsigned flags);
+/** Read a KITTI odometry sequence: `root/poses/NN.txt` (one 3×4 row-major camera-to-world matrix [R|t] per line)
+ *  and `root/sequences/NN/image_0/%06d.png` (NN = sequence as two digits). The camera looks along +z with x to the
+ *  right and y down, so the ground plane is (x, z): a view's (x, y) = (t_x, t_z) and its heading is the direction
+ *  of the optical axis (R_02, R_22). traversal = sequence. Caller owns *out on success. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_kitti(pcanbnn_dataset_t **out,
+                                                                         const char *root, int sequence,
+                                                                         unsigned flags);
+/** Read a TUM RGB-D sequence folder: `rgb.txt` ("timestamp filename" lines) and `groundtruth.txt`
+ *  ("timestamp tx ty tz qx qy qz qw"), '#' comments skipped. Each image takes the ground-truth pose with the
+ *  nearest timestamp if it is within max_dt_s seconds (> 0; 0.02 is TUM's usual choice), else it is skipped.
+ *  The world frame is taken as z-up: (x, y) = (tx, ty), heading = direction of the optical axis (camera +z)
+ *  projected on the x-y plane. traversal = 0. Fails with PCANBNN_ERR_FORMAT when no image gets a pose.
+ *  Caller owns *out on success. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_tum(pcanbnn_dataset_t **out,
+                                                                       const char *folder, double max_dt_s,
+                                                                       unsigned flags);
+/** Write ds as CSV (header `image,x,y,heading_deg,traversal`), atomically. Image paths inside the CSV's folder
+ *  are written relative to it, others as given. Numbers are written so that they read back bit-identical. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_write_csv(const pcanbnn_dataset_t *ds,
+                                                                        const char *path);
+
+/* ---- viewing-area geometry (ALGORITHMS.md §6.2) ----
+ * The viewing area of a pose p with heading φ is the isosceles triangle p, p + L·(cos(φ ± A/2), sin(φ ± A/2))
+ * with apex angle A (default 40°) and legs L (default 50 m). */
+
+#define PCANBNN_VIEW_APEX_DEG 40.0
+#define PCANBNN_VIEW_LEG_M 50.0
+
+/** tri (6 doubles: apex x, y, then the two far corners, counter-clockwise) = viewing area of a pose.
+ *  0 < apex_deg < 180, leg_m > 0. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_view_t *pose,
+                                                                   double apex_deg, double leg_m);
+/** *overlap = 1 when the viewing areas of a and b share interior points (separating-axis test), else 0;
+ *  triangles that only touch (at the apex, along an edge) do not overlap. Poses are borrowed. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_viewing_area_overlap(int *overlap,
+                                                                           const pcanbnn_view_t *a,
+                                                                           const pcanbnn_view_t *b,
+                                                                           double apex_deg, double leg_m);
+/** |a − b| wrapped to [0, 180] degrees (NaN if either is not finite). */
+PCANBNN_API double pcanbnn_heading_diff(double a_deg, double b_deg);
+
+/* ---- synthetic campus ----
+ * A 2.5-D campus (streets, buildings with procedural façades, trees, poles, benches, moving people and
+ * vehicles, per-traversal lighting) rendered by ray casting with a level pinhole camera at 1.6 m, along three
+ * viewpoint paths. pcanbnn_synth writes into out_dir:
+ *   images/tT_NNNNN.png  the views (8-bit RGB PNG);
+ *   poses.csv            readable by pcanbnn_dataset_read_csv (traversal = path 0..2);
+ *   world.json           seed and parameters, enough to rebuild the world (pcanbnn_synth_world_load);
+ *   overlap.csv          for each view and each other path, its `neighbours` nearest viewpoints there with the
+ *                        true overlap (pcanbnn_synth_world_overlap).
+ * The same seed, preset and options give byte-identical files. */
+
+typedef enum pcanbnn_synth_preset {
+    PCANBNN_SYNTH_SMALL = 0,  /* 3 × 20 views at 160 × 120, for tests */
+    PCANBNN_SYNTH_MEDIUM = 1, /* 3 × 150 views at 640 × 480, for the demo */
+    PCANBNN_SYNTH_PAPER = 2   /* 3 × 600 views at 640 × 480, the paper's scale */
+} pcanbnn_synth_preset_t;
+
+/** Options of pcanbnn_synth. Fill with pcanbnn_synth_options_init (which sets `size`); fields are only ever
+ *  appended, and the library reads only the first `size` bytes. Zero in a numeric field means "the preset's". */
+typedef struct pcanbnn_synth_options {
+    size_t size;                  /* sizeof(pcanbnn_synth_options_t) as the caller compiled it */
+    uint64_t seed;                /* world and path seed (default 1) */
+    pcanbnn_synth_preset_t preset;
+    int width, height;            /* image size in pixels (16 .. 8192) */
+    double fov_deg;               /* horizontal field of view (default 40, 5 .. 150) */
+    int views_per_path;           /* views on each of the 3 paths */
+    int neighbours;               /* nearest viewpoints per other path in overlap.csv (default 2) */
+    int overlap_width;            /* sampling grid of the true overlap (default 160 × 120, the aspect of the */
+    int overlap_height;           /*   image); the fraction is over those sample pixels */
+    int threads;                  /* host threads (0 = all cores) */
+    pcanbnn_progress_fn progress; /* stages "render" and "overlap"; NULL for none */
+    void *progress_user;
+} pcanbnn_synth_options_t;
+
+/** Defaults of a preset into *opts (including opts->size). */
+PCANBNN_API void pcanbnn_synth_options_init(pcanbnn_synth_options_t *opts, pcanbnn_synth_preset_t preset);
+/** Preset by name ("small", "medium", "paper"); PCANBNN_ERR_INVALID_ARGUMENT for others. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_preset_parse(pcanbnn_synth_preset_t *out,
+                                                                         const char *name);
+/** Render a synthetic data set into out_dir (created if missing; existing files of the same names are
+ *  replaced, each atomically). opts is borrowed; NULL means the small preset's defaults. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth(const char *out_dir,
+                                                            const pcanbnn_synth_options_t *opts);
+
+typedef struct pcanbnn_synth_world pcanbnn_synth_world_t;
+
+/** Rebuild the world of a synthetic data set from `dir`/world.json (checked: format, version, checksum).
+ *  The caller owns *out (pcanbnn_synth_world_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_world_load(pcanbnn_synth_world_t **out,
+                                                                       const char *dir);
+PCANBNN_API void pcanbnn_synth_world_destroy(pcanbnn_synth_world_t *world);
+/** Image size of the world's camera. */
+PCANBNN_API void pcanbnn_synth_world_size(const pcanbnn_synth_world_t *world, int *width, int *height);
+/** True overlap of view a with view b: the fraction of a's sample pixels (world's overlap grid) that show a static
+ *  surface (not sky) whose point is also seen by b: inside b's image and not occluded (depth-tested by casting
+ *  b's ray to the point). Moving people and vehicles are ignored. Poses borrowed; in [0, 1]; not symmetric. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_world_overlap(const pcanbnn_synth_world_t *world,
+                                                                          const pcanbnn_view_t *a,
+                                                                          const pcanbnn_view_t *b,
+                                                                          double *overlap);
+/** Render one frame at the world's image size into rgb (width × height × 3 bytes, row-major, caller-owned):
+ *  pose and lighting from `view` (traversal picks the lighting), `frame` places the moving people and vehicles
+ *  (the frame index within its path). threads as in the options (0 = all cores). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_world_render(const pcanbnn_synth_world_t *world,
+                                                                         const pcanbnn_view_t *view,
+                                                                         uint32_t frame, int threads,
+                                                                         uint8_t *rgb);
+
 /* ==== end: dataset ==== */
 
 /* ==== section: vfc ==== */
