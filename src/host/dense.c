@@ -76,20 +76,38 @@ pcanbnn_status_t host_dense_init(host_dense_t *h, const float *W, const float *b
     h->wp = alloc_aligned(h->Npad * K);
     h->bias = alloc_aligned(h->Npad);
     if (!h->wp || !h->bias) {
-        host_dense_release(h);
+        free(h->wp);
+        free(h->bias);
+        memset(h, 0, sizeof *h);
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "dense: cannot allocate %zu × %zu packed weights", N, K);
     }
     host_dense_pack_w(h->wp, W, N, K, NR, threads);
     for (size_t n = 0; n < h->Npad; n++) h->bias[n] = bias && n < N ? bias[n] : 0.0f;
+    pthread_mutex_init(&h->lock, NULL);
     return PCANBNN_OK;
 }
 
 void host_dense_release(host_dense_t *h)
 {
-    if (!h) return;
+    if (!h || !h->wp) return;
     free(h->wp);
     free(h->bias);
-    h->wp = h->bias = NULL;
+    free(h->xp);
+    free(h->cbuf);
+    pthread_mutex_destroy(&h->lock);
+    memset(h, 0, sizeof *h);
+}
+
+/* Make *buf hold at least n floats (contents not kept). */
+static int grow(float **buf, size_t *cap, size_t n)
+{
+    if (*cap >= n) return 1;
+    float *p = alloc_aligned(n);
+    if (!p) return 0;
+    free(*buf);
+    *buf = p;
+    *cap = n;
+    return 1;
 }
 
 /* Xp[t][k][r] = X[t·MR + r][k], zero rows beyond B. */
@@ -153,19 +171,17 @@ FUSED static void tile(float *c, size_t ldc, const float *x, const float *w, siz
         for (int v = 0; v < NV; v++) memcpy(c + r * ldc + 16 * v, &acc[r][v], sizeof(v16f));
 }
 
-pcanbnn_status_t host_dense_forward(const host_dense_t *h, float *Y, const float *X, size_t B, size_t pool,
-                                    int threads)
+pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, size_t B, size_t pool, int threads)
 {
     const size_t K = h->K, N = h->N, Npad = h->Npad;
     const size_t tiles = (B + MR - 1) / MR;
     const size_t np = Npad / NR;
-    float *xp = alloc_aligned(tiles * MR * K);
-    float *cbuf = alloc_aligned(tiles * MR * Npad);
-    if (!xp || !cbuf) {
-        free(xp);
-        free(cbuf);
+    pthread_mutex_lock(&h->lock);
+    if (!grow(&h->xp, &h->xp_cap, tiles * MR * K) || !grow(&h->cbuf, &h->cbuf_cap, tiles * MR * Npad)) {
+        pthread_mutex_unlock(&h->lock);
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "dense: cannot allocate scratch for %zu rows", B);
     }
+    float *const xp = h->xp, *const cbuf = h->cbuf;
     pack_x(xp, X, B, K, tiles, threads);
 
     size_t tpb, nb;
@@ -202,7 +218,6 @@ pcanbnn_status_t host_dense_forward(const host_dense_t *h, float *Y, const float
             for (size_t n = 0; n < N; n++) y[n] *= inv;
         }
     }
-    free(xp);
-    free(cbuf);
+    pthread_mutex_unlock(&h->lock);
     return PCANBNN_OK;
 }

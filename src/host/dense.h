@@ -9,6 +9,7 @@
 #ifndef PCANBNN_HOST_DENSE_H
 #define PCANBNN_HOST_DENSE_H
 
+#include <pthread.h>
 #include <stddef.h>
 
 #include "pcanbnn.h"
@@ -27,6 +28,11 @@ typedef struct host_dense {
     pcanbnn_activation_t act;
     float *wp;                  /* [Npad / NR][K][NR], 64-byte aligned, owned */
     float *bias;                /* [Npad], zero-padded, owned */
+    /* Per-call scratch (packed X, padded output), kept between calls: fresh pages cost more than the GEMM for
+     * small B. Guarded by `lock`, which serialises calls on one object (each call uses every core anyway). */
+    pthread_mutex_t lock;
+    float *xp, *cbuf;
+    size_t xp_cap, cbuf_cap;    /* floats */
 } host_dense_t;
 
 /* Repack W (N × K row-major) into panels of `nr` columns contiguous along K: wp[j][k][c] = W[j·nr + c][k], zero
@@ -39,14 +45,15 @@ void host_dense_pack_w(float *wp, const float *W, size_t N, size_t K, size_t nr,
 void host_dense_blocking(size_t tiles, size_t np, size_t mr, size_t max_rows, size_t min_items,
                          size_t *tiles_per_block, size_t *blocks);
 
-/* Copy W and bias (NULL = zero) into *h, repacked. Arguments are checked by the caller. */
+/* Copy W and bias (NULL = zero) into *h, repacked. Arguments are checked by the caller. On failure *h needs no
+ * release. */
 pcanbnn_status_t host_dense_init(host_dense_t *h, const float *W, const float *bias, size_t N, size_t K,
                                  pcanbnn_activation_t act, int threads);
 void host_dense_release(host_dense_t *h);
 
 /* Y = act(X · Wᵀ + b) (B × N), or with pool = P > 1 the (B / P) × N means of groups of P activated rows.
  * Needs B ≥ 1, pool ≥ 1, B % pool == 0 (checked by the caller). Thread-safe on a shared *h. */
-pcanbnn_status_t host_dense_forward(const host_dense_t *h, float *Y, const float *X, size_t B, size_t pool,
+pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, size_t B, size_t pool,
                                     int threads);
 
 #ifdef __cplusplus
