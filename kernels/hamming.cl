@@ -1,0 +1,258 @@
+/* hamming.cl — ADC minima on a bit-sliced code database (ALGORITHMS.md §3.3–3.5).
+ *
+ * For every (query i, image j):  score[i][j] = Σ_a min_g max(0, popcount(q_a XOR g) − r)   (eq. (2) with
+ * full-ball place classes of radius r; min_g max(0, h_g − r) = max(0, min_g h_g − r), so the radius is applied
+ * once per query code, after the minimum).
+ *
+ * Why bit-sliced: PoCL 3.1 compiles for skylake-avx512, which has no vector popcount, so a plain
+ * popcount(q ^ g) kernel runs at ~7e9 pairs/s. Here the database is transposed so that one bit of a 32*VW-lane
+ * vector belongs to one image: XOR with the query's bit masks, a carry-save (Harley–Seal) counter, a borrow-chain
+ * comparator and a bit-select minimum are all plain AND/OR/XOR on wide vectors (vpternlog on AVX-512), about
+ * 90 logic ops for 32*VW code pairs at 20 bits.
+ *
+ * Layout (built by src/cl/cl_hamming.c from the CSR database):
+ *   images are grouped in blocks of LANES = 32*VW consecutive images; lane L of a block is bit (L % 32) of
+ *   uint component (L / 32) of a VT (= uintVW) vector.
+ *   slot_off[b] .. slot_off[b+1]   the slots of block b: slot k holds code k of each image of the block; an image
+ *                                  with fewer codes repeats its first code (a duplicate never changes a minimum).
+ *   planes[(slot_off[b] + k) * BITS + t]  VT: bit t of slot k's code, one lane per image.
+ *   empty[b]                       VT: lanes of images with no codes (they get the sentinels below).
+ *   q_codes[q_off[i] .. q_off[i+1])  ulong query codes of query i (at most QMAX), bits ≥ BITS zero.
+ * Outputs: scores[i * n_images + j] (uint; SCORE_EMPTY for an empty image j), and when want_minima != 0
+ *   minima[(q_off[i] + a) * n_images + j] (uchar; MIN_EMPTY for an empty image j).
+ * NDRange: (number of blocks, ceil(nq / QPW)), work-groups of 1: each work-item runs QPW queries over one block,
+ * whose planes (slots · BITS · 4·VW bytes, ~27 KB for 21 slots of 20 bits at VW = 16) stay in L1 meanwhile.
+ */
+
+#ifndef BITS
+#define BITS 20 /* code length in bits, 1..64: set by the host from the database */
+#endif
+#ifndef VW
+#define VW 16 /* uint components per vector, 4 / 8 / 16: 16 fills an AVX-512 register (512 images per block) */
+#endif
+#ifndef QPW
+#define QPW 8 /* queries per work-item: 1 .. 64; more amortises the per-work-item cost, fewer spreads small batches */
+#endif
+#ifndef QMAX
+#define QMAX 32 /* most codes per query (API limit); sets the width of the score counter */
+#endif
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define VT CAT(uint, VW)
+#define VLOAD CAT(vload, VW)
+#define VSTORE CAT(vstore, VW)
+#define LANES (32 * VW)
+
+/* DW: bits of a distance 0..BITS; SW: bits of a score 0..QMAX*BITS (QMAX ≤ 32 so 5 more bits suffice). */
+#if BITS < 2
+#define DW 1
+#elif BITS < 4
+#define DW 2
+#elif BITS < 8
+#define DW 3
+#elif BITS < 16
+#define DW 4
+#elif BITS < 32
+#define DW 5
+#elif BITS < 64
+#define DW 6
+#else
+#define DW 7
+#endif
+#define SW (DW + 5)
+
+#define SCORE_EMPTY 0xffffffffu
+#define MIN_EMPTY 255u
+
+/* Carry-save adder: (hi, lo) = a + b + c, bit-sliced. */
+#define CSA(hi, lo, a, b, c)               \
+    do {                                   \
+        VT u_ = (a) ^ (b);                 \
+        VT c_ = (c);                       \
+        hi = bitselect((a), c_, u_);       \
+        lo = u_ ^ c_;                      \
+    } while (0)
+
+/* d = popcount(g XOR q) for every lane: g is one slot's BITS planes, qm[t] = all-ones where bit t of q is set.
+ * Harley–Seal over pairs of planes: level L keeps a counter bit c[L] (weight 2^L) and parks every other carry
+ * arriving from level L−1 in pend[L]; all branches depend on unrolled loop constants only. */
+inline void count_bits(VT *c, global const VT *g, const uint *qm)
+{
+    VT pend[DW];
+#pragma unroll
+    for (int L = 0; L < DW; L++) {
+        c[L] = (VT)(0);
+        pend[L] = (VT)(0);
+    }
+#pragma unroll
+    for (int p = 0; p < BITS / 2; p++) {
+        VT a = g[2 * p] ^ (VT)(qm[2 * p]);
+        VT b = g[2 * p + 1] ^ (VT)(qm[2 * p + 1]);
+        VT carry;
+        CSA(carry, c[0], a, b, c[0]);
+#pragma unroll
+        for (int L = 1; L < DW; L++) {
+            if (((p + 1) & ((1 << (L - 1)) - 1)) != 0) break; /* no carry reaches level L at this pair */
+            if ((((p + 1) >> (L - 1)) & 1) != 0) {          /* first of two: park it */
+                pend[L] = carry;
+                break;
+            }
+            CSA(carry, c[L], pend[L], carry, c[L]);
+        }
+    }
+    /* Leftovers: the last plane when BITS is odd, and the parked carries; rippled in from their level. */
+#if BITS % 2
+    {
+        VT v = g[BITS - 1] ^ (VT)(qm[BITS - 1]);
+#pragma unroll
+        for (int k = 0; k < DW; k++) {
+            VT t = c[k] & v;
+            c[k] ^= v;
+            v = t;
+        }
+    }
+#endif
+#pragma unroll
+    for (int L = 1; L < DW; L++) {
+        if ((((BITS / 2) >> (L - 1)) & 1) != 0) {
+            VT v = pend[L];
+#pragma unroll
+            for (int k = L; k < DW; k++) {
+                VT t = c[k] & v;
+                c[k] ^= v;
+                v = t;
+            }
+        }
+    }
+}
+
+/* Un-slice 16 lanes: lane (32 w + 16 half + l) of the number whose bit k is in words[k * VW + w], nb bits. */
+inline uint16 lanes16(const uint *words, int nb, int w, int hf)
+{
+    const uint16 sh = (uint16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15) + (uint16)(16 * hf);
+    uint16 v = (uint16)(0);
+    for (int k = 0; k < nb; k++) v |= (((uint16)(words[k * VW + w]) >> sh) & (uint16)(1)) << (uint16)(k);
+    return v;
+}
+
+kernel void hamming_scores(global const VT *planes, global const uint *slot_off, global const VT *empty,
+                           const uint n_images, global const ulong *q_codes, global const uint *q_off,
+                           const uint nq, const uint radius, global uint *scores, global uchar *minima,
+                           const uint want_minima)
+{
+    const uint b = get_global_id(0);
+    const uint s0 = slot_off[b];
+    const uint ns = slot_off[b + 1] - s0;
+    global const VT *blk = planes + (size_t)s0 * BITS;
+    const VT emp = empty[b];
+    const uint j0 = b * LANES;
+    const uint nlanes = min((uint)LANES, n_images - j0);
+    uint rm[DW]; /* radius bits as masks (radius ≥ 2^DW clears everything) */
+#pragma unroll
+    for (int k = 0; k < DW; k++) rm[k] = ((radius >> k) & 1u) ? 0xffffffffu : 0u;
+    const uint r_big = (radius >> DW) != 0;
+
+    const uint i_end = min(nq, (uint)(get_global_id(1) + 1) * QPW);
+    for (uint i = get_global_id(1) * QPW; i < i_end; i++) {
+        const uint a0 = q_off[i];
+        const uint na = q_off[i + 1] - a0;
+        VT S[SW];
+#pragma unroll
+        for (int k = 0; k < SW; k++) S[k] = (VT)(0);
+
+        for (uint a = 0; a < na; a++) {
+            const ulong q = q_codes[a0 + a];
+            uint qm[BITS];
+#pragma unroll
+            for (int t = 0; t < BITS; t++) qm[t] = ((q >> t) & 1ul) ? 0xffffffffu : 0u;
+            VT m[DW];
+#pragma unroll
+            for (int k = 0; k < DW; k++) m[k] = (VT)(0xffffffffu); /* 2^DW − 1 ≥ BITS */
+            for (uint s = 0; s < ns; s++) {
+                VT d[DW];
+                count_bits(d, blk + (size_t)s * BITS, qm);
+                /* lt = (d < m): the borrow out of d − m */
+                VT br = (VT)(0);
+#pragma unroll
+                for (int k = 0; k < DW; k++) br = bitselect(br, m[k], d[k] ^ m[k]); /* m where d ≠ m */
+#pragma unroll
+                for (int k = 0; k < DW; k++) m[k] = bitselect(m[k], d[k], br);
+            }
+            /* m ← max(0, m − r) */
+            if (r_big) {
+#pragma unroll
+                for (int k = 0; k < DW; k++) m[k] = (VT)(0);
+            } else if (radius) {
+                VT br = (VT)(0);
+                VT diff[DW];
+#pragma unroll
+                for (int k = 0; k < DW; k++) {
+                    VT rk = (VT)(rm[k]);
+                    diff[k] = m[k] ^ rk ^ br;
+                    br = bitselect(br, rk, m[k] ^ rk); /* borrow of m − r: r where m ≠ r, else br */
+                }
+#pragma unroll
+                for (int k = 0; k < DW; k++) m[k] = diff[k] & ~br;
+            }
+            /* S += m */
+            {
+                VT cy = (VT)(0);
+#pragma unroll
+                for (int k = 0; k < SW; k++) {
+                    VT mk = k < DW ? m[k] : (VT)(0);
+                    VT u = S[k] ^ mk;
+                    VT ncy = bitselect(S[k], cy, u);
+                    S[k] = u ^ cy;
+                    cy = ncy;
+                }
+            }
+            if (want_minima) {
+                global uchar *mo = minima + (size_t)(a0 + a) * n_images + j0;
+                uint words[(DW + 1) * VW];
+#pragma unroll
+                for (int k = 0; k < DW; k++) VSTORE(m[k], k, words);
+                VSTORE(emp, DW, words);
+                for (int w = 0; w < VW; w++) {
+                    for (int h = 0; h < 2; h++) {
+                        const uint l0 = (uint)(w * 32 + h * 16);
+                        if (l0 >= nlanes) break;
+                        uint16 v = lanes16(words, DW + 1, w, h);
+                        uint16 e = (v >> (uint16)(DW)) & (uint16)(1);
+                        v = select(v & (uint16)((1u << DW) - 1u), (uint16)(MIN_EMPTY), e != (uint16)(0));
+                        uchar16 c = convert_uchar16(v);
+                        if (l0 + 16 <= nlanes) {
+                            vstore16(c, 0, mo + l0);
+                        } else {
+                            uchar tmp[16];
+                            vstore16(c, 0, tmp);
+                            for (uint l = l0; l < nlanes; l++) mo[l] = tmp[l - l0];
+                        }
+                    }
+                }
+            }
+        }
+        /* write the scores of this query; empty images get the sentinel */
+        global uint *so = scores + (size_t)i * n_images + j0;
+        uint words[(SW + 1) * VW];
+#pragma unroll
+        for (int k = 0; k < SW; k++) VSTORE(S[k], k, words);
+        VSTORE(emp, SW, words);
+        for (int w = 0; w < VW; w++) {
+            for (int h = 0; h < 2; h++) {
+                const uint l0 = (uint)(w * 32 + h * 16);
+                if (l0 >= nlanes) break;
+                uint16 v = lanes16(words, SW + 1, w, h);
+                uint16 e = (v >> (uint16)(SW)) & (uint16)(1);
+                v = select(v & (uint16)((1u << SW) - 1u), (uint16)(SCORE_EMPTY), e != (uint16)(0));
+                if (l0 + 16 <= nlanes) {
+                    vstore16(v, 0, so + l0);
+                } else {
+                    uint tmp[16];
+                    vstore16(v, 0, tmp);
+                    for (uint l = l0; l < nlanes; l++) so[l] = tmp[l - l0];
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,246 @@
+/* cl_hamming.c — host side of kernels/hamming.cl (layout and scheme are described there). */
+#include "cl/cl_hamming.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cl/cl_runtime.h"
+
+/* Knobs: VW = 16 (512 images per block) fills the zmm registers PoCL uses for uint16 on skylake-avx512; QPW = 8
+ * queries per work-item keeps a block's planes in L1 across 8 queries while a batch of 64 still gives 8 columns of
+ * work-items. Measured with bench/kernels_hamming.c (see there). */
+#define CLH_VW 16
+#define CLH_QPW 8
+#define CLH_LANES (32 * CLH_VW)
+
+struct cl_hamming {
+    cl_runtime_t *rt;
+    pthread_mutex_t *lock;
+    unsigned bits;
+    size_t n_images, n_blocks;
+    char options[128];
+    cl_kernel kernel;
+    cl_mem planes, slot_off, empty;
+    cl_mem q_codes, q_off, scores, minima; /* per-call buffers, grown on demand */
+    size_t q_codes_n, q_off_n, scores_bytes, minima_bytes;
+};
+
+void cl_hamming_layout_release(cl_hamming_layout_t *lay)
+{
+    if (!lay) return;
+    free(lay->slot_off);
+    free(lay->planes);
+    free(lay->empty);
+    memset(lay, 0, sizeof *lay);
+}
+
+static uint64_t code_at(const void *codes, unsigned bits, size_t i)
+{
+    return bits <= 32 ? ((const uint32_t *)codes)[i] : ((const uint64_t *)codes)[i];
+}
+
+pcanbnn_status_t cl_hamming_layout_build(cl_hamming_layout_t *lay, const void *codes, const uint32_t *off,
+                                         size_t n_images, unsigned bits, unsigned vw, int threads)
+{
+    memset(lay, 0, sizeof *lay);
+    const size_t lanes = 32u * vw;
+    const size_t nb = (n_images + lanes - 1) / lanes;
+    lay->bits = bits;
+    lay->vw = vw;
+    lay->n_images = n_images;
+    lay->n_blocks = nb;
+    lay->slot_off = malloc((nb + 1) * sizeof *lay->slot_off);
+    lay->empty = calloc(nb * vw, sizeof *lay->empty);
+    if (!lay->slot_off || !lay->empty) goto oom;
+    /* slots of a block: the largest code count among its images */
+    lay->slot_off[0] = 0;
+    for (size_t b = 0; b < nb; b++) {
+        uint32_t mx = 0;
+        size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
+        for (size_t j = b * lanes; j < j1; j++) {
+            uint32_t c = off[j + 1] - off[j];
+            if (c > mx) mx = c;
+            if (c == 0) lay->empty[b * vw + (j - b * lanes) / 32] |= 1u << ((j - b * lanes) % 32);
+        }
+        if ((uint64_t)lay->slot_off[b] + mx > UINT32_MAX) {
+            cl_hamming_layout_release(lay);
+            return err_set(PCANBNN_ERR_UNSUPPORTED, "hamming: more than 2^32 padded slots in the bit-sliced layout");
+        }
+        lay->slot_off[b + 1] = lay->slot_off[b] + mx;
+    }
+    lay->n_slots = lay->slot_off[nb];
+    size_t words = lay->n_slots * bits * vw;
+    lay->planes = calloc(words ? words : 1, sizeof *lay->planes);
+    if (!lay->planes) goto oom;
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
+    for (size_t b = 0; b < nb; b++) {
+        size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
+        uint32_t ns = lay->slot_off[b + 1] - lay->slot_off[b];
+        uint32_t *blk = lay->planes + (size_t)lay->slot_off[b] * bits * vw;
+        for (size_t j = b * lanes; j < j1; j++) {
+            size_t lane = j - b * lanes;
+            uint32_t cnt = off[j + 1] - off[j];
+            if (cnt == 0) continue; /* lanes of empty images stay 0; the kernel writes sentinels for them */
+            const uint32_t w = (uint32_t)(lane / 32), bit = 1u << (lane % 32);
+            for (uint32_t k = 0; k < ns; k++) {
+                /* an image with fewer codes than the block's slots repeats its first code */
+                uint64_t c = code_at(codes, bits, off[j] + (k < cnt ? k : 0));
+                uint32_t *sl = blk + (size_t)k * bits * vw;
+                while (c) {
+                    unsigned t = (unsigned)__builtin_ctzll(c);
+                    sl[t * vw + w] |= bit;
+                    c &= c - 1;
+                }
+            }
+        }
+    }
+    return PCANBNN_OK;
+oom:
+    cl_hamming_layout_release(lay);
+    return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "hamming: out of memory for the bit-sliced layout of %zu images",
+                   n_images);
+}
+
+void cl_hamming_destroy(cl_hamming_t *h)
+{
+    if (!h) return;
+    if (h->kernel) clReleaseKernel(h->kernel);
+    cl_mem *m[] = {&h->planes, &h->slot_off, &h->empty, &h->q_codes, &h->q_off, &h->scores, &h->minima};
+    for (size_t i = 0; i < sizeof m / sizeof m[0]; i++)
+        if (*m[i]) clReleaseMemObject(*m[i]);
+    free(h);
+}
+
+const char *cl_hamming_options(const cl_hamming_t *h) { return h->options; }
+
+static pcanbnn_status_t upload(cl_context c, cl_mem *out, const void *data, size_t bytes)
+{
+    cl_int err;
+    *out = clCreateBuffer(c, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes, (void *)data, &err);
+    CL_CHECK(err);
+    return PCANBNN_OK;
+}
+
+pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread_mutex_t *lock, const void *codes,
+                                   const uint32_t *off, size_t n_images, unsigned bits, int threads)
+{
+    cl_hamming_t *h = calloc(1, sizeof *h);
+    if (!h) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_hamdb_create: out of memory");
+    h->rt = rt;
+    h->lock = lock;
+    h->bits = bits;
+    h->n_images = n_images;
+    snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d", bits, CLH_VW, CLH_QPW);
+    cl_hamming_layout_t lay;
+    pcanbnn_status_t st = cl_hamming_layout_build(&lay, codes, off, n_images, bits, CLH_VW, threads);
+    if (st) {
+        free(h);
+        return st;
+    }
+    h->n_blocks = lay.n_blocks;
+    cl_program prog;
+    cl_int err = CL_SUCCESS;
+    st = clrt_program(rt, "hamming", h->options, &prog);
+    if (!st) {
+        h->kernel = clCreateKernel(prog, "hamming_scores", &err);
+        if (err != CL_SUCCESS)
+            st = err_set(PCANBNN_ERR_OPENCL, "clCreateKernel(hamming_scores) failed: %s (%d)", clrt_error_name(err),
+                         (int)err);
+    }
+    cl_context c = clrt_context(rt);
+    size_t plane_bytes = (lay.n_slots ? lay.n_slots : 1) * bits * CLH_VW * sizeof(uint32_t);
+    if (!st) st = upload(c, &h->planes, lay.planes, plane_bytes);
+    if (!st) st = upload(c, &h->slot_off, lay.slot_off, (lay.n_blocks + 1) * sizeof(uint32_t));
+    if (!st) st = upload(c, &h->empty, lay.empty, lay.n_blocks * CLH_VW * sizeof(uint32_t));
+    cl_hamming_layout_release(&lay);
+    if (st) {
+        cl_hamming_destroy(h);
+        return st;
+    }
+    *out = h;
+    return PCANBNN_OK;
+}
+
+/* Make *buf hold at least `bytes` (contents not kept). */
+static pcanbnn_status_t ensure(cl_context c, cl_mem *buf, size_t *cap, size_t bytes, cl_mem_flags flags)
+{
+    if (*buf && *cap >= bytes) return PCANBNN_OK;
+    if (*buf) clReleaseMemObject(*buf);
+    *buf = NULL;
+    *cap = 0;
+    cl_int err;
+    *buf = clCreateBuffer(c, flags, bytes, NULL, &err);
+    CL_CHECK(err);
+    *cap = bytes;
+    return PCANBNN_OK;
+}
+
+static pcanbnn_status_t run_locked(cl_hamming_t *h, uint32_t *scores, uint8_t *minima, const uint64_t *q64,
+                                   const uint32_t *q_off, size_t nq, unsigned radius)
+{
+    cl_context c = clrt_context(h->rt);
+    cl_command_queue q = clrt_queue(h->rt);
+    size_t n_q_codes = q_off[nq];
+    size_t a0 = q_off[0];
+    size_t score_bytes = nq * h->n_images * sizeof(uint32_t);
+    size_t minima_bytes = minima ? n_q_codes * h->n_images : 1;
+    pcanbnn_status_t st;
+    if ((st = ensure(c, &h->q_codes, &h->q_codes_n, (n_q_codes ? n_q_codes : 1) * sizeof(uint64_t),
+                     CL_MEM_READ_ONLY)))
+        return st;
+    if ((st = ensure(c, &h->q_off, &h->q_off_n, (nq + 1) * sizeof(uint32_t), CL_MEM_READ_ONLY))) return st;
+    if ((st = ensure(c, &h->scores, &h->scores_bytes, score_bytes, CL_MEM_WRITE_ONLY))) return st;
+    if ((st = ensure(c, &h->minima, &h->minima_bytes, minima_bytes, CL_MEM_WRITE_ONLY))) return st;
+    if (n_q_codes)
+        CL_CHECK(clEnqueueWriteBuffer(q, h->q_codes, CL_FALSE, 0, n_q_codes * sizeof(uint64_t), q64, 0, NULL,
+                                      NULL));
+    CL_CHECK(clEnqueueWriteBuffer(q, h->q_off, CL_FALSE, 0, (nq + 1) * sizeof(uint32_t), q_off, 0, NULL, NULL));
+    cl_uint n_images = (cl_uint)h->n_images, nq32 = (cl_uint)nq, r = radius, want = minima != NULL;
+    cl_kernel k = h->kernel;
+    CL_CHECK(clSetKernelArg(k, 0, sizeof(cl_mem), &h->planes));
+    CL_CHECK(clSetKernelArg(k, 1, sizeof(cl_mem), &h->slot_off));
+    CL_CHECK(clSetKernelArg(k, 2, sizeof(cl_mem), &h->empty));
+    CL_CHECK(clSetKernelArg(k, 3, sizeof(cl_uint), &n_images));
+    CL_CHECK(clSetKernelArg(k, 4, sizeof(cl_mem), &h->q_codes));
+    CL_CHECK(clSetKernelArg(k, 5, sizeof(cl_mem), &h->q_off));
+    CL_CHECK(clSetKernelArg(k, 6, sizeof(cl_uint), &nq32));
+    CL_CHECK(clSetKernelArg(k, 7, sizeof(cl_uint), &r));
+    CL_CHECK(clSetKernelArg(k, 8, sizeof(cl_mem), &h->scores));
+    CL_CHECK(clSetKernelArg(k, 9, sizeof(cl_mem), &h->minima));
+    CL_CHECK(clSetKernelArg(k, 10, sizeof(cl_uint), &want));
+    size_t global[2] = {h->n_blocks, (nq + CLH_QPW - 1) / CLH_QPW};
+    size_t local[2] = {1, 1};
+    CL_CHECK(clEnqueueNDRangeKernel(q, k, 2, NULL, global, local, 0, NULL, NULL));
+    CL_CHECK(clEnqueueReadBuffer(q, h->scores, CL_FALSE, 0, score_bytes, scores, 0, NULL, NULL));
+    if (minima) {
+        /* the kernel indexes minima by q_off[i] + a; rows before q_off[0] are not part of this call */
+        CL_CHECK(clEnqueueReadBuffer(q, h->minima, CL_FALSE, 0, minima_bytes, minima, 0, NULL, NULL));
+    }
+    CL_CHECK(clFinish(q));
+    (void)a0;
+    return PCANBNN_OK;
+}
+
+pcanbnn_status_t cl_hamming_scores(cl_hamming_t *h, uint32_t *scores, uint8_t *minima, const void *q_codes,
+                                   const uint32_t *q_off, size_t nq, unsigned radius)
+{
+    /* the kernel reads 64-bit query codes and offsets from 0 */
+    size_t a0 = q_off[0], n_q_codes = q_off[nq] - a0;
+    uint64_t *q64 = malloc((n_q_codes ? n_q_codes : 1) * sizeof *q64);
+    uint32_t *qo = malloc((nq + 1) * sizeof *qo);
+    if (!q64 || !qo) {
+        free(q64);
+        free(qo);
+        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_hamdb_scores: out of memory");
+    }
+    for (size_t a = 0; a < n_q_codes; a++) q64[a] = code_at(q_codes, h->bits, a0 + a);
+    for (size_t i = 0; i <= nq; i++) qo[i] = q_off[i] - (uint32_t)a0;
+    uint8_t *mo = minima ? minima + a0 * h->n_images : NULL;
+    pthread_mutex_lock(h->lock);
+    pcanbnn_status_t st = run_locked(h, scores, mo, q64, qo, nq, radius);
+    pthread_mutex_unlock(h->lock);
+    free(q64);
+    free(qo);
+    return st;
+}

@@ -1,0 +1,306 @@
+/* hamming.c — host twin of kernels/hamming.cl (the layout is described in hamming.h). */
+#include "host/hamming.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "capi/error.h"
+
+#if defined(__AVX512F__) && defined(__AVX512VPOPCNTDQ__) && defined(__AVX512BW__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#define HAM_AVX512 1
+#if defined(__AVX512BITALG__)
+#define HAM_BITALG 1
+#endif
+#endif
+
+#define L HOST_HAM_LANES
+#define QG 8  /* queries per OpenMP task: a block is reused from L1 by all of them */
+#define BC 16 /* blocks per OpenMP task (512 images) */
+
+static uint64_t code_at(const void *codes, unsigned bits, size_t i)
+{
+    return bits <= 32 ? ((const uint32_t *)codes)[i] : ((const uint64_t *)codes)[i];
+}
+
+void host_hamming_release(host_hamming_t *h)
+{
+    if (!h) return;
+    free(h->slot_off);
+    free(h->codes);
+    free(h->empty);
+    memset(h, 0, sizeof *h);
+}
+
+pcanbnn_status_t host_hamming_init(host_hamming_t *h, const void *codes, const uint32_t *off, size_t n_images,
+                                   unsigned bits, int threads)
+{
+    memset(h, 0, sizeof *h);
+    h->bits = bits;
+#ifdef HAM_AVX512
+#ifdef HAM_BITALG
+    h->width = bits <= 16 ? 2 : bits <= 32 ? 4 : 8;
+#else
+    h->width = bits <= 32 ? 4 : 8;
+#endif
+#else
+    h->width = bits <= 16 ? 2 : bits <= 32 ? 4 : 8;
+#endif
+    h->n_images = n_images;
+    h->n_codes = off[n_images];
+    const size_t nb = (n_images + L - 1) / L;
+    h->n_blocks = nb;
+    h->slot_off = malloc((nb + 1) * sizeof *h->slot_off);
+    h->empty = calloc(nb ? nb : 1, sizeof *h->empty);
+    if (!h->slot_off || !h->empty) goto oom;
+    h->slot_off[0] = 0;
+    for (size_t b = 0; b < nb; b++) {
+        uint32_t mx = 0;
+        size_t j1 = (b + 1) * L < n_images ? (b + 1) * L : n_images;
+        for (size_t j = b * L; j < j1; j++) {
+            uint32_t c = off[j + 1] - off[j];
+            if (c > mx) mx = c;
+            if (!c) h->empty[b] |= 1u << (j - b * L);
+        }
+        if ((uint64_t)h->slot_off[b] + mx > UINT32_MAX) {
+            host_hamming_release(h);
+            return err_set(PCANBNN_ERR_UNSUPPORTED, "hamming: more than 2^32 padded slots");
+        }
+        h->slot_off[b + 1] = h->slot_off[b] + mx;
+    }
+    size_t bytes = ((size_t)h->slot_off[nb] * L * h->width + 63) / 64 * 64;
+    h->codes = aligned_alloc(64, bytes ? bytes : 64);
+    if (!h->codes) goto oom;
+    memset(h->codes, 0, bytes ? bytes : 64);
+    const unsigned w = h->width;
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (size_t b = 0; b < nb; b++) {
+        size_t j1 = (b + 1) * L < n_images ? (b + 1) * L : n_images;
+        uint32_t s0 = h->slot_off[b], ns = h->slot_off[b + 1] - s0;
+        for (size_t j = b * L; j < j1; j++) {
+            uint32_t cnt = off[j + 1] - off[j];
+            if (!cnt) continue;
+            for (uint32_t k = 0; k < ns; k++) {
+                uint64_t c = code_at(codes, bits, off[j] + (k < cnt ? k : 0));
+                size_t at = ((size_t)(s0 + k)) * L + (j - b * L);
+                if (w == 2) ((uint16_t *)h->codes)[at] = (uint16_t)c;
+                else if (w == 4) ((uint32_t *)h->codes)[at] = (uint32_t)c;
+                else ((uint64_t *)h->codes)[at] = c;
+            }
+        }
+    }
+    return PCANBNN_OK;
+oom:
+    host_hamming_release(h);
+    return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "hamming: out of memory for a database of %zu images", n_images);
+}
+
+const char *host_hamming_variant(const host_hamming_t *h)
+{
+#ifdef HAM_AVX512
+    return h->width == 2 ? "avx512-vpopcntw" : h->width == 4 ? "avx512-vpopcntd" : "avx512-vpopcntq";
+#else
+    (void)h;
+    return "portable";
+#endif
+}
+
+/* One (query, block) pair. The output pointers are already offset to the block's first image: sc = scores row,
+ * mn = minima row of the query's first code (NULL when not wanted), both with row stride n_images; nl = valid
+ * lanes (images) in this block. */
+typedef struct blk_args {
+    const void *g;      /* the block's first slot */
+    uint32_t ns;        /* slots */
+    uint32_t empty;     /* lane mask of empty images */
+    const uint64_t *q;  /* query codes */
+    uint32_t na;
+    unsigned r;         /* radius, clamped to 255 */
+    uint32_t *sc;
+    uint8_t *mn;
+    size_t stride;
+    unsigned nl;
+} blk_args_t;
+
+#ifdef HAM_AVX512
+#ifdef HAM_BITALG
+static void blk_u16(const blk_args_t *A)
+{
+    const __m512i *G = (const __m512i *)A->g;
+    const __m512i rr = _mm512_set1_epi16((short)A->r), big = _mm512_set1_epi16(255);
+    const __mmask32 emp = A->empty;
+    const __mmask32 valid = A->nl >= 32 ? 0xffffffffu : ((1u << A->nl) - 1u);
+    __m512i acc = _mm512_setzero_si512();
+    for (uint32_t a = 0; a < A->na; a++) {
+        const __m512i qv = _mm512_set1_epi16((short)A->q[a]);
+        __m512i m = big;
+        for (uint32_t k = 0; k < A->ns; k++)
+            m = _mm512_min_epu16(m, _mm512_popcnt_epi16(_mm512_xor_si512(_mm512_load_si512(G + k), qv)));
+        m = _mm512_subs_epu16(m, rr); /* max(0, min − r) */
+        acc = _mm512_add_epi16(acc, m);
+        if (A->mn) {
+            __m256i b8 = _mm512_cvtepi16_epi8(_mm512_mask_mov_epi16(m, emp, big));
+            _mm256_mask_storeu_epi8(A->mn + (size_t)a * A->stride, valid, b8);
+        }
+    }
+    const __m512i all = _mm512_set1_epi32(-1);
+    __m512i lo = _mm512_cvtepu16_epi32(_mm512_castsi512_si256(acc));
+    __m512i hi = _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(acc, 1));
+    lo = _mm512_mask_mov_epi32(lo, (__mmask16)emp, all);
+    hi = _mm512_mask_mov_epi32(hi, (__mmask16)(emp >> 16), all);
+    _mm512_mask_storeu_epi32(A->sc, (__mmask16)valid, lo);
+    _mm512_mask_storeu_epi32(A->sc + 16, (__mmask16)(valid >> 16), hi);
+}
+#endif
+
+static void blk_u32(const blk_args_t *A)
+{
+    const __m512i *G = (const __m512i *)A->g;
+    const __m512i rr = _mm512_set1_epi32((int)A->r), big = _mm512_set1_epi32(255);
+    const __mmask16 e0 = (__mmask16)A->empty, e1 = (__mmask16)(A->empty >> 16);
+    const uint32_t valid = A->nl >= 32 ? 0xffffffffu : ((1u << A->nl) - 1u);
+    const __mmask16 v0 = (__mmask16)valid, v1 = (__mmask16)(valid >> 16);
+    __m512i acc0 = _mm512_setzero_si512(), acc1 = acc0;
+    for (uint32_t a = 0; a < A->na; a++) {
+        const __m512i qv = _mm512_set1_epi32((int)A->q[a]);
+        __m512i m0 = big, m1 = big;
+        for (uint32_t k = 0; k < A->ns; k++) {
+            m0 = _mm512_min_epu32(m0, _mm512_popcnt_epi32(_mm512_xor_si512(_mm512_load_si512(G + 2 * k), qv)));
+            m1 = _mm512_min_epu32(m1, _mm512_popcnt_epi32(_mm512_xor_si512(_mm512_load_si512(G + 2 * k + 1), qv)));
+        }
+        m0 = _mm512_sub_epi32(m0, _mm512_min_epu32(m0, rr));
+        m1 = _mm512_sub_epi32(m1, _mm512_min_epu32(m1, rr));
+        acc0 = _mm512_add_epi32(acc0, m0);
+        acc1 = _mm512_add_epi32(acc1, m1);
+        if (A->mn) {
+            uint8_t *o = A->mn + (size_t)a * A->stride;
+            _mm_mask_storeu_epi8(o, v0, _mm512_cvtepi32_epi8(_mm512_mask_mov_epi32(m0, e0, big)));
+            _mm_mask_storeu_epi8(o + 16, v1, _mm512_cvtepi32_epi8(_mm512_mask_mov_epi32(m1, e1, big)));
+        }
+    }
+    const __m512i all = _mm512_set1_epi32(-1);
+    _mm512_mask_storeu_epi32(A->sc, v0, _mm512_mask_mov_epi32(acc0, e0, all));
+    _mm512_mask_storeu_epi32(A->sc + 16, v1, _mm512_mask_mov_epi32(acc1, e1, all));
+}
+
+static void blk_u64(const blk_args_t *A)
+{
+    const __m512i *G = (const __m512i *)A->g;
+    const __m512i rr = _mm512_set1_epi64((long long)A->r), big = _mm512_set1_epi64(255);
+    const uint32_t valid = A->nl >= 32 ? 0xffffffffu : ((1u << A->nl) - 1u);
+    __m512i acc[4] = {_mm512_setzero_si512(), _mm512_setzero_si512(), _mm512_setzero_si512(),
+                      _mm512_setzero_si512()};
+    for (uint32_t a = 0; a < A->na; a++) {
+        const __m512i qv = _mm512_set1_epi64((long long)A->q[a]);
+        __m512i m[4] = {big, big, big, big};
+        for (uint32_t k = 0; k < A->ns; k++)
+            for (int v = 0; v < 4; v++)
+                m[v] = _mm512_min_epu64(m[v],
+                                        _mm512_popcnt_epi64(_mm512_xor_si512(_mm512_load_si512(G + 4 * k + v), qv)));
+        for (int v = 0; v < 4; v++) {
+            m[v] = _mm512_sub_epi64(m[v], _mm512_min_epu64(m[v], rr));
+            acc[v] = _mm512_add_epi64(acc[v], m[v]);
+            if (A->mn) {
+                __m128i b8 = _mm512_cvtepi64_epi8(_mm512_mask_mov_epi64(m[v], (__mmask8)(A->empty >> (8 * v)), big));
+                _mm_mask_storeu_epi8(A->mn + (size_t)a * A->stride + 8 * v, (__mmask16)((valid >> (8 * v)) & 0xff),
+                                     b8);
+            }
+        }
+    }
+    for (int v = 0; v < 4; v++) {
+        __m256i s = _mm512_cvtepi64_epi32(acc[v]);
+        s = _mm256_mask_mov_epi32(s, (__mmask8)(A->empty >> (8 * v)), _mm256_set1_epi32(-1));
+        _mm256_mask_storeu_epi32(A->sc + 8 * v, (__mmask8)(valid >> (8 * v)), s);
+    }
+}
+#endif
+
+/* Portable loop over the same layout (any width); compilers vectorise the lane loops. */
+#define BLK_PORTABLE(NAME, T)                                                                     \
+    static void NAME(const blk_args_t *A)                                                         \
+    {                                                                                             \
+        const T *G = (const T *)A->g;                                                             \
+        uint32_t acc[L] = {0};                                                                    \
+        for (uint32_t a = 0; a < A->na; a++) {                                                    \
+            const T qv = (T)A->q[a];                                                              \
+            uint32_t m[L];                                                                        \
+            for (int l = 0; l < L; l++) m[l] = 255;                                               \
+            for (uint32_t k = 0; k < A->ns; k++)                                                  \
+                for (int l = 0; l < L; l++) {                                                     \
+                    uint32_t d = (uint32_t)__builtin_popcountll((unsigned long long)(G[k * L + l] ^ qv)); \
+                    m[l] = d < m[l] ? d : m[l];                                                   \
+                }                                                                                 \
+            for (int l = 0; l < L; l++) {                                                         \
+                m[l] = m[l] > A->r ? m[l] - A->r : 0;                                             \
+                acc[l] += m[l];                                                                   \
+            }                                                                                     \
+            if (A->mn)                                                                            \
+                for (unsigned l = 0; l < A->nl; l++)                                              \
+                    A->mn[(size_t)a * A->stride + l] =                                            \
+                        (uint8_t)(((A->empty >> l) & 1u) ? PCANBNN_MIN_EMPTY : m[l]);             \
+        }                                                                                         \
+        for (unsigned l = 0; l < A->nl; l++) A->sc[l] = ((A->empty >> l) & 1u) ? PCANBNN_SCORE_EMPTY : acc[l]; \
+    }
+BLK_PORTABLE(blk_p16, uint16_t)
+BLK_PORTABLE(blk_p32, uint32_t)
+BLK_PORTABLE(blk_p64, uint64_t)
+
+void host_hamming_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima, const void *q_codes,
+                         const uint32_t *q_off, size_t nq, unsigned radius, int threads)
+{
+    void (*fn)(const blk_args_t *);
+#ifdef HAM_AVX512
+#ifdef HAM_BITALG
+    fn = h->width == 2 ? blk_u16 : h->width == 4 ? blk_u32 : blk_u64;
+#else
+    fn = h->width == 4 ? blk_u32 : blk_u64;
+#endif
+#else
+    fn = h->width == 2 ? blk_p16 : h->width == 4 ? blk_p32 : blk_p64;
+#endif
+    (void)blk_p16;
+    (void)blk_p32;
+    (void)blk_p64;
+    /* query codes as 64-bit words, so that the block loops need not know the caller's word type */
+    size_t a_first = q_off[0], n_q_codes = q_off[nq] - a_first;
+    uint64_t qbuf[256];
+    uint64_t *q64 = n_q_codes <= 256 ? qbuf : malloc(n_q_codes * sizeof *q64);
+    int own = q64 != qbuf;
+    if (!q64) {
+        /* fall back to converting per query (no allocation): rare, only under memory pressure */
+        own = 0;
+    }
+    if (q64)
+        for (size_t a = 0; a < n_q_codes; a++) q64[a] = code_at(q_codes, h->bits, a_first + a);
+    const unsigned r = radius > 255 ? 255 : radius;
+    const size_t nb = h->n_blocks, n = h->n_images;
+    const size_t nqg = (nq + QG - 1) / QG, nbc = (nb + BC - 1) / BC, ntask = nqg * nbc;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (size_t t = 0; t < ntask; t++) {
+        const size_t bc = t % nbc, qg = t / nbc;
+        const size_t b1 = (bc + 1) * BC < nb ? (bc + 1) * BC : nb;
+        const size_t i1 = (qg + 1) * QG < nq ? (qg + 1) * QG : nq;
+        uint64_t qloc[32];
+        for (size_t b = bc * BC; b < b1; b++) {
+            blk_args_t A;
+            A.g = (const char *)h->codes + (size_t)h->slot_off[b] * L * h->width;
+            A.ns = h->slot_off[b + 1] - h->slot_off[b];
+            A.empty = h->empty[b];
+            A.r = r;
+            A.stride = n;
+            A.nl = (unsigned)((b + 1) * L <= n ? L : n - b * L);
+            for (size_t i = qg * QG; i < i1; i++) {
+                A.na = q_off[i + 1] - q_off[i];
+                if (q64) {
+                    A.q = q64 + (q_off[i] - a_first);
+                } else {
+                    for (uint32_t a = 0; a < A.na; a++) qloc[a] = code_at(q_codes, h->bits, q_off[i] + a);
+                    A.q = qloc;
+                }
+                A.sc = scores + i * n + b * L;
+                A.mn = minima ? minima + (size_t)q_off[i] * n + b * L : NULL;
+                fn(&A);
+            }
+        }
+    }
+    if (own) free(q64);
+}

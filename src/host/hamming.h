@@ -1,0 +1,53 @@
+/* hamming.h — host twin of kernels/hamming.cl: ADC minima (ALGORITHMS.md §3.3–3.5) in C + OpenMP (internal).
+ *
+ *   score[i][j] = Σ_a min_g max(0, popcount(q_a XOR g) − r)      (g over the codes of image j)
+ *
+ * Layout: images in blocks of HOST_HAM_LANES consecutive images, slot-major inside a block — slot k holds code k
+ * of each of the block's images contiguously (an image with fewer codes repeats its first one, which never changes
+ * a minimum), so one vector load gives one code of 32 images and the minimum over an image's codes is a
+ * lane-wise vector min with no horizontal reduction. Codes are stored in the narrowest lane that holds them:
+ * 16-bit when bits ≤ 16 and the target has AVX512-BITALG (vpopcntw: 32 pairs per instruction), 32-bit when
+ * bits ≤ 32 (vpopcntd), else 64-bit (vpopcntq). Builds without AVX512-VPOPCNTDQ run a portable loop over the
+ * same layout. The result is exact, so it equals the OpenCL kernel bit for bit. */
+#ifndef PCANBNN_HOST_HAMMING_H
+#define PCANBNN_HOST_HAMMING_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "pcanbnn.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HOST_HAM_LANES 32 /* images per block */
+
+typedef struct host_hamming {
+    unsigned bits;
+    unsigned width;         /* bytes per stored code: 2, 4 or 8 */
+    size_t n_images, n_codes, n_blocks;
+    uint32_t *slot_off;     /* [n_blocks + 1]: block b owns slots slot_off[b] .. slot_off[b+1] */
+    void *codes;            /* [n_slots][HOST_HAM_LANES] codes of `width` bytes, 64-byte aligned */
+    uint32_t *empty;        /* [n_blocks]: bit l set when image 32·b + l has no codes */
+} host_hamming_t;
+
+/* Copy a CSR database (codes: uint32_t words for bits ≤ 32 else uint64_t; off: n_images + 1 entries) into *h.
+ * Arguments are checked by the caller (src/capi/hamming_api.c). */
+pcanbnn_status_t host_hamming_init(host_hamming_t *h, const void *codes, const uint32_t *off, size_t n_images,
+                                   unsigned bits, int threads);
+void host_hamming_release(host_hamming_t *h);
+
+/* Scores (nq × n_images) and optional minima ([q_off[nq]] × n_images, row q_off[i] + a for code a of query i),
+ * as pcanbnn_hamdb_scores describes them. q_codes use the database's word type. Thread-safe on a shared *h. */
+void host_hamming_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima, const void *q_codes,
+                         const uint32_t *q_off, size_t nq, unsigned radius, int threads);
+
+/* Name of the inner loop this build uses ("avx512-vpopcntw", "avx512-vpopcntd", "avx512-vpopcntq", "portable"). */
+const char *host_hamming_variant(const host_hamming_t *h);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
