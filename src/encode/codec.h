@@ -1,0 +1,49 @@
+/* codec.h — a trained codec: PCA mean and projection plus a code rotation (internal view of pcanbnn_codec_t).
+ *
+ * Encoding is z = Wᵀ (x − μ) (x optionally L2-normalised first), code bit i = [ (z[:d'] · R)_i ≥ 0 ], run by
+ * the project kernel (pcanbnn_projector_*). See binarize.h for what R is per binariser.
+ *
+ * Codec file, version 1 (little-endian):
+ *   0   char[8] magic "PCNBCODC"     8   u32 version (1)      12  u32 header size (128)
+ *   16  u32 D    20 u32 d (PCA dims)  24  u32 bits            28  u32 d' (rows of R)
+ *   32  u32 binarizer                 36  u32 flags (PCANBNN_PROJECT_*)
+ *   40  u64 seed 48 u32 ITQ iterations 52 u32 zero            56  u64 training rows
+ *   64  f64 total variance of the training set                72  u64 file size
+ *   80  u32 CRC-32C of the payload    84 .. 123 zero          124 u32 CRC-32C of bytes 0 .. 123
+ *   128 payload: mean f32 × D, W f32 × D × d (row-major), R f32 × d' × bits, eigenvalues f64 × d. */
+#ifndef PCANBNN_CODEC_H
+#define PCANBNN_CODEC_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "pcanbnn.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+struct pcanbnn_codec {
+    pcanbnn_context_t *ctx; /* borrowed; must outlive the codec */
+    uint32_t D, d, bits, d_prime;
+    pcanbnn_binarizer_t binarizer;
+    unsigned flags;
+    uint64_t seed;
+    uint32_t itq_iters;
+    uint64_t n_train;
+    double total_var;
+    float *mean;                /* D */
+    float *W;                   /* D × d */
+    float *R;                   /* d' × bits */
+    double *lambda;             /* d */
+    pcanbnn_projector_t *proj;  /* made on first encode/project */
+};
+
+/* Bytes of the codec file of `c` (header + payload). */
+size_t codec_file_size(const pcanbnn_codec_t *c);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
