@@ -4,7 +4,8 @@
  * for fc6, and the PCA shape). Each side is its own result {"bench": "dense", "backend", "B", "K", "N",
  * "median_s", "runs", "gflops", "max_err"}; gflops counts 2·B·K·N. Our sides time the whole call (pack X, GEMM
  * with bias and ReLU, read back); OpenBLAS times the bare sgemm. max_err is the largest |Y − Y_openblas − b|
- * after ReLU on both, a sanity check that each side computed the product it was timed on. */
+ * after ReLU on both, a sanity check that each side computed the product it was timed on. The sides take turns
+ * run by run (after one warm-up call each), so that drifting load on a shared machine hits all three alike. */
 #include <cblas.h>
 #include <math.h>
 #include <stdio.h>
@@ -51,6 +52,20 @@ static void report(const char *backend, const dense_case_t *c, double t, int run
     bench_result_end();
 }
 
+#define BENCH_MAX_RUNS 64
+
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median(double *t, int n)
+{
+    qsort(t, (size_t)n, sizeof *t, cmp_double);
+    return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
+}
+
 /* Largest |relu(ref + b) − Y| over the B × N outputs. */
 static double max_err(const float *Y, const float *ref, const float *bias, size_t B, size_t N)
 {
@@ -74,7 +89,7 @@ void bench_kernels_dense(const bench_opts_t *o)
 
     openblas_set_num_threads(2);
     pcanbnn_context_t *ctx[2] = {NULL, NULL};
-    const char *names[2] = {"opencl", "host"};
+    const char *names[3] = {"opencl", "host", "openblas"};
     if (pcanbnn_context_create(&ctx[0], PCANBNN_BACKEND_OPENCL, NULL) != PCANBNN_OK) {
         fprintf(stderr, "bench dense: no OpenCL backend (%s); OpenCL side skipped\n", pcanbnn_last_error());
         ctx[0] = NULL;
@@ -91,32 +106,42 @@ void bench_kernels_dense(const bench_opts_t *o)
         float *bias = malloc(c->N * sizeof(float));
         float *ref = malloc(c->B * c->N * sizeof(float));
         float *Y = malloc(c->B * c->N * sizeof(float));
-        if (!X || !W || !bias || !ref || !Y) {
+        float *Y2 = malloc(c->B * c->N * sizeof(float));
+        if (!X || !W || !bias || !ref || !Y || !Y2) {
             fprintf(stderr, "bench dense: out of memory for %zu × %zu → %zu\n", c->B, c->K, c->N);
-            free(X), free(W), free(bias), free(ref), free(Y);
+            free(X), free(W), free(bias), free(ref), free(Y), free(Y2);
             continue;
         }
         bench_fill_uniform(X, c->B * c->K, 1 + (unsigned)ci, -1.0f, 1.0f);
         bench_fill_uniform(W, c->N * c->K, 100 + (unsigned)ci, -0.05f, 0.05f);
         bench_fill_uniform(bias, c->N, 200 + (unsigned)ci, -0.5f, 0.5f);
 
-        fwd_arg_t a = {NULL, ref, X, W, c->B, c->K, c->N, 0};
-        const double t_blas = bench_median(run_sgemm, &a, o->runs);
+        fwd_arg_t arg[3] = {{NULL, Y, X, W, c->B, c->K, c->N, 0}, {NULL, Y2, X, W, c->B, c->K, c->N, 0},
+                            {NULL, ref, X, W, c->B, c->K, c->N, 0}};
+        void (*fn[3])(void *) = {run_forward, run_forward, run_sgemm};
+        int on[3] = {0, 0, 1};
         for (int s = 0; s < 2; s++) {
             if (!ctx[s]) continue;
-            pcanbnn_dense_t *dense = NULL;
-            if (pcanbnn_dense_create(&dense, ctx[s], W, bias, c->N, c->K, PCANBNN_ACT_RELU) != PCANBNN_OK) {
+            if (pcanbnn_dense_create(&arg[s].dense, ctx[s], W, bias, c->N, c->K, PCANBNN_ACT_RELU) != PCANBNN_OK)
                 fprintf(stderr, "bench dense: %s create failed: %s\n", names[s], pcanbnn_last_error());
-                continue;
-            }
-            fwd_arg_t f = {dense, Y, X, W, c->B, c->K, c->N, 0};
-            const double t = bench_median(run_forward, &f, o->runs);
-            if (f.failed) fprintf(stderr, "bench dense: %s forward failed: %s\n", names[s], pcanbnn_last_error());
-            else report(names[s], c, t, o->runs, max_err(Y, ref, bias, c->B, c->N));
-            pcanbnn_dense_destroy(dense);
+            else on[s] = 1;
         }
-        report("openblas", c, t_blas, o->runs, -1);
-        free(X), free(W), free(bias), free(ref), free(Y);
+        double t[3][BENCH_MAX_RUNS];
+        const int runs = o->runs < BENCH_MAX_RUNS ? o->runs : BENCH_MAX_RUNS;
+        for (int r = -1; r < runs; r++) /* r = -1: warm-up */
+            for (int s = 0; s < 3; s++) {
+                if (!on[s]) continue;
+                const double t0 = bench_now();
+                fn[s](&arg[s]);
+                if (r >= 0) t[s][r] = bench_now() - t0;
+            }
+        for (int s = 0; s < 3; s++) {
+            if (!on[s]) continue;
+            if (arg[s].failed) fprintf(stderr, "bench dense: %s forward failed: %s\n", names[s], pcanbnn_last_error());
+            else report(names[s], c, median(t[s], runs), runs, s < 2 ? max_err(arg[s].Y, ref, bias, c->B, c->N) : -1);
+            pcanbnn_dense_destroy(arg[s].dense);
+        }
+        free(X), free(W), free(bias), free(ref), free(Y), free(Y2);
     }
     pcanbnn_context_destroy(ctx[0]);
     pcanbnn_context_destroy(ctx[1]);
