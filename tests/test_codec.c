@@ -1,0 +1,400 @@
+/* test_codec.c — the codec: train → save → load → encode identical, codes equal a double-precision reference,
+ * determinism, all binarisers and code widths (1..64 bits), bit balance, damaged codec files refused. */
+#define _GNU_SOURCE
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "core/fileio.h"
+#include "encode/codec.h"
+#include "encode/rng.h"
+#include "pcanbnn.h"
+
+static char dir[256];
+static pcanbnn_context_t *ctx;
+
+static const char *tmp_path(const char *name)
+{
+    static char buf[4][512];
+    static int k;
+    k = (k + 1) % 4;
+    snprintf(buf[k], sizeof buf[k], "%s/%s", dir, name);
+    return buf[k];
+}
+
+/* Non-negative, correlated "DCNN-like" rows: ReLU of a low-rank Gaussian model plus noise. n × D. */
+static float *make_features(size_t n, size_t D, uint64_t seed)
+{
+    enc_rng_t r;
+    enc_rng_seed(&r, seed, 5);
+    const size_t k = 24;
+    double *B = malloc(k * D * sizeof *B);
+    for (size_t i = 0; i < k * D; i++) B[i] = enc_rng_normal(&r);
+    float *X = malloc(n * D * sizeof *X);
+    double g[24];
+    for (size_t i = 0; i < n; i++) {
+        for (size_t j = 0; j < k; j++) g[j] = enc_rng_normal(&r) * pow(0.85, (double)j);
+        for (size_t c = 0; c < D; c++) {
+            double s = 0.3 * enc_rng_normal(&r);
+            for (size_t j = 0; j < k; j++) s += g[j] * B[j * D + c];
+            X[i * D + c] = (float)(s > 0 ? s : 0);
+        }
+    }
+    free(B);
+    return X;
+}
+
+/* Reference codes in double precision from the codec's own float parameters; margin[i * bits + j] = |value|
+ * relative to the row's projected norm, to skip bits that rounding may flip. */
+static void ref_codes(const pcanbnn_codec_t *c, const float *X, size_t n, uint64_t *codes, double *margin)
+{
+    double *z = malloc(c->d * sizeof *z), *x = malloc(c->D * sizeof *x);
+    for (size_t i = 0; i < n; i++) {
+        double nr = 0;
+        for (size_t k = 0; k < c->D; k++) nr += (double)X[i * c->D + k] * X[i * c->D + k];
+        double s = (c->flags & PCANBNN_PROJECT_L2_BEFORE) && nr > 0 ? 1.0 / sqrt(nr) : 1.0;
+        for (size_t k = 0; k < c->D; k++) x[k] = X[i * c->D + k] * s - c->mean[k];
+        double zn = 0;
+        for (size_t j = 0; j < c->d; j++) {
+            double a = 0;
+            for (size_t k = 0; k < c->D; k++) a += x[k] * c->W[k * c->d + j];
+            z[j] = a;
+            zn += a * a;
+        }
+        zn = sqrt(zn) + 1e-30;
+        uint64_t code = 0;
+        for (size_t b = 0; b < c->bits; b++) {
+            double a = 0, rn = 0;
+            for (size_t k = 0; k < c->d_prime; k++) {
+                a += z[k] * c->R[k * c->bits + b];
+                rn += (double)c->R[k * c->bits + b] * c->R[k * c->bits + b];
+            }
+            if (a >= 0) code |= 1ull << b;
+            margin[i * c->bits + b] = fabs(a) / (zn * sqrt(rn));
+        }
+        codes[i] = code;
+    }
+    free(z);
+    free(x);
+}
+
+static uint64_t code_at(const void *codes, unsigned bits, size_t i)
+{
+    return bits <= 32 ? ((const uint32_t *)codes)[i] : ((const uint64_t *)codes)[i];
+}
+
+/* Encoded codes equal the reference wherever the reference is not within rounding of 0. */
+static void check_against_reference(pcanbnn_codec_t *c, const float *X, size_t n)
+{
+    void *codes = malloc(n * 8);
+    uint64_t *ref = malloc(n * sizeof *ref);
+    double *margin = malloc(n * c->bits * sizeof *margin);
+    assert_int_equal(pcanbnn_codec_encode(c, codes, X, n), PCANBNN_OK);
+    ref_codes(c, X, n, ref, margin);
+    size_t checked = 0;
+    for (size_t i = 0; i < n; i++) {
+        uint64_t got = code_at(codes, c->bits, i);
+        if (c->bits < 64) assert_true((got >> c->bits) == 0); /* bits above b are zero */
+        for (unsigned b = 0; b < c->bits; b++) {
+            if (margin[i * c->bits + b] < 1e-4) continue;
+            checked++;
+            if (((got ^ ref[i]) >> b) & 1)
+                fail_msg("row %zu bit %u: encode %d, reference %d (margin %.2e)", i, b, (int)((got >> b) & 1),
+                         (int)((ref[i] >> b) & 1), margin[i * c->bits + b]);
+        }
+    }
+    assert_true(checked > n * c->bits * 9 / 10);
+    free(codes);
+    free(ref);
+    free(margin);
+}
+
+static uint8_t *slurp(const char *path, size_t *len)
+{
+    char *buf = NULL;
+    assert_int_equal(fio_read_file(path, &buf, len), PCANBNN_OK);
+    return (uint8_t *)buf;
+}
+
+static void spit(const char *path, const uint8_t *data, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(data, 1, len, f), len);
+    fclose(f);
+}
+
+static void test_save_load_encode_identical(void **state)
+{
+    (void)state;
+    const size_t n = 1200, D = 256, d = 64;
+    float *X = make_features(n, D, 1);
+    pcanbnn_codec_t *c = NULL, *l = NULL;
+    const unsigned flags = PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER;
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, n, D, d, 20, PCANBNN_BINARIZER_ITQ, 7, flags), PCANBNN_OK);
+    const char *p = tmp_path("c.codec"), *q = tmp_path("c2.codec");
+    assert_int_equal(pcanbnn_codec_save(c, p), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_load(&l, ctx, p), PCANBNN_OK);
+    size_t D2, d2;
+    unsigned bits2, flags2;
+    pcanbnn_binarizer_t k2;
+    pcanbnn_codec_info(l, &D2, &d2, &bits2, &k2, &flags2);
+    assert_int_equal(D2, D);
+    assert_int_equal(d2, d);
+    assert_int_equal(bits2, 20);
+    assert_int_equal(k2, PCANBNN_BINARIZER_ITQ);
+    assert_int_equal(flags2, flags);
+    assert_memory_equal(c->mean, l->mean, D * sizeof(float));
+    assert_memory_equal(c->W, l->W, D * d * sizeof(float));
+    assert_memory_equal(c->R, l->R, (size_t)c->d_prime * c->bits * sizeof(float));
+    double e1[4], e2[4];
+    assert_int_equal(pcanbnn_codec_eigenvalues(c, e1, 4), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_eigenvalues(l, e2, 4), PCANBNN_OK);
+    assert_memory_equal(e1, e2, sizeof e1);
+    assert_true(e1[0] >= e1[1] && e1[1] >= e1[2] && e1[2] >= e1[3] && e1[3] > 0);
+    uint32_t *c1 = malloc(n * 4), *c2 = malloc(n * 4);
+    assert_int_equal(pcanbnn_codec_encode(c, c1, X, n), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_encode(l, c2, X, n), PCANBNN_OK);
+    assert_memory_equal(c1, c2, n * 4);
+    /* loaded-then-saved is bit-identical */
+    assert_int_equal(pcanbnn_codec_save(l, q), PCANBNN_OK);
+    size_t n1, n2;
+    uint8_t *b1 = slurp(p, &n1), *b2 = slurp(q, &n2);
+    assert_int_equal(n1, n2);
+    assert_int_equal(n1, codec_file_size(c));
+    assert_memory_equal(b1, b2, n1);
+    /* codes match a double-precision reference; projected rows are unit length (L2_AFTER) */
+    check_against_reference(l, X, n);
+    float *Z = malloc(16 * d * sizeof *Z);
+    assert_int_equal(pcanbnn_codec_project(l, Z, X, 16), PCANBNN_OK);
+    for (size_t i = 0; i < 16; i++) {
+        double s = 0;
+        for (size_t j = 0; j < d; j++) s += (double)Z[i * d + j] * Z[i * d + j];
+        assert_true(fabs(s - 1.0) < 1e-4);
+    }
+    free(Z);
+    free(b1);
+    free(b2);
+    free(c1);
+    free(c2);
+    pcanbnn_codec_destroy(c);
+    pcanbnn_codec_destroy(l);
+    pcanbnn_codec_destroy(NULL);
+    free(X);
+}
+
+static void test_all_binarizers_and_widths(void **state)
+{
+    (void)state;
+    const size_t n = 600, D = 96, d = 64;
+    float *X = make_features(n, D, 2);
+    const pcanbnn_binarizer_t kinds[] = {PCANBNN_BINARIZER_ITQ, PCANBNN_BINARIZER_SRP, PCANBNN_BINARIZER_PCA_RR,
+                                         PCANBNN_BINARIZER_PCA_SIGN};
+    const unsigned widths[] = {1, 12, 16, 20, 32, 33, 64};
+    for (int t = 0; t < 4; t++)
+        for (int w = 0; w < 7; w++) {
+            unsigned bits = widths[w];
+            pcanbnn_codec_t *c = NULL;
+            pcanbnn_status_t st = pcanbnn_codec_train(&c, ctx, X, n, D, d, bits, kinds[t], 3, 0);
+            if (bits > d && kinds[t] != PCANBNN_BINARIZER_SRP) {
+                assert_int_equal(st, PCANBNN_ERR_INVALID_ARGUMENT);
+                continue;
+            }
+            assert_int_equal(st, PCANBNN_OK);
+            check_against_reference(c, X, n);
+            /* a codec file of every shape round-trips */
+            const char *p = tmp_path("w.codec");
+            assert_int_equal(pcanbnn_codec_save(c, p), PCANBNN_OK);
+            pcanbnn_codec_t *l = NULL;
+            assert_int_equal(pcanbnn_codec_load(&l, ctx, p), PCANBNN_OK);
+            void *a = malloc(n * 8), *b = malloc(n * 8);
+            assert_int_equal(pcanbnn_codec_encode(c, a, X, n), PCANBNN_OK);
+            assert_int_equal(pcanbnn_codec_encode(l, b, X, n), PCANBNN_OK);
+            assert_memory_equal(a, b, n * (bits <= 32 ? 4 : 8));
+            free(a);
+            free(b);
+            pcanbnn_codec_destroy(l);
+            pcanbnn_codec_destroy(c);
+        }
+    /* b = 1: ITQ codes are PCA-sign's or their complement */
+    pcanbnn_codec_t *itq = NULL, *sgn = NULL;
+    assert_int_equal(pcanbnn_codec_train(&itq, ctx, X, n, D, d, 1, PCANBNN_BINARIZER_ITQ, 4, 0), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_train(&sgn, ctx, X, n, D, d, 1, PCANBNN_BINARIZER_PCA_SIGN, 4, 0), PCANBNN_OK);
+    uint32_t *a = malloc(n * 4), *b = malloc(n * 4);
+    assert_int_equal(pcanbnn_codec_encode(itq, a, X, n), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_encode(sgn, b, X, n), PCANBNN_OK);
+    size_t same = 0;
+    for (size_t i = 0; i < n; i++) same += a[i] == b[i];
+    assert_true(same == n || same == 0);
+    free(a);
+    free(b);
+    pcanbnn_codec_destroy(itq);
+    pcanbnn_codec_destroy(sgn);
+    free(X);
+}
+
+static void test_determinism_and_balance(void **state)
+{
+    (void)state;
+    /* Gaussian training data: ITQ and PCA-RR bits are 1 on 50 ± 5 % of the rows */
+    const size_t n = 3000, D = 64, d = 32;
+    enc_rng_t r;
+    enc_rng_seed(&r, 77, 0);
+    float *X = malloc(n * D * sizeof *X);
+    for (size_t i = 0; i < n; i++)
+        for (size_t k = 0; k < D; k++) X[i * D + k] = (float)(enc_rng_normal(&r) * (1.0 + 3.0 / (1.0 + (double)k)));
+    const pcanbnn_binarizer_t kinds[] = {PCANBNN_BINARIZER_ITQ, PCANBNN_BINARIZER_PCA_RR, PCANBNN_BINARIZER_SRP};
+    for (int t = 0; t < 3; t++) {
+        pcanbnn_codec_t *a = NULL, *b = NULL, *c = NULL;
+        assert_int_equal(pcanbnn_codec_train(&a, ctx, X, n, D, d, 16, kinds[t], 123, 0), PCANBNN_OK);
+        assert_int_equal(pcanbnn_codec_train(&b, ctx, X, n, D, d, 16, kinds[t], 123, 0), PCANBNN_OK);
+        assert_int_equal(pcanbnn_codec_train(&c, ctx, X, n, D, d, 16, kinds[t], 124, 0), PCANBNN_OK);
+        uint32_t *ca = malloc(n * 4), *cb = malloc(n * 4), *cc = malloc(n * 4);
+        assert_int_equal(pcanbnn_codec_encode(a, ca, X, n), PCANBNN_OK);
+        assert_int_equal(pcanbnn_codec_encode(b, cb, X, n), PCANBNN_OK);
+        assert_int_equal(pcanbnn_codec_encode(c, cc, X, n), PCANBNN_OK);
+        assert_memory_equal(ca, cb, n * 4); /* same seed → identical codes */
+        assert_true(memcmp(ca, cc, n * 4) != 0);
+        /* and identical codec files */
+        const char *pa = tmp_path("da.codec"), *pb = tmp_path("db.codec");
+        assert_int_equal(pcanbnn_codec_save(a, pa), PCANBNN_OK);
+        assert_int_equal(pcanbnn_codec_save(b, pb), PCANBNN_OK);
+        size_t na, nb;
+        uint8_t *fa = slurp(pa, &na), *fb = slurp(pb, &nb);
+        assert_int_equal(na, nb);
+        assert_memory_equal(fa, fb, na);
+        free(fa);
+        free(fb);
+        if (kinds[t] != PCANBNN_BINARIZER_SRP)
+            for (unsigned j = 0; j < 16; j++) {
+                size_t ones = 0;
+                for (size_t i = 0; i < n; i++) ones += (ca[i] >> j) & 1;
+                double frac = (double)ones / (double)n;
+                if (fabs(frac - 0.5) > 0.05)
+                    fail_msg("%s bit %u is 1 on %.3f of the rows", pcanbnn_binarizer_name(kinds[t]), j, frac);
+            }
+        free(ca);
+        free(cb);
+        free(cc);
+        pcanbnn_codec_destroy(a);
+        pcanbnn_codec_destroy(b);
+        pcanbnn_codec_destroy(c);
+    }
+    free(X);
+}
+
+static void test_damaged_codec_refused(void **state)
+{
+    (void)state;
+    const size_t n = 200, D = 16, d = 8;
+    float *X = make_features(n, D, 3);
+    pcanbnn_codec_t *c = NULL, *l = (pcanbnn_codec_t *)(uintptr_t)1;
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, n, D, d, 6, PCANBNN_BINARIZER_PCA_RR, 1, 0), PCANBNN_OK);
+    const char *p = tmp_path("dmg.codec"), *q = tmp_path("dmg_bad.codec");
+    assert_int_equal(pcanbnn_codec_save(c, p), PCANBNN_OK);
+    size_t len;
+    uint8_t *b = slurp(p, &len);
+    uint8_t *m = malloc(len + 4);
+    /* truncated anywhere */
+    size_t cuts[] = {0, 7, 100, 127, 128, 200, len - 1};
+    for (size_t i = 0; i < sizeof cuts / sizeof cuts[0]; i++) {
+        spit(q, b, cuts[i]);
+        assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_FORMAT);
+        assert_non_null(strstr(pcanbnn_last_error(), q));
+    }
+    /* every single-bit flip is refused */
+    for (size_t i = 0; i < len; i++) {
+        memcpy(m, b, len);
+        m[i] ^= (uint8_t)(1u << (i % 8));
+        spit(q, m, len);
+        pcanbnn_status_t st = pcanbnn_codec_load(&l, ctx, q);
+        if (st == PCANBNN_OK) fail_msg("bit flip at byte %zu of %zu accepted", i, len);
+    }
+    /* wrong version with a valid header checksum */
+    memcpy(m, b, len);
+    m[8] = 9;
+    uint32_t crc = fio_crc32c(0, m, 124);
+    for (int i = 0; i < 4; i++) m[124 + i] = (uint8_t)(crc >> (8 * i));
+    spit(q, m, len);
+    assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_VERSION);
+    /* a payload flip names the payload */
+    memcpy(m, b, len);
+    m[len - 3] ^= 1;
+    spit(q, m, len);
+    assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_CHECKSUM);
+    assert_non_null(strstr(pcanbnn_last_error(), "payload"));
+    /* a feature file is not a codec */
+    memcpy(m, b, len);
+    memcpy(m, "PCNBFEAT", 8);
+    spit(q, m, len);
+    assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_FORMAT);
+    assert_int_equal(pcanbnn_codec_load(&l, ctx, tmp_path("none.codec")), PCANBNN_ERR_NOT_FOUND);
+    assert_true(l == (pcanbnn_codec_t *)(uintptr_t)1); /* untouched on failure */
+    /* a failed save leaves nothing behind and an existing file intact */
+    assert_int_equal(pcanbnn_codec_save(c, tmp_path("no/dir/x.codec")), PCANBNN_ERR_IO);
+    size_t len2;
+    uint8_t *b2 = slurp(p, &len2);
+    assert_int_equal(len, len2);
+    assert_memory_equal(b, b2, len);
+    free(b2);
+    free(m);
+    free(b);
+    pcanbnn_codec_destroy(c);
+    free(X);
+}
+
+static void test_train_argument_errors(void **state)
+{
+    (void)state;
+    float *X = make_features(50, 8, 4);
+    pcanbnn_codec_t *c = NULL;
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, 1, 8, 4, 4, PCANBNN_BINARIZER_ITQ, 0, 0),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, 50, 8, 9, 4, PCANBNN_BINARIZER_ITQ, 0, 0),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, 50, 8, 4, 0, PCANBNN_BINARIZER_SRP, 0, 0),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, 50, 8, 4, 65, PCANBNN_BINARIZER_SRP, 0, 0),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, 50, 8, 4, 5, PCANBNN_BINARIZER_PCA_SIGN, 0, 0),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "pcasign"));
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, 50, 8, 4, 4, (pcanbnn_binarizer_t)9, 0, 0),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, 50, 8, 4, 4, PCANBNN_BINARIZER_ITQ, 0, 8u),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_train(&c, NULL, X, 50, 8, 4, 4, PCANBNN_BINARIZER_ITQ, 0, 0),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_null(c);
+    free(X);
+}
+
+int main(void)
+{
+    snprintf(dir, sizeof dir, "/tmp/test_codec.XXXXXX");
+    if (!mkdtemp(dir)) return 1;
+    if (pcanbnn_context_create(&ctx, PCANBNN_BACKEND_AUTO, NULL) != PCANBNN_OK) {
+        fprintf(stderr, "context: %s\n", pcanbnn_last_error());
+        return 1;
+    }
+    printf("backend: %s\n", pcanbnn_backend_name(pcanbnn_context_backend(ctx)));
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_save_load_encode_identical), cmocka_unit_test(test_all_binarizers_and_widths),
+        cmocka_unit_test(test_determinism_and_balance),    cmocka_unit_test(test_damaged_codec_refused),
+        cmocka_unit_test(test_train_argument_errors),
+    };
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    pcanbnn_context_destroy(ctx);
+    char cmd[300];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0) return 1;
+    return rc;
+}
