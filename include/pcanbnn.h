@@ -406,6 +406,151 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_world_render(const 
 /* ==== end: dataset ==== */
 
 /* ==== section: vfc ==== */
+
+/* View overlap by Vector Field Consensus (Ma et al., TIP 2014; SparseVFC, Pattern Recognition 2013):
+ * SIFT keypoints (OpenCV), putative matches by the ratio test, then the matches consistent with one smooth
+ * vector field. The overlap O of an image pair is the number of inliers; the difficulty index is 1/O.
+ * Options are set by key (pcanbnn_vfc_option_t); the defaults are the reference's (VFC_init.m) with SparseVFC,
+ * M = 16 control points and MaxIter = 500. Threading: options and results are plain objects, usable from any
+ * thread but not concurrently mutated; a keypoint cache may be shared by threads (it locks internally). */
+
+/** VFC solver. */
+typedef enum pcanbnn_vfc_method {
+    PCANBNN_VFC_SPARSE = 0, /* M control points, O(N M²) per iteration (default) */
+    PCANBNN_VFC_FULL = 1,   /* N×N kernel system, O(N³) per iteration, O(N²) memory */
+    PCANBNN_VFC_FAST = 2    /* low-rank kernel (top L eigenpairs) + Woodbury, O(N L²) per iteration */
+} pcanbnn_vfc_method_t;
+
+/** How the overlap verifies putative matches. */
+typedef enum pcanbnn_verify {
+    PCANBNN_VERIFY_VFC = 0,    /* VFC inliers (default) */
+    PCANBNN_VERIFY_RANSAC = 1, /* inliers of a RANSAC fundamental matrix (OpenCV FM_RANSAC) */
+    PCANBNN_VERIFY_NONE = 2    /* every putative match counts */
+} pcanbnn_verify_t;
+
+/** Option keys (pinned). Values are doubles; integer-valued keys must get integral values.
+ *  pcanbnn_vfc_option_bounds gives each key's valid range. */
+typedef enum pcanbnn_vfc_option {
+    PCANBNN_VFC_OPT_METHOD = 1,             /* pcanbnn_vfc_method_t; default PCANBNN_VFC_SPARSE */
+    PCANBNN_VFC_OPT_MAX_ITER = 2,           /* iteration cap per EM stage (at most MAX_ITER − 1 run); 500 */
+    PCANBNN_VFC_OPT_GAMMA = 3,              /* initial inlier ratio γ; 0.9 */
+    PCANBNN_VFC_OPT_BETA = 4,               /* Gaussian kernel width β on normalised coordinates; 0.1 */
+    PCANBNN_VFC_OPT_LAMBDA = 5,             /* regularisation λ; 3 */
+    PCANBNN_VFC_OPT_THETA = 6,              /* inlier threshold θ on the posterior; 0.75 */
+    PCANBNN_VFC_OPT_A = 7,                  /* outlier uniform density 1/a; a = 10 */
+    PCANBNN_VFC_OPT_ECR = 8,                /* energy change rate stop; 1e-5 */
+    PCANBNN_VFC_OPT_MIN_P = 9,              /* floor on the posteriors in the M-step; 1e-5 */
+    PCANBNN_VFC_OPT_CTRL_POINTS = 10,       /* M, control points of SparseVFC; 16 */
+    PCANBNN_VFC_OPT_RANK = 11,              /* L, eigenpairs of FastVFC; 0 = round(sqrt(N)) (default) */
+    PCANBNN_VFC_OPT_SEED = 12,              /* seed of the control-point draw; 0 */
+    PCANBNN_VFC_OPT_GAMMA_UPDATE = 13,      /* 0: γ = #{P > θ}/N (reference, default); 1: γ = ΣP/N */
+    PCANBNN_VFC_OPT_STAGES = 14,            /* 0: reference (full/fast two stages, sparse one); 1; 2 */
+    PCANBNN_VFC_OPT_RATIO = 20,             /* ratio test: keep if ratio·d1² < d2² (squared distances); 1.5 */
+    PCANBNN_VFC_OPT_VERIFY = 21,            /* pcanbnn_verify_t; default PCANBNN_VERIFY_VFC */
+    PCANBNN_VFC_OPT_MAX_KEYPOINTS = 22,     /* SIFT keypoints kept per image (strongest); 0 = no cap (default) */
+    PCANBNN_VFC_OPT_RANSAC_THRESHOLD = 23,  /* RANSAC max epipolar distance, pixels; 3 */
+    PCANBNN_VFC_OPT_RANSAC_CONFIDENCE = 24  /* RANSAC confidence; 0.99 */
+} pcanbnn_vfc_option_t;
+
+typedef struct pcanbnn_vfc_options pcanbnn_vfc_options_t;
+
+/** Create options holding the defaults. The caller owns *out (pcanbnn_vfc_options_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_vfc_options_create(pcanbnn_vfc_options_t **out);
+/** Destroy options; NULL is a no-op. */
+PCANBNN_API void pcanbnn_vfc_options_destroy(pcanbnn_vfc_options_t *opts);
+/** Set / get one option. An unknown key or a value outside the bounds → PCANBNN_ERR_INVALID_ARGUMENT naming it. */
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_set(pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+                                                     double value);
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_get(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+                                                     double *value);
+/** Valid closed range of a key (integer keys: integral values in it). */
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_option_bounds(pcanbnn_vfc_option_t key, double *min_value,
+                                                       double *max_value);
+/** Static name of a key as the CLI spells it ("beta", "ctrl_points"), or NULL for an unknown key. */
+PCANBNN_API const char *pcanbnn_vfc_option_name(pcanbnn_vfc_option_t key);
+/** Explicit SparseVFC control points instead of the seeded draw: ctrl is m × 2 pixel coordinates in the frame of
+ *  the first point set (copied; they are normalised with that set's mean and scale). m = 0 (ctrl NULL) goes
+ *  back to the draw. Used only by PCANBNN_VFC_SPARSE. */
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_set_control_points(pcanbnn_vfc_options_t *opts,
+                                                                    const double *ctrl, size_t m);
+
+/** Why an overlap is 0 without VFC having run (PCANBNN_VFC_REASON_NONE when it ran). */
+typedef enum pcanbnn_vfc_reason {
+    PCANBNN_VFC_REASON_NONE = 0,         /* verification ran; the inlier count is the result */
+    PCANBNN_VFC_REASON_FEW_MATCHES = 1,  /* fewer than 5 putative matches (8 for RANSAC) */
+    PCANBNN_VFC_REASON_DEGENERATE = 2,   /* a point set's RMS radius is below 0.1 px (e.g. identical points) */
+    PCANBNN_VFC_REASON_NO_KEYPOINTS = 3  /* an image has no SIFT keypoints */
+} pcanbnn_vfc_reason_t;
+
+/** Static English text of a reason ("too few putative matches"). */
+PCANBNN_API const char *pcanbnn_vfc_reason_string(pcanbnn_vfc_reason_t reason);
+
+typedef struct pcanbnn_vfc_result pcanbnn_vfc_result_t;
+
+/** VFC on given putative matches: x1, x2 are n × 2 pixel coordinates of match i in image 1 and image 2
+ *  (borrowed, copied into the result). opts NULL = defaults. Fewer than 5 matches or a degenerate point set is
+ *  not an error: the result then has 0 inliers and the reason. Non-finite coordinates →
+ *  PCANBNN_ERR_INVALID_ARGUMENT naming the match. The caller owns *out (pcanbnn_vfc_result_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_vfc_run(pcanbnn_vfc_result_t **out,
+                                                              const pcanbnn_vfc_options_t *opts,
+                                                              const double *x1, const double *x2, size_t n);
+/** Destroy a result; NULL is a no-op. */
+PCANBNN_API void pcanbnn_vfc_result_destroy(pcanbnn_vfc_result_t *res);
+/** Number of putative matches n; *x1, *x2 (if not NULL) receive their n × 2 pixel coordinates, owned by res. */
+PCANBNN_API size_t pcanbnn_vfc_result_matches(const pcanbnn_vfc_result_t *res, const double **x1,
+                                              const double **x2);
+/** Number of inliers (the overlap O); *idx (if not NULL) receives their match indices, ascending, owned by res. */
+PCANBNN_API size_t pcanbnn_vfc_result_inliers(const pcanbnn_vfc_result_t *res, const uint32_t **idx);
+/** n posteriors P(inlier | match), owned by res: VFC's final posteriors (floored at MIN_P), 1/0 for RANSAC and
+ *  NONE, all 0 when a reason stopped the run. NULL when n = 0. */
+PCANBNN_API const double *pcanbnn_vfc_result_posteriors(const pcanbnn_vfc_result_t *res);
+/** The fitted field at the matches in pixels, n × 2 (x1 + v ≈ x2 for inliers), owned by res; NULL unless VFC ran. */
+PCANBNN_API const double *pcanbnn_vfc_result_field(const pcanbnn_vfc_result_t *res);
+/** Reason the run stopped early (PCANBNN_VFC_REASON_NONE if verification ran). */
+PCANBNN_API pcanbnn_vfc_reason_t pcanbnn_vfc_result_reason(const pcanbnn_vfc_result_t *res);
+/** One line describing the reason with numbers ("3 putative matches (fewer than 5)"), "" if none; owned by res. */
+PCANBNN_API const char *pcanbnn_vfc_result_detail(const pcanbnn_vfc_result_t *res);
+/** EM iterations run in stage 1 and stage 2 (0 where no stage ran); either pointer may be NULL. */
+PCANBNN_API void pcanbnn_vfc_result_iterations(const pcanbnn_vfc_result_t *res, unsigned *stage1,
+                                               unsigned *stage2);
+/** Final σ² (normalised units) and γ of the EM; 0 when VFC did not run. Either pointer may be NULL. */
+PCANBNN_API void pcanbnn_vfc_result_model(const pcanbnn_vfc_result_t *res, double *sigma2, double *gamma);
+/** The method and verification that produced the result. */
+PCANBNN_API pcanbnn_vfc_method_t pcanbnn_vfc_result_method(const pcanbnn_vfc_result_t *res);
+PCANBNN_API pcanbnn_verify_t pcanbnn_vfc_result_verify(const pcanbnn_vfc_result_t *res);
+/** SIFT keypoints in image a and b for an overlap result (0 for pcanbnn_vfc_run); either pointer may be NULL. */
+PCANBNN_API void pcanbnn_vfc_result_keypoints(const pcanbnn_vfc_result_t *res, size_t *n_a, size_t *n_b);
+
+/* ---- image pairs ---- */
+
+typedef struct pcanbnn_kpcache pcanbnn_kpcache_t;
+
+/** A cache of SIFT keypoints + descriptors per image path, so pair loops detect each image once.
+ *  max_keypoints: strongest keypoints kept per image, 0 = no cap. Thread-safe. The caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_kpcache_create(pcanbnn_kpcache_t **out, int max_keypoints);
+/** Destroy a cache; NULL is a no-op. */
+PCANBNN_API void pcanbnn_kpcache_destroy(pcanbnn_kpcache_t *cache);
+/** Detect (or look up) the keypoints of the image at path (copied as the key, byte for byte);
+ *  *n receives their count. Unreadable image → PCANBNN_ERR_NOT_FOUND / PCANBNN_ERR_IO naming the path. */
+PCANBNN_API pcanbnn_status_t pcanbnn_kpcache_keypoints(pcanbnn_kpcache_t *cache, const char *path, size_t *n);
+/** Images held, and lookups answered from the cache / by detection since creation; pointers may be NULL. */
+PCANBNN_API void pcanbnn_kpcache_stats(const pcanbnn_kpcache_t *cache, size_t *images, uint64_t *hits,
+                                       uint64_t *misses);
+
+/** The overlap of an image pair: SIFT in both (through cache if not NULL, which then decides max_keypoints;
+ *  else PCANBNN_VFC_OPT_MAX_KEYPOINTS), putative matches a → b by the ratio test, then the verification chosen
+ *  by PCANBNN_VFC_OPT_VERIFY. O = pcanbnn_vfc_result_inliers(*out, NULL); the putative count is
+ *  pcanbnn_vfc_result_matches; when O = 0 for lack of matches or keypoints the reason says so. opts NULL =
+ *  defaults. Paths borrowed. The caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_overlap(pcanbnn_vfc_result_t **out,
+                                                              pcanbnn_kpcache_t *cache,
+                                                              const pcanbnn_vfc_options_t *opts,
+                                                              const char *image_a, const char *image_b);
+/** Draw a result's matches on images a and b side by side (kept green, rejected red) as a PNG at out_png
+ *  (written atomically). The images must be the ones the matches came from. */
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_result_draw(const pcanbnn_vfc_result_t *res, const char *image_a,
+                                                     const char *image_b, const char *out_png);
+
 /* ==== end: vfc ==== */
 
 /* ==== section: parts ==== */
