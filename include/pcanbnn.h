@@ -696,6 +696,203 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_project(pcanbnn_cod
 /* ==== end: features ==== */
 
 /* ==== section: map ==== */
+
+/* Maps and localization (ALGORITHMS.md §3). A map holds, per database image, its name, its pose, its codes (or
+ * real-valued vectors) and its place class; a session scores a query against every image of one map and returns
+ * a ranked top-k. For binary methods score_j = Σ_q min_{c ∈ C_j} max(0, H(q, c) − r_c) (eq. (2), ADC: query codes
+ * are never quantised to library ids); rank ascending by score.
+ * Threads: a map is read-only while sessions query it and may be shared by any number of threads; each thread
+ * uses its own session. Adding or removing images needs exclusive access to the map (no session may be querying
+ * it at the time); sessions made before a change must be destroyed and made again. */
+
+typedef struct pcanbnn_map pcanbnn_map_t;
+typedef struct pcanbnn_session pcanbnn_session_t;
+
+/** Retrieval methods (ALGORITHMS.md §6.6). The parameter that goes with each is given in brackets. */
+typedef enum pcanbnn_method {
+    PCANBNN_METHOD_BIN = 1,  /* [bits 1..32] one code per image (the whole-image part), ADC-NBNN */
+    PCANBNN_METHOD_BODW = 2, /* [bits 1..32] up to 32 codes per image (image + parts), ADC-NBNN */
+    PCANBNN_METHOD_DCNN = 3, /* [dim] one raw DCNN vector per image, L2 on L2-normalised vectors */
+    PCANBNN_METHOD_PCA = 4,  /* [dim 128/256/512] one PCA vector per image, L2 on L2-normalised vectors */
+    PCANBNN_METHOD_BODF = 5  /* [dim] up to 32 PCA vectors per image, NBNN with squared L2 */
+} pcanbnn_method_t;
+
+/** Parse a method name: "bin12", "bodw20", "pca256", "dcnn" (param 0: dimension from the data), "bodf" (param 0)
+ *  or "bodf128". */
+PCANBNN_API pcanbnn_status_t pcanbnn_method_parse(const char *name, pcanbnn_method_t *method, unsigned *param);
+/** Write the name of (method, param) into buf (NUL-terminated, truncated to size). */
+PCANBNN_API pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsigned param, char *buf,
+                                                   size_t size);
+
+/** Pose of a map image: position in metres, heading as the data set gives it, and the traversal id. Plain data. */
+typedef struct pcanbnn_map_pose {
+    double x;
+    double y;
+    double heading;
+    int32_t traversal;
+    int32_t reserved; /* 0 */
+} pcanbnn_map_pose_t;
+
+/** Create an empty map for `method` with `param` bits (binary methods) or dimensions (real-valued methods;
+ *  0 = fixed by the first vectors added). The map keeps a reference to ctx, which must outlive it.
+ *  The caller owns *out and frees it with pcanbnn_map_destroy. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_create(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
+                                                                 pcanbnn_method_t method, unsigned param);
+PCANBNN_API void pcanbnn_map_destroy(pcanbnn_map_t *map);
+
+/** Map options, set by key while the map is still empty (PCANBNN_MAP_INVERTED may be changed at any time). */
+typedef enum pcanbnn_map_option {
+    PCANBNN_MAP_RADIUS = 1,     /* full-library place classes: Hamming-ball radius r, 0..bits (default 0) */
+    PCANBNN_MAP_CLASS_SIZE = 2, /* N^p library codes per database code (partial balls, §3.3); 0 = ball of r */
+    PCANBNN_MAP_LIBRARY_K = 3,  /* experience library: k nearest library codes per database code (default 1) */
+    PCANBNN_MAP_INVERTED = 4    /* 1: keep an inverted file over the class codes (bits ≤ 24), 0: none.
+                                   Default 1 for bits ≤ 24 */
+} pcanbnn_map_option_t;
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, int64_t value);
+PCANBNN_API pcanbnn_status_t pcanbnn_map_get_option(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
+                                                    int64_t *value);
+/** Valid range of an option for this map (e.g. the radius is bounded by its bits). */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_option_bounds(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
+                                                       int64_t *min_value, int64_t *max_value);
+
+/** Use an experience library instead of the full library of all 2^b codes: each database code's place class is
+ *  then its k (PCANBNN_MAP_LIBRARY_K) nearest library codes by exact Hamming distance (ties: lower library
+ *  index first), and C_j is the union over the image's codes. codes: n_codes codes (copied, same bits as the map).
+ *  Only on an empty binary map. */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const uint32_t *codes, size_t n_codes);
+
+/** Append n_images images with their codes (binary maps): image i owns codes[off[i] .. off[i+1]), 1 to 32 codes,
+ *  off has n_images + 1 entries with off[0] = 0. names: n_images NUL-terminated strings, unique in the map
+ *  (NULL: "#<index>"); poses: n_images poses or NULL (zeros). Everything copied. The result equals a map built
+ *  with all images at once. On failure the map is unchanged. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_codes(pcanbnn_map_t *map, const uint32_t *codes,
+                                                                    const uint32_t *off, size_t n_images,
+                                                                    const char *const *names,
+                                                                    const pcanbnn_map_pose_t *poses);
+/** Same for real-valued maps: image i owns rows off[i] .. off[i+1]) of vectors (row-major, dim floats per row;
+ *  exactly 1 row per image for dcnn/pca, 1 to 32 for bodf). dcnn and pca vectors are L2-normalised on the way in. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_vectors(pcanbnn_map_t *map, const float *vectors,
+                                                                      const uint32_t *off, size_t n_images,
+                                                                      size_t dim, const char *const *names,
+                                                                      const pcanbnn_map_pose_t *poses);
+/** Remove the images with the given indices (n distinct indices < pcanbnn_map_images, any order); the remaining
+ *  images keep their order and are renumbered 0 .. n_images − n − 1. On failure the map is unchanged. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_remove(pcanbnn_map_t *map, const uint32_t *images,
+                                                                 size_t n);
+
+/** Number of images in the map. */
+PCANBNN_API size_t pcanbnn_map_images(const pcanbnn_map_t *map);
+/** Name and pose of image i; *name (may be NULL if not wanted) points into the map and lives as long as the map
+ *  is unchanged. */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_image(const pcanbnn_map_t *map, size_t i, const char **name,
+                                               pcanbnn_map_pose_t *pose);
+/** Index of the image called `name`, or PCANBNN_ERR_NOT_FOUND. */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_find(const pcanbnn_map_t *map, const char *name, size_t *index);
+
+/** What a map holds. Plain data, filled by pcanbnn_map_info. */
+typedef struct pcanbnn_map_info {
+    pcanbnn_method_t method;
+    unsigned param;          /* bits or dimensions */
+    unsigned radius;         /* r of the full-library balls (0 for explicit classes) */
+    unsigned class_size;     /* N^p, 0 when classes are full balls */
+    unsigned library_k;      /* k of the experience library, 0 without one */
+    unsigned inverted;       /* 1 when an inverted file is kept */
+    uint64_t images;
+    uint64_t codes;          /* database codes (or vectors) */
+    uint64_t class_codes;    /* codes of all place classes stored explicitly (0 for full balls) */
+    uint64_t library_codes;  /* experience-library size */
+    uint64_t postings;       /* inverted-file postings */
+    uint64_t bytes;          /* memory held by the map's arrays (mapped or owned) */
+    uint64_t codec_bytes;    /* size of the embedded codec, 0 if none */
+    int mapped;              /* 1 when the arrays are memory-mapped from a file */
+} pcanbnn_map_info_t;
+PCANBNN_API pcanbnn_status_t pcanbnn_map_info(const pcanbnn_map_t *map, pcanbnn_map_info_t *info);
+
+/** Embed an opaque codec (the bytes of a codec file, used to encode query features) in the map; copied. NULL/0
+ *  removes it. pcanbnn_map_codec gives it back (*data points into the map; NULL and 0 when none). */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_codec(pcanbnn_map_t *map, const void *data, size_t size);
+PCANBNN_API pcanbnn_status_t pcanbnn_map_codec(const pcanbnn_map_t *map, const void **data, size_t *size);
+
+/** Save atomically (temporary file, fsync, rename: a failed save leaves an existing file intact). The format is
+ *  versioned and checksummed (CRC-32C per section and over the header) and laid out so that load can map it. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_save(const pcanbnn_map_t *map, const char *path);
+/** Load a map: the file is memory-mapped and its arrays are used in place (a later add/remove copies them).
+ *  Truncated, damaged or wrong-version files fail with PCANBNN_ERR_FORMAT / _CHECKSUM / _VERSION and a detail.
+ *  Keeps a reference to ctx. The caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
+                                                               const char *path);
+
+/* ---- query sessions ---- */
+
+/** Search paths. */
+typedef enum pcanbnn_search {
+    PCANBNN_SEARCH_AUTO = 0,     /* the fastest path expected to give the same answer (default) */
+    PCANBNN_SEARCH_BRUTE = 1,    /* every image: the hamming kernel (binary) or an exact float loop (real) */
+    PCANBNN_SEARCH_INVERTED = 2, /* binary maps with an inverted file: multi-probe up to the probe radius */
+    PCANBNN_SEARCH_KDTREE = 3    /* real-valued maps: FLANN kd-trees, approximate */
+} pcanbnn_search_t;
+
+/** Tie rules for ranks (ALGORITHMS.md §6.5). */
+typedef enum pcanbnn_ties {
+    PCANBNN_TIES_EXPECTED = 0,   /* 1 + #better + #equal(excluding self)/2: expected rank, random tie breaking */
+    PCANBNN_TIES_OPTIMISTIC = 1, /* 1 + #better */
+    PCANBNN_TIES_PESSIMISTIC = 2 /* #better + #equal (including self) */
+} pcanbnn_ties_t;
+
+/** Session options, set by key; pcanbnn_session_option_bounds gives the valid range. */
+typedef enum pcanbnn_session_option {
+    PCANBNN_SESSION_SEARCH = 1,       /* pcanbnn_search_t */
+    PCANBNN_SESSION_PROBE_RADIUS = 2, /* R: per-code minima are exact up to R and capped at R + 1 above (on every
+                                         path, so that all paths agree); default = bits (exact) */
+    PCANBNN_SESSION_TIES = 3,         /* pcanbnn_ties_t */
+    PCANBNN_SESSION_KNN = 4,          /* kd-tree path: neighbours per query vector (default 64); images not among
+                                         them get the k-th distance (a lower bound) */
+    PCANBNN_SESSION_CHECKS = 5,       /* kd-tree path: leaves checked per search (default 256) */
+    PCANBNN_SESSION_LAST_PATH = 6     /* read only: the pcanbnn_search_t the last query used */
+} pcanbnn_session_option_t;
+
+/** A session holds one thread's scratch for querying one map (read only, shared). The map must outlive the
+ *  session and stay unchanged while it exists. The caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_create(pcanbnn_session_t **out,
+                                                                     const pcanbnn_map_t *map);
+PCANBNN_API void pcanbnn_session_destroy(pcanbnn_session_t *session);
+PCANBNN_API pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *session, pcanbnn_session_option_t key,
+                                                        int64_t value);
+PCANBNN_API pcanbnn_status_t pcanbnn_session_get_option(const pcanbnn_session_t *session,
+                                                        pcanbnn_session_option_t key, int64_t *value);
+PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session_t *session,
+                                                           pcanbnn_session_option_t key, int64_t *min_value,
+                                                           int64_t *max_value);
+
+/** One ranked result. Plain data. */
+typedef struct pcanbnn_result {
+    uint32_t image;           /* map image index */
+    uint32_t reserved;        /* 0 */
+    double score;             /* image-to-class distance (lower is better) */
+    double rank;              /* rank under the session's tie rule (1 = best; fractional for EXPECTED) */
+    pcanbnn_map_pose_t pose;  /* the image's pose */
+} pcanbnn_result_t;
+
+/** Score one query against every map image and return the best k: results[0 .. *n_results) (caller-owned, k
+ *  entries; *n_results = min(k, images)), ascending by (score, image index). codes: n_codes query codes (1..32,
+ *  borrowed) of a binary map. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *session,
+                                                                          pcanbnn_result_t *results, size_t k,
+                                                                          size_t *n_results,
+                                                                          const uint32_t *codes, size_t n_codes);
+/** Same for a real-valued map: vectors is n_vectors × dim row-major (borrowed); 1 row for dcnn/pca (normalised
+ *  here), 1..32 rows for bodf. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *session,
+                                                                            pcanbnn_result_t *results, size_t k,
+                                                                            size_t *n_results,
+                                                                            const float *vectors,
+                                                                            size_t n_vectors, size_t dim);
+/** After a query: the score of every map image (scores: images entries, caller-owned). */
+PCANBNN_API pcanbnn_status_t pcanbnn_session_scores(const pcanbnn_session_t *session, double *scores,
+                                                    size_t n_images);
+/** After a query: the rank of map image i under the session's tie rule. */
+PCANBNN_API pcanbnn_status_t pcanbnn_session_rank(const pcanbnn_session_t *session, size_t i, double *rank);
+
 /* ==== end: map ==== */
 
 /* ==== section: eval ==== */

@@ -1,0 +1,141 @@
+/* map.h — the map: per database image its name, pose, codes (or vectors) and place class, in CSR arrays, with an
+ * optional inverted file; incremental add/remove; file I/O (internal).
+ *
+ * Place classes (ALGORITHMS.md §3.2–3.3). For binary methods the score of image j is
+ *     score_j = Σ_q min_{c ∈ S_j} max(0, H(q, c) − rs)
+ * over its "scoring codes" S_j with a scoring radius rs:
+ *   - full library, ball radius r:  S_j = F_j (the image's own codes), rs = r  (closed form max(0, H − r));
+ *   - partial balls (N^p codes per database code): S_j = explicit union of the members, rs = 0;
+ *   - experience library (k nearest library codes per database code): S_j = explicit union, rs = 0.
+ * Explicit classes are stored sorted and deduplicated per image (class_off / class_codes).
+ *
+ * Inverted file (§3.4): if_off[2^b + 1] and if_post[]: for every code value c, the ascending ids of the images j
+ * with c ∈ S_j (each image once per value). Probing the Hamming ball around a query code q radius by radius, the
+ * first radius ρ at which j appears is min_{c ∈ S_j} H(q, c) exactly.
+ *
+ * Storage: every array is either owned (malloc) or points into a read-only memory map of a map file (after
+ * load). Anything that changes the map first copies mapped arrays (map_own). */
+#ifndef PCANBNN_INDEX_MAP_H
+#define PCANBNN_INDEX_MAP_H
+
+#include <stddef.h>
+#include <pthread.h>
+#include <stdint.h>
+
+#include "core/fileio.h"
+#include "pcanbnn.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MAP_MAX_BITS 32u
+#define MAP_MAX_INVERTED_BITS 24u
+#define MAP_MAX_PER_IMAGE 32u /* codes or vectors per image (the kernel's per-query limit) */
+
+struct map_kdtree; /* linalg/flann_index.h */
+
+struct pcanbnn_map {
+    pcanbnn_context_t *ctx;
+    pcanbnn_method_t method;
+    unsigned bits; /* binary methods; 0 otherwise */
+    unsigned dim;  /* real-valued methods; 0 otherwise (or not yet fixed) */
+
+    /* options (fixed once the map has images, except `inverted`) */
+    unsigned radius;     /* r */
+    unsigned class_size; /* N^p, 0 = full balls */
+    unsigned library_k;  /* k */
+    int inverted;        /* keep if_off / if_post */
+
+    uint32_t n_images;
+    uint32_t *off;      /* n_images + 1: codes or vectors of image j are [off[j], off[j+1]) */
+    uint32_t *codes;    /* off[n] codes (binary) */
+    float *vecs;        /* off[n] × dim (real-valued) */
+    uint32_t *class_off;   /* explicit classes: n_images + 1, else NULL */
+    uint32_t *class_codes; /* class_off[n] codes */
+    uint32_t n_lib;
+    uint32_t *lib;         /* experience library codes, n_lib (NULL without one) */
+    uint32_t *name_off;    /* n_images + 1 byte offsets into names (each name NUL-terminated) */
+    char *names;
+    pcanbnn_map_pose_t *poses;
+    uint32_t *if_off;      /* 2^bits + 1 when inverted */
+    uint32_t *if_post;     /* if_off[2^bits] */
+    uint8_t *codec;        /* opaque codec bytes, codec_size */
+    size_t codec_size;
+
+    /* backing of arrays that are not owned */
+    fio_map_t file;
+    int mapped; /* 1: all arrays above point into `file` */
+
+    /* derived, rebuilt after every change (never saved) */
+    pcanbnn_hamdb_t *db;       /* hamming kernel database over the scoring codes */
+    struct map_kdtree *kdtree; /* FLANN index over all vectors, built on first use (real-valued maps) */
+    pthread_mutex_t lazy_lock; /* guards building `kdtree` from concurrent sessions */
+    uint32_t *vec_image;       /* off[n] entries: image of each vector (kd-tree path) */
+    uint32_t max_per_image;
+    uint64_t generation; /* bumped by every change: sessions made before it refuse to run */
+    /* name → index hash (open addressing over name hashes), rebuilt after each change */
+    uint32_t *name_hash;
+    uint32_t name_hash_cap;
+};
+
+/* ---- helpers shared by index/ and search/ ---- */
+
+static inline int map_is_binary(const pcanbnn_map_t *m)
+{
+    return m->method == PCANBNN_METHOD_BIN || m->method == PCANBNN_METHOD_BODW;
+}
+/* Explicit classes are stored for partial balls and for an experience library. */
+static inline int map_wants_explicit(const pcanbnn_map_t *m) { return m->lib != NULL || m->class_size != 0; }
+/* Scoring codes S_j and radius rs (see the file comment). */
+static inline const uint32_t *map_score_codes(const pcanbnn_map_t *m) { return m->class_off ? m->class_codes : m->codes; }
+static inline const uint32_t *map_score_off(const pcanbnn_map_t *m) { return m->class_off ? m->class_off : m->off; }
+static inline unsigned map_score_radius(const pcanbnn_map_t *m) { return m->class_off ? 0u : m->radius; }
+static inline const char *map_name(const pcanbnn_map_t *m, uint32_t j) { return m->names + m->name_off[j]; }
+
+/* V(b, r) = Σ_{k ≤ r} C(b, k), saturated at UINT64_MAX. */
+uint64_t map_ball_volume(unsigned bits, unsigned r);
+/* Next integer with the same popcount (Gosper); masks of popcount p in ascending order start at (1 << p) − 1. */
+static inline uint32_t map_next_mask(uint32_t v)
+{
+    uint32_t t = v | (v - 1);
+    return (t + 1) | (((~t & -~t) - 1) >> (__builtin_ctz(v) + 1));
+}
+/* Members of the partial ball of size n_p around g (§3.3): the full ball of the largest r with V(b, r) ≤ n_p,
+ * then codes g XOR m for masks m of popcount r + 1 in ascending integer order. out: n_p codes. */
+void map_partial_ball(uint32_t *out, uint32_t g, unsigned bits, uint32_t n_p);
+/* Indices of the k nearest library codes to g (exact Hamming, ties by lower index): out[k], k ≤ n_lib.
+ * scratch: n_lib bytes. */
+void map_library_knn(uint32_t *out, uint32_t g, const uint32_t *lib, uint32_t n_lib, unsigned k, uint8_t *scratch);
+
+/* Copy mapped arrays into owned memory (before any change). */
+pcanbnn_status_t map_own(pcanbnn_map_t *m);
+/* Rebuild the derived state (kernel database, kd-tree, name hash) after a change or a load. */
+pcanbnn_status_t map_refresh(pcanbnn_map_t *m);
+/* Build the inverted file from scratch (also used by tests as the reference for incremental updates). */
+pcanbnn_status_t map_build_inverted(const pcanbnn_map_t *m, uint32_t **if_off, uint32_t **if_post);
+/* Bytes held by the map's arrays. */
+uint64_t map_bytes(const pcanbnn_map_t *m);
+/* Free every array (owned or mapped) and the derived state, leaving ctx/method/options. */
+void map_clear(pcanbnn_map_t *m);
+
+/* Changes (map.c); argument shapes as in the public calls, which check pointers first. */
+pcanbnn_status_t map_new(pcanbnn_map_t **out, pcanbnn_context_t *ctx, pcanbnn_method_t method, unsigned param);
+pcanbnn_status_t map_add_codes(pcanbnn_map_t *m, const uint32_t *codes, const uint32_t *off, size_t n,
+                               const char *const *names, const pcanbnn_map_pose_t *poses);
+pcanbnn_status_t map_add_vectors(pcanbnn_map_t *m, const float *vecs, const uint32_t *off, size_t n, size_t dim,
+                                 const char *const *names, const pcanbnn_map_pose_t *poses);
+pcanbnn_status_t map_remove(pcanbnn_map_t *m, const uint32_t *images, size_t n);
+pcanbnn_status_t map_set_inverted(pcanbnn_map_t *m, int on);
+/* 1 and *index when an image is called `name`. */
+int map_lookup_name(const pcanbnn_map_t *m, const char *name, uint32_t *index);
+
+/* File I/O (mapfile.c). */
+pcanbnn_status_t map_file_save(const pcanbnn_map_t *m, const char *path);
+pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

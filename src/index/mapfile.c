@@ -1,0 +1,333 @@
+/* mapfile.c — the map file, format version 1 (little-endian):
+ *
+ *   header   128 bytes: magic "PCNBNMAP", u32 version, u32 endian mark 0x01020304, u32 header bytes, u32 sections,
+ *            u64 file size, then the map's settings and counts (see struct file_header), and last a u32 CRC-32C of
+ *            the header's first 124 bytes followed by the section table.
+ *   table    one entry per section: u32 id, u32 CRC-32C of the section's bytes, u64 offset, u64 size.
+ *   sections the map's arrays, each starting at a multiple of 64 bytes (zero padding), in id order.
+ *
+ * Load maps the file read-only and points the map's arrays into it (no copy); every size is checked against the
+ * counts in the header, every checksum is verified, and the contents are validated (offsets non-decreasing,
+ * codes within their bits, names terminated, postings ascending and in range) so that a damaged file is refused
+ * before any search trusts it. Saving is deterministic: save → load → save gives the same bytes. */
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "capi/error.h"
+#include "index/map.h"
+
+#define MAPFILE_MAGIC "PCNBNMAP"
+#define MAPFILE_VERSION 1u
+#define MAPFILE_ENDIAN 0x01020304u
+#define MAPFILE_ALIGN 64u
+#define HEADER_BYTES 128u
+
+enum {
+    SEC_OFF = 1,
+    SEC_CODES = 2,
+    SEC_VECS = 3,
+    SEC_CLASS_OFF = 4,
+    SEC_CLASS_CODES = 5,
+    SEC_LIB = 6,
+    SEC_NAME_OFF = 7,
+    SEC_NAMES = 8,
+    SEC_POSES = 9,
+    SEC_IF_OFF = 10,
+    SEC_IF_POST = 11,
+    SEC_CODEC = 12,
+    SEC_COUNT = 12
+};
+
+static const char *const sec_names[SEC_COUNT + 1] = {
+    "?", "offsets", "codes", "vectors", "class offsets", "class codes", "library", "name offsets", "names",
+    "poses", "inverted offsets", "inverted postings", "codec"};
+
+typedef struct file_header {
+    char magic[8];
+    uint32_t version, endian, header_bytes, n_sections;
+    uint64_t file_size;
+    uint32_t method, bits, dim, radius, class_size, library_k, inverted, explicit_classes;
+    uint32_t n_images, n_codes, n_class_codes, n_lib, n_postings, names_bytes;
+    uint64_t codec_size;
+    uint8_t reserved[HEADER_BYTES - 8 - 16 - 8 - 32 - 24 - 8 - 4];
+    uint32_t crc;
+} file_header_t;
+_Static_assert(sizeof(file_header_t) == HEADER_BYTES, "map file header must be 128 bytes");
+
+typedef struct sec_entry {
+    uint32_t id, crc;
+    uint64_t offset, size;
+} sec_entry_t;
+_Static_assert(sizeof(sec_entry_t) == 24, "section entry must be 24 bytes");
+
+typedef struct sec_src {
+    uint32_t id;
+    const void *data;
+    uint64_t size;
+} sec_src_t;
+
+/* The sections a map has, with their expected sizes from the counts (used by save and by load's checks). */
+static int map_sections(const file_header_t *h, sec_src_t *s, const pcanbnn_map_t *m)
+{
+    int n = 0;
+    uint64_t ni = h->n_images;
+#define SEC(i, ptr, bytes) (s[n].id = (i), s[n].data = m ? (const void *)(ptr) : NULL, s[n].size = (bytes), n++)
+    SEC(SEC_OFF, m ? m->off : NULL, (ni + 1) * 4);
+    if (h->bits) SEC(SEC_CODES, m ? m->codes : NULL, (uint64_t)h->n_codes * 4);
+    else SEC(SEC_VECS, m ? m->vecs : NULL, (uint64_t)h->n_codes * h->dim * 4);
+    if (h->explicit_classes) {
+        SEC(SEC_CLASS_OFF, m ? m->class_off : NULL, (ni + 1) * 4);
+        SEC(SEC_CLASS_CODES, m ? m->class_codes : NULL, (uint64_t)h->n_class_codes * 4);
+    }
+    if (h->n_lib) SEC(SEC_LIB, m ? m->lib : NULL, (uint64_t)h->n_lib * 4);
+    SEC(SEC_NAME_OFF, m ? m->name_off : NULL, (ni + 1) * 4);
+    SEC(SEC_NAMES, m ? m->names : NULL, h->names_bytes);
+    SEC(SEC_POSES, m ? m->poses : NULL, ni * sizeof(pcanbnn_map_pose_t));
+    if (h->inverted && ni) {
+        SEC(SEC_IF_OFF, m ? m->if_off : NULL, (((uint64_t)1 << h->bits) + 1) * 4);
+        SEC(SEC_IF_POST, m ? m->if_post : NULL, (uint64_t)h->n_postings * 4);
+    }
+    if (h->codec_size) SEC(SEC_CODEC, m ? m->codec : NULL, h->codec_size);
+#undef SEC
+    return n;
+}
+
+static void fill_header(file_header_t *h, const pcanbnn_map_t *m)
+{
+    memset(h, 0, sizeof *h);
+    memcpy(h->magic, MAPFILE_MAGIC, 8);
+    h->version = MAPFILE_VERSION;
+    h->endian = MAPFILE_ENDIAN;
+    h->header_bytes = HEADER_BYTES;
+    h->method = (uint32_t)m->method;
+    h->bits = m->bits;
+    h->dim = m->dim;
+    h->radius = m->radius;
+    h->class_size = m->class_size;
+    h->library_k = m->library_k;
+    h->inverted = (uint32_t)m->inverted;
+    h->explicit_classes = map_wants_explicit(m) ? 1u : 0u;
+    h->n_images = m->n_images;
+    h->n_codes = m->off[m->n_images];
+    h->n_class_codes = m->class_off ? m->class_off[m->n_images] : 0;
+    h->n_lib = m->n_lib;
+    h->n_postings = m->if_off && m->n_images ? m->if_off[(size_t)1 << m->bits] : 0;
+    h->names_bytes = m->name_off[m->n_images];
+    h->codec_size = m->codec_size;
+}
+
+static uint64_t align_up(uint64_t x) { return (x + MAPFILE_ALIGN - 1) / MAPFILE_ALIGN * MAPFILE_ALIGN; }
+
+pcanbnn_status_t map_file_save(const pcanbnn_map_t *m, const char *path)
+{
+    file_header_t h;
+    fill_header(&h, m);
+    sec_src_t src[SEC_COUNT];
+    int ns = map_sections(&h, src, m);
+    static const uint32_t zero_off[1] = {0};
+    for (int i = 0; i < ns; i++) /* an explicit-class map without images has no class offsets array yet */
+        if (!src[i].data && src[i].size == sizeof zero_off) src[i].data = zero_off;
+    sec_entry_t table[SEC_COUNT];
+    uint64_t pos = align_up(HEADER_BYTES + (uint64_t)ns * sizeof(sec_entry_t));
+    for (int i = 0; i < ns; i++) {
+        table[i].id = src[i].id;
+        table[i].crc = fio_crc32c(0, src[i].data, src[i].size);
+        table[i].offset = pos;
+        table[i].size = src[i].size;
+        pos = align_up(pos + src[i].size);
+    }
+    h.n_sections = (uint32_t)ns;
+    h.file_size = pos;
+    h.crc = fio_crc32c(fio_crc32c(0, &h, offsetof(file_header_t, crc)), table, ns * sizeof(sec_entry_t));
+    static const uint8_t zeros[MAPFILE_ALIGN];
+    fio_writer_t *w;
+    pcanbnn_status_t st = fio_writer_open(&w, path);
+    if (st) return st;
+    st = fio_writer_write(w, &h, sizeof h);
+    if (!st) st = fio_writer_write(w, table, ns * sizeof(sec_entry_t));
+    for (int i = 0; i < ns && !st; i++) {
+        uint64_t at = fio_writer_offset(w);
+        if (at < table[i].offset) st = fio_writer_write(w, zeros, (size_t)(table[i].offset - at));
+        if (!st && src[i].size) st = fio_writer_write(w, src[i].data, (size_t)src[i].size);
+    }
+    if (!st && fio_writer_offset(w) < h.file_size)
+        st = fio_writer_write(w, zeros, (size_t)(h.file_size - fio_writer_offset(w)));
+    if (st) {
+        fio_writer_abort(w);
+        return err_prefix(st, "%s: saving the map", path);
+    }
+    return fio_writer_commit(w);
+}
+
+/* ---- load ------------------------------------------------------------------------------------------------ */
+
+#define BAD(code, ...) err_set(code, __VA_ARGS__)
+
+static pcanbnn_status_t check_offsets(const char *path, const char *what, const uint32_t *off, uint32_t n,
+                                      uint32_t total, uint32_t lo, uint32_t hi)
+{
+    if (off[0] != 0) return BAD(PCANBNN_ERR_FORMAT, "%s: %s: first offset is %u, expected 0", path, what, off[0]);
+    for (uint32_t j = 0; j < n; j++) {
+        if (off[j + 1] < off[j] || off[j + 1] - off[j] < lo || off[j + 1] - off[j] > hi)
+            return BAD(PCANBNN_ERR_FORMAT, "%s: %s: entry %u has %d items (expected %u to %u)", path, what, j,
+                       (int)(off[j + 1] - off[j]), lo, hi);
+    }
+    if (off[n] != total)
+        return BAD(PCANBNN_ERR_FORMAT, "%s: %s: last offset is %u, the header says %u", path, what, off[n], total);
+    return PCANBNN_OK;
+}
+
+static pcanbnn_status_t validate(const char *path, const pcanbnn_map_t *m, const file_header_t *h)
+{
+    uint32_t n = m->n_images;
+    uint32_t hi = m->method == PCANBNN_METHOD_BIN || m->method == PCANBNN_METHOD_DCNN ||
+                          m->method == PCANBNN_METHOD_PCA
+                      ? 1
+                      : MAP_MAX_PER_IMAGE;
+    pcanbnn_status_t st = check_offsets(path, "offsets", m->off, n, h->n_codes, 1, hi);
+    if (st) return st;
+    uint64_t mask = m->bits == 32 ? 0xFFFFFFFFull : ((1ull << m->bits) - 1);
+    if (m->codes)
+        for (uint32_t i = 0; i < h->n_codes; i++)
+            if (m->codes[i] & ~mask)
+                return BAD(PCANBNN_ERR_FORMAT, "%s: code %u = 0x%x exceeds %u bits", path, i, m->codes[i], m->bits);
+    if (m->class_off) {
+        st = check_offsets(path, "class offsets", m->class_off, n, h->n_class_codes, 1, UINT32_MAX);
+        if (st) return st;
+        for (uint32_t i = 0; i < h->n_class_codes; i++)
+            if (m->class_codes[i] & ~mask)
+                return BAD(PCANBNN_ERR_FORMAT, "%s: class code %u exceeds %u bits", path, i, m->bits);
+    }
+    for (uint32_t i = 0; i < m->n_lib; i++)
+        if (m->lib[i] & ~mask) return BAD(PCANBNN_ERR_FORMAT, "%s: library code %u exceeds %u bits", path, i, m->bits);
+    st = check_offsets(path, "name offsets", m->name_off, n, h->names_bytes, 2, UINT32_MAX);
+    if (st) return st;
+    for (uint32_t j = 0; j < n; j++) {
+        const char *s = m->names + m->name_off[j];
+        size_t len = m->name_off[j + 1] - m->name_off[j];
+        if (s[len - 1] != '\0' || memchr(s, '\0', len - 1))
+            return BAD(PCANBNN_ERR_FORMAT, "%s: name of image %u is not one NUL-terminated string", path, j);
+    }
+    if (m->if_off) {
+        size_t nv = (size_t)1 << m->bits;
+        st = check_offsets(path, "inverted offsets", m->if_off, (uint32_t)nv, h->n_postings, 0, UINT32_MAX);
+        if (st) return st;
+        for (size_t c = 0; c < nv; c++)
+            for (uint32_t p = m->if_off[c]; p < m->if_off[c + 1]; p++)
+                if (m->if_post[p] >= n || (p > m->if_off[c] && m->if_post[p] <= m->if_post[p - 1]))
+                    return BAD(PCANBNN_ERR_FORMAT, "%s: inverted posting %u (code %zu) is out of order or range",
+                               path, p, c);
+    }
+    return PCANBNN_OK;
+}
+
+pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
+{
+    fio_map_t f;
+    pcanbnn_status_t st = fio_map_open(&f, path);
+    if (st) return st;
+    file_header_t h;
+    sec_entry_t table[SEC_COUNT];
+    if (f.size < sizeof h) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_FORMAT, "%s: truncated: %zu bytes, a map file has at least %u", path, f.size,
+                   HEADER_BYTES);
+    }
+    memcpy(&h, f.data, sizeof h);
+    if (memcmp(h.magic, MAPFILE_MAGIC, 8) != 0) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_FORMAT, "%s: not a pcanbnn map file (bad magic)", path);
+    }
+    if (h.endian != MAPFILE_ENDIAN) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_FORMAT, "%s: written with another byte order", path);
+    }
+    if (h.version != MAPFILE_VERSION) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_VERSION, "%s: map format version %u, this library reads version %u", path, h.version,
+                   MAPFILE_VERSION);
+    }
+    if (h.header_bytes != HEADER_BYTES || h.n_sections == 0 || h.n_sections > SEC_COUNT ||
+        f.size < HEADER_BYTES + h.n_sections * sizeof(sec_entry_t)) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_FORMAT, "%s: damaged header (size %u, %u sections)", path, h.header_bytes,
+                   h.n_sections);
+    }
+    memcpy(table, f.data + HEADER_BYTES, h.n_sections * sizeof(sec_entry_t));
+    uint32_t crc = fio_crc32c(fio_crc32c(0, &h, offsetof(file_header_t, crc)), table,
+                              h.n_sections * sizeof(sec_entry_t));
+    if (crc != h.crc) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in the header", path);
+    }
+    if (h.file_size != f.size) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_FORMAT, "%s: %s: %zu bytes, the header says %llu", path,
+                   f.size < h.file_size ? "truncated" : "trailing bytes", f.size, (unsigned long long)h.file_size);
+    }
+    /* settings */
+    int binary = h.method == PCANBNN_METHOD_BIN || h.method == PCANBNN_METHOD_BODW;
+    int real = h.method == PCANBNN_METHOD_DCNN || h.method == PCANBNN_METHOD_PCA || h.method == PCANBNN_METHOD_BODF;
+    if ((!binary && !real) || (binary && (h.bits < 1 || h.bits > MAP_MAX_BITS || h.dim)) ||
+        (real && (h.bits || (h.n_images && (h.dim < 1 || h.dim > 65536)))) || h.radius > h.bits ||
+        (h.inverted && (!binary || h.bits > MAP_MAX_INVERTED_BITS)) || h.n_images == UINT32_MAX ||
+        (h.explicit_classes && !binary) || (h.n_lib && !binary) || h.library_k < 1 ||
+        h.explicit_classes != (h.n_lib != 0 || h.class_size != 0)) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_FORMAT, "%s: inconsistent settings (method %u, bits %u, dim %u, radius %u)", path,
+                   h.method, h.bits, h.dim, h.radius);
+    }
+    sec_src_t want[SEC_COUNT];
+    int nw = map_sections(&h, want, NULL);
+    if ((uint32_t)nw != h.n_sections) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_FORMAT, "%s: %u sections, the settings call for %d", path, h.n_sections, nw);
+    }
+    const void *ptr[SEC_COUNT + 1] = {0};
+    for (int i = 0; i < nw; i++) {
+        const sec_entry_t *e = &table[i];
+        const char *name = e->id >= 1 && e->id <= SEC_COUNT ? sec_names[e->id] : "?";
+        if (e->id != want[i].id || e->size != want[i].size || e->offset % MAPFILE_ALIGN || e->offset > f.size ||
+            e->size > f.size - e->offset) {
+            fio_map_close(&f);
+            return BAD(PCANBNN_ERR_FORMAT, "%s: section %d (%s): wrong id, size or place", path, i, name);
+        }
+        if (fio_crc32c(0, f.data + e->offset, e->size) != e->crc) {
+            fio_map_close(&f);
+            return BAD(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in section %d (%s)", path, i, name);
+        }
+        ptr[e->id] = f.data + e->offset;
+    }
+    m->method = (pcanbnn_method_t)h.method;
+    m->bits = h.bits;
+    m->dim = h.dim;
+    m->radius = h.radius;
+    m->class_size = h.class_size;
+    m->library_k = h.library_k;
+    m->inverted = (int)h.inverted;
+    m->n_images = h.n_images;
+    m->n_lib = h.n_lib;
+    m->off = (uint32_t *)ptr[SEC_OFF];
+    m->codes = (uint32_t *)ptr[SEC_CODES];
+    m->vecs = (float *)ptr[SEC_VECS];
+    m->class_off = (uint32_t *)ptr[SEC_CLASS_OFF];
+    m->class_codes = (uint32_t *)ptr[SEC_CLASS_CODES];
+    m->lib = (uint32_t *)ptr[SEC_LIB];
+    m->name_off = (uint32_t *)ptr[SEC_NAME_OFF];
+    m->names = (char *)ptr[SEC_NAMES];
+    m->poses = (pcanbnn_map_pose_t *)ptr[SEC_POSES];
+    m->if_off = (uint32_t *)ptr[SEC_IF_OFF];
+    m->if_post = (uint32_t *)ptr[SEC_IF_POST];
+    m->codec = (uint8_t *)ptr[SEC_CODEC];
+    m->codec_size = (size_t)h.codec_size;
+    m->file = f;
+    m->mapped = 1;
+    st = validate(path, m, &h);
+    if (st) {
+        map_clear(m); /* closes the mapping */
+        return st;
+    }
+    return PCANBNN_OK;
+}

@@ -1,0 +1,559 @@
+/* session.c — query sessions: one thread's scratch for scoring queries against one (shared, read-only) map.
+ *
+ * Binary maps (ALGORITHMS.md §3.3–3.4), score_j = Σ_a min(min_{c ∈ S_j} max(0, H(q_a, c) − rs), cap) with
+ * cap = max(0, R + 1 − rs) for the probe radius R (no cap when R ≥ b − 1, the default R = b):
+ *   - brute: the hamming kernel over every image (per-code minima from the kernel when the cap applies);
+ *   - inverted: multi-probe of the Hamming ball around each query code, radius 0, 1, .., R; the first radius at
+ *     which image j appears is its exact minimum; images never seen get the cap. Both paths give the same scores.
+ * Real-valued maps: score_j = Σ_a min_{g ∈ F_j} ‖q_a − g‖² exactly (brute), or from the knn nearest database
+ * vectors of each query vector (kd-tree; images not among them get the knn-th distance, a lower bound).
+ * Ranking: ascending score, ties by the session's rule; the top-k list is ordered by (score, image index). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "capi/error.h"
+#include "core/context.h"
+#include "index/map.h"
+#include "linalg/flann_index.h"
+#include "search/rank.h"
+
+/* Real-valued maps with at least this many vectors use the kd-tree in AUTO. */
+#define KDTREE_MIN_VECTORS 50000u
+/* Rough per-operation costs for the AUTO choice between brute force and the inverted file (seconds); measured
+ * orders of magnitude on the development machine (bench/bench_query.c), not tuned constants. */
+#define COST_PAIR 1e-10   /* one query-code × class-code pair in the kernel */
+#define COST_PROBE 8e-9   /* one inverted-file probe (offset lookup, likely a cache miss) */
+#define COST_POSTING 3e-9 /* one posting (random access to the image's stamp and accumulator) */
+#define COST_IMAGE 1e-9   /* a pass over the per-image scores (selection) */
+
+struct pcanbnn_session {
+    const pcanbnn_map_t *map;
+    uint64_t generation;
+    uint32_t n; /* images */
+    /* options */
+    pcanbnn_search_t search;
+    unsigned probe_radius;
+    pcanbnn_ties_t ties;
+    unsigned knn;
+    int checks;
+    pcanbnn_search_t last_path;
+    /* last result */
+    int have;
+    int sparse;         /* integer scores held as touched list + default (inverted path) */
+    uint32_t dflt;      /* score of untouched images */
+    uint32_t max_score; /* bound of the integer scores */
+    uint32_t hist[RANK_MAX_SCORE + 1];
+    uint32_t *scores;  /* n (binary, dense) */
+    double *fscores;   /* n (real-valued) */
+    /* inverted / kd-tree scratch */
+    uint32_t *stamp, *qstamp, *acc, *touched;
+    uint32_t n_touched, epoch, qepoch;
+    uint8_t *minima;
+    size_t minima_cap;
+    uint32_t *sel, *sel_score;
+    size_t sel_cap;
+    float *qbuf;
+    uint32_t *kidx;
+    float *kdist;
+    size_t kcap;
+};
+
+static pcanbnn_status_t oom(void) { return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "session: out of memory"); }
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_create(pcanbnn_session_t **out, const pcanbnn_map_t *map)
+{
+    ARG_CHECK(out && map, "pcanbnn_session_create: NULL argument");
+    pcanbnn_session_t *s = calloc(1, sizeof *s);
+    if (!s) return oom();
+    s->map = map;
+    s->generation = map->generation;
+    s->n = map->n_images;
+    s->search = PCANBNN_SEARCH_AUTO;
+    s->probe_radius = map->bits;
+    s->ties = PCANBNN_TIES_EXPECTED;
+    s->knn = 64;
+    s->checks = 256;
+    s->last_path = PCANBNN_SEARCH_AUTO;
+    size_t n = s->n ? s->n : 1;
+    int ok = 1;
+    if (map_is_binary(map)) {
+        s->scores = malloc(n * sizeof *s->scores);
+        ok = s->scores != NULL;
+        if (map->if_off) {
+            s->stamp = calloc(n, sizeof *s->stamp);
+            s->qstamp = calloc(n, sizeof *s->qstamp);
+            s->acc = malloc(n * sizeof *s->acc);
+            s->touched = malloc(n * sizeof *s->touched);
+            ok = ok && s->stamp && s->qstamp && s->acc && s->touched;
+        }
+    } else {
+        s->fscores = malloc(n * sizeof *s->fscores);
+        s->stamp = calloc(n, sizeof *s->stamp);
+        ok = s->fscores && s->stamp;
+    }
+    if (!ok) {
+        pcanbnn_session_destroy(s);
+        return oom();
+    }
+    *out = s;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API void pcanbnn_session_destroy(pcanbnn_session_t *s)
+{
+    if (!s) return;
+    free(s->scores);
+    free(s->fscores);
+    free(s->stamp);
+    free(s->qstamp);
+    free(s->acc);
+    free(s->touched);
+    free(s->minima);
+    free(s->sel);
+    free(s->sel_score);
+    free(s->qbuf);
+    free(s->kidx);
+    free(s->kdist);
+    free(s);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session_t *s, pcanbnn_session_option_t key,
+                                                           int64_t *lo, int64_t *hi)
+{
+    ARG_CHECK(s && lo && hi, "pcanbnn_session_option_bounds: NULL argument");
+    switch (key) {
+    case PCANBNN_SESSION_SEARCH: *lo = 0; *hi = 3; return PCANBNN_OK;
+    case PCANBNN_SESSION_PROBE_RADIUS: *lo = 0; *hi = s->map->bits; return PCANBNN_OK;
+    case PCANBNN_SESSION_TIES: *lo = 0; *hi = 2; return PCANBNN_OK;
+    case PCANBNN_SESSION_KNN: *lo = 1; *hi = 1 << 16; return PCANBNN_OK;
+    case PCANBNN_SESSION_CHECKS: *lo = 1; *hi = 1 << 24; return PCANBNN_OK;
+    case PCANBNN_SESSION_LAST_PATH: *lo = 0; *hi = 3; return PCANBNN_OK;
+    }
+    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "session option: unknown key %d", (int)key);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *s, pcanbnn_session_option_t key,
+                                                        int64_t value)
+{
+    int64_t lo, hi;
+    pcanbnn_status_t st = pcanbnn_session_option_bounds(s, key, &lo, &hi);
+    if (st) return st;
+    ARG_CHECK(key != PCANBNN_SESSION_LAST_PATH, "session option: LAST_PATH is read only");
+    ARG_CHECK(value >= lo && value <= hi, "session option %d: value %lld out of range [%lld, %lld]", (int)key,
+              (long long)value, (long long)lo, (long long)hi);
+    int binary = map_is_binary(s->map);
+    switch (key) {
+    case PCANBNN_SESSION_SEARCH:
+        if (value == PCANBNN_SEARCH_INVERTED)
+            ARG_CHECK(binary && s->map->if_off != NULL && s->stamp,
+                      "session option: the inverted search needs a binary map with an inverted file");
+        if (value == PCANBNN_SEARCH_KDTREE)
+            ARG_CHECK(!binary, "session option: the kd-tree search is for real-valued maps");
+        s->search = (pcanbnn_search_t)value;
+        break;
+    case PCANBNN_SESSION_PROBE_RADIUS: s->probe_radius = (unsigned)value; break;
+    case PCANBNN_SESSION_TIES: s->ties = (pcanbnn_ties_t)value; break;
+    case PCANBNN_SESSION_KNN: s->knn = (unsigned)value; break;
+    case PCANBNN_SESSION_CHECKS: s->checks = (int)value; break;
+    default: break;
+    }
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_get_option(const pcanbnn_session_t *s, pcanbnn_session_option_t key,
+                                                        int64_t *value)
+{
+    ARG_CHECK(s && value, "pcanbnn_session_get_option: NULL argument");
+    switch (key) {
+    case PCANBNN_SESSION_SEARCH: *value = s->search; return PCANBNN_OK;
+    case PCANBNN_SESSION_PROBE_RADIUS: *value = s->probe_radius; return PCANBNN_OK;
+    case PCANBNN_SESSION_TIES: *value = s->ties; return PCANBNN_OK;
+    case PCANBNN_SESSION_KNN: *value = s->knn; return PCANBNN_OK;
+    case PCANBNN_SESSION_CHECKS: *value = s->checks; return PCANBNN_OK;
+    case PCANBNN_SESSION_LAST_PATH: *value = s->last_path; return PCANBNN_OK;
+    }
+    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "session option: unknown key %d", (int)key);
+}
+
+static pcanbnn_status_t check_map(const pcanbnn_session_t *s)
+{
+    if (s->map->generation != s->generation)
+        return err_set(PCANBNN_ERR_INVALID_ARGUMENT,
+                       "session: the map changed since this session was made; make a new session");
+    return PCANBNN_OK;
+}
+
+static pcanbnn_status_t ensure_sel(pcanbnn_session_t *s, size_t k)
+{
+    if (k <= s->sel_cap) return PCANBNN_OK;
+    uint32_t *a = realloc(s->sel, k * sizeof *a);
+    if (a) s->sel = a;
+    uint32_t *b = realloc(s->sel_score, k * sizeof *b);
+    if (b) s->sel_score = b;
+    if (!a || !b) return oom();
+    s->sel_cap = k;
+    return PCANBNN_OK;
+}
+
+/* ---- binary maps ------------------------------------------------------------------------------------------ */
+
+static unsigned code_cap(const pcanbnn_session_t *s, unsigned *active)
+{
+    const pcanbnn_map_t *m = s->map;
+    unsigned rs = map_score_radius(m), R = s->probe_radius;
+    *active = R + 1 < m->bits; /* per-code minima never exceed b − rs ≤ R + 1 − rs otherwise */
+    return R + 1 > rs ? R + 1 - rs : 0;
+}
+
+static pcanbnn_status_t brute_codes(pcanbnn_session_t *s, const uint32_t *codes, uint32_t nq)
+{
+    const pcanbnn_map_t *m = s->map;
+    uint32_t q_off[2] = {0, nq}, n = s->n;
+    unsigned active, cap = code_cap(s, &active);
+    unsigned rs = map_score_radius(m);
+    pcanbnn_status_t st;
+    if (!active) {
+        st = pcanbnn_hamdb_scores(m->db, s->scores, NULL, codes, q_off, 1, rs);
+    } else {
+        size_t need = (size_t)nq * n;
+        if (need > s->minima_cap) {
+            uint8_t *p = realloc(s->minima, need);
+            if (!p) return oom();
+            s->minima = p;
+            s->minima_cap = need;
+        }
+        st = pcanbnn_hamdb_scores(m->db, s->scores, s->minima, codes, q_off, 1, rs);
+        if (st == PCANBNN_OK) {
+            for (uint32_t j = 0; j < n; j++) s->scores[j] = 0;
+            for (uint32_t a = 0; a < nq; a++) {
+                const uint8_t *mi = s->minima + (size_t)a * n;
+                for (uint32_t j = 0; j < n; j++) s->scores[j] += mi[j] < cap ? mi[j] : cap;
+            }
+        }
+    }
+    if (st) return err_prefix(st, "session: brute-force scores");
+    s->sparse = 0;
+    s->max_score = nq * (m->bits - rs);
+    if (active && nq * cap < s->max_score) s->max_score = nq * cap;
+    rank_hist_u32(s->hist, s->max_score, s->scores, n);
+    return PCANBNN_OK;
+}
+
+static pcanbnn_status_t inverted_codes(pcanbnn_session_t *s, const uint32_t *codes, uint32_t nq)
+{
+    const pcanbnn_map_t *m = s->map;
+    unsigned bits = m->bits, rs = map_score_radius(m), R = s->probe_radius, active;
+    unsigned cap = code_cap(s, &active);
+    if (!active) cap = bits - rs; /* the largest possible minimum: unseen images are then impossible */
+    const uint32_t *if_off = m->if_off, *post = m->if_post;
+    uint32_t n = s->n;
+    if (++s->qepoch == 0) {
+        memset(s->qstamp, 0, (size_t)n * sizeof *s->qstamp);
+        s->qepoch = 1;
+    }
+    s->n_touched = 0;
+    uint32_t full = bits == 32 ? 0xFFFFFFFFu : ((1u << bits) - 1);
+    for (uint32_t a = 0; a < nq; a++) {
+        if (++s->epoch == 0) {
+            memset(s->stamp, 0, (size_t)n * sizeof *s->stamp);
+            s->epoch = 1;
+        }
+        uint32_t q = codes[a], seen = 0, ep = s->epoch, qep = s->qepoch;
+        for (unsigned rho = 0; rho <= R && rho <= bits && seen < n; rho++) {
+            unsigned v = rho > rs ? rho - rs : 0;
+            if (v >= cap) break; /* no gain at this radius or beyond */
+            uint32_t gain = cap - v;
+            uint32_t mask = rho ? (rho == 32 ? 0xFFFFFFFFu : (1u << rho) - 1) : 0;
+            uint32_t top = rho ? full ^ (rho == bits ? 0 : (full >> rho)) : 0;
+            for (;;) {
+                uint32_t c = q ^ mask;
+                for (uint32_t p = if_off[c], e = if_off[c + 1]; p < e; p++) {
+                    uint32_t j = post[p];
+                    if (s->stamp[j] == ep) continue;
+                    s->stamp[j] = ep;
+                    seen++;
+                    if (s->qstamp[j] != qep) {
+                        s->qstamp[j] = qep;
+                        s->acc[j] = 0;
+                        s->touched[s->n_touched++] = j;
+                    }
+                    s->acc[j] += gain;
+                }
+                if (mask == top) break;
+                mask = map_next_mask(mask);
+            }
+        }
+    }
+    s->dflt = nq * cap;
+    s->max_score = s->dflt;
+    memset(s->hist, 0, ((size_t)s->max_score + 1) * sizeof *s->hist);
+    for (uint32_t i = 0; i < s->n_touched; i++) {
+        uint32_t j = s->touched[i];
+        s->acc[j] = s->dflt - s->acc[j]; /* now the score */
+        s->hist[s->acc[j]]++;
+    }
+    s->hist[s->dflt] += n - s->n_touched;
+    s->sparse = 1;
+    return PCANBNN_OK;
+}
+
+static uint32_t score_u32(const pcanbnn_session_t *s, uint32_t j)
+{
+    if (!s->sparse) return s->scores[j];
+    return s->qstamp[j] == s->qepoch ? s->acc[j] : s->dflt;
+}
+
+static int prefer_inverted(const pcanbnn_session_t *s, uint32_t nq)
+{
+    const pcanbnn_map_t *m = s->map;
+    if (!m->if_off || !s->stamp) return 0;
+    uint64_t v = map_ball_volume(m->bits, s->probe_radius);
+    double probes = (double)nq * (double)v;
+    double postings = probes * (double)m->if_off[(size_t)1 << m->bits] / (double)((size_t)1 << m->bits);
+    double t_inv = probes * COST_PROBE + postings * COST_POSTING;
+    double t_brute = (double)nq * (double)map_score_off(m)[m->n_images] * COST_PAIR + (double)s->n * COST_IMAGE;
+    return t_inv < t_brute;
+}
+
+static void fill_result(const pcanbnn_session_t *s, pcanbnn_result_t *r, uint32_t j, double score, double rank)
+{
+    memset(r, 0, sizeof *r);
+    r->image = j;
+    r->score = score;
+    r->rank = rank;
+    r->pose = s->map->poses[j];
+}
+
+static pcanbnn_status_t topk_u32(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k, size_t *n_results)
+{
+    if (k > s->n) k = s->n;
+    pcanbnn_status_t st = ensure_sel(s, k ? k : 1);
+    if (st) return st;
+    size_t got;
+    if (!s->sparse) {
+        got = rank_topk_u32(s->sel, k, s->scores, s->n, s->hist, s->max_score);
+        for (size_t i = 0; i < got; i++) s->sel_score[i] = s->scores[s->sel[i]];
+    } else {
+        got = rank_topk_sparse(s->sel, s->sel_score, k, s->touched, s->acc, s->n_touched);
+        /* fewer touched images than k: the rest are untouched, in index order, all at the default score (which
+         * is above every touched score) */
+        for (uint32_t j = 0; j < s->n && got < k; j++)
+            if (s->qstamp[j] != s->qepoch) {
+                s->sel[got] = j;
+                s->sel_score[got++] = s->dflt;
+            }
+    }
+    for (size_t i = 0; i < got; i++) {
+        uint32_t sc = s->sel_score[i];
+        double rk = rank_from_counts(rank_below(s->hist, sc), s->hist[sc], s->ties);
+        fill_result(s, &results[i], s->sel[i], (double)sc, rk);
+    }
+    *n_results = got;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k,
+                                                         size_t *n_results, const uint32_t *codes, size_t n_codes)
+{
+    ARG_CHECK(s && n_results && (results || k == 0) && codes, "pcanbnn_session_query_codes: NULL argument");
+    pcanbnn_status_t st = check_map(s);
+    if (st) return st;
+    const pcanbnn_map_t *m = s->map;
+    ARG_CHECK(map_is_binary(m), "pcanbnn_session_query_codes: the map holds vectors; use query_vectors");
+    ARG_CHECK(n_codes >= 1 && n_codes <= MAP_MAX_PER_IMAGE, "pcanbnn_session_query_codes: %zu codes, expected 1 to %u",
+              n_codes, MAP_MAX_PER_IMAGE);
+    uint64_t mask = m->bits == 32 ? 0xFFFFFFFFull : ((1ull << m->bits) - 1);
+    for (size_t i = 0; i < n_codes; i++)
+        ARG_CHECK((codes[i] & ~mask) == 0, "pcanbnn_session_query_codes: code %zu = 0x%x has bits above bit %u", i,
+                  codes[i], m->bits - 1);
+    s->have = 0;
+    *n_results = 0;
+    if (s->n == 0) {
+        s->have = 1;
+        s->sparse = 0;
+        return PCANBNN_OK;
+    }
+    pcanbnn_search_t path = s->search;
+    if (path == PCANBNN_SEARCH_AUTO)
+        path = prefer_inverted(s, (uint32_t)n_codes) ? PCANBNN_SEARCH_INVERTED : PCANBNN_SEARCH_BRUTE;
+    st = path == PCANBNN_SEARCH_INVERTED ? inverted_codes(s, codes, (uint32_t)n_codes)
+                                          : brute_codes(s, codes, (uint32_t)n_codes);
+    if (st) return st;
+    s->last_path = path;
+    s->have = 1;
+    return topk_u32(s, results, k, n_results);
+}
+
+/* ---- real-valued maps ------------------------------------------------------------------------------------- */
+
+static pcanbnn_status_t brute_vectors(pcanbnn_session_t *s, const float *q, uint32_t nq)
+{
+    const pcanbnn_map_t *m = s->map;
+    const uint32_t *off = m->off;
+    const float *g = m->vecs;
+    size_t dim = m->dim;
+    double *out = s->fscores;
+    long n = (long)s->n;
+#pragma omp parallel for num_threads(ctx_threads(m->ctx)) schedule(static)
+    for (long j = 0; j < n; j++) {
+        double sum = 0;
+        for (uint32_t a = 0; a < nq; a++) {
+            float best = INFINITY;
+            for (uint32_t v = off[j]; v < off[j + 1]; v++) {
+                const float *x = q + (size_t)a * dim, *y = g + (size_t)v * dim;
+                float d = 0;
+                for (size_t t = 0; t < dim; t++) d += (x[t] - y[t]) * (x[t] - y[t]);
+                if (d < best) best = d;
+            }
+            sum += best;
+        }
+        out[j] = sum; /* eq. (2) with squared L2 */
+    }
+    return PCANBNN_OK;
+}
+
+static pcanbnn_status_t kdtree_vectors(pcanbnn_session_t *s, const float *q, uint32_t nq)
+{
+    pcanbnn_map_t *m = (pcanbnn_map_t *)s->map; /* only the lazily built kd-tree is written, under its lock */
+    uint32_t n_vec = m->off[m->n_images];
+    pthread_mutex_lock(&m->lazy_lock);
+    pcanbnn_status_t st = PCANBNN_OK;
+    if (!m->kdtree) st = kdt_build(&m->kdtree, m->vecs, n_vec, m->dim, 4, 1u);
+    map_kdtree_t *tree = m->kdtree;
+    pthread_mutex_unlock(&m->lazy_lock);
+    if (st) return err_prefix(st, "session: kd-tree");
+    size_t k = s->knn < n_vec ? s->knn : n_vec;
+    if (k * nq > s->kcap) {
+        uint32_t *a = realloc(s->kidx, k * nq * sizeof *a);
+        if (a) s->kidx = a;
+        float *b = realloc(s->kdist, k * nq * sizeof *b);
+        if (b) s->kdist = b;
+        if (!a || !b) return oom();
+        s->kcap = k * nq;
+    }
+    st = kdt_knn(tree, s->kidx, s->kdist, q, nq, k, s->checks);
+    if (st) return err_prefix(st, "session: kd-tree search");
+    double dflt = 0;
+    for (uint32_t a = 0; a < nq; a++) dflt += s->kdist[(size_t)a * k + k - 1];
+    for (uint32_t j = 0; j < s->n; j++) s->fscores[j] = dflt;
+    for (uint32_t a = 0; a < nq; a++) {
+        if (++s->epoch == 0) {
+            memset(s->stamp, 0, (size_t)s->n * sizeof *s->stamp);
+            s->epoch = 1;
+        }
+        const uint32_t *ix = s->kidx + (size_t)a * k;
+        const float *dd = s->kdist + (size_t)a * k;
+        double capd = dd[k - 1];
+        for (size_t t = 0; t < k; t++) {
+            if (ix[t] >= n_vec) continue; /* FLANN found fewer than k */
+            uint32_t j = m->vec_image[ix[t]];
+            if (s->stamp[j] == s->epoch) continue; /* sorted: the first hit of an image is its minimum */
+            s->stamp[j] = s->epoch;
+            s->fscores[j] -= capd - dd[t];
+        }
+    }
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *s, pcanbnn_result_t *results,
+                                                           size_t k, size_t *n_results, const float *vectors,
+                                                           size_t n_vectors, size_t dim)
+{
+    ARG_CHECK(s && n_results && (results || k == 0) && vectors, "pcanbnn_session_query_vectors: NULL argument");
+    pcanbnn_status_t st = check_map(s);
+    if (st) return st;
+    const pcanbnn_map_t *m = s->map;
+    ARG_CHECK(!map_is_binary(m), "pcanbnn_session_query_vectors: the map holds codes; use query_codes");
+    uint32_t hi = m->method == PCANBNN_METHOD_BODF ? MAP_MAX_PER_IMAGE : 1;
+    ARG_CHECK(n_vectors >= 1 && n_vectors <= hi, "pcanbnn_session_query_vectors: %zu vectors, expected 1 to %u",
+              n_vectors, hi);
+    ARG_CHECK(s->n == 0 || dim == m->dim, "pcanbnn_session_query_vectors: %zu dimensions, the map has %u", dim, m->dim);
+    for (size_t i = 0; i < n_vectors * dim; i++)
+        ARG_CHECK(isfinite(vectors[i]), "pcanbnn_session_query_vectors: value %zu is not finite", i);
+    s->have = 0;
+    *n_results = 0;
+    if (s->n == 0) {
+        s->have = 1;
+        return PCANBNN_OK;
+    }
+    const float *q = vectors;
+    if (m->method == PCANBNN_METHOD_DCNN || m->method == PCANBNN_METHOD_PCA) {
+        float *b = realloc(s->qbuf, dim * sizeof *b);
+        if (!b) return oom();
+        s->qbuf = b;
+        double ss = 0;
+        for (size_t t = 0; t < dim; t++) ss += (double)vectors[t] * vectors[t];
+        float inv = ss > 0 ? (float)(1.0 / sqrt(ss)) : 1.0f;
+        for (size_t t = 0; t < dim; t++) b[t] = vectors[t] * inv;
+        q = b;
+    }
+    pcanbnn_search_t path = s->search;
+    if (path == PCANBNN_SEARCH_AUTO)
+        path = m->off[m->n_images] >= KDTREE_MIN_VECTORS ? PCANBNN_SEARCH_KDTREE : PCANBNN_SEARCH_BRUTE;
+    ARG_CHECK(path == PCANBNN_SEARCH_BRUTE || path == PCANBNN_SEARCH_KDTREE,
+              "pcanbnn_session_query_vectors: search path %d does not apply to real-valued maps", (int)path);
+    st = path == PCANBNN_SEARCH_KDTREE ? kdtree_vectors(s, q, (uint32_t)n_vectors)
+                                        : brute_vectors(s, q, (uint32_t)n_vectors);
+    if (st) return st;
+    s->last_path = path;
+    s->have = 1;
+    if (k > s->n) k = s->n;
+    st = ensure_sel(s, k ? k : 1);
+    if (st) return st;
+    size_t got = rank_topk_f64(s->sel, k, s->fscores, s->n);
+    /* counts for the tie rule: one pass for the k-th score; better-placed results count within the list */
+    if (got) {
+        double sk = s->fscores[s->sel[got - 1]];
+        uint64_t below_k, equal_k;
+        rank_count_f64(&below_k, &equal_k, sk, s->fscores, s->n);
+        for (size_t i = 0; i < got; i++) {
+            double sc = s->fscores[s->sel[i]];
+            uint64_t better = 0, equal = 0;
+            if (sc == sk) {
+                better = below_k;
+                equal = equal_k;
+            } else { /* every image scoring below sk is in the list */
+                for (size_t t = 0; t < got; t++) {
+                    double o = s->fscores[s->sel[t]];
+                    better += o < sc;
+                    equal += o == sc;
+                }
+            }
+            fill_result(s, &results[i], s->sel[i], sc, rank_from_counts(better, equal, s->ties));
+        }
+    }
+    *n_results = got;
+    return PCANBNN_OK;
+}
+
+/* ---- after a query ------------------------------------------------------------------------------------------ */
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_scores(const pcanbnn_session_t *s, double *scores, size_t n_images)
+{
+    ARG_CHECK(s && (scores || n_images == 0), "pcanbnn_session_scores: NULL argument");
+    ARG_CHECK(s->have, "pcanbnn_session_scores: no query has been run in this session");
+    ARG_CHECK(n_images == s->n, "pcanbnn_session_scores: %zu entries, the map has %u images", n_images, s->n);
+    if (s->fscores)
+        memcpy(scores, s->fscores, (size_t)s->n * sizeof *scores);
+    else
+        for (uint32_t j = 0; j < s->n; j++) scores[j] = (double)score_u32(s, j);
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_rank(const pcanbnn_session_t *s, size_t i, double *rank)
+{
+    ARG_CHECK(s && rank, "pcanbnn_session_rank: NULL argument");
+    ARG_CHECK(s->have, "pcanbnn_session_rank: no query has been run in this session");
+    ARG_CHECK(i < s->n, "pcanbnn_session_rank: image %zu out of range (%u images)", i, s->n);
+    uint64_t better, equal;
+    if (s->fscores) {
+        rank_count_f64(&better, &equal, s->fscores[i], s->fscores, s->n);
+    } else {
+        uint32_t sc = score_u32(s, (uint32_t)i);
+        better = rank_below(s->hist, sc);
+        equal = s->hist[sc];
+    }
+    *rank = rank_from_counts(better, equal, s->ties);
+    return PCANBNN_OK;
+}
