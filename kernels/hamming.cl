@@ -65,19 +65,30 @@
 #define SCORE_EMPTY 0xffffffffu
 #define MIN_EMPTY 255u
 
-/* Carry-save adder: (hi, lo) = a + b + c, bit-sliced. */
-#define CSA(hi, lo, a, b, c)               \
-    do {                                   \
-        VT u_ = (a) ^ (b);                 \
-        VT c_ = (c);                       \
-        hi = bitselect((a), c_, u_);       \
-        lo = u_ ^ c_;                      \
-    } while (0)
+/* Three-input logic. With AVX-512 (PoCL on an AVX-512 CPU defines __AVX512F__) each is one vpternlogd:
+ * LLVM 15 does not form a majority in one vpternlogd from plain AND/OR/XOR, which costs ~40% more instructions.
+ * Elsewhere (GPUs, other CPUs) plain OpenCL. Immediates: f(A = 0xF0, B = 0xCC, C = 0xAA). */
+#if defined(__AVX512F__) && VW == 16 && !defined(HAM_PORTABLE)
+typedef int ham_v16si __attribute__((vector_size(64)));
+#define AS_V(x) __builtin_astype((VT)(x), ham_v16si)
+#define TERN(a, b, c, imm) \
+    __builtin_astype(__builtin_ia32_pternlogd512_mask(AS_V(a), AS_V(b), AS_V(c), (imm), (ushort)0xffff), VT)
+#define XOR3(a, b, c) TERN(a, b, c, 0x96)   /* a ^ b ^ c */
+#define MAJ(a, b, c) TERN(a, b, c, 0xe8)    /* majority: the carry of a + b + c */
+#define BORROW(a, b, c) TERN(a, b, c, 0x8e) /* majority(¬a, b, c): the borrow of a − b − c */
+#define SEL(s, x, y) TERN(s, x, y, 0xca)    /* s ? x : y */
+#else
+#define XOR3(a, b, c) ((a) ^ (b) ^ (c))
+#define MAJ(a, b, c) bitselect((a), (c), (a) ^ (b))
+#define BORROW(a, b, c) bitselect((c), (b), (a) ^ (b))
+#define SEL(s, x, y) bitselect((y), (x), (s))
+#endif
 
 /* d = popcount(g XOR q) for every lane: g is one slot's BITS planes, qm[t] = all-ones where bit t of q is set.
  * Harley–Seal over pairs of planes: level L keeps a counter bit c[L] (weight 2^L) and parks every other carry
- * arriving from level L−1 in pend[L]; all branches depend on unrolled loop constants only. */
-inline void count_bits(VT *c, global const VT *g, const uint *qm)
+ * arriving from level L−1 in pend[L]; every branch depends on unrolled loop constants only, and so does whether
+ * c[L] is still zero (then a half adder suffices). */
+static inline __attribute__((always_inline)) void count_bits(VT *c, global const VT *g, const uint *qm)
 {
     VT pend[DW];
 #pragma unroll
@@ -90,7 +101,13 @@ inline void count_bits(VT *c, global const VT *g, const uint *qm)
         VT a = g[2 * p] ^ (VT)(qm[2 * p]);
         VT b = g[2 * p + 1] ^ (VT)(qm[2 * p + 1]);
         VT carry;
-        CSA(carry, c[0], a, b, c[0]);
+        if (p == 0) {
+            carry = a & b;
+            c[0] = a ^ b;
+        } else {
+            carry = MAJ(a, b, c[0]);
+            c[0] = XOR3(a, b, c[0]);
+        }
 #pragma unroll
         for (int L = 1; L < DW; L++) {
             if (((p + 1) & ((1 << (L - 1)) - 1)) != 0) break; /* no carry reaches level L at this pair */
@@ -98,7 +115,15 @@ inline void count_bits(VT *c, global const VT *g, const uint *qm)
                 pend[L] = carry;
                 break;
             }
-            CSA(carry, c[L], pend[L], carry, c[L]);
+            if (p + 1 == (1 << L)) { /* first combine at level L: c[L] is still zero */
+                VT t = pend[L] & carry;
+                c[L] = pend[L] ^ carry;
+                carry = t;
+            } else {
+                VT t = MAJ(pend[L], carry, c[L]);
+                c[L] = XOR3(pend[L], carry, c[L]);
+                carry = t;
+            }
         }
     }
     /* Leftovers: the last plane when BITS is odd, and the parked carries; rippled in from their level. */
@@ -128,7 +153,7 @@ inline void count_bits(VT *c, global const VT *g, const uint *qm)
 }
 
 /* Un-slice 16 lanes: lane (32 w + 16 half + l) of the number whose bit k is in words[k * VW + w], nb bits. */
-inline uint16 lanes16(const uint *words, int nb, int w, int hf)
+static inline __attribute__((always_inline)) uint16 lanes16(const uint *words, int nb, int w, int hf)
 {
     const uint16 sh = (uint16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15) + (uint16)(16 * hf);
     uint16 v = (uint16)(0);
@@ -175,9 +200,9 @@ kernel void hamming_scores(global const VT *planes, global const uint *slot_off,
                 /* lt = (d < m): the borrow out of d − m */
                 VT br = (VT)(0);
 #pragma unroll
-                for (int k = 0; k < DW; k++) br = bitselect(br, m[k], d[k] ^ m[k]); /* m where d ≠ m */
+                for (int k = 0; k < DW; k++) br = BORROW(d[k], m[k], br);
 #pragma unroll
-                for (int k = 0; k < DW; k++) m[k] = bitselect(m[k], d[k], br);
+                for (int k = 0; k < DW; k++) m[k] = SEL(br, d[k], m[k]);
             }
             /* m ← max(0, m − r) */
             if (r_big) {
@@ -189,8 +214,8 @@ kernel void hamming_scores(global const VT *planes, global const uint *slot_off,
 #pragma unroll
                 for (int k = 0; k < DW; k++) {
                     VT rk = (VT)(rm[k]);
-                    diff[k] = m[k] ^ rk ^ br;
-                    br = bitselect(br, rk, m[k] ^ rk); /* borrow of m − r: r where m ≠ r, else br */
+                    diff[k] = XOR3(m[k], rk, br);
+                    br = BORROW(m[k], rk, br);
                 }
 #pragma unroll
                 for (int k = 0; k < DW; k++) m[k] = diff[k] & ~br;
@@ -200,11 +225,15 @@ kernel void hamming_scores(global const VT *planes, global const uint *slot_off,
                 VT cy = (VT)(0);
 #pragma unroll
                 for (int k = 0; k < SW; k++) {
-                    VT mk = k < DW ? m[k] : (VT)(0);
-                    VT u = S[k] ^ mk;
-                    VT ncy = bitselect(S[k], cy, u);
-                    S[k] = u ^ cy;
-                    cy = ncy;
+                    if (k < DW) {
+                        VT ncy = MAJ(S[k], m[k], cy);
+                        S[k] = XOR3(S[k], m[k], cy);
+                        cy = ncy;
+                    } else {
+                        VT ncy = S[k] & cy;
+                        S[k] ^= cy;
+                        cy = ncy;
+                    }
                 }
             }
             if (want_minima) {

@@ -1,0 +1,274 @@
+/* kernels_hamming.c — ADC minima (pcanbnn_hamdb_scores) side by side in one run:
+ *   "opencl"  the library on its OpenCL backend (kernels/hamming.cl, bit-sliced),
+ *   "host"    the library on its host backend (src/host/hamming.c),
+ *   "avx512"  the best hand-vectorised loop written here, independently of the library: 16 images per zmm,
+ *             slot-major, vpxord + vpopcntd + vpminud, two query codes per database load (the fastest of the
+ *             variants tried, see the notes at avx512_scores),
+ *   "scalar"  a plain scalar triple loop over the CSR arrays (OpenMP over images, auto-vectorisation off).
+ * Case: 20-bit codes, 21 codes per image and per query, databases of 10^4, 10^5, 10^6 images (--quick: no 10^6),
+ * batches of 1 and 64 queries, radius 1. A pair is one query code against one database code, so a call makes
+ * nq · 21 · images · 21 pairs. Every side is checked against the library's host result (field "ok"). Sides that
+ * would take longer than a few seconds per run (the scalar loop on large cases) are left out. */
+#include <omp.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#if defined(__AVX512F__) && defined(__AVX512VPOPCNTDQ__)
+#include <immintrin.h>
+#define BENCH_AVX512 1
+#endif
+
+#include "common.h"
+#include "pcanbnn.h"
+
+#define BITS 20
+#define PER 21
+#define RADIUS 1
+
+typedef struct ham_case {
+    size_t n_images, nq;
+    uint32_t *codes, *off, *q, *q_off;
+    uint32_t *want; /* host result */
+} ham_case_t;
+
+/* ---- the plain scalar loop ---- */
+typedef struct scalar_arg {
+    const ham_case_t *c;
+    uint32_t *scores;
+} scalar_arg_t;
+
+__attribute__((optimize("no-tree-vectorize"))) static void scalar_scores(void *p)
+{
+    scalar_arg_t *s = p;
+    const ham_case_t *c = s->c;
+    const long n = (long)c->n_images;
+#pragma omp parallel for schedule(static) num_threads(omp_get_num_procs())
+    for (long j = 0; j < n; j++)
+        for (size_t i = 0; i < c->nq; i++) {
+            uint32_t sum = 0;
+            for (uint32_t a = c->q_off[i]; a < c->q_off[i + 1]; a++) {
+                unsigned m = 255;
+                for (uint32_t g = c->off[j]; g < c->off[j + 1]; g++) {
+                    unsigned h = (unsigned)__builtin_popcount(c->q[a] ^ c->codes[g]);
+                    if (h < m) m = h;
+                }
+                sum += m > RADIUS ? m - RADIUS : 0;
+            }
+            s->scores[i * c->n_images + (size_t)j] = c->off[j] == c->off[j + 1] ? PCANBNN_SCORE_EMPTY : sum;
+        }
+}
+
+/* ---- the hand-vectorised loop ---- */
+#ifdef BENCH_AVX512
+typedef struct avx_db {
+    size_t n_images, n_blocks;
+    uint32_t *slot_off; /* per block of 16 images */
+    uint32_t *g;        /* [slots][16], 64-byte aligned */
+} avx_db_t;
+
+static int avx_build(avx_db_t *d, const ham_case_t *c)
+{
+    d->n_images = c->n_images;
+    d->n_blocks = (c->n_images + 15) / 16;
+    d->slot_off = malloc((d->n_blocks + 1) * sizeof *d->slot_off);
+    if (!d->slot_off) return -1;
+    d->slot_off[0] = 0;
+    for (size_t b = 0; b < d->n_blocks; b++) {
+        uint32_t mx = 0;
+        for (size_t j = b * 16; j < c->n_images && j < b * 16 + 16; j++)
+            if (c->off[j + 1] - c->off[j] > mx) mx = c->off[j + 1] - c->off[j];
+        d->slot_off[b + 1] = d->slot_off[b] + mx;
+    }
+    size_t bytes = ((size_t)d->slot_off[d->n_blocks] * 64 + 63) / 64 * 64;
+    d->g = aligned_alloc(64, bytes ? bytes : 64);
+    if (!d->g) return -1;
+    memset(d->g, 0, bytes);
+    for (size_t b = 0; b < d->n_blocks; b++)
+        for (size_t j = b * 16; j < c->n_images && j < b * 16 + 16; j++) {
+            uint32_t cnt = c->off[j + 1] - c->off[j];
+            for (uint32_t k = 0; k < d->slot_off[b + 1] - d->slot_off[b]; k++)
+                d->g[(size_t)(d->slot_off[b] + k) * 16 + (j - b * 16)] = cnt ? c->codes[c->off[j] + (k < cnt ? k : 0)] : 0;
+        }
+    return 0;
+}
+
+typedef struct avx_arg {
+    const avx_db_t *d;
+    const ham_case_t *c;
+    uint32_t *scores;
+} avx_arg_t;
+
+/* Variants tried on this machine (2 cores, 20-bit, 10^5 images × 64 queries): one query code per pass over a
+ * block, 32 images per block as two zmm, and this one (two query codes per pass, 16 images per block); this one
+ * was the fastest. The empty-image sentinel is not handled (the bench database has no empty images). */
+static void avx512_scores(void *p)
+{
+    avx_arg_t *A = p;
+    const avx_db_t *d = A->d;
+    const ham_case_t *c = A->c;
+    const long nb = (long)d->n_blocks;
+    const __m512i rr = _mm512_set1_epi32(RADIUS), big = _mm512_set1_epi32(255);
+#pragma omp parallel for schedule(dynamic, 16) num_threads(omp_get_num_procs())
+    for (long b = 0; b < nb; b++) {
+        const __m512i *G = (const __m512i *)(d->g + (size_t)d->slot_off[b] * 16);
+        const uint32_t ns = d->slot_off[b + 1] - d->slot_off[b];
+        const size_t left = d->n_images - (size_t)b * 16;
+        const __mmask16 valid = left >= 16 ? 0xffff : (__mmask16)((1u << left) - 1);
+        for (size_t i = 0; i < c->nq; i++) {
+            __m512i acc = _mm512_setzero_si512();
+            uint32_t a = c->q_off[i];
+            const uint32_t a1 = c->q_off[i + 1];
+            for (; a + 1 < a1; a += 2) {
+                const __m512i q0 = _mm512_set1_epi32((int)c->q[a]), q1 = _mm512_set1_epi32((int)c->q[a + 1]);
+                __m512i m0 = big, m1 = big;
+                for (uint32_t k = 0; k < ns; k++) {
+                    const __m512i g = _mm512_load_si512(G + k);
+                    m0 = _mm512_min_epu32(m0, _mm512_popcnt_epi32(_mm512_xor_si512(g, q0)));
+                    m1 = _mm512_min_epu32(m1, _mm512_popcnt_epi32(_mm512_xor_si512(g, q1)));
+                }
+                acc = _mm512_add_epi32(acc, _mm512_sub_epi32(m0, _mm512_min_epu32(m0, rr)));
+                acc = _mm512_add_epi32(acc, _mm512_sub_epi32(m1, _mm512_min_epu32(m1, rr)));
+            }
+            if (a < a1) {
+                const __m512i q0 = _mm512_set1_epi32((int)c->q[a]);
+                __m512i m0 = big;
+                for (uint32_t k = 0; k < ns; k++)
+                    m0 = _mm512_min_epu32(m0, _mm512_popcnt_epi32(_mm512_xor_si512(_mm512_load_si512(G + k), q0)));
+                acc = _mm512_add_epi32(acc, _mm512_sub_epi32(m0, _mm512_min_epu32(m0, rr)));
+            }
+            _mm512_mask_storeu_epi32(A->scores + i * c->n_images + (size_t)b * 16, valid, acc);
+        }
+    }
+}
+#endif
+
+/* ---- the library ---- */
+typedef struct lib_arg {
+    pcanbnn_hamdb_t *db;
+    const ham_case_t *c;
+    uint32_t *scores;
+    int failed;
+} lib_arg_t;
+
+static void lib_scores(void *p)
+{
+    lib_arg_t *a = p;
+    if (pcanbnn_hamdb_scores(a->db, a->scores, NULL, a->c->q, a->c->q_off, a->c->nq, RADIUS) != PCANBNN_OK)
+        a->failed = 1;
+}
+
+static void report(const char *backend, const ham_case_t *c, double t, int runs, int ok)
+{
+    bench_result_begin("hamming", backend);
+    bench_kv_int("images", (long long)c->n_images);
+    bench_kv_int("queries", (long long)c->nq);
+    bench_kv_int("bits", BITS);
+    bench_kv_int("codes_per_image", PER);
+    bench_kv_int("codes_per_query", PER);
+    bench_kv_num("median_s", t);
+    bench_kv_int("runs", runs);
+    bench_kv_num("pairs_per_s", (double)c->nq * PER * (double)c->n_images * PER / t);
+    bench_kv_int("ok", ok);
+    bench_result_end();
+}
+
+static int same(const uint32_t *a, const uint32_t *b, size_t n) { return memcmp(a, b, n * sizeof *a) == 0; }
+
+void bench_kernels_hamming(const bench_opts_t *o)
+{
+    static const size_t sizes[] = {10000, 100000, 1000000};
+    static const size_t batches[] = {1, 64};
+    const size_t n_sizes = o->quick ? 2 : 3;
+    /* the scalar loop makes ~2e9 pairs/s: keep it to cases under ~1 s per run */
+    const double scalar_max_pairs = o->quick ? 2e8 : 2e9;
+
+    pcanbnn_context_t *cl = NULL, *host = NULL;
+    if (pcanbnn_context_create(&cl, PCANBNN_BACKEND_OPENCL, NULL) != PCANBNN_OK) {
+        fprintf(stderr, "bench hamming: no OpenCL backend (%s); OpenCL side skipped\n", pcanbnn_last_error());
+        cl = NULL;
+    }
+    if (pcanbnn_context_create(&host, PCANBNN_BACKEND_HOST, NULL) != PCANBNN_OK) {
+        fprintf(stderr, "bench hamming: no host context (%s)\n", pcanbnn_last_error());
+        pcanbnn_context_destroy(cl);
+        return;
+    }
+    unsigned long long rs = 20;
+    for (size_t si = 0; si < n_sizes; si++) {
+        const size_t n = sizes[si];
+        ham_case_t c = {n, 64, NULL, NULL, NULL, NULL, NULL};
+        c.codes = malloc(n * PER * sizeof *c.codes);
+        c.off = malloc((n + 1) * sizeof *c.off);
+        c.q = malloc(64 * PER * sizeof *c.q);
+        c.q_off = malloc(65 * sizeof *c.q_off);
+        uint32_t *scores = malloc(64 * n * sizeof *scores);
+        c.want = malloc(64 * n * sizeof *c.want);
+        if (!c.codes || !c.off || !c.q || !c.q_off || !scores || !c.want) {
+            fprintf(stderr, "bench hamming: out of memory for %zu images\n", n);
+            free(c.codes), free(c.off), free(c.q), free(c.q_off), free(scores), free(c.want);
+            continue;
+        }
+        for (size_t j = 0; j <= n; j++) c.off[j] = (uint32_t)(j * PER);
+        for (size_t g = 0; g < n * PER; g++) c.codes[g] = (uint32_t)bench_rand64(&rs) & ((1u << BITS) - 1);
+        for (size_t i = 0; i <= 64; i++) c.q_off[i] = (uint32_t)(i * PER);
+        for (size_t a = 0; a < 64 * PER; a++) c.q[a] = (uint32_t)bench_rand64(&rs) & ((1u << BITS) - 1);
+
+        pcanbnn_hamdb_t *dbh = NULL, *dbc = NULL;
+        if (pcanbnn_hamdb_create(&dbh, host, c.codes, c.off, n, BITS) != PCANBNN_OK) {
+            fprintf(stderr, "bench hamming: host database: %s\n", pcanbnn_last_error());
+            dbh = NULL;
+        }
+        if (cl && pcanbnn_hamdb_create(&dbc, cl, c.codes, c.off, n, BITS) != PCANBNN_OK) {
+            fprintf(stderr, "bench hamming: OpenCL database: %s\n", pcanbnn_last_error());
+            dbc = NULL;
+        }
+#ifdef BENCH_AVX512
+        avx_db_t ad = {0, 0, NULL, NULL};
+        int have_avx = avx_build(&ad, &c) == 0;
+#endif
+        for (size_t bi = 0; bi < 2; bi++) {
+            c.nq = batches[bi];
+            const double pairs = (double)c.nq * PER * (double)n * PER;
+            if (!dbh) break;
+            lib_arg_t la = {dbh, &c, c.want, 0};
+            lib_scores(&la); /* the reference for "ok" */
+            if (la.failed) {
+                fprintf(stderr, "bench hamming: host scores: %s\n", pcanbnn_last_error());
+                break;
+            }
+            if (dbc) {
+                lib_arg_t a = {dbc, &c, scores, 0};
+                double t = bench_median(lib_scores, &a, o->runs);
+                if (a.failed) fprintf(stderr, "bench hamming: OpenCL scores: %s\n", pcanbnn_last_error());
+                else report("opencl", &c, t, o->runs, same(scores, c.want, c.nq * n));
+            }
+            {
+                lib_arg_t a = {dbh, &c, scores, 0};
+                double t = bench_median(lib_scores, &a, o->runs);
+                report("host", &c, t, o->runs, !a.failed && same(scores, c.want, c.nq * n));
+            }
+#ifdef BENCH_AVX512
+            if (have_avx) {
+                avx_arg_t a = {&ad, &c, scores};
+                double t = bench_median(avx512_scores, &a, o->runs);
+                report("avx512", &c, t, o->runs, same(scores, c.want, c.nq * n));
+            }
+#endif
+            if (pairs <= scalar_max_pairs) {
+                scalar_arg_t a = {&c, scores};
+                double t = bench_median(scalar_scores, &a, o->runs);
+                report("scalar", &c, t, o->runs, same(scores, c.want, c.nq * n));
+            }
+        }
+#ifdef BENCH_AVX512
+        free(ad.slot_off);
+        free(ad.g);
+#endif
+        pcanbnn_hamdb_destroy(dbh);
+        pcanbnn_hamdb_destroy(dbc);
+        free(c.codes), free(c.off), free(c.q), free(c.q_off), free(scores), free(c.want);
+    }
+    pcanbnn_context_destroy(cl);
+    pcanbnn_context_destroy(host);
+}
