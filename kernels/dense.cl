@@ -6,11 +6,11 @@
  *   bias  [Npad]        Npad = np · NR, zero-padded.
  *   X     [B][K]        the caller's rows, as given.
  *   Xp    [mt][K][MR]   X repacked per call by dense_pack_x into mt = ceil(B / MR) row tiles, contiguous along K:
- *                       Xp[t][k][r] = X[t·MR + r][k], zero for rows ≥ B.
+ *                       Xp[t][k][r] = X[t·MR + r][k], zero for rows ≥ B (dense_gemm; dense_gemm_rows reads X).
  *   C     [mt·MR][Npad] act(X · Wᵀ + b), padded rows and columns (the host reads the B × N corner).
  *   Yp    [B/P][Npad]   mean of each group of P consecutive rows of C (dense_pool).
  *
- * Scheme (dense_gemm): one work-item per (column panel, block of row tiles), work-group size 1, so that PoCL's CPU
+ * Scheme (dense_gemm, dense_gemm_rows): one work-item per (column panel, block of row tiles), work-group size 1, so that PoCL's CPU
  * device turns each work-item into straight-line code on explicit float16 vectors (one AVX-512 register each).
  * The K loop is blocked by KC: the panel's KC × NR slice of Wp stays in L1 while every row tile of the block
  * streams its MR × KC slice of Xp (which stays in L2 across the block); MR × NR accumulators live in registers
@@ -28,23 +28,27 @@
 #define KC 384 /* K block: KC · NR · 4 bytes of W panel kept hot (48 KiB at 384 × 32); 128..512 */
 #endif
 
+#ifndef PACK_KC
+#define PACK_KC 256 /* K elements per dense_pack_x work-item; any value ≥ 16 */
+#endif
+#ifndef POOL_NC
+#define POOL_NC 256 /* columns per dense_pool work-item; a multiple of 16 */
+#endif
+
 #if NR % 16 != 0
 #error "NR must be a multiple of 16"
 #endif
 #define NV (NR / 16)
 
-/* C tile rows (MR × NR, row stride Npad) += Xp tile · Wp panel over one K block, with bias at the first block and
- * the activation at the last. act: 0 none, 1 relu, 2 relu6. */
-__kernel __attribute__((reqd_work_group_size(1, 1, 1)))
-void dense_gemm(__global const float *restrict Xp, __global const float *restrict Wp,
-                __global const float *restrict bias, __global float *restrict C, const int K, const int Npad,
-                const int tiles_per_block, const int tiles_total, const int act)
+/* One block of row tiles [t0, t1) against column panel jp, over all of K: C rows = act(bias + X · Wpanel).
+ * xsrc is Xp (packed = 1) or the caller's B × K rows (packed = 0); the two kernels below inline this with a
+ * constant `packed`, so each gets only its own inner loop. */
+inline void gemm_block(__global const float *restrict xsrc, const int packed, const int B,
+                       __global const float *restrict Wp, __global const float *restrict bias,
+                       __global float *restrict C, const int K, const int Npad, const int jp, const int t0,
+                       const int t1, const int act)
 {
-    const int jp = get_global_id(0);
-    const int t0 = get_global_id(1) * tiles_per_block;
-    const int t1 = min(t0 + tiles_per_block, tiles_total);
     __global const float *wpanel = Wp + (size_t)jp * (size_t)K * NR;
-
     for (int k0 = 0; k0 < K; k0 += KC) {
         const int kn = min(KC, K - k0);
         const int last = k0 + KC >= K;
@@ -65,16 +69,36 @@ void dense_gemm(__global const float *restrict Xp, __global const float *restric
 #pragma unroll
                     for (int v = 0; v < NV; v++) acc[r][v] = vload16(0, c + (size_t)r * Npad + 16 * v);
             }
-            __global const float *x = Xp + ((size_t)t * K + k0) * MR;
-            for (int k = 0; k < kn; k++) {
-                float16 wv[NV];
+            if (packed) {
+                /* Xp tile: MR consecutive floats per k, one stream. */
+                __global const float *x = xsrc + ((size_t)t * K + k0) * MR;
+                for (int k = 0; k < kn; k++) {
+                    float16 wv[NV];
 #pragma unroll
-                for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
+                    for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
 #pragma unroll
-                for (int r = 0; r < MR; r++) {
-                    const float16 xr = (float16)(x[k * MR + r]);
+                    for (int r = 0; r < MR; r++) {
+                        const float16 xr = (float16)(x[k * MR + r]);
 #pragma unroll
-                    for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
+                        for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
+                    }
+                }
+            } else {
+                /* The caller's rows: MR streams of stride K. Rows past B repeat row B-1 (their outputs are
+                 * padding, never read), which keeps the loop free of branches. */
+                __global const float *x[MR];
+#pragma unroll
+                for (int r = 0; r < MR; r++) x[r] = xsrc + (size_t)min(t * MR + r, B - 1) * K + k0;
+                for (int k = 0; k < kn; k++) {
+                    float16 wv[NV];
+#pragma unroll
+                    for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
+#pragma unroll
+                    for (int r = 0; r < MR; r++) {
+                        const float16 xr = (float16)(x[r][k]);
+#pragma unroll
+                        for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
+                    }
                 }
             }
             if (last && act != 0) {
@@ -94,30 +118,61 @@ void dense_gemm(__global const float *restrict Xp, __global const float *restric
     }
 }
 
-/* Xp[t][k][r] = X[t·MR + r][k] (0 for rows ≥ B). One work-item per (k, row tile): the writes are contiguous,
- * the MR reads are strided by K but each touches a cache line that its neighbours in k reuse. */
-__kernel void dense_pack_x(__global const float *restrict X, __global float *restrict Xp, const int B, const int K)
+/* Work-item (jp, ib): column panel jp × row tiles [ib · tiles_per_block, +tiles_per_block), X packed (Xp).
+ * act: 0 none, 1 relu, 2 relu6. Used when many column panels reuse each row of X (the packing pays off). */
+__kernel __attribute__((reqd_work_group_size(1, 1, 1)))
+void dense_gemm(__global const float *restrict Xp, __global const float *restrict Wp,
+                __global const float *restrict bias, __global float *restrict C, const int K, const int Npad,
+                const int tiles_per_block, const int tiles_total, const int act)
 {
-    const int k = get_global_id(0);
+    const int t0 = get_global_id(1) * tiles_per_block;
+    gemm_block(Xp, 1, 0, Wp, bias, C, K, Npad, get_global_id(0), t0, min(t0 + tiles_per_block, tiles_total), act);
+}
+
+/* Same, reading the caller's X (B × K) directly: for few column panels (N ≲ 256), where packing X would cost
+ * about as much as the product. */
+__kernel __attribute__((reqd_work_group_size(1, 1, 1)))
+void dense_gemm_rows(__global const float *restrict X, __global const float *restrict Wp,
+                     __global const float *restrict bias, __global float *restrict C, const int K, const int Npad,
+                     const int tiles_per_block, const int tiles_total, const int act, const int B)
+{
+    const int t0 = get_global_id(1) * tiles_per_block;
+    gemm_block(X, 0, B, Wp, bias, C, K, Npad, get_global_id(0), t0, min(t0 + tiles_per_block, tiles_total), act);
+}
+
+/* Xp[t][k][r] = X[t·MR + r][k] (0 for rows ≥ B). One work-item per (PACK_KC-long piece of K, row tile), work-group
+ * size 1 like dense_gemm: PoCL compiles one work-group function per local size, so a size fixed here means one
+ * compilation for every shape. Reads are contiguous along each row; the MR · PACK_KC output floats stay in L1. */
+__kernel __attribute__((reqd_work_group_size(1, 1, 1)))
+void dense_pack_x(__global const float *restrict X, __global float *restrict Xp, const int B, const int K)
+{
+    const int k0 = get_global_id(0) * PACK_KC;
+    const int k1 = min(k0 + PACK_KC, K);
     const int t = get_global_id(1);
-    if (k >= K) return;
-    __global float *o = Xp + ((size_t)t * K + k) * MR;
-#pragma unroll
+    __global float *o = Xp + (size_t)t * K * MR;
     for (int r = 0; r < MR; r++) {
         const int row = t * MR + r;
-        o[r] = row < B ? X[(size_t)row * K + k] : 0.0f;
+        if (row < B) {
+            __global const float *x = X + (size_t)row * K;
+            for (int k = k0; k < k1; k++) o[(size_t)k * MR + r] = x[k];
+        } else {
+            for (int k = k0; k < k1; k++) o[(size_t)k * MR + r] = 0.0f;
+        }
     }
 }
 
-/* Yp[g][n] = (1/P) Σ_p C[g·P + p][n], 16 columns per work-item (Npad is a multiple of 16). Same order as the
- * host twin: sequential sum over p, then one multiply. */
-__kernel void dense_pool(__global const float *restrict C, __global float *restrict Yp, const int Npad, const int P,
-                         const float inv_p)
+/* Yp[g][n] = (1/P) Σ_p C[g·P + p][n]. One work-item per (POOL_NC columns, group), work-group size 1 (see above).
+ * Same order as the host twin: sequential sum over p, then one multiply. Npad is a multiple of 16. */
+__kernel __attribute__((reqd_work_group_size(1, 1, 1)))
+void dense_pool(__global const float *restrict C, __global float *restrict Yp, const int Npad, const int P,
+                const float inv_p)
 {
-    const int v = get_global_id(0);
+    const int v0 = get_global_id(0) * (POOL_NC / 16);
+    const int v1 = min(v0 + POOL_NC / 16, Npad / 16);
     const int g = get_global_id(1);
-    if (16 * v >= Npad) return;
-    float16 s = (float16)0.0f;
-    for (int p = 0; p < P; p++) s += vload16(v, C + ((size_t)g * P + p) * (size_t)Npad);
-    vstore16(s * inv_p, v, Yp + (size_t)g * Npad);
+    for (int v = v0; v < v1; v++) {
+        float16 s = (float16)0.0f;
+        for (int p = 0; p < P; p++) s += vload16(v, C + ((size_t)g * P + p) * (size_t)Npad);
+        vstore16(s * inv_p, v, Yp + (size_t)g * Npad);
+    }
 }

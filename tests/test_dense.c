@@ -27,7 +27,8 @@ typedef struct shape {
     int with_bias;
 } shape_t;
 
-/* Tile sizes in use: MR = 12, NR = 32, KC = 384 (both backends); the shapes straddle all of them. */
+/* Tile sizes in use: MR = 12, NR = 32, KC = 384 (both backends), and OpenCL packs X from 8 column panels
+ * (N > 224) on; the shapes straddle all of them. */
 static const shape_t shapes[] = {
     {1, 1, 1, 1, PCANBNN_ACT_NONE, 1},      /* smallest */
     {1, 37, 5, 1, PCANBNN_ACT_RELU, 0},     /* B = 1, no bias */
@@ -35,7 +36,8 @@ static const shape_t shapes[] = {
     {24, 768, 64, 1, PCANBNN_ACT_NONE, 1},  /* exact multiples of every tile */
     {30, 100, 50, 3, PCANBNN_ACT_RELU, 1},  /* pool 3 */
     {21, 500, 70, 21, PCANBNN_ACT_RELU6, 0},/* pool = B: one image's 21 parts */
-    {50, 1000, 300, 5, PCANBNN_ACT_NONE, 1},
+    {50, 1000, 300, 5, PCANBNN_ACT_NONE, 1},  /* ≥ 8 column panels: the OpenCL path packs X */
+    {37, 777, 260, 1, PCANBNN_ACT_RELU6, 0},  /* packed X with row, k and column tails */
     {7, 2000, 17, 7, PCANBNN_ACT_RELU, 1},  /* N < one panel: rows split for parallelism */
     {400, 300, 40, 1, PCANBNN_ACT_RELU, 1}, /* B over one row block (336) */
     {11, 9216, 45, 1, PCANBNN_ACT_RELU6, 1},/* the fc6 K: 24 K blocks */

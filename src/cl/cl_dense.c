@@ -13,20 +13,28 @@
 #define CLD_MR 12
 #define CLD_NR 32
 #define CLD_KC 384
+/* Work per item of the packing and pooling kernels (their defaults in dense.cl). */
+#define PACK_KC 256
+#define POOL_NC 256
 #define STR_(x) #x
 #define STR(x) STR_(x)
-static const char dense_options[] = "-DMR=" STR(CLD_MR) " -DNR=" STR(CLD_NR) " -DKC=" STR(CLD_KC);
+static const char dense_options[] = "-DMR=" STR(CLD_MR) " -DNR=" STR(CLD_NR) " -DKC=" STR(CLD_KC)
+                                    " -DPACK_KC=" STR(PACK_KC) " -DPOOL_NC=" STR(POOL_NC);
 
 /* Rows of X sharing one K block (their slices stay in L2, see dense.cl); work items wanted for 2+ cores. */
 #define CLD_BLOCK_ROWS 336
-#define CLD_MIN_ITEMS 8
+#define CLD_MIN_ITEMS 16
+/* Below this many column panels each row of X is reused too few times for packing it to pay: dense_gemm_rows
+ * reads X in place (PCA shape 672 × 4096 → 128: 2× faster than pack + dense_gemm; fc6 with 128 panels: packing
+ * saves ~10%). */
+#define CLD_PACK_MIN_PANELS 8
 
 struct cl_dense {
     cl_runtime_t *rt;
     size_t N, K, Npad;
     int act;
     cl_ulong max_alloc;
-    cl_kernel k_gemm, k_pack, k_pool;
+    cl_kernel k_gemm, k_gemm_rows, k_pack, k_pool;
     cl_mem w, bias;
     cl_mem xp, c, yp;               /* per-call scratch, grown on demand */
     size_t xp_bytes, c_bytes, yp_bytes;
@@ -38,6 +46,7 @@ void cl_dense_destroy(cl_dense_t *d)
 {
     if (!d) return;
     if (d->k_gemm) clReleaseKernel(d->k_gemm);
+    if (d->k_gemm_rows) clReleaseKernel(d->k_gemm_rows);
     if (d->k_pack) clReleaseKernel(d->k_pack);
     if (d->k_pool) clReleaseKernel(d->k_pool);
     if (d->w) clReleaseMemObject(d->w);
@@ -106,7 +115,9 @@ pcanbnn_status_t cl_dense_create(cl_dense_t **out, cl_runtime_t *rt, const float
                      clrt_error_name(err));
         goto fail;
     }
-    if ((st = make_kernel(prog, "dense_gemm", &d->k_gemm)) || (st = make_kernel(prog, "dense_pack_x", &d->k_pack)) ||
+    if ((st = make_kernel(prog, "dense_gemm", &d->k_gemm)) ||
+        (st = make_kernel(prog, "dense_gemm_rows", &d->k_gemm_rows)) ||
+        (st = make_kernel(prog, "dense_pack_x", &d->k_pack)) ||
         (st = make_kernel(prog, "dense_pool", &d->k_pool)) || (st = upload(d, W, bias, threads)))
         goto fail;
     *out = d;
@@ -143,8 +154,9 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
     const size_t groups = pool > 1 ? B / pool : B;
     if (rows > INT_MAX / 2 || pool > INT_MAX)
         return err_set(PCANBNN_ERR_UNSUPPORTED, "dense: B = %zu rows exceed the OpenCL kernel's int range", B);
+    const int packed = np >= CLD_PACK_MIN_PANELS;
     pcanbnn_status_t st;
-    if ((st = ensure(d, &d->xp, &d->xp_bytes, rows * d->K * sizeof(float), "the packed input")) ||
+    if ((packed && (st = ensure(d, &d->xp, &d->xp_bytes, rows * d->K * sizeof(float), "the packed input"))) ||
         (st = ensure(d, &d->c, &d->c_bytes, rows * d->Npad * sizeof(float), "the output")))
         return st;
     if (pool > 1 && (st = ensure(d, &d->yp, &d->yp_bytes, groups * d->Npad * sizeof(float), "the pooled output")))
@@ -162,26 +174,30 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
     host_dense_blocking(tiles, np, CLD_MR, CLD_BLOCK_ROWS, CLD_MIN_ITEMS, &tpb, &nb);
     const cl_int itpb = (cl_int)tpb, itiles = (cl_int)tiles;
 
-    ARG(d->k_pack, 0, xbuf);
-    ARG(d->k_pack, 1, d->xp);
-    ARG(d->k_pack, 2, iB);
-    ARG(d->k_pack, 3, iK);
-    {
-        const size_t g[2] = {d->K, tiles};
-        CL_CHECK_GOTO(clEnqueueNDRangeKernel(q, d->k_pack, 2, NULL, g, NULL, 0, NULL, NULL), st, done);
+    cl_kernel kg = packed ? d->k_gemm : d->k_gemm_rows;
+    if (packed) {
+        ARG(d->k_pack, 0, xbuf);
+        ARG(d->k_pack, 1, d->xp);
+        ARG(d->k_pack, 2, iB);
+        ARG(d->k_pack, 3, iK);
+        const size_t g[2] = {(d->K + PACK_KC - 1) / PACK_KC, tiles}, l[2] = {1, 1};
+        CL_CHECK_GOTO(clEnqueueNDRangeKernel(q, d->k_pack, 2, NULL, g, l, 0, NULL, NULL), st, done);
+        ARG(kg, 0, d->xp);
+    } else {
+        ARG(kg, 0, xbuf);
+        ARG(kg, 9, iB);
     }
-    ARG(d->k_gemm, 0, d->xp);
-    ARG(d->k_gemm, 1, d->w);
-    ARG(d->k_gemm, 2, d->bias);
-    ARG(d->k_gemm, 3, d->c);
-    ARG(d->k_gemm, 4, iK);
-    ARG(d->k_gemm, 5, iNpad);
-    ARG(d->k_gemm, 6, itpb);
-    ARG(d->k_gemm, 7, itiles);
-    ARG(d->k_gemm, 8, iact);
+    ARG(kg, 1, d->w);
+    ARG(kg, 2, d->bias);
+    ARG(kg, 3, d->c);
+    ARG(kg, 4, iK);
+    ARG(kg, 5, iNpad);
+    ARG(kg, 6, itpb);
+    ARG(kg, 7, itiles);
+    ARG(kg, 8, iact);
     {
         const size_t g[2] = {np, nb}, l[2] = {1, 1};
-        CL_CHECK_GOTO(clEnqueueNDRangeKernel(q, d->k_gemm, 2, NULL, g, l, 0, NULL, NULL), st, done);
+        CL_CHECK_GOTO(clEnqueueNDRangeKernel(q, kg, 2, NULL, g, l, 0, NULL, NULL), st, done);
     }
     cl_mem result = d->c;
     if (pool > 1) {
@@ -192,8 +208,8 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
         ARG(d->k_pool, 2, iNpad);
         ARG(d->k_pool, 3, iP);
         ARG(d->k_pool, 4, inv);
-        const size_t g[2] = {d->Npad / 16, groups};
-        CL_CHECK_GOTO(clEnqueueNDRangeKernel(q, d->k_pool, 2, NULL, g, NULL, 0, NULL, NULL), st, done);
+        const size_t g[2] = {(d->Npad + POOL_NC - 1) / POOL_NC, groups}, l[2] = {1, 1};
+        CL_CHECK_GOTO(clEnqueueNDRangeKernel(q, d->k_pool, 2, NULL, g, l, 0, NULL, NULL), st, done);
         result = d->yp;
     }
     {

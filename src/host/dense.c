@@ -15,6 +15,9 @@
 /* Rows of X sharing one K block: their MR × KC slices (336 × 384 × 4 B ≈ 0.5 MiB) stay in L2 while a panel's
  * KC × NR slice of W stays in L1. */
 #define HOST_BLOCK_ROWS 336
+/* Below this many column panels, packing X costs more than its contiguous reads save: read the rows in place
+ * (as the OpenCL path does). */
+#define HOST_PACK_MIN_PANELS 8
 
 typedef float v16f __attribute__((vector_size(64)));
 typedef int32_t v16i __attribute__((vector_size(64)));
@@ -128,10 +131,12 @@ static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles, 
     }
 }
 
-/* One MR × NR register tile over one K block: c (row stride ldc) = (first ? bias : c) + x · w, then the
- * activation if this is the last block. x: MR-interleaved rows, w: NR-interleaved columns, both at the block. */
-FUSED static void tile(float *c, size_t ldc, const float *x, const float *w, size_t kn, const float *bias,
-                       int last, pcanbnn_activation_t act)
+/* One MR × NR register tile over one K block: c (row stride ldc) = (bias ? bias : c) + x · w, then the
+ * activation if this is the last block. Element (r, k) of x is xr[r][k · ks]; w: NR-interleaved columns at the
+ * block. Inlined into the two variants below with a constant ks, so each gets its own tight loop. */
+FUSED static inline __attribute__((always_inline)) void tile(float *c, size_t ldc, const float *const *xr,
+                                                             size_t ks, const float *w, size_t kn,
+                                                             const float *bias, int last, pcanbnn_activation_t act)
 {
     v16f acc[MR][NV];
     if (bias) {
@@ -148,8 +153,8 @@ FUSED static void tile(float *c, size_t ldc, const float *x, const float *w, siz
         v16f wv[NV];
         for (int v = 0; v < NV; v++) memcpy(&wv[v], w + k * NR + 16 * v, sizeof(v16f));
         for (int r = 0; r < MR; r++) {
-            const float xr = x[k * MR + r];
-            for (int v = 0; v < NV; v++) acc[r][v] += wv[v] * xr;
+            const float xv = xr[r][k * ks];
+            for (int v = 0; v < NV; v++) acc[r][v] += wv[v] * xv;
         }
     }
     if (last && act != PCANBNN_ACT_NONE) {
@@ -171,18 +176,35 @@ FUSED static void tile(float *c, size_t ldc, const float *x, const float *w, siz
         for (int v = 0; v < NV; v++) memcpy(c + r * ldc + 16 * v, &acc[r][v], sizeof(v16f));
 }
 
+/* Packed X tile (MR consecutive floats per k). */
+FUSED static void tile_packed(float *c, size_t ldc, const float *x, const float *w, size_t kn, const float *bias,
+                              int last, pcanbnn_activation_t act)
+{
+    const float *xr[MR];
+    for (int r = 0; r < MR; r++) xr[r] = x + r;
+    tile(c, ldc, xr, MR, w, kn, bias, last, act);
+}
+
+/* The caller's rows, MR streams (rows past B repeat the last row: their outputs are padding). */
+FUSED static void tile_rows(float *c, size_t ldc, const float *const *xr, const float *w, size_t kn,
+                            const float *bias, int last, pcanbnn_activation_t act)
+{
+    tile(c, ldc, xr, 1, w, kn, bias, last, act);
+}
+
 pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, size_t B, size_t pool, int threads)
 {
     const size_t K = h->K, N = h->N, Npad = h->Npad;
     const size_t tiles = (B + MR - 1) / MR;
     const size_t np = Npad / NR;
+    const int packed = np >= HOST_PACK_MIN_PANELS;
     pthread_mutex_lock(&h->lock);
-    if (!grow(&h->xp, &h->xp_cap, tiles * MR * K) || !grow(&h->cbuf, &h->cbuf_cap, tiles * MR * Npad)) {
+    if ((packed && !grow(&h->xp, &h->xp_cap, tiles * MR * K)) || !grow(&h->cbuf, &h->cbuf_cap, tiles * MR * Npad)) {
         pthread_mutex_unlock(&h->lock);
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "dense: cannot allocate scratch for %zu rows", B);
     }
     float *const xp = h->xp, *const cbuf = h->cbuf;
-    pack_x(xp, X, B, K, tiles, threads);
+    if (packed) pack_x(xp, X, B, K, tiles, threads);
 
     size_t tpb, nb;
     host_dense_blocking(tiles, np, MR, HOST_BLOCK_ROWS, 4 * (size_t)threads, &tpb, &nb);
@@ -195,9 +217,17 @@ pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, s
         for (size_t k0 = 0; k0 < K; k0 += KC) {
             const size_t kn = K - k0 < KC ? K - k0 : KC;
             const int last = k0 + KC >= K;
-            for (size_t t = t0; t < t1; t++)
-                tile(cbuf + t * MR * Npad + jp * NR, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn,
-                     k0 == 0 ? h->bias + jp * NR : NULL, last, h->act);
+            for (size_t t = t0; t < t1; t++) {
+                float *c = cbuf + t * MR * Npad + jp * NR;
+                const float *b = k0 == 0 ? h->bias + jp * NR : NULL;
+                if (packed) {
+                    tile_packed(c, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn, b, last, h->act);
+                } else {
+                    const float *xr[MR];
+                    for (size_t r = 0; r < MR; r++) xr[r] = X + (t * MR + r < B ? t * MR + r : B - 1) * K + k0;
+                    tile_rows(c, Npad, xr, panel + k0 * NR, kn, b, last, h->act);
+                }
+            }
         }
     }
 
