@@ -162,6 +162,9 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
     if (pool > 1 && (st = ensure(d, &d->yp, &d->yp_bytes, groups * d->Npad * sizeof(float), "the pooled output")))
         return st;
 
+    if (B * d->K * sizeof(float) > d->max_alloc)
+        return err_set(PCANBNN_ERR_UNSUPPORTED, "dense: X (%zu × %zu) is larger than the device's largest buffer "
+                       "(%llu bytes); call with fewer rows", B, d->K, (unsigned long long)d->max_alloc);
     cl_command_queue q = clrt_queue(d->rt);
     cl_int err;
     /* X is only read: let the driver use the caller's rows in place (PoCL's CPU device does, no copy). */
