@@ -614,6 +614,70 @@ PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbn
 /* ==== end: parts ==== */
 
 /* ==== section: cnn ==== */
+
+/* ---- CNN feature models: an OpenCV dnn trunk + the dense stage on our kernel (ALGORITHMS.md §5) ----
+ * A model is described by a manifest file next to its weights (format, input size, mean/scale, channel order,
+ * trunk layer, dense layer). Per part: crop the box, warp it anisotropically to the input size, run the trunk up
+ * to the trunk layer in OpenCV, then the model's first dense layer after it on pcanbnn_dense with the model's own
+ * weights: AlexNet family fc6 (pool5 9216 → 4096, ReLU); EfficientNet-Lite0 the 1×1 head conv (320 → 1280 per
+ * position, ReLU6) + global mean pool. The default model is made by `make model` (models/efficientnet-lite0). */
+
+typedef struct pcanbnn_model pcanbnn_model_t;
+
+/** Open a model. `model` is a manifest file, a folder holding a file "manifest", or a model name resolved to
+ *  $PCANBNN_MODELS/NAME/manifest (default folder "models"), e.g. "efficientnet-lite0". Errors name the file and,
+ *  for manifest errors, the line and key (PCANBNN_ERR_FORMAT); a missing file or layer is PCANBNN_ERR_NOT_FOUND.
+ *  The model keeps a reference to ctx, which must outlive it. The caller owns *out (pcanbnn_model_destroy).
+ *  Calls on one model are serialised internally. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_model_open(pcanbnn_model_t **out, pcanbnn_context_t *ctx,
+                                                                 const char *model);
+/** Destroy a model; NULL is a no-op. */
+PCANBNN_API void pcanbnn_model_destroy(pcanbnn_model_t *model);
+/** The manifest's model name (stored in feature files); borrowed from the model. "" for NULL. */
+PCANBNN_API const char *pcanbnn_model_name(const pcanbnn_model_t *model);
+/** Descriptor length per part (4096 for AlexNet fc6, 1280 for EfficientNet-Lite0); 0 for NULL. */
+PCANBNN_API size_t pcanbnn_model_dim(const pcanbnn_model_t *model);
+/** Network input size in pixels; either pointer may be NULL. */
+PCANBNN_API void pcanbnn_model_input_size(const pcanbnn_model_t *model, int *width, int *height);
+
+/** Descriptors of n_boxes parts of one 8-bit BGR image (width × height, rows `stride` ≥ 3·width bytes apart;
+ *  borrowed): boxes is n_boxes × 4 (x, y, w, h) pixels (clipped to the image; each must keep ≥ 1 pixel),
+ *  desc receives n_boxes × pcanbnn_model_dim floats (caller-owned). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_model_features(pcanbnn_model_t *model, float *desc,
+                                                                     const uint8_t *bgr, int width, int height,
+                                                                     size_t stride, const int32_t *boxes,
+                                                                     size_t n_boxes);
+
+/** Result of pcanbnn_extract_features. Plain data, filled by the library. */
+typedef struct pcanbnn_extract_summary {
+    uint64_t images;        /* images asked for */
+    uint64_t written;       /* images in the feature file */
+    uint64_t failed;        /* images skipped because they could not be read or processed */
+    uint64_t parts;         /* parts (descriptors) written */
+    double seconds_total;   /* wall time of the whole call */
+    double seconds_parts;   /* decoding, proposals and crops (summed over the batches) */
+    double seconds_trunk;   /* OpenCV trunk forwards */
+    double seconds_dense;   /* dense stage */
+} pcanbnn_extract_summary_t;
+
+/** The extraction pipeline: for each image file, its parts (from `parts`, borrowed; NULL = the whole image
+ *  only), their crops, the trunk and the dense stage (batched over the parts of many images), written atomically
+ *  as one feature file to out_path. The file records the model's name and `proposer_name` (required with parts,
+ *  e.g. pcanbnn_proposer_name of the proposer `parts` was made with; NULL without parts records
+ *  "whole-image"). images: n_images paths (borrowed; stored as given). An image that cannot be read or processed is reported (a warning line through the log sink naming
+ *  its path and the reason) and skipped: it is not in the file, and summary->failed counts it. Fails with
+ *  PCANBNN_ERR_FORMAT ("no image could be read") and writes nothing when every image fails. progress (may be
+ *  NULL) gets stage "features" with done/total images; a non-zero return cancels (PCANBNN_ERR_CANCELLED, no file).
+ *  summary may be NULL. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_extract_features(pcanbnn_model_t *model,
+                                                                       const pcanbnn_parts_t *parts,
+                                                                       const char *proposer_name,
+                                                                       const char *const *images,
+                                                                       size_t n_images, const char *out_path,
+                                                                       pcanbnn_progress_fn progress,
+                                                                       void *progress_user,
+                                                                       pcanbnn_extract_summary_t *summary);
+
 /* ==== end: cnn ==== */
 
 /* ==== section: features ==== */
@@ -847,7 +911,7 @@ typedef enum pcanbnn_session_option {
     PCANBNN_SESSION_TIES = 3,         /* pcanbnn_ties_t */
     PCANBNN_SESSION_KNN = 4,          /* kd-tree path: neighbours per query vector (default 64); images not among
                                          them get the k-th distance (a lower bound) */
-    PCANBNN_SESSION_CHECKS = 5,       /* kd-tree path: leaves checked per search (default 256) */
+    PCANBNN_SESSION_CHECKS = 5,       /* kd-tree path: leaves checked per search (default 256; 0: all, exact) */
     PCANBNN_SESSION_LAST_PATH = 6     /* read only: the pcanbnn_search_t the last query used */
 } pcanbnn_session_option_t;
 
@@ -896,6 +960,72 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_rank(const pcanbnn_session_t *sessi
 /* ==== end: map ==== */
 
 /* ==== section: eval ==== */
+
+/* The paper's experiment (ALGORITHMS.md §6): N^E self-localisation tasks of one query, its relevant image (the
+ * nearest viewpoint with |Δheading| < T^θ, from another traversal) and N^D − 1 distractors (|Δheading| ≥ T^θ or
+ * disjoint viewing areas); the difficulty index 1/O with O the VFC inlier count of (query, relevant); tasks sorted
+ * by difficulty per traversal and sampled in the bands 0-20, 0-50, 0-100, 50-100, 80-100 % and NO (O = 0); per
+ * band and method the recognition rate y(x), x = 1..N^D, under a tie rule. pcanbnn_eval_run does all of it on a
+ * data set folder and writes a report folder; the result object gives the figures back to the caller. */
+
+/** Options of pcanbnn_eval_run. Fill with pcanbnn_eval_options_init (which sets `size`); fields are only ever
+ *  appended, and the library reads only the first `size` bytes. Zero in a numeric field means the default. */
+typedef struct pcanbnn_eval_options {
+    size_t size;                  /* sizeof(pcanbnn_eval_options_t) as the caller compiled it */
+    const char *methods;          /* comma-separated method names (pcanbnn_method_parse), or "all" (default):
+                                     dcnn, pca128, pca256, pca512, bin12, bin16, bin20, bodw12, bodw16, bodw20, bodf */
+    size_t tasks;                 /* N^E wanted (default 1800); each view is a query at most once */
+    size_t candidates;            /* N^D (default 100) */
+    size_t per_band;              /* tasks sampled per band and traversal (default 100) */
+    double heading_deg;           /* T^θ in degrees (default 90) */
+    int global_sort;              /* 1: sort and sample over all tasks instead of per traversal */
+    int same_traversal;           /* 1: relevant and distractors may come from the query's own traversal */
+    pcanbnn_ties_t ties;          /* tie rule of the headline figures (default expected); all three are in the CSV */
+    uint64_t seed;                /* tasks, bands and codec training (default 1) */
+    int montage_tasks;            /* sample tasks in the montage (default 8) */
+    pcanbnn_proposer_t proposer;  /* part proposer for the bod* methods (default EdgeBoxes) */
+    pcanbnn_progress_fn progress; /* stages "overlap", "features", "method <name>"; NULL for none */
+    void *progress_user;
+} pcanbnn_eval_options_t;
+
+/** Defaults into *opts (including opts->size). */
+PCANBNN_API void pcanbnn_eval_options_init(pcanbnn_eval_options_t *opts);
+
+typedef struct pcanbnn_eval pcanbnn_eval_t;
+
+/** Run the protocol on the data set in dataset_dir (its poses.csv, images as that file names them; a synthetic
+ *  set's world.json adds the true overlap) with the feature model `model` (as pcanbnn_model_open takes it), and
+ *  write into out_dir (created if missing): report.md, curves.csv, curves.json, tasks.csv, band_*.png,
+ *  overlap_vs_rank.png, montage.png and, on synthetic data, overlap_vs_true.png. The features, the SIFT keypoint
+ *  counts and the per-pair overlaps are cached in out_dir (features.pcf, overlaps.tsv) and reused by a later run
+ *  with the same inputs. A method that cannot be run (e.g. no model) is skipped and named with its reason in the
+ *  report and by pcanbnn_eval_missing; the call fails only when nothing can be evaluated. opts NULL = defaults.
+ *  The caller owns *out (pcanbnn_eval_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_eval_run(pcanbnn_eval_t **out, pcanbnn_context_t *ctx,
+                                                               const char *dataset_dir, const char *model,
+                                                               const char *out_dir,
+                                                               const pcanbnn_eval_options_t *opts);
+/** Destroy a result; NULL is a no-op. */
+PCANBNN_API void pcanbnn_eval_destroy(pcanbnn_eval_t *ev);
+/** N^D used, and the number of tasks made (N^E may be lower than asked when fewer views qualify). */
+PCANBNN_API size_t pcanbnn_eval_candidates(const pcanbnn_eval_t *ev);
+PCANBNN_API size_t pcanbnn_eval_task_count(const pcanbnn_eval_t *ev);
+/** Methods evaluated (skipped ones are not counted) and their names; the name is borrowed from ev. */
+PCANBNN_API size_t pcanbnn_eval_method_count(const pcanbnn_eval_t *ev);
+PCANBNN_API const char *pcanbnn_eval_method_name(const pcanbnn_eval_t *ev, size_t method);
+/** Bands ("0-20", ..., "NO") and the number of tasks sampled into each; names borrowed from ev. */
+PCANBNN_API size_t pcanbnn_eval_band_count(const pcanbnn_eval_t *ev);
+PCANBNN_API const char *pcanbnn_eval_band_name(const pcanbnn_eval_t *ev, size_t band);
+PCANBNN_API size_t pcanbnn_eval_band_tasks(const pcanbnn_eval_t *ev, size_t band);
+/** *rate = y(x) of a method in a band under the options' tie rule, 1 ≤ x ≤ N^D (NaN for a band without tasks). */
+PCANBNN_API pcanbnn_status_t pcanbnn_eval_rate(const pcanbnn_eval_t *ev, size_t method, size_t band, size_t x,
+                                               double *rate);
+/** Spearman's ρ between an overlap measure (verify) and the renderer's true overlap over all tasks; NaN when the
+ *  data set is not synthetic or the measure is missing. */
+PCANBNN_API double pcanbnn_eval_overlap_rho(const pcanbnn_eval_t *ev, pcanbnn_verify_t verify);
+/** What was skipped and why, one "name: reason" per line ("" when everything ran); borrowed from ev. */
+PCANBNN_API const char *pcanbnn_eval_missing(const pcanbnn_eval_t *ev);
+
 /* ==== end: eval ==== */
 
 #ifdef __cplusplus

@@ -1,0 +1,87 @@
+/* eval.h — the evaluation run behind pcanbnn_eval_run (internal): the stages and the result object.
+ *
+ *   eval_overlap.c  O of each task's (query, relevant) pair: SIFT + ratio test once, then VFC, RANSAC and the raw
+ *                   match count; cached per pair in out_dir/overlaps.tsv; the synthetic world's true overlap.
+ *   eval_methods.c  features once (out_dir/features.pcf, reused when it matches), PCA/codecs trained on the
+ *                   database features, one map per method, and the ranks of every task (protocol.h callback).
+ *   eval_report.c   report.md, curves.csv/json, tasks.csv, overlap_vs_rank.csv and the PNG plots.
+ *   eval_api.c      pcanbnn_eval_run and the accessors.
+ * The protocol itself (tasks, ranks, curves, bands) is protocol.h; nothing here changes its rules. */
+#ifndef PCANBNN_EVAL_EVAL_H
+#define PCANBNN_EVAL_EVAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "eval/protocol.h"
+#include "pcanbnn.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EV_MAX_METHODS 32
+#define EV_N_BANDS 6
+
+/* Names of the headline methods, in report order (ALGORITHMS.md §6.6). */
+extern const char *const ev_all_methods[11];
+
+typedef struct ev_method {
+    char name[24];
+    ev_rank_t *ranks; /* tasks.n */
+    double seconds;   /* time to build its map and score every task */
+} ev_method_t;
+
+struct pcanbnn_eval {
+    pcanbnn_eval_options_t opts;
+    char *dataset_dir, *model, *out_dir;
+    pcanbnn_view_t *views; /* n_views; image strings owned (images[i]) */
+    char **images;
+    size_t n_views;
+    size_t n_traversals;
+    int synthetic;         /* world.json present and loaded */
+
+    ev_tasks_t tasks;      /* tasks.overlap = VFC O */
+    double *o_ransac;      /* tasks.n each */
+    double *o_raw;         /* putative matches */
+    double *o_true;        /* renderer's overlap fraction of (query, relevant); NaN when not synthetic */
+    uint32_t *reason;      /* pcanbnn_vfc_reason_t per task */
+    size_t overlap_cached; /* pairs answered from overlaps.tsv */
+    double rho[3];         /* Spearman of VFC / RANSAC / raw O against o_true (NaN if not synthetic) */
+
+    ev_method_t methods[EV_MAX_METHODS];
+    size_t n_methods;
+
+    uint32_t *band_sel[EV_N_BANDS];
+    size_t band_n[EV_N_BANDS];
+
+    double seconds_overlap, seconds_features;
+    char *missing; /* "name: reason\n" lines */
+    size_t missing_len;
+};
+
+/* Append "what: reason" (printf-style) to ev->missing and log it as a warning. */
+void eval_note_missing(pcanbnn_eval_t *ev, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* Stage: ev->tasks.overlap, o_ransac, o_raw, o_true, reason, rho. */
+pcanbnn_status_t eval_overlaps(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx);
+/* Stage: ev->methods (skipped ones noted in ev->missing). Fails only on cancellation or out of memory. */
+pcanbnn_status_t eval_methods(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx);
+/* Stage: every output file in ev->out_dir. */
+pcanbnn_status_t eval_report(pcanbnn_eval_t *ev);
+
+/* y(x), x = 1..nd, of method m (index into ev->methods) in band b under a tie rule into y (nd entries). */
+void eval_curve(const pcanbnn_eval_t *ev, size_t m, size_t b, pcanbnn_ties_t ties, double *y);
+
+/* "dir/name" into buf (size bytes); 0, or -1 when it does not fit. */
+int eval_path(char *buf, size_t size, const char *dir, const char *name);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

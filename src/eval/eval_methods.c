@@ -1,0 +1,388 @@
+/* eval_methods.c — the 13-method comparison (ALGORITHMS.md §6.6 and §3.4): features once, PCA and codecs trained
+ * on the database features, one map per method, every task scored through the public map/session API.
+ *
+ *   dcnn           part 0 (the whole image) descriptor, L2 on L2-normalised vectors
+ *   pca128/256/512 PCA of the part-0 descriptors (trained on the database's part-0 rows), L2 on normalised
+ *   bin12/16/20    PCA-128 of part 0 → ITQ code of N1 bits, one code per image, ADC-NBNN
+ *   bodw12/16/20   PCA-128 of every part (trained on all database parts: image + parts, the §6.6 proposal)
+ *                  → ITQ codes, up to 21 per image, ADC-NBNN summed over the query's parts
+ *   bodf           the same per-part PCA-128 vectors, not binarised: NBNN with squared L2
+ * The database is every view of the data set (every view is a distractor or relevant image of some task); the
+ * query's own image is in the map but never among its candidates. A view whose features could not be made scores
+ * NaN (ranked last); a query without features scores all candidates alike (chance). */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include "capi/error.h"
+#include "eval/eval.h"
+
+#define FEAT_NAME "features.pcf"
+#define NO_INDEX UINT32_MAX
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+typedef struct feats {
+    pcanbnn_features_t *f;
+    size_t n_img, n_parts, dim;
+    const uint32_t *off;
+    const float *desc;
+    uint32_t *feat_of_view; /* n_views: feature image index or NO_INDEX */
+    float *x_img;           /* n_img × dim: part-0 rows */
+} feats_t;
+
+static void feats_free(feats_t *F)
+{
+    pcanbnn_features_destroy(F->f);
+    free(F->feat_of_view);
+    free(F->x_img);
+    memset(F, 0, sizeof *F);
+}
+
+typedef struct name_idx {
+    const char *name;
+    uint32_t idx;
+} name_idx_t;
+
+static int cmp_name(const void *a, const void *b)
+{
+    return strcmp(((const name_idx_t *)a)->name, ((const name_idx_t *)b)->name);
+}
+
+/* Index the feature file's images by name; 1 when every view has features from `model_name`. */
+static pcanbnn_status_t feats_index(feats_t *F, const pcanbnn_eval_t *ev, const char *model_name, int *complete)
+{
+    pcanbnn_features_info(F->f, &F->n_img, &F->n_parts, &F->dim);
+    F->off = pcanbnn_features_offsets(F->f);
+    F->desc = pcanbnn_features_descriptors(F->f);
+    free(F->feat_of_view);
+    F->feat_of_view = malloc(ev->n_views * sizeof *F->feat_of_view);
+    name_idx_t *ni = malloc((F->n_img ? F->n_img : 1) * sizeof *ni);
+    if (!F->feat_of_view || !ni) {
+        free(ni);
+        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature index");
+    }
+    for (size_t i = 0; i < F->n_img; i++) ni[i] = (name_idx_t){pcanbnn_features_image_name(F->f, i), (uint32_t)i};
+    qsort(ni, F->n_img, sizeof *ni, cmp_name);
+    size_t found = 0;
+    for (size_t v = 0; v < ev->n_views; v++) {
+        name_idx_t key = {ev->images[v], 0};
+        name_idx_t *hit = F->n_img ? bsearch(&key, ni, F->n_img, sizeof *ni, cmp_name) : NULL;
+        F->feat_of_view[v] = hit ? hit->idx : NO_INDEX;
+        found += hit != NULL;
+    }
+    free(ni);
+    *complete = found == ev->n_views && (!model_name || !strcmp(pcanbnn_features_model(F->f), model_name));
+    return PCANBNN_OK;
+}
+
+/* Features of every view: reuse out_dir/features.pcf when it holds every image from this model, else extract. */
+static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, const char **why)
+{
+    char path[4096];
+    if (eval_path(path, sizeof path, ev->out_dir, FEAT_NAME))
+        return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "output folder path too long");
+    pcanbnn_model_t *model = NULL;
+    pcanbnn_parts_t *parts = NULL;
+    pcanbnn_status_t st = pcanbnn_model_open(&model, ctx, ev->model);
+    if (st) {
+        *why = "the feature model could not be opened";
+        return st;
+    }
+    int complete = 0;
+    struct stat sb;
+    if (stat(path, &sb) == 0) {
+        if (pcanbnn_features_open(&F->f, path) == PCANBNN_OK) {
+            st = feats_index(F, ev, pcanbnn_model_name(model), &complete);
+            if (st) goto done;
+            if (complete) {
+                log_msg(PCANBNN_LOG_INFO, "%s: reusing the features of %zu images", path, F->n_img);
+                goto done;
+            }
+            log_msg(PCANBNN_LOG_INFO, "%s: made from other images or another model; extracting again", path);
+            pcanbnn_features_destroy(F->f);
+            F->f = NULL;
+        } else {
+            log_msg(PCANBNN_LOG_WARN, "%s: %s; extracting again", path, pcanbnn_last_error());
+            pcanbnn_clear_error();
+        }
+    }
+    st = pcanbnn_parts_create(&parts, ev->opts.proposer, NULL);
+    if (st) {
+        *why = "the part proposer could not be made";
+        goto done;
+    }
+    pcanbnn_extract_summary_t sum;
+    st = pcanbnn_extract_features(model, parts, (const char *const *)ev->images, ev->n_views, path,
+                                  ev->opts.progress, ev->opts.progress_user, &sum);
+    if (st) {
+        *why = "feature extraction failed";
+        goto done;
+    }
+    if (sum.failed) log_msg(PCANBNN_LOG_WARN, "features: %llu of %llu images failed", (unsigned long long)sum.failed,
+                            (unsigned long long)sum.images);
+    st = pcanbnn_features_open(&F->f, path);
+    if (st) {
+        *why = "the feature file just written could not be read back";
+        goto done;
+    }
+    st = feats_index(F, ev, NULL, &complete);
+done:
+    if (!st) {
+        F->x_img = malloc((F->n_img ? F->n_img : 1) * F->dim * sizeof *F->x_img);
+        if (!F->x_img) st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "features");
+        for (size_t i = 0; !st && i < F->n_img; i++)
+            memcpy(F->x_img + i * F->dim, F->desc + (size_t)F->off[i] * F->dim, F->dim * sizeof *F->x_img);
+    }
+    pcanbnn_parts_destroy(parts);
+    pcanbnn_model_destroy(model);
+    return st;
+}
+
+/* ---- one method: its map, the query representation and the score callback ---- */
+
+typedef struct rep {
+    int binary;
+    uint32_t *codes; /* binary: rows per feature image through off */
+    float *vecs;     /* real: rows × dim */
+    size_t dim;
+    uint32_t *off;   /* n_img + 1 row offsets */
+} rep_t;
+
+static void rep_free(rep_t *r)
+{
+    free(r->codes);
+    free(r->vecs);
+    free(r->off);
+    memset(r, 0, sizeof *r);
+}
+
+typedef struct scorer {
+    pcanbnn_session_t *session;
+    const rep_t *rep;
+    const feats_t *F;
+    double *all; /* n_img map scores */
+} scorer_t;
+
+static pcanbnn_status_t score_task(void *user, size_t t, size_t query, const uint32_t *cand, size_t nd,
+                                   double *scores)
+{
+    scorer_t *s = user;
+    (void)t;
+    uint32_t fq = s->F->feat_of_view[query];
+    if (fq == NO_INDEX) {
+        for (size_t i = 0; i < nd; i++) scores[i] = 0.0; /* nothing to compare: all tie (chance) */
+        return PCANBNN_OK;
+    }
+    const rep_t *r = s->rep;
+    size_t a = r->off[fq], b = r->off[fq + 1], nres = 0;
+    pcanbnn_result_t res;
+    pcanbnn_status_t st =
+        r->binary ? pcanbnn_session_query_codes(s->session, &res, 1, &nres, r->codes + a, b - a)
+                  : pcanbnn_session_query_vectors(s->session, &res, 1, &nres, r->vecs + a * r->dim, b - a, r->dim);
+    if (!st) st = pcanbnn_session_scores(s->session, s->all, s->F->n_img);
+    if (st) return st;
+    for (size_t i = 0; i < nd; i++) {
+        uint32_t j = s->F->feat_of_view[cand[i]];
+        scores[i] = j == NO_INDEX ? NAN : s->all[j];
+    }
+    return PCANBNN_OK;
+}
+
+/* Trained codecs shared by methods, made on first use. */
+typedef struct codecs {
+    pcanbnn_codec_t *img_pca[4]; /* 128, 256, 512, other: PCA of part-0 rows (projection only) */
+    pcanbnn_codec_t *img_bin[33]; /* by bits: PCA-128 + ITQ on part-0 rows */
+    pcanbnn_codec_t *part_bin[33]; /* by bits: PCA-128 + ITQ on all parts */
+    pcanbnn_codec_t *part_pca;     /* PCA-128 on all parts (projection only) */
+} codecs_t;
+
+static void codecs_free(codecs_t *c)
+{
+    for (int i = 0; i < 4; i++) pcanbnn_codec_destroy(c->img_pca[i]);
+    for (int i = 0; i < 33; i++) {
+        pcanbnn_codec_destroy(c->img_bin[i]);
+        pcanbnn_codec_destroy(c->part_bin[i]);
+    }
+    pcanbnn_codec_destroy(c->part_pca);
+    memset(c, 0, sizeof *c);
+}
+
+static pcanbnn_status_t codec_get(pcanbnn_codec_t **slot, pcanbnn_context_t *ctx, const float *X, size_t n,
+                                  size_t D, size_t dims, unsigned bits, pcanbnn_binarizer_t bz, uint64_t seed)
+{
+    if (*slot) return PCANBNN_OK;
+    return pcanbnn_codec_train(slot, ctx, X, n, D, dims, bits, bz, seed, 0);
+}
+
+/* Build the representation of method (kind, param) for every feature image. */
+static pcanbnn_status_t rep_make(rep_t *r, codecs_t *C, pcanbnn_context_t *ctx, const feats_t *F,
+                                 pcanbnn_method_t kind, unsigned param, uint64_t seed, const char **why)
+{
+    const size_t n = F->n_img, np = F->n_parts, D = F->dim;
+    int per_part = kind == PCANBNN_METHOD_BODW || kind == PCANBNN_METHOD_BODF;
+    size_t rows = per_part ? np : n;
+    r->off = malloc((n + 1) * sizeof *r->off);
+    if (!r->off) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "method rows");
+    for (size_t i = 0; i <= n; i++) r->off[i] = per_part ? F->off[i] : (uint32_t)i;
+    const float *X = per_part ? F->desc : F->x_img;
+    pcanbnn_status_t st = PCANBNN_OK;
+    pcanbnn_codec_t *codec = NULL;
+    size_t pdims = kind == PCANBNN_METHOD_PCA ? param : 128;
+    if (kind != PCANBNN_METHOD_DCNN && pdims > D) {
+        *why = "the PCA dimension exceeds the descriptor length";
+        return err_set(PCANBNN_ERR_UNSUPPORTED, "PCA to %zu dimensions of %zu-d descriptors", pdims, D);
+    }
+    switch (kind) {
+    case PCANBNN_METHOD_DCNN:
+        r->dim = D;
+        r->vecs = malloc(n * D * sizeof *r->vecs);
+        if (!r->vecs) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "dcnn vectors");
+        memcpy(r->vecs, F->x_img, n * D * sizeof *r->vecs);
+        return PCANBNN_OK;
+    case PCANBNN_METHOD_PCA: {
+        /* the headline dimensions are kept for reuse; any other one is trained into the spare slot */
+        int k = param == 128 ? 0 : param == 256 ? 1 : param == 512 ? 2 : 3;
+        if (k == 3) {
+            pcanbnn_codec_destroy(C->img_pca[3]);
+            C->img_pca[3] = NULL;
+        }
+        st = codec_get(&C->img_pca[k], ctx, X, n, D, param, 1, PCANBNN_BINARIZER_PCA_SIGN, seed);
+        codec = C->img_pca[k];
+        break;
+    }
+    case PCANBNN_METHOD_BIN:
+        st = codec_get(&C->img_bin[param], ctx, X, n, D, 128, param, PCANBNN_BINARIZER_ITQ, seed);
+        codec = C->img_bin[param];
+        break;
+    case PCANBNN_METHOD_BODW:
+        st = codec_get(&C->part_bin[param], ctx, X, np, D, 128, param, PCANBNN_BINARIZER_ITQ, seed);
+        codec = C->part_bin[param];
+        break;
+    case PCANBNN_METHOD_BODF:
+        st = codec_get(&C->part_pca, ctx, X, np, D, 128, 1, PCANBNN_BINARIZER_PCA_SIGN, seed);
+        codec = C->part_pca;
+        break;
+    }
+    if (st) {
+        *why = "codec training failed";
+        return st;
+    }
+    if (kind == PCANBNN_METHOD_BIN || kind == PCANBNN_METHOD_BODW) {
+        r->binary = 1;
+        r->codes = malloc(rows * sizeof *r->codes);
+        if (!r->codes) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "codes");
+        st = pcanbnn_codec_encode(codec, r->codes, X, rows);
+    } else {
+        r->dim = pdims;
+        r->vecs = malloc(rows * pdims * sizeof *r->vecs);
+        if (!r->vecs) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "projections");
+        st = pcanbnn_codec_project(codec, r->vecs, X, rows);
+    }
+    if (st) *why = "encoding failed";
+    return st;
+}
+
+static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, const feats_t *F,
+                                   codecs_t *C, const char **why)
+{
+    pcanbnn_method_t kind;
+    unsigned param;
+    pcanbnn_status_t st = pcanbnn_method_parse(m->name, &kind, &param);
+    if (st) {
+        *why = "unknown method";
+        return st;
+    }
+    rep_t r = {0};
+    pcanbnn_map_t *map = NULL;
+    pcanbnn_session_t *ses = NULL;
+    double *all = NULL;
+    st = rep_make(&r, C, ctx, F, kind, param, ev->opts.seed, why);
+    if (st) goto done;
+    unsigned map_param = r.binary ? param : (kind == PCANBNN_METHOD_PCA ? param : 0);
+    st = pcanbnn_map_create(&map, ctx, kind, map_param);
+    if (!st)
+        st = r.binary ? pcanbnn_map_add_codes(map, r.codes, r.off, F->n_img, NULL, NULL)
+                      : pcanbnn_map_add_vectors(map, r.vecs, r.off, F->n_img, r.dim, NULL, NULL);
+    if (!st) st = pcanbnn_session_create(&ses, map);
+    if (!st) st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_AUTO);
+    if (st) {
+        *why = "the map could not be built";
+        goto done;
+    }
+    all = malloc(F->n_img * sizeof *all);
+    m->ranks = malloc(ev->tasks.n * sizeof *m->ranks);
+    if (!all || !m->ranks) {
+        st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "method %s", m->name);
+        goto done;
+    }
+    scorer_t sc = {ses, &r, F, all};
+    char stage[64];
+    snprintf(stage, sizeof stage, "method %s", m->name);
+    st = ev_rank_all(m->ranks, &ev->tasks, score_task, &sc, ev->opts.progress, ev->opts.progress_user, stage);
+    if (st) *why = "scoring failed";
+done:
+    if (st) {
+        free(m->ranks);
+        m->ranks = NULL;
+    }
+    free(all);
+    pcanbnn_session_destroy(ses);
+    pcanbnn_map_destroy(map);
+    rep_free(&r);
+    return st;
+}
+
+pcanbnn_status_t eval_methods(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
+{
+    feats_t F = {0};
+    const char *why = "";
+    double t0 = now_s();
+    pcanbnn_status_t st = feats_get(&F, ev, ctx, &why);
+    ev->seconds_features = now_s() - t0;
+    if (st == PCANBNN_ERR_CANCELLED || st == PCANBNN_ERR_OUT_OF_MEMORY) {
+        feats_free(&F);
+        return st;
+    }
+    if (st) {
+        eval_note_missing(ev, "all methods: %s (%s)", why, pcanbnn_last_error());
+        for (size_t i = 0; i < ev->n_methods; i++) ev->methods[i].name[0] = 0;
+        ev->n_methods = 0;
+        feats_free(&F);
+        return PCANBNN_OK;
+    }
+    size_t nf = 0;
+    for (size_t v = 0; v < ev->n_views; v++) nf += F.feat_of_view[v] == NO_INDEX;
+    if (nf) eval_note_missing(ev, "features of %zu views: not in the feature file (they score last)", nf);
+
+    codecs_t C = {0};
+    size_t kept = 0;
+    for (size_t i = 0; i < ev->n_methods; i++) {
+        ev_method_t m = ev->methods[i];
+        double t1 = now_s();
+        why = "";
+        st = run_method(&m, ev, ctx, &F, &C, &why);
+        if (st == PCANBNN_ERR_CANCELLED || st == PCANBNN_ERR_OUT_OF_MEMORY) break;
+        if (st) {
+            eval_note_missing(ev, "%s: %s (%s)", m.name, why, pcanbnn_last_error());
+            st = PCANBNN_OK;
+            continue;
+        }
+        m.seconds = now_s() - t1;
+        ev->methods[kept++] = m;
+    }
+    for (size_t i = kept; i < ev->n_methods; i++) memset(&ev->methods[i], 0, sizeof ev->methods[i]);
+    ev->n_methods = kept;
+    codecs_free(&C);
+    feats_free(&F);
+    return st;
+}
