@@ -59,7 +59,7 @@ extern "C" pcanbnn_status_t kdt_knn(const map_kdtree_t *t, uint32_t *idx, float 
         flann::Matrix<float> q(const_cast<float *>(queries), nq, t->dim);
         flann::Matrix<size_t> mi(ix.data(), nq, knn);
         flann::Matrix<float> md(dist, nq, knn);
-        flann::SearchParams sp(checks);
+        flann::SearchParams sp(checks > 0 ? checks : flann::FLANN_CHECKS_UNLIMITED);
         sp.cores = 1; /* callers parallelise over sessions; FLANN must not start its own threads */
         sp.sorted = true;
         t->index->knnSearch(q, mi, md, knn, sp);

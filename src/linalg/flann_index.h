@@ -19,7 +19,7 @@ typedef struct map_kdtree map_kdtree_t;
  * the index exists). `seed` makes the build deterministic. */
 pcanbnn_status_t kdt_build(map_kdtree_t **out, const float *data, size_t n, size_t dim, int trees, unsigned seed);
 /* For each of nq queries (nq × dim), the knn nearest data rows: idx and dist (squared L2), nq × knn each,
- * ascending by distance; knn ≤ n. `checks` bounds the leaves visited (accuracy vs time). */
+ * ascending by distance; knn ≤ n. `checks` bounds the leaves visited (accuracy vs time; 0 = unlimited: exact). */
 pcanbnn_status_t kdt_knn(const map_kdtree_t *t, uint32_t *idx, float *dist, const float *queries, size_t nq,
                          size_t knn, int checks);
 void kdt_destroy(map_kdtree_t *t);

@@ -72,7 +72,7 @@ size_t rank_topk_sparse(uint32_t *idx, uint32_t *idx_score, size_t k, const uint
 {
     pair_t *p = malloc((m ? m : 1) * sizeof *p);
     if (!p) return 0;
-    for (uint32_t i = 0; i < m; i++) p[i] = (pair_t){sc[i], ids[i]};
+    for (uint32_t i = 0; i < m; i++) p[i] = (pair_t){sc[ids[i]], ids[i]};
     qsort(p, m, sizeof *p, cmp_pair);
     if (k > m) k = m;
     for (size_t i = 0; i < k; i++) {

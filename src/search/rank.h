@@ -23,7 +23,7 @@ uint64_t rank_below(const uint32_t *hist, uint32_t s);
 /* The k best of n integer scores by (score, index): idx[0 .. return value). hist as from rank_hist_u32. */
 size_t rank_topk_u32(uint32_t *idx, size_t k, const uint32_t *scores, uint32_t n, const uint32_t *hist,
                      uint32_t max_score);
-/* Same over a sparse set: ids[0..m) with their scores sc[0..m) (ids distinct). */
+/* Same over a sparse set: distinct ids[0..m), image id's score in sc[id]; idx_score receives the scores. */
 size_t rank_topk_sparse(uint32_t *idx, uint32_t *idx_score, size_t k, const uint32_t *ids, const uint32_t *sc,
                         uint32_t m);
 

@@ -127,7 +127,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session
     case PCANBNN_SESSION_PROBE_RADIUS: *lo = 0; *hi = s->map->bits; return PCANBNN_OK;
     case PCANBNN_SESSION_TIES: *lo = 0; *hi = 2; return PCANBNN_OK;
     case PCANBNN_SESSION_KNN: *lo = 1; *hi = 1 << 16; return PCANBNN_OK;
-    case PCANBNN_SESSION_CHECKS: *lo = 1; *hi = 1 << 24; return PCANBNN_OK;
+    case PCANBNN_SESSION_CHECKS: *lo = 0; *hi = 1 << 24; return PCANBNN_OK;
     case PCANBNN_SESSION_LAST_PATH: *lo = 0; *hi = 3; return PCANBNN_OK;
     }
     return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "session option: unknown key %d", (int)key);
