@@ -43,7 +43,8 @@ static pcanbnn_status_t verify_vfc(pcanbnn_vfc_result_t *r, const pcanbnn_vfc_op
     r->method = (pcanbnn_vfc_method_t)o->prm.method;
     if (n < VFC_MIN_MATCHES) {
         r->reason = PCANBNN_VFC_REASON_FEW_MATCHES;
-        snprintf(r->detail, sizeof r->detail, "%zu putative matches (fewer than %d)", n, VFC_MIN_MATCHES);
+        snprintf(r->detail, sizeof r->detail, "%zu putative match%s (fewer than %d)", n, n == 1 ? "" : "es",
+                 VFC_MIN_MATCHES);
         return PCANBNN_OK;
     }
     pcanbnn_status_t st = PCANBNN_OK;
@@ -100,7 +101,8 @@ static pcanbnn_status_t verify_ransac(pcanbnn_vfc_result_t *r, const pcanbnn_vfc
 {
     if (r->n < 8) {
         r->reason = PCANBNN_VFC_REASON_FEW_MATCHES;
-        snprintf(r->detail, sizeof r->detail, "%zu putative matches (fewer than 8 for RANSAC)", r->n);
+        snprintf(r->detail, sizeof r->detail, "%zu putative match%s (fewer than 8 for RANSAC)", r->n,
+                 r->n == 1 ? "" : "es");
         return PCANBNN_OK;
     }
     uint8_t *mask = malloc(r->n);

@@ -1,0 +1,179 @@
+/* cmd_overlap.c — `pcanbnn overlap A B`: the view overlap O of two images (SIFT → ratio test → VFC, RANSAC or
+ * nothing), the putative match count, the reason when O = 0, and optionally a drawing of the matches. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
+        else if (c < 0x20) fprintf(f, "\\u%04x", c);
+        else fputc(c, f);
+    }
+    fputc('"', f);
+}
+
+static int set_option(pcanbnn_vfc_options_t *o, pcanbnn_vfc_option_t key, const char *flag, const char *text)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(text, &end);
+    if (end == text || *end || errno) {
+        fprintf(stderr, "pcanbnn overlap: %s: '%s' is not a number\n", flag, text);
+        return 2;
+    }
+    pcanbnn_status_t st = pcanbnn_vfc_options_set(o, key, v);
+    if (st) {
+        cli_fail("overlap", flag, st);
+        return 2;
+    }
+    return 0;
+}
+
+/* --opt NAME=VALUE: any VFC option by its name (pcanbnn_vfc_option_name). */
+static int set_named_option(pcanbnn_vfc_options_t *o, const char *kv)
+{
+    const char *eq = strchr(kv, '=');
+    if (eq) {
+        for (int k = 1; k < 64; k++) {
+            const char *name = pcanbnn_vfc_option_name((pcanbnn_vfc_option_t)k);
+            if (name && strlen(name) == (size_t)(eq - kv) && !strncmp(name, kv, (size_t)(eq - kv)))
+                return set_option(o, (pcanbnn_vfc_option_t)k, "--opt", eq + 1);
+        }
+    }
+    fprintf(stderr, "pcanbnn overlap: --opt expects NAME=VALUE with a VFC option name, got '%s'\n", kv);
+    return 2;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: pcanbnn overlap A B [--json] [--draw OUT.png] [--verify vfc|ransac|none]\n"
+            "                           [--method sparse|full|fast] [--ratio R] [--max-keypoints N]\n"
+            "                           [--opt NAME=VALUE]...\n"
+            "  The view overlap O of images A and B: SIFT keypoints, putative matches A → B by the ratio test\n"
+            "  (keep if R·d1² < d2² on squared descriptor distances; R = 1.5), then the inliers of Vector Field\n"
+            "  Consensus (default; SparseVFC with 16 control points), of a RANSAC fundamental matrix, or none.\n"
+            "  The difficulty index is 1/O. --draw writes both images side by side with the kept matches in\n"
+            "  green and the rejected ones in red. --opt sets any VFC option (see `pcanbnn vfc --help`).\n");
+}
+
+static int run_overlap(int argc, char **argv)
+{
+    const char *img[2] = {NULL, NULL}, *draw = NULL;
+    int json = 0, rc = 0, nimg = 0;
+    pcanbnn_vfc_options_t *o = NULL;
+    if (pcanbnn_vfc_options_create(&o)) return cli_fail("overlap", "options", PCANBNN_ERR_OUT_OF_MEMORY);
+    for (int i = 1; i < argc && !rc; i++) {
+        const char *a = argv[i];
+        int has = i + 1 < argc;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            pcanbnn_vfc_options_destroy(o);
+            return 0;
+        } else if (!strcmp(a, "--json")) {
+            json = 1;
+        } else if (!strcmp(a, "--draw") && has) {
+            draw = argv[++i];
+        } else if (!strcmp(a, "--verify") && has) {
+            const char *v = argv[++i];
+            double k = !strcmp(v, "vfc") ? PCANBNN_VERIFY_VFC : !strcmp(v, "ransac") ? PCANBNN_VERIFY_RANSAC
+                       : !strcmp(v, "none") ? PCANBNN_VERIFY_NONE : -1;
+            if (k < 0) {
+                fprintf(stderr, "pcanbnn overlap: --verify: expected vfc, ransac or none, got '%s'\n", v);
+                rc = 2;
+            } else {
+                (void)pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_VERIFY, k);
+            }
+        } else if (!strcmp(a, "--method") && has) {
+            const char *m = argv[++i];
+            double k = !strcmp(m, "sparse") ? PCANBNN_VFC_SPARSE : !strcmp(m, "full") ? PCANBNN_VFC_FULL
+                       : !strcmp(m, "fast") ? PCANBNN_VFC_FAST : -1;
+            if (k < 0) {
+                fprintf(stderr, "pcanbnn overlap: --method: expected sparse, full or fast, got '%s'\n", m);
+                rc = 2;
+            } else {
+                (void)pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_METHOD, k);
+            }
+        } else if (!strcmp(a, "--ratio") && has) {
+            rc = set_option(o, PCANBNN_VFC_OPT_RATIO, a, argv[++i]);
+        } else if (!strcmp(a, "--max-keypoints") && has) {
+            rc = set_option(o, PCANBNN_VFC_OPT_MAX_KEYPOINTS, a, argv[++i]);
+        } else if (!strcmp(a, "--opt") && has) {
+            rc = set_named_option(o, argv[++i]);
+        } else if (a[0] == '-' && a[1]) {
+            fprintf(stderr, "pcanbnn overlap: unknown or incomplete option '%s'\n", a);
+            usage(stderr);
+            rc = 2;
+        } else if (nimg < 2) {
+            img[nimg++] = a;
+        } else {
+            fprintf(stderr, "pcanbnn overlap: expected two images, got a third: '%s'\n", a);
+            rc = 2;
+        }
+    }
+    if (!rc && nimg != 2) {
+        fprintf(stderr, "pcanbnn overlap: expected two image paths\n");
+        usage(stderr);
+        rc = 2;
+    }
+    pcanbnn_vfc_result_t *r = NULL;
+    if (!rc) {
+        pcanbnn_status_t st = pcanbnn_overlap(&r, NULL, o, img[0], img[1]);
+        if (st) rc = cli_fail("overlap", "computing the overlap", st);
+    }
+    if (!rc && draw) {
+        pcanbnn_status_t st = pcanbnn_vfc_result_draw(r, img[0], img[1], draw);
+        if (st) rc = cli_fail("overlap", "drawing the matches", st);
+    }
+    if (!rc) {
+        size_t O = pcanbnn_vfc_result_inliers(r, NULL), n = pcanbnn_vfc_result_matches(r, NULL, NULL), ka, kb;
+        pcanbnn_vfc_result_keypoints(r, &ka, &kb);
+        pcanbnn_verify_t ver = pcanbnn_vfc_result_verify(r);
+        pcanbnn_vfc_method_t m = pcanbnn_vfc_result_method(r);
+        const char *vname = ver == PCANBNN_VERIFY_RANSAC ? "ransac" : ver == PCANBNN_VERIFY_NONE ? "none" : "vfc";
+        const char *mname = m == PCANBNN_VFC_FULL ? "full" : m == PCANBNN_VFC_FAST ? "fast" : "sparse";
+        pcanbnn_vfc_reason_t why = pcanbnn_vfc_result_reason(r);
+        if (json) {
+            printf("{\"image_a\": ");
+            json_string(stdout, img[0]);
+            printf(", \"image_b\": ");
+            json_string(stdout, img[1]);
+            printf(", \"keypoints\": [%zu, %zu], \"putative\": %zu, \"verify\": \"%s\"", ka, kb, n, vname);
+            if (ver == PCANBNN_VERIFY_VFC) printf(", \"method\": \"%s\"", mname);
+            printf(", \"overlap\": %zu, \"difficulty\": ", O);
+            if (O) printf("%.17g", 1.0 / (double)O);
+            else printf("null");
+            printf(", \"reason\": ");
+            if (why == PCANBNN_VFC_REASON_NONE) printf("null");
+            else json_string(stdout, pcanbnn_vfc_result_detail(r));
+            if (draw) {
+                printf(", \"drawing\": ");
+                json_string(stdout, draw);
+            }
+            printf("}\n");
+        } else {
+            printf("overlap: %zu\n", O);
+            printf("putative matches: %zu (keypoints %zu / %zu, ratio test)\n", n, ka, kb);
+            printf("verification: %s%s%s\n", vname, ver == PCANBNN_VERIFY_VFC ? " / " : "",
+                   ver == PCANBNN_VERIFY_VFC ? mname : "");
+            if (O) printf("difficulty (1/O): %.6g\n", 1.0 / (double)O);
+            else printf("difficulty (1/O): infinite (no overlap)\n");
+            if (why != PCANBNN_VFC_REASON_NONE)
+                printf("reason: %s (%s)\n", pcanbnn_vfc_reason_string(why), pcanbnn_vfc_result_detail(r));
+            if (draw) printf("drawing: %s\n", draw);
+        }
+    }
+    pcanbnn_vfc_result_destroy(r);
+    pcanbnn_vfc_options_destroy(o);
+    return rc;
+}
+
+const cli_command_t cli_cmd_overlap = {"overlap", "view overlap O of two images (SIFT + VFC inliers), with a drawing",
+                                       run_overlap};

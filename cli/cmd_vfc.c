@@ -1,0 +1,244 @@
+/* cmd_vfc.c — `pcanbnn vfc --matches FILE`: Vector Field Consensus on putative matches read from a text file
+ * (one match per line: x1 y1 x2 y2, pixels; blank lines and lines starting with '#' are skipped), so results can
+ * be compared with other VFC implementations on identical input. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+static const char *method_name(pcanbnn_vfc_method_t m)
+{
+    return m == PCANBNN_VFC_FULL ? "full" : m == PCANBNN_VFC_FAST ? "fast" : "sparse";
+}
+
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
+        else if (c < 0x20) fprintf(f, "\\u%04x", c);
+        else fputc(c, f);
+    }
+    fputc('"', f);
+}
+
+/* --opt NAME=VALUE: any VFC option by its name (pcanbnn_vfc_option_name). */
+static int set_named_option(pcanbnn_vfc_options_t *o, const char *kv)
+{
+    const char *eq = strchr(kv, '=');
+    if (!eq) {
+        fprintf(stderr, "pcanbnn vfc: --opt expects NAME=VALUE, got '%s'\n", kv);
+        return 2;
+    }
+    for (int k = 1; k < 64; k++) {
+        const char *name = pcanbnn_vfc_option_name((pcanbnn_vfc_option_t)k);
+        if (!name || strlen(name) != (size_t)(eq - kv) || strncmp(name, kv, (size_t)(eq - kv))) continue;
+        char *end;
+        errno = 0;
+        double v = strtod(eq + 1, &end);
+        if (end == eq + 1 || *end || errno) {
+            fprintf(stderr, "pcanbnn vfc: --opt %.*s: '%s' is not a number\n", (int)(eq - kv), kv, eq + 1);
+            return 2;
+        }
+        pcanbnn_status_t st = pcanbnn_vfc_options_set(o, (pcanbnn_vfc_option_t)k, v);
+        if (st) {
+            cli_fail("vfc", "--opt", st);
+            return 2;
+        }
+        return 0;
+    }
+    fprintf(stderr, "pcanbnn vfc: --opt: unknown option '%.*s'\n", (int)(eq - kv), kv);
+    return 2;
+}
+
+/* Read FILE into x1, x2 (n × 2 each, malloc'ed). Returns 0, or prints "FILE:LINE: ..." and returns 1. */
+static int read_matches(const char *path, double **x1, double **x2, size_t *n)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "pcanbnn vfc: %s: cannot open: %s\n", path, strerror(errno));
+        return 1;
+    }
+    size_t cap = 1024, cnt = 0, line_no = 0;
+    double *a = malloc(cap * 2 * sizeof *a), *b = malloc(cap * 2 * sizeof *b);
+    char line[4096];
+    int rc = 0;
+    if (!a || !b) {
+        fprintf(stderr, "pcanbnn vfc: out of memory\n");
+        rc = 1;
+    }
+    while (!rc && fgets(line, sizeof line, f)) {
+        line_no++;
+        size_t len = strlen(line);
+        if (len == sizeof line - 1 && line[len - 1] != '\n') {
+            fprintf(stderr, "pcanbnn vfc: %s:%zu: line longer than %zu characters\n", path, line_no,
+                    sizeof line - 2);
+            rc = 1;
+            break;
+        }
+        while (len && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = '\0';
+        const char *s = line;
+        while (*s == ' ' || *s == '\t') s++;
+        if (!*s || *s == '#') continue;
+        double v[4];
+        char *p = (char *)s, *end;
+        for (int k = 0; k < 4; k++) {
+            errno = 0;
+            v[k] = strtod(p, &end);
+            if (end == p || errno == ERANGE || !isfinite(v[k])) {
+                static const char *field[4] = {"x1", "y1", "x2", "y2"};
+                fprintf(stderr, "pcanbnn vfc: %s:%zu: field %d ('%s'): expected a finite number in 'x1 y1 x2 y2', "
+                        "got '%s'\n", path, line_no, k + 1, field[k], s);
+                rc = 1;
+                break;
+            }
+            p = end;
+        }
+        if (rc) break;
+        while (*p == ' ' || *p == '\t') p++;
+        if (*p) {
+            fprintf(stderr, "pcanbnn vfc: %s:%zu: expected 4 numbers 'x1 y1 x2 y2', got extra text '%s'\n", path,
+                    line_no, p);
+            rc = 1;
+            break;
+        }
+        if (cnt == cap) {
+            cap *= 2;
+            double *na = realloc(a, cap * 2 * sizeof *a), *nb = na ? realloc(b, cap * 2 * sizeof *b) : NULL;
+            if (na) a = na;
+            if (nb) b = nb;
+            if (!na || !nb) {
+                fprintf(stderr, "pcanbnn vfc: %s:%zu: out of memory\n", path, line_no);
+                rc = 1;
+                break;
+            }
+        }
+        a[2 * cnt] = v[0];
+        a[2 * cnt + 1] = v[1];
+        b[2 * cnt] = v[2];
+        b[2 * cnt + 1] = v[3];
+        cnt++;
+    }
+    if (!rc && ferror(f)) {
+        fprintf(stderr, "pcanbnn vfc: %s: read error after line %zu\n", path, line_no);
+        rc = 1;
+    }
+    fclose(f);
+    if (rc) {
+        free(a);
+        free(b);
+        return 1;
+    }
+    *x1 = a;
+    *x2 = b;
+    *n = cnt;
+    return 0;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: pcanbnn vfc --matches FILE [--method sparse|full|fast] [--json] [--opt NAME=VALUE]...\n"
+            "  Vector Field Consensus on putative matches: FILE has one match per line, 'x1 y1 x2 y2' in pixels\n"
+            "  ('#' comments and blank lines are skipped). Prints the inlier count, the inlier indices (0-based, in\n"
+            "  file order) and, with --json, the posteriors too.\n"
+            "  --method   sparse (SparseVFC, 16 control points; default), full, fast (low-rank FastVFC)\n"
+            "  --opt      any VFC option: max_iter gamma beta lambda theta a ecr min_p ctrl_points rank seed\n"
+            "             gamma_update stages (defaults: the reference VFC_init.m values)\n");
+}
+
+static int run_vfc(int argc, char **argv)
+{
+    const char *path = NULL;
+    int json = 0, rc = 0;
+    pcanbnn_vfc_options_t *o = NULL;
+    if (pcanbnn_vfc_options_create(&o)) return cli_fail("vfc", "options", PCANBNN_ERR_OUT_OF_MEMORY);
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            usage(stdout);
+            pcanbnn_vfc_options_destroy(o);
+            return 0;
+        } else if (!strcmp(argv[i], "--matches") && i + 1 < argc) {
+            path = argv[++i];
+        } else if (!strcmp(argv[i], "--json")) {
+            json = 1;
+        } else if (!strcmp(argv[i], "--method") && i + 1 < argc) {
+            const char *m = argv[++i];
+            double v = !strcmp(m, "sparse") ? PCANBNN_VFC_SPARSE : !strcmp(m, "full") ? PCANBNN_VFC_FULL
+                       : !strcmp(m, "fast") ? PCANBNN_VFC_FAST : -1;
+            if (v < 0) {
+                fprintf(stderr, "pcanbnn vfc: --method: expected sparse, full or fast, got '%s'\n", m);
+                rc = 2;
+                break;
+            }
+            (void)pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_METHOD, v);
+        } else if (!strcmp(argv[i], "--opt") && i + 1 < argc) {
+            if ((rc = set_named_option(o, argv[++i]))) break;
+        } else {
+            fprintf(stderr, "pcanbnn vfc: unknown or incomplete argument '%s'\n", argv[i]);
+            usage(stderr);
+            rc = 2;
+            break;
+        }
+    }
+    if (!rc && !path) {
+        fprintf(stderr, "pcanbnn vfc: --matches FILE is required\n");
+        usage(stderr);
+        rc = 2;
+    }
+    double *x1 = NULL, *x2 = NULL;
+    size_t n = 0;
+    if (!rc) rc = read_matches(path, &x1, &x2, &n);
+    pcanbnn_vfc_result_t *r = NULL;
+    if (!rc) {
+        pcanbnn_status_t st = pcanbnn_vfc_run(&r, o, x1, x2, n);
+        if (st) rc = cli_fail("vfc", path, st);
+    }
+    if (!rc) {
+        const uint32_t *idx;
+        size_t k = pcanbnn_vfc_result_inliers(r, &idx);
+        const double *p = pcanbnn_vfc_result_posteriors(r);
+        unsigned it1, it2;
+        double sigma2, gamma;
+        pcanbnn_vfc_result_iterations(r, &it1, &it2);
+        pcanbnn_vfc_result_model(r, &sigma2, &gamma);
+        pcanbnn_vfc_reason_t why = pcanbnn_vfc_result_reason(r);
+        const char *method = method_name(pcanbnn_vfc_result_method(r));
+        if (json) {
+            printf("{\"file\": ");
+            json_string(stdout, path);
+            printf(", \"method\": \"%s\", \"matches\": %zu, \"inliers\": %zu, \"iterations\": [%u, %u], "
+                   "\"sigma2\": %.17g, \"gamma\": %.17g, \"reason\": ",
+                   method, n, k, it1, it2, sigma2, gamma);
+            if (why == PCANBNN_VFC_REASON_NONE) printf("null");
+            else json_string(stdout, pcanbnn_vfc_result_detail(r));
+            printf(", \"inlier_indices\": [");
+            for (size_t i = 0; i < k; i++) printf("%s%u", i ? ", " : "", idx[i]);
+            printf("], \"posteriors\": [");
+            for (size_t i = 0; p && i < n; i++) printf("%s%.17g", i ? ", " : "", p[i]);
+            printf("]}\n");
+        } else {
+            printf("matches: %zu\nmethod: %s\ninliers: %zu\n", n, method, k);
+            if (why != PCANBNN_VFC_REASON_NONE) {
+                printf("reason: %s (%s)\n", pcanbnn_vfc_reason_string(why), pcanbnn_vfc_result_detail(r));
+            } else {
+                printf("iterations: %u + %u\nsigma2: %.6g\ngamma: %.4f\n", it1, it2, sigma2, gamma);
+            }
+            printf("inlier indices:");
+            for (size_t i = 0; i < k; i++) printf(" %u", idx[i]);
+            printf("\n");
+        }
+    }
+    pcanbnn_vfc_result_destroy(r);
+    free(x1);
+    free(x2);
+    pcanbnn_vfc_options_destroy(o);
+    return rc;
+}
+
+const cli_command_t cli_cmd_vfc = {"vfc", "Vector Field Consensus on putative matches from a file (x1 y1 x2 y2)",
+                                   run_vfc};
