@@ -58,7 +58,7 @@ $(ALEXNET_MANIFEST): $(ALEXNET_TEST) mk/model.mk
 	$(Q)printf '%s\n' '# AlexNet layout (BVLC) from the onnx wheel: every weight 0.02 until a test sets its own.' \
 	    'manifest_version = 1' 'name = alexnet-test' 'format = onnx' 'weights = light_bvlc_alexnet.onnx' \
 	    'input_width = 224' 'input_height = 224' 'channel_order = bgr' 'mean = 104 117 123' 'scale = 1' \
-	    'trunk_layer = r14' 'dense_kind = fc' 'dense_layer = r16' 'dense_activation = relu' 'pool = 1' \
+	    'trunk_layer = n14' 'dense_kind = fc' 'dense_layer = n16' 'dense_activation = relu' 'pool = 1' \
 	    > $@.tmp && mv $@.tmp $@
 
 model-check: $(EFFNET_MANIFEST)
