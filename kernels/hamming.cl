@@ -15,7 +15,8 @@
  *   uint component (L / 32) of a VT (= uintVW) vector.
  *   slot_off[b] .. slot_off[b+1]   the slots of block b: slot k holds code k of each image of the block; an image
  *                                  with fewer codes repeats its first code (a duplicate never changes a minimum).
- *   planes[(slot_off[b] + k) * BITS + t]  VT: bit t of slot k's code, one lane per image.
+ *   planes[((slot_off[b] + k) * BITS + t) * NPL + n]  VT: bit t of slot k's code, one lane per image; n = 0 the bit,
+ *                                  n = 1 its complement (only with COMPL = 1; NPL = 1 + COMPL).
  *   empty[b]                       VT: lanes of images with no codes (they get the sentinels below).
  *   q_codes[q_off[i] .. q_off[i+1])  ulong query codes of query i (at most QMAX), bits ≥ BITS zero.
  * Outputs: scores[i * n_images + j] (uint; SCORE_EMPTY for an empty image j), and when want_minima != 0
@@ -33,6 +34,10 @@
 #ifndef QPW
 #define QPW 8 /* queries per work-item: 1 .. 64; more amortises the per-work-item cost, fewer spreads small batches */
 #endif
+#ifndef COMPL
+#define COMPL 1 /* 1: the database stores each plane and its complement, and the query's bits choose which one is
+                   loaded (no XOR: ~30% fewer vector ops for twice the memory); 0: one plane, XOR with the query */
+#endif
 #ifndef QMAX
 #define QMAX 32 /* most codes per query (API limit); sets the width of the score counter */
 #endif
@@ -43,6 +48,7 @@
 #define VLOAD CAT(vload, VW)
 #define VSTORE CAT(vstore, VW)
 #define LANES (32 * VW)
+#define NPL (1 + COMPL)
 
 /* DW: bits of a distance 0..BITS; SW: bits of a score 0..QMAX*BITS (QMAX ≤ 32 so 5 more bits suffice). */
 #if BITS < 2
@@ -69,10 +75,19 @@
  * LLVM 15 does not form a majority in one vpternlogd from plain AND/OR/XOR, which costs ~40% more instructions.
  * Elsewhere (GPUs, other CPUs) plain OpenCL. Immediates: f(A = 0xF0, B = 0xCC, C = 0xAA). */
 #if defined(__AVX512F__) && VW == 16 && !defined(HAM_PORTABLE)
-typedef int ham_v16si __attribute__((vector_size(64)));
-#define AS_V(x) __builtin_astype((VT)(x), ham_v16si)
+typedef int ham_vsi __attribute__((vector_size(64)));
+#define AS_V(x) __builtin_astype((VT)(x), ham_vsi)
 #define TERN(a, b, c, imm) \
     __builtin_astype(__builtin_ia32_pternlogd512_mask(AS_V(a), AS_V(b), AS_V(c), (imm), (ushort)0xffff), VT)
+#define HAVE_TERN 1
+#elif defined(__AVX512F__) && defined(__AVX512VL__) && VW == 8 && !defined(HAM_PORTABLE)
+typedef int ham_vsi __attribute__((vector_size(32)));
+#define AS_V(x) __builtin_astype((VT)(x), ham_vsi)
+#define TERN(a, b, c, imm) \
+    __builtin_astype(__builtin_ia32_pternlogd256_mask(AS_V(a), AS_V(b), AS_V(c), (imm), (uchar)0xff), VT)
+#define HAVE_TERN 1
+#endif
+#ifdef HAVE_TERN
 #define XOR3(a, b, c) TERN(a, b, c, 0x96)   /* a ^ b ^ c */
 #define MAJ(a, b, c) TERN(a, b, c, 0xe8)    /* majority: the carry of a + b + c */
 #define BORROW(a, b, c) TERN(a, b, c, 0x8e) /* majority(¬a, b, c): the borrow of a − b − c */
@@ -84,8 +99,15 @@ typedef int ham_v16si __attribute__((vector_size(64)));
 #define SEL(s, x, y) bitselect((y), (x), (s))
 #endif
 
-/* d = popcount(g XOR q) for every lane: g is one slot's BITS planes, qm[t] = all-ones where bit t of q is set.
- * Harley–Seal over pairs of planes: level L keeps a counter bit c[L] (weight 2^L) and parks every other carry
+/* d = popcount(g XOR q) for every lane: g is one slot's BITS (· NPL) planes; with COMPL, qm[t] = the index of plane
+ * t or of its complement (bit t of q set); without, qm[t] = all-ones where bit t of q is set. */
+#if COMPL
+#define PLANE(g, qm, t) ((g)[(qm)[t]])
+#else
+#define PLANE(g, qm, t) ((g)[t] ^ (VT)((qm)[t]))
+#endif
+
+/* Harley–Seal over pairs of planes: level L keeps a counter bit c[L] (weight 2^L) and parks every other carry
  * arriving from level L−1 in pend[L]; every branch depends on unrolled loop constants only, and so does whether
  * c[L] is still zero (then a half adder suffices). */
 static inline __attribute__((always_inline)) void count_bits(VT *c, global const VT *g, const uint *qm)
@@ -98,8 +120,8 @@ static inline __attribute__((always_inline)) void count_bits(VT *c, global const
     }
 #pragma unroll
     for (int p = 0; p < BITS / 2; p++) {
-        VT a = g[2 * p] ^ (VT)(qm[2 * p]);
-        VT b = g[2 * p + 1] ^ (VT)(qm[2 * p + 1]);
+        VT a = PLANE(g, qm, 2 * p);
+        VT b = PLANE(g, qm, 2 * p + 1);
         VT carry;
         if (p == 0) {
             carry = a & b;
@@ -129,7 +151,7 @@ static inline __attribute__((always_inline)) void count_bits(VT *c, global const
     /* Leftovers: the last plane when BITS is odd, and the parked carries; rippled in from their level. */
 #if BITS % 2
     {
-        VT v = g[BITS - 1] ^ (VT)(qm[BITS - 1]);
+        VT v = PLANE(g, qm, BITS - 1);
 #pragma unroll
         for (int k = 0; k < DW; k++) {
             VT t = c[k] & v;
@@ -169,7 +191,7 @@ kernel void hamming_scores(global const VT *planes, global const uint *slot_off,
     const uint b = get_global_id(0);
     const uint s0 = slot_off[b];
     const uint ns = slot_off[b + 1] - s0;
-    global const VT *blk = planes + (size_t)s0 * BITS;
+    global const VT *blk = planes + (size_t)s0 * BITS * NPL;
     const VT emp = empty[b];
     const uint j0 = b * LANES;
     const uint nlanes = min((uint)LANES, n_images - j0);
@@ -190,13 +212,18 @@ kernel void hamming_scores(global const VT *planes, global const uint *slot_off,
             const ulong q = q_codes[a0 + a];
             uint qm[BITS];
 #pragma unroll
-            for (int t = 0; t < BITS; t++) qm[t] = ((q >> t) & 1ul) ? 0xffffffffu : 0u;
+            for (int t = 0; t < BITS; t++)
+#if COMPL
+                qm[t] = 2u * t + (uint)((q >> t) & 1ul);
+#else
+                qm[t] = ((q >> t) & 1ul) ? 0xffffffffu : 0u;
+#endif
             VT m[DW];
 #pragma unroll
             for (int k = 0; k < DW; k++) m[k] = (VT)(0xffffffffu); /* 2^DW − 1 ≥ BITS */
             for (uint s = 0; s < ns; s++) {
                 VT d[DW];
-                count_bits(d, blk + (size_t)s * BITS, qm);
+                count_bits(d, blk + (size_t)s * BITS * NPL, qm);
                 /* lt = (d < m): the borrow out of d − m */
                 VT br = (VT)(0);
 #pragma unroll

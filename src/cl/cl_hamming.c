@@ -10,8 +10,15 @@
 /* Knobs: VW = 16 (512 images per block) fills the zmm registers PoCL uses for uint16 on skylake-avx512; QPW = 8
  * queries per work-item keeps a block's planes in L1 across 8 queries while a batch of 64 still gives 8 columns of
  * work-items. Measured with bench/kernels_hamming.c (see there). */
+#ifndef CLH_VW
 #define CLH_VW 16
+#endif
+#ifndef CLH_QPW
 #define CLH_QPW 8
+#endif
+#ifndef CLH_COMPL
+#define CLH_COMPL 1
+#endif
 #define CLH_LANES (32 * CLH_VW)
 
 struct cl_hamming {
@@ -41,13 +48,15 @@ static uint64_t code_at(const void *codes, unsigned bits, size_t i)
 }
 
 pcanbnn_status_t cl_hamming_layout_build(cl_hamming_layout_t *lay, const void *codes, const uint32_t *off,
-                                         size_t n_images, unsigned bits, unsigned vw, int threads)
+                                         size_t n_images, unsigned bits, unsigned vw, unsigned npl,
+                                         int threads)
 {
     memset(lay, 0, sizeof *lay);
     const size_t lanes = 32u * vw;
     const size_t nb = (n_images + lanes - 1) / lanes;
     lay->bits = bits;
     lay->vw = vw;
+    lay->npl = npl;
     lay->n_images = n_images;
     lay->n_blocks = nb;
     lay->slot_off = malloc((nb + 1) * sizeof *lay->slot_off);
@@ -70,27 +79,26 @@ pcanbnn_status_t cl_hamming_layout_build(cl_hamming_layout_t *lay, const void *c
         lay->slot_off[b + 1] = lay->slot_off[b] + mx;
     }
     lay->n_slots = lay->slot_off[nb];
-    size_t words = lay->n_slots * bits * vw;
+    size_t words = lay->n_slots * bits * npl * vw;
     lay->planes = calloc(words ? words : 1, sizeof *lay->planes);
     if (!lay->planes) goto oom;
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
     for (size_t b = 0; b < nb; b++) {
         size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
         uint32_t ns = lay->slot_off[b + 1] - lay->slot_off[b];
-        uint32_t *blk = lay->planes + (size_t)lay->slot_off[b] * bits * vw;
+        uint32_t *blk = lay->planes + (size_t)lay->slot_off[b] * bits * npl * vw;
         for (size_t j = b * lanes; j < j1; j++) {
             size_t lane = j - b * lanes;
             uint32_t cnt = off[j + 1] - off[j];
-            if (cnt == 0) continue; /* lanes of empty images stay 0; the kernel writes sentinels for them */
+            if (cnt == 0) continue; /* lanes of empty images: any bits; the kernel writes sentinels for them */
             const uint32_t w = (uint32_t)(lane / 32), bit = 1u << (lane % 32);
             for (uint32_t k = 0; k < ns; k++) {
                 /* an image with fewer codes than the block's slots repeats its first code */
                 uint64_t c = code_at(codes, bits, off[j] + (k < cnt ? k : 0));
-                uint32_t *sl = blk + (size_t)k * bits * vw;
-                while (c) {
-                    unsigned t = (unsigned)__builtin_ctzll(c);
-                    sl[t * vw + w] |= bit;
-                    c &= c - 1;
+                uint32_t *sl = blk + (size_t)k * bits * npl * vw;
+                for (unsigned t = 0; t < bits; t++) {
+                    if ((c >> t) & 1) sl[t * npl * vw + w] |= bit;          /* the bit */
+                    else if (npl == 2) sl[(t * 2 + 1) * vw + w] |= bit;     /* its complement */
                 }
             }
         }
@@ -131,9 +139,10 @@ pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread
     h->lock = lock;
     h->bits = bits;
     h->n_images = n_images;
-    snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d", bits, CLH_VW, CLH_QPW);
+    snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d -DCOMPL=%d", bits, CLH_VW, CLH_QPW,
+             CLH_COMPL);
     cl_hamming_layout_t lay;
-    pcanbnn_status_t st = cl_hamming_layout_build(&lay, codes, off, n_images, bits, CLH_VW, threads);
+    pcanbnn_status_t st = cl_hamming_layout_build(&lay, codes, off, n_images, bits, CLH_VW, 1 + CLH_COMPL, threads);
     if (st) {
         free(h);
         return st;
@@ -149,7 +158,7 @@ pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread
                          (int)err);
     }
     cl_context c = clrt_context(rt);
-    size_t plane_bytes = (lay.n_slots ? lay.n_slots : 1) * bits * CLH_VW * sizeof(uint32_t);
+    size_t plane_bytes = (lay.n_slots ? lay.n_slots : 1) * bits * lay.npl * CLH_VW * sizeof(uint32_t);
     if (!st) st = upload(c, &h->planes, lay.planes, plane_bytes);
     if (!st) st = upload(c, &h->slot_off, lay.slot_off, (lay.n_blocks + 1) * sizeof(uint32_t));
     if (!st) st = upload(c, &h->empty, lay.empty, lay.n_blocks * CLH_VW * sizeof(uint32_t));

@@ -21,15 +21,17 @@ typedef struct cl_hamming cl_hamming_t;
  * words per vector, blocks of 32·vw images. Plain host arrays, also used by the tests to check the layout. */
 typedef struct cl_hamming_layout {
     unsigned bits, vw;
+    unsigned npl;                       /* planes per bit: 2 = the bit and its complement (COMPL = 1), else 1 */
     size_t n_images, n_blocks, n_slots; /* n_slots: Σ over blocks of the largest code count in the block */
     uint32_t *slot_off;                 /* [n_blocks + 1] */
-    uint32_t *planes;                   /* [n_slots][bits][vw] */
+    uint32_t *planes;                   /* [n_slots][bits][npl][vw] */
     uint32_t *empty;                    /* [n_blocks][vw] */
 } cl_hamming_layout_t;
 
 /* Build the layout from codes (uint32_t words for bits ≤ 32, else uint64_t) and off (n_images + 1). */
 pcanbnn_status_t cl_hamming_layout_build(cl_hamming_layout_t *lay, const void *codes, const uint32_t *off,
-                                         size_t n_images, unsigned bits, unsigned vw, int threads);
+                                         size_t n_images, unsigned bits, unsigned vw, unsigned npl,
+                                         int threads);
 void cl_hamming_layout_release(cl_hamming_layout_t *lay);
 
 /* Upload the database; the object borrows rt (and lock, held around every launch), which must outlive it. */
