@@ -24,7 +24,7 @@
 #define NBLOBS 1500
 
 static char dir_path[256];
-static char path_a[320], path_b[320], path_png[320];
+static char path_a[320], path_b[320], path_png[320], path_flat[320];
 static double blobs[4 * NBLOBS];
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
@@ -79,6 +79,12 @@ static int setup(void **state)
     snprintf(path_a, sizeof path_a, "%s/a.pgm", dir_path);
     snprintf(path_b, sizeof path_b, "%s/b.pgm", dir_path);
     snprintf(path_png, sizeof path_png, "%s/matches.png", dir_path);
+    snprintf(path_flat, sizeof path_flat, "%s/flat.pgm", dir_path);
+    FILE *f = fopen(path_flat, "wb");
+    if (!f) return -1;
+    fprintf(f, "P5\n64 48\n255\n");
+    for (int i = 0; i < 64 * 48; i++) fputc(128, f);
+    fclose(f);
     if (write_pgm(path_a, 0, 0) || write_pgm(path_b, SHIFT_X, SHIFT_Y)) return -1;
     return 0;
 }
@@ -89,6 +95,7 @@ static int teardown(void **state)
     unlink(path_a);
     unlink(path_b);
     unlink(path_png);
+    unlink(path_flat);
     rmdir(dir_path);
     return 0;
 }
@@ -237,6 +244,95 @@ static void test_flat_image_has_no_keypoints(void **state)
     free(img);
 }
 
+/* The overlap pipeline on the shifted pair: VFC keeps most putative matches (nearly all are right), RANSAC
+ * likewise, no verification keeps all; the cache detects each image once. */
+static void test_overlap_shifted_pair(void **state)
+{
+    (void)state;
+    pcanbnn_kpcache_t *cache;
+    assert_int_equal(pcanbnn_kpcache_create(&cache, 0), PCANBNN_OK);
+    pcanbnn_vfc_options_t *o;
+    assert_int_equal(pcanbnn_vfc_options_create(&o), PCANBNN_OK);
+    const pcanbnn_verify_t ver[] = {PCANBNN_VERIFY_VFC, PCANBNN_VERIFY_RANSAC, PCANBNN_VERIFY_NONE};
+    size_t putative = 0;
+    for (int v = 0; v < 3; v++) {
+        assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_VERIFY, ver[v]), PCANBNN_OK);
+        pcanbnn_vfc_result_t *r = NULL;
+        assert_int_equal(pcanbnn_overlap(&r, cache, o, path_a, path_b), PCANBNN_OK);
+        const double *x1, *x2;
+        size_t n = pcanbnn_vfc_result_matches(r, &x1, &x2);
+        const uint32_t *idx;
+        size_t O = pcanbnn_vfc_result_inliers(r, &idx);
+        if (v == 0) putative = n;
+        assert_int_equal(n, putative);
+        assert_int_equal(pcanbnn_vfc_result_reason(r), PCANBNN_VFC_REASON_NONE);
+        assert_int_equal(pcanbnn_vfc_result_verify(r), ver[v]);
+        size_t na, nb, wrong = 0;
+        pcanbnn_vfc_result_keypoints(r, &na, &nb);
+        assert_true(na > 200 && nb > 200);
+        for (size_t i = 0; i < O; i++) {
+            double ex = x2[2 * idx[i]] + SHIFT_X - x1[2 * idx[i]], ey = x2[2 * idx[i] + 1] + SHIFT_Y - x1[2 * idx[i] + 1];
+            wrong += ex * ex + ey * ey > 4.0;
+        }
+        print_message("verify %d: O = %zu of %zu putative, %zu inconsistent with the shift\n", (int)ver[v], O, n,
+                      wrong);
+        assert_true(n > 150);
+        if (ver[v] == PCANBNN_VERIFY_NONE) assert_int_equal(O, n);
+        else {
+            assert_true(O >= 0.9 * n);
+            assert_true(wrong <= O / 100);
+        }
+        if (v == 0) {
+            assert_int_equal(pcanbnn_vfc_result_draw(r, path_a, path_b, path_png), PCANBNN_OK);
+            /* a pixel displacement field that carries kept points onto their matches */
+            const double *f = pcanbnn_vfc_result_field(r);
+            assert_non_null(f);
+            assert_true(fabs(f[2 * idx[0]] + SHIFT_X) < 2.0 && fabs(f[2 * idx[0] + 1] + SHIFT_Y) < 2.0);
+        }
+        pcanbnn_vfc_result_destroy(r);
+    }
+    size_t images;
+    uint64_t hits, misses;
+    pcanbnn_kpcache_stats(cache, &images, &hits, &misses);
+    assert_int_equal(images, 2);
+    assert_int_equal(misses, 2);
+    assert_int_equal(hits, 4);
+    size_t nk;
+    assert_int_equal(pcanbnn_kpcache_keypoints(cache, path_a, &nk), PCANBNN_OK);
+    assert_true(nk > 200);
+
+    /* the same pair without a cache gives the same overlap */
+    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_VFC), PCANBNN_OK);
+    pcanbnn_vfc_result_t *r1 = NULL, *r2 = NULL;
+    assert_int_equal(pcanbnn_overlap(&r1, cache, o, path_a, path_b), PCANBNN_OK);
+    assert_int_equal(pcanbnn_overlap(&r2, NULL, o, path_a, path_b), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_result_inliers(r1, NULL), pcanbnn_vfc_result_inliers(r2, NULL));
+    pcanbnn_vfc_result_destroy(r1);
+    pcanbnn_vfc_result_destroy(r2);
+
+    /* an image without keypoints: O = 0 with the reason naming it */
+    pcanbnn_vfc_result_t *r = NULL;
+    assert_int_equal(pcanbnn_overlap(&r, cache, o, path_a, path_flat), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_result_inliers(r, NULL), 0);
+    assert_int_equal(pcanbnn_vfc_result_reason(r), PCANBNN_VFC_REASON_NO_KEYPOINTS);
+    assert_non_null(strstr(pcanbnn_vfc_result_detail(r), path_flat));
+    pcanbnn_vfc_result_destroy(r);
+
+    /* a missing image: an error naming it, nothing returned, nothing cached */
+    char missing[400];
+    snprintf(missing, sizeof missing, "%s/missing.png", dir_path);
+    r = NULL;
+    assert_int_equal(pcanbnn_overlap(&r, cache, o, missing, path_a), PCANBNN_ERR_NOT_FOUND);
+    assert_null(r);
+    assert_non_null(strstr(pcanbnn_last_error(), missing));
+    assert_int_equal(pcanbnn_overlap(&r, NULL, o, path_a, missing), PCANBNN_ERR_NOT_FOUND);
+    pcanbnn_kpcache_stats(cache, &images, NULL, NULL);
+    assert_int_equal(images, 3);
+    pcanbnn_vfc_options_destroy(o);
+    pcanbnn_kpcache_destroy(cache);
+    pcanbnn_kpcache_destroy(NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -245,6 +341,7 @@ int main(void)
         cmocka_unit_test(test_ransac_and_draw),
         cmocka_unit_test(test_errors_name_the_path),
         cmocka_unit_test(test_flat_image_has_no_keypoints),
+        cmocka_unit_test(test_overlap_shifted_pair),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
