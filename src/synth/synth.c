@@ -1,0 +1,423 @@
+/* synth.c — the public synthetic-campus calls: options, pcanbnn_synth (render the views in parallel, write
+ * poses.csv, world.json and overlap.csv), and the world object (load, overlap of any pair, render).
+ *
+ * Paths (world.c): all three start on different streets or share them in different ways, so that nearest
+ * viewpoints across paths range from near-identical (path 1 starts on path 0's line, same direction) through
+ * partial (diverging at crossings, lateral offsets, glances) to none (parallel streets behind a row of
+ * buildings, or the same street walked the other way). */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "capi/error.h"
+#include "core/fileio.h"
+#include "cv/image_io.h"
+#include "dataset/dataset.h"
+#include "synth/overlap.h"
+#include "synth/raycast.h"
+#include "synth/render.h"
+#include "synth/world.h"
+#include "synth/worldfile.h"
+
+struct pcanbnn_synth_world {
+    syn_world_t *w;
+};
+
+PCANBNN_API void pcanbnn_synth_options_init(pcanbnn_synth_options_t *opts, pcanbnn_synth_preset_t preset)
+{
+    if (!opts) return;
+    memset(opts, 0, sizeof *opts);
+    syn_params_t p;
+    world_preset(&p, preset);
+    opts->size = sizeof *opts;
+    opts->seed = 1;
+    opts->preset = preset;
+    opts->width = p.width;
+    opts->height = p.height;
+    opts->fov_deg = p.fov_deg;
+    opts->views_per_path = p.views_per_path;
+    opts->neighbours = p.neighbours;
+    opts->overlap_width = p.ov_width;
+    opts->overlap_height = p.ov_height;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_synth_preset_parse(pcanbnn_synth_preset_t *out, const char *name)
+{
+    ARG_CHECK(out != NULL && name != NULL, "pcanbnn_synth_preset_parse: NULL argument");
+    if (!strcmp(name, "small")) *out = PCANBNN_SYNTH_SMALL;
+    else if (!strcmp(name, "medium")) *out = PCANBNN_SYNTH_MEDIUM;
+    else if (!strcmp(name, "paper")) *out = PCANBNN_SYNTH_PAPER;
+    else return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown preset '%s' (small, medium, paper)", name);
+    return PCANBNN_OK;
+}
+
+static int resolve_threads(int threads) { return threads > 0 ? threads : omp_get_num_procs(); }
+
+/* Options → parameters, with the caller's struct read only up to its size. */
+static pcanbnn_status_t params_from_options(syn_params_t *p, int *threads, pcanbnn_progress_fn *prog, void **user,
+                                            const pcanbnn_synth_options_t *in)
+{
+    pcanbnn_synth_options_t o;
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
+    if (in) {
+        ARG_CHECK(in->size >= offsetof(pcanbnn_synth_options_t, preset) + sizeof in->preset,
+                  "pcanbnn_synth: opts->size %zu too small (use pcanbnn_synth_options_init)", in->size);
+        ARG_CHECK(in->preset >= PCANBNN_SYNTH_SMALL && in->preset <= PCANBNN_SYNTH_PAPER,
+                  "pcanbnn_synth: unknown preset %d", (int)in->preset);
+        pcanbnn_synth_options_init(&o, in->preset);
+        size_t n = in->size < sizeof o ? in->size : sizeof o;
+        memcpy(&o, in, n);
+        o.size = sizeof o;
+    }
+    memset(p, 0, sizeof *p);
+    world_preset(p, o.preset);
+    p->seed = o.seed;
+    if (o.width) p->width = o.width;
+    if (o.height) p->height = o.height;
+    if (o.fov_deg != 0) p->fov_deg = o.fov_deg;
+    if (o.views_per_path) p->views_per_path = o.views_per_path;
+    if (o.neighbours) p->neighbours = o.neighbours;
+    if (o.overlap_width) p->ov_width = o.overlap_width;
+    if (o.overlap_height) p->ov_height = o.overlap_height;
+    ARG_CHECK(p->width >= 16 && p->width <= 8192 && p->height >= 16 && p->height <= 8192,
+              "pcanbnn_synth: image size %d x %d not in 16..8192", p->width, p->height);
+    ARG_CHECK(isfinite(p->fov_deg) && p->fov_deg >= 5 && p->fov_deg <= 150,
+              "pcanbnn_synth: fov_deg %g not in 5..150", p->fov_deg);
+    /* the shortest route is 1140 m; steps are at most 1.15 × spacing */
+    ARG_CHECK(p->views_per_path >= 2 && p->views_per_path <= 650,
+              "pcanbnn_synth: views_per_path %d not in 2..650", p->views_per_path);
+    ARG_CHECK(p->neighbours >= 1 && p->neighbours <= 64, "pcanbnn_synth: neighbours %d not in 1..64", p->neighbours);
+    ARG_CHECK(p->ov_width >= 4 && p->ov_width <= 4096 && p->ov_height >= 4 && p->ov_height <= 4096,
+              "pcanbnn_synth: overlap grid %d x %d not in 4..4096", p->ov_width, p->ov_height);
+    ARG_CHECK(o.threads >= 0, "pcanbnn_synth: threads %d is negative", o.threads);
+    *threads = resolve_threads(o.threads);
+    *prog = o.progress;
+    *user = o.progress_user;
+    return PCANBNN_OK;
+}
+
+static pcanbnn_status_t mkdir_p(const char *dir)
+{
+    char path[4096];
+    size_t n = strlen(dir);
+    if (n == 0 || n >= sizeof path) return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "synth: bad output folder '%s'", dir);
+    memcpy(path, dir, n + 1);
+    for (size_t i = 1; i <= n; i++) {
+        if (path[i] != '/' && path[i] != '\0') continue;
+        char c = path[i];
+        path[i] = '\0';
+        if (mkdir(path, 0777) != 0 && errno != EEXIST)
+            return err_set(PCANBNN_ERR_IO, "%s: cannot create folder: %s", path, strerror(errno));
+        path[i] = c;
+    }
+    struct stat st;
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) return err_set(PCANBNN_ERR_IO, "%s: not a folder", dir);
+    return PCANBNN_OK;
+}
+
+static void image_name(char *buf, size_t size, const char *dir, const syn_pose_t *p)
+{
+    snprintf(buf, size, "%s%simages/t%d_%05d.png", dir ? dir : "", dir ? "/" : "", p->traversal, p->frame);
+}
+
+/* Progress shared by worker threads; the callback runs in a critical section, one call at a time. */
+typedef struct progress {
+    pcanbnn_progress_fn fn;
+    void *user;
+    uint64_t done, total;
+    int cancel;
+} progress_t;
+
+static void progress_tick(progress_t *pr, const char *stage)
+{
+    #pragma omp critical(pcanbnn_synth_progress)
+    {
+        pr->done++;
+        if (pr->fn && !pr->cancel && pr->fn(pr->user, stage, pr->done, pr->total) != 0) pr->cancel = 1;
+    }
+}
+
+static pcanbnn_status_t render_all(const syn_world_t *w, const char *dir, int threads, progress_t *pr)
+{
+    pcanbnn_status_t st = PCANBNN_OK;
+    size_t npx = (size_t)w->p.width * w->p.height * 3;
+    #pragma omp parallel num_threads(threads)
+    {
+        uint8_t *rgb = malloc(npx);
+        char path[4200];
+        #pragma omp for schedule(dynamic, 1)
+        for (size_t i = 0; i < w->n_pose; i++) {
+            int stop;
+            #pragma omp atomic read
+            stop = pr->cancel;
+            if (stop || st != PCANBNN_OK) continue;
+            pcanbnn_status_t my = rgb ? PCANBNN_OK : err_set(PCANBNN_ERR_OUT_OF_MEMORY, "synth: out of memory");
+            if (my == PCANBNN_OK) my = render_frame(w, &w->pose[i], w->p.width, w->p.height, 1, rgb);
+            if (my == PCANBNN_OK) {
+                image_name(path, sizeof path, dir, &w->pose[i]);
+                my = cvio_write_png(path, rgb, w->p.width, w->p.height, 3);
+            }
+            if (my != PCANBNN_OK) {
+                /* keep the first failure's detail: copy it out of this thread's slot */
+                #pragma omp critical(pcanbnn_synth_err)
+                if (st == PCANBNN_OK) {
+                    st = my;
+                    log_msg(PCANBNN_LOG_DEBUG, "synth: %s", pcanbnn_last_error());
+                }
+            }
+            progress_tick(pr, "render");
+        }
+        free(rgb);
+    }
+    return st;
+}
+
+/* For a given view: the k nearest viewpoints on path t (indices into w->pose, by distance then index). */
+static int nearest_on_path(const syn_world_t *w, const syn_pose_t *a, int t, int k, size_t *idx, double *dist)
+{
+    int vpp = w->p.views_per_path, n = 0;
+    for (int j = 0; j < vpp; j++) {
+        size_t b = (size_t)t * vpp + j;
+        double d = hypot(w->pose[b].x - a->x, w->pose[b].y - a->y);
+        int pos = n < k ? n++ : k;
+        if (pos == k && d >= dist[k - 1]) continue;
+        if (pos == k) pos = k - 1;
+        while (pos > 0 && dist[pos - 1] > d) {
+            dist[pos] = dist[pos - 1];
+            idx[pos] = idx[pos - 1];
+            pos--;
+        }
+        dist[pos] = d;
+        idx[pos] = b;
+    }
+    return n;
+}
+
+static pcanbnn_status_t write_overlap(const syn_world_t *w, const char *dir, int threads, progress_t *pr)
+{
+    int k = w->p.neighbours;
+    size_t per_view = (size_t)(SYN_PATHS - 1) * k;
+    size_t line_max = 160;
+    size_t n = w->n_pose;
+    char *lines = malloc(n * per_view * line_max);
+    size_t *lens = calloc(n, sizeof *lens);
+    pcanbnn_status_t st = PCANBNN_OK;
+    if (!lines || !lens) {
+        free(lines);
+        free(lens);
+        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "synth: out of memory (overlap table)");
+    }
+    size_t npts = (size_t)w->p.ov_width * w->p.ov_height;
+    #pragma omp parallel num_threads(threads)
+    {
+        rc_scratch_t sc;
+        pcanbnn_status_t my = rc_scratch_init(&sc, w);
+        float *pts = malloc(npts * 3 * sizeof *pts);
+        if (my == PCANBNN_OK && !pts) my = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "synth: out of memory (overlap)");
+        if (my != PCANBNN_OK) {
+            #pragma omp critical(pcanbnn_synth_err)
+            st = my;
+        }
+        #pragma omp barrier
+        #pragma omp for schedule(dynamic, 2)
+        for (size_t i = 0; i < n; i++) {
+            int stop;
+            #pragma omp atomic read
+            stop = pr->cancel;
+            if (stop || st != PCANBNN_OK) continue;
+            const syn_pose_t *a = &w->pose[i];
+            size_t np;
+            overlap_points(w, &sc, a, pts, &np);
+            char *out = lines + i * per_view * line_max;
+            size_t len = 0;
+            for (int t = 0; t < SYN_PATHS; t++) {
+                if (t == a->traversal) continue;
+                size_t idx[64];
+                double dist[64];
+                int m = nearest_on_path(w, a, t, k, idx, dist);
+                for (int r = 0; r < m; r++) {
+                    const syn_pose_t *b = &w->pose[idx[r]];
+                    size_t seen = np ? overlap_visible(w, &sc, b, pts, np) : 0;
+                    double ov = np ? (double)seen / (double)np : 0.0;
+                    char ia[64], ib[64];
+                    image_name(ia, sizeof ia, NULL, a);
+                    image_name(ib, sizeof ib, NULL, b);
+                    len += (size_t)snprintf(out + len, line_max, "%s,%d,%s,%d,%d,%.3f,%.3f,%.4f\n", ia, a->traversal,
+                                            ib, b->traversal, r + 1, dist[r],
+                                            pcanbnn_heading_diff(a->heading_deg, b->heading_deg), ov);
+                }
+            }
+            lens[i] = len;
+            progress_tick(pr, "overlap");
+        }
+        free(pts);
+        rc_scratch_free(&sc);
+    }
+    if (st == PCANBNN_OK && pr->cancel) st = err_set(PCANBNN_ERR_CANCELLED, "synth: cancelled");
+    if (st == PCANBNN_OK) {
+        /* compact into one text */
+        static const char header[] = "image,traversal,other_image,other_traversal,rank,distance_m,heading_diff_deg,overlap\n";
+        size_t total = sizeof header - 1;
+        for (size_t i = 0; i < n; i++) total += lens[i];
+        char *text = malloc(total + 1);
+        if (!text) st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "synth: out of memory (overlap.csv)");
+        else {
+            size_t o = 0;
+            memcpy(text, header, sizeof header - 1);
+            o = sizeof header - 1;
+            for (size_t i = 0; i < n; i++) {
+                memcpy(text + o, lines + i * per_view * line_max, lens[i]);
+                o += lens[i];
+            }
+            char path[4200];
+            snprintf(path, sizeof path, "%s/overlap.csv", dir);
+            st = fio_write_file(path, text, o);
+            free(text);
+        }
+    }
+    free(lines);
+    free(lens);
+    return st;
+}
+
+static pcanbnn_status_t write_poses(const syn_world_t *w, const char *dir)
+{
+    pcanbnn_dataset_t *ds = NULL;
+    pcanbnn_status_t st = pcanbnn_dataset_create(&ds);
+    char path[4200];
+    for (size_t i = 0; i < w->n_pose && st == PCANBNN_OK; i++) {
+        const syn_pose_t *p = &w->pose[i];
+        image_name(path, sizeof path, dir, p);
+        st = pcanbnn_dataset_add(ds, path, p->x, p->y, p->heading_deg, p->traversal);
+    }
+    if (st == PCANBNN_OK) {
+        snprintf(path, sizeof path, "%s/poses.csv", dir);
+        st = pcanbnn_dataset_write_csv(ds, path);
+    }
+    pcanbnn_dataset_destroy(ds);
+    return st;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_synth(const char *out_dir, const pcanbnn_synth_options_t *opts)
+{
+    ARG_CHECK(out_dir != NULL && out_dir[0] != '\0', "pcanbnn_synth: out_dir is NULL or empty");
+    ARG_CHECK(strlen(out_dir) < 4000, "pcanbnn_synth: out_dir too long");
+    syn_params_t p;
+    int threads = 1;
+    progress_t pr = {0};
+    pcanbnn_status_t st = params_from_options(&p, &threads, &pr.fn, &pr.user, opts);
+    if (st != PCANBNN_OK) return st;
+    char images[4200];
+    snprintf(images, sizeof images, "%s/images", out_dir);
+    st = mkdir_p(images);
+    if (st != PCANBNN_OK) return st;
+    syn_world_t *w = NULL;
+    st = world_build(&w, &p);
+    if (st != PCANBNN_OK) return st;
+    pr.total = w->n_pose;
+    st = render_all(w, out_dir, threads, &pr);
+    if (st == PCANBNN_OK && pr.cancel) st = err_set(PCANBNN_ERR_CANCELLED, "synth: cancelled while rendering");
+    if (st == PCANBNN_OK) st = write_poses(w, out_dir);
+    if (st == PCANBNN_OK) {
+        char path[4200];
+        snprintf(path, sizeof path, "%s/world.json", out_dir);
+        st = worldfile_write(path, w);
+    }
+    if (st == PCANBNN_OK) {
+        pr.done = 0;
+        st = write_overlap(w, out_dir, threads, &pr);
+    }
+    world_free(w);
+    return st;
+}
+
+/* ---- the world object ---- */
+
+PCANBNN_API pcanbnn_status_t pcanbnn_synth_world_load(pcanbnn_synth_world_t **out, const char *dir)
+{
+    ARG_CHECK(out != NULL && dir != NULL, "pcanbnn_synth_world_load: NULL argument");
+    char *path = ds_path_join(dir, "world.json");
+    if (!path) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_synth_world_load: out of memory");
+    syn_params_t p;
+    pcanbnn_status_t st = worldfile_read(path, &p);
+    free(path);
+    if (st != PCANBNN_OK) return st;
+    pcanbnn_synth_world_t *sw = calloc(1, sizeof *sw);
+    if (!sw) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_synth_world_load: out of memory");
+    st = world_build(&sw->w, &p);
+    if (st != PCANBNN_OK) {
+        free(sw);
+        return st;
+    }
+    *out = sw;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API void pcanbnn_synth_world_destroy(pcanbnn_synth_world_t *world)
+{
+    if (!world) return;
+    world_free(world->w);
+    free(world);
+}
+
+PCANBNN_API void pcanbnn_synth_world_size(const pcanbnn_synth_world_t *world, int *width, int *height)
+{
+    if (width) *width = world ? world->w->p.width : 0;
+    if (height) *height = world ? world->w->p.height : 0;
+}
+
+static pcanbnn_status_t pose_of(syn_pose_t *p, const pcanbnn_view_t *v, const char *fn)
+{
+    ARG_CHECK(v != NULL, "%s: view is NULL", fn);
+    ARG_CHECK(isfinite(v->x) && isfinite(v->y) && isfinite(v->heading_deg), "%s: pose is not finite", fn);
+    ARG_CHECK(fabs(v->x) < 1e6 && fabs(v->y) < 1e6, "%s: pose too far out", fn);
+    ARG_CHECK(v->traversal >= 0, "%s: traversal %d is negative", fn, v->traversal);
+    *p = (syn_pose_t){v->x, v->y, geo_wrap360(v->heading_deg), v->traversal % SYN_PATHS, 0};
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_synth_world_overlap(const pcanbnn_synth_world_t *world,
+                                                         const pcanbnn_view_t *a, const pcanbnn_view_t *b,
+                                                         double *overlap)
+{
+    ARG_CHECK(world != NULL && overlap != NULL, "pcanbnn_synth_world_overlap: NULL argument");
+    syn_pose_t pa, pb;
+    pcanbnn_status_t st = pose_of(&pa, a, "pcanbnn_synth_world_overlap");
+    if (st == PCANBNN_OK) st = pose_of(&pb, b, "pcanbnn_synth_world_overlap");
+    if (st != PCANBNN_OK) return st;
+    const syn_world_t *w = world->w;
+    rc_scratch_t sc;
+    st = rc_scratch_init(&sc, w);
+    if (st != PCANBNN_OK) return st;
+    float *pts = malloc((size_t)w->p.ov_width * w->p.ov_height * 3 * sizeof *pts);
+    if (!pts) {
+        rc_scratch_free(&sc);
+        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_synth_world_overlap: out of memory");
+    }
+    size_t n;
+    overlap_points(w, &sc, &pa, pts, &n);
+    size_t seen = n ? overlap_visible(w, &sc, &pb, pts, n) : 0;
+    *overlap = n ? (double)seen / (double)n : 0.0;
+    free(pts);
+    rc_scratch_free(&sc);
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_synth_world_render(const pcanbnn_synth_world_t *world,
+                                                        const pcanbnn_view_t *view, uint32_t frame, int threads,
+                                                        uint8_t *rgb)
+{
+    ARG_CHECK(world != NULL && rgb != NULL, "pcanbnn_synth_world_render: NULL argument");
+    ARG_CHECK(threads >= 0, "pcanbnn_synth_world_render: threads %d is negative", threads);
+    syn_pose_t p;
+    pcanbnn_status_t st = pose_of(&p, view, "pcanbnn_synth_world_render");
+    if (st != PCANBNN_OK) return st;
+    ARG_CHECK(frame <= 100000000u, "pcanbnn_synth_world_render: frame %u too large", frame);
+    p.frame = (int)frame;
+    return render_frame(world->w, &p, world->w->p.width, world->w->p.height, resolve_threads(threads), rgb);
+}

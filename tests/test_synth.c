@@ -1,0 +1,352 @@
+/* test_synth.c — the synthetic campus: byte-identical output for the same seed (any thread count), files the
+ * readers load, true-overlap sanity (self = 1, facing away = 0, decreasing along a straight path), overlap.csv
+ * spanning high to zero overlap, the render call reproducing the written images, moving agents and per-traversal
+ * lighting, world.json integrity checks, option errors and cancellation. */
+#define _GNU_SOURCE
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "cv/image_io.h"
+#include "pcanbnn.h"
+
+static char dir_a[256], dir_b[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(dir_a, sizeof dir_a, "/tmp/pcanbnn_test_synth_a_XXXXXX");
+    snprintf(dir_b, sizeof dir_b, "/tmp/pcanbnn_test_synth_b_XXXXXX");
+    if (!mkdtemp(dir_a) || !mkdtemp(dir_b)) return -1;
+    pcanbnn_synth_options_t o;
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
+    o.seed = 7;
+    o.threads = 2;
+    if (pcanbnn_synth(dir_a, &o) != PCANBNN_OK) {
+        fprintf(stderr, "synth: %s\n", pcanbnn_last_error());
+        return -1;
+    }
+    o.threads = 1;
+    if (pcanbnn_synth(dir_b, &o) != PCANBNN_OK) return -1;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s' '%s'", dir_a, dir_b);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+static char *slurp(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *b = malloc((size_t)n + 1);
+    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
+        free(b);
+        b = NULL;
+    }
+    fclose(f);
+    if (b) b[n] = '\0';
+    *len = (size_t)n;
+    return b;
+}
+
+static void same_file(const char *name)
+{
+    char pa[512], pb[512];
+    snprintf(pa, sizeof pa, "%s/%s", dir_a, name);
+    snprintf(pb, sizeof pb, "%s/%s", dir_b, name);
+    size_t la, lb;
+    char *a = slurp(pa, &la), *b = slurp(pb, &lb);
+    if (!a || !b) fail_msg("cannot read %s or %s", pa, pb);
+    if (la != lb || memcmp(a, b, la) != 0) fail_msg("%s differs between runs", name);
+    free(a);
+    free(b);
+}
+
+static void test_deterministic(void **state)
+{
+    (void)state;
+    same_file("poses.csv");
+    same_file("world.json");
+    same_file("overlap.csv");
+    pcanbnn_dataset_t *ds = NULL;
+    char p[512];
+    snprintf(p, sizeof p, "%s/poses.csv", dir_a);
+    assert_int_equal(pcanbnn_dataset_read_csv(&ds, p, 0), PCANBNN_OK); /* also checks every image exists */
+    assert_int_equal(pcanbnn_dataset_size(ds), 60);
+    for (size_t i = 0; i < pcanbnn_dataset_size(ds); i++) {
+        pcanbnn_view_t v;
+        assert_int_equal(pcanbnn_dataset_view(ds, i, &v), 0);
+        assert_int_equal(v.traversal, (int)(i / 20));
+        const char *name = strstr(v.image, "images/");
+        assert_non_null(name);
+        same_file(name);
+    }
+    pcanbnn_dataset_destroy(ds);
+}
+
+static void test_consecutive_spacing(void **state)
+{
+    (void)state;
+    pcanbnn_dataset_t *ds = NULL;
+    char p[512];
+    snprintf(p, sizeof p, "%s/poses.csv", dir_a);
+    assert_int_equal(pcanbnn_dataset_read_csv(&ds, p, 0), PCANBNN_OK);
+    for (size_t i = 1; i < pcanbnn_dataset_size(ds); i++) {
+        pcanbnn_view_t a, b;
+        assert_int_equal(pcanbnn_dataset_view(ds, i - 1, &a), 0);
+        assert_int_equal(pcanbnn_dataset_view(ds, i, &b), 0);
+        if (a.traversal != b.traversal) continue;
+        double d = hypot(b.x - a.x, b.y - a.y);
+        assert_true(d > 0.9 && d < 2.1); /* dense viewpoints 1–2 m apart */
+        assert_true(pcanbnn_heading_diff(a.heading_deg, b.heading_deg) < 15);
+    }
+    pcanbnn_dataset_destroy(ds);
+}
+
+static double ov(const pcanbnn_synth_world_t *w, double x1, double y1, double h1, double x2, double y2, double h2)
+{
+    pcanbnn_view_t a = {NULL, x1, y1, h1, 0}, b = {NULL, x2, y2, h2, 0};
+    double o = -1;
+    assert_int_equal(pcanbnn_synth_world_overlap(w, &a, &b, &o), PCANBNN_OK);
+    assert_true(o >= 0 && o <= 1);
+    return o;
+}
+
+static void test_true_overlap(void **state)
+{
+    (void)state;
+    pcanbnn_synth_world_t *w = NULL;
+    assert_int_equal(pcanbnn_synth_world_load(&w, dir_a), PCANBNN_OK);
+    pcanbnn_dataset_t *ds = NULL;
+    char p[512];
+    snprintf(p, sizeof p, "%s/poses.csv", dir_a);
+    assert_int_equal(pcanbnn_dataset_read_csv(&ds, p, 0), PCANBNN_OK);
+    for (size_t i = 0; i < pcanbnn_dataset_size(ds); i += 7) {
+        pcanbnn_view_t v;
+        assert_int_equal(pcanbnn_dataset_view(ds, i, &v), 0);
+        assert_true(ov(w, v.x, v.y, v.heading_deg, v.x, v.y, v.heading_deg) == 1.0); /* a view with itself */
+        assert_true(ov(w, v.x, v.y, v.heading_deg, v.x, v.y, v.heading_deg + 180) == 0.0); /* facing away */
+        double side = ov(w, v.x, v.y, v.heading_deg, v.x, v.y, v.heading_deg + 90);
+        assert_true(side < 0.02);
+    }
+    /* walking straight along the first street (heading 0): overlap decreases with the distance ahead */
+    double prev = 1.0;
+    const double ds_m[] = {0, 1, 2, 4, 8, 16, 32, 64};
+    for (size_t k = 0; k < sizeof ds_m / sizeof ds_m[0]; k++) {
+        double o = ov(w, -140, -152, 0, -140 + ds_m[k], -152, 0);
+        if (k == 0) assert_true(o == 1.0);
+        else assert_true(o < prev);
+        prev = o;
+    }
+    assert_true(prev < 0.35);
+    /* turning on the spot: overlap decreases with the heading difference, 0 beyond the field of view */
+    prev = 1.0;
+    for (int dh = 5; dh <= 45; dh += 10) {
+        double o = ov(w, -140, -152, 0, -140, -152, dh);
+        assert_true(o < prev);
+        prev = o;
+    }
+    assert_true(prev == 0.0);
+    /* argument checks */
+    double o;
+    pcanbnn_view_t bad = {NULL, NAN, 0, 0, 0}, good = {NULL, 0, 0, 0, 0};
+    assert_int_equal(pcanbnn_synth_world_overlap(w, &bad, &good, &o), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_synth_world_overlap(w, &good, &good, NULL), PCANBNN_ERR_INVALID_ARGUMENT);
+    pcanbnn_dataset_destroy(ds);
+    pcanbnn_synth_world_destroy(w);
+}
+
+static void test_overlap_csv(void **state)
+{
+    (void)state;
+    char p[512];
+    snprintf(p, sizeof p, "%s/overlap.csv", dir_a);
+    size_t len;
+    char *text = slurp(p, &len);
+    assert_non_null(text);
+    assert_true(!strncmp(text, "image,traversal,other_image,other_traversal,rank,distance_m,heading_diff_deg,overlap\n",
+                         85));
+    size_t rows = 0, zero = 0, high = 0;
+    char *line = strchr(text, '\n') + 1;
+    pcanbnn_synth_world_t *w = NULL;
+    assert_int_equal(pcanbnn_synth_world_load(&w, dir_a), PCANBNN_OK);
+    while (*line) {
+        char ia[64], ib[64];
+        int ta, tb, rank;
+        double d, dh, o;
+        int n = sscanf(line, "%63[^,],%d,%63[^,],%d,%d,%lf,%lf,%lf", ia, &ta, ib, &tb, &rank, &d, &dh, &o);
+        assert_int_equal(n, 8);
+        assert_true(ta != tb && rank >= 1 && rank <= 2 && o >= 0 && o <= 1 && d >= 0 && dh >= 0 && dh <= 180);
+        if (o == 0) zero++;
+        if (o > 0.7) high++;
+        if (d < 0.6 && dh < 6) assert_true(o > 0.5); /* nearly the same pose sees nearly the same */
+        rows++;
+        line = strchr(line, '\n') + 1;
+    }
+    assert_int_equal(rows, 60 * 2 * 2); /* 60 views × 2 other paths × 2 neighbours */
+    assert_true(zero > 20 && high > 20);
+    pcanbnn_synth_world_destroy(w);
+    free(text);
+}
+
+static double mean_abs_diff(const uint8_t *a, const uint8_t *b, size_t n)
+{
+    double s = 0;
+    for (size_t i = 0; i < n; i++) s += abs((int)a[i] - (int)b[i]);
+    return s / (double)n;
+}
+
+static void test_render_matches_files(void **state)
+{
+    (void)state;
+    pcanbnn_synth_world_t *w = NULL;
+    assert_int_equal(pcanbnn_synth_world_load(&w, dir_a), PCANBNN_OK);
+    int W, H;
+    pcanbnn_synth_world_size(w, &W, &H);
+    assert_true(W == 160 && H == 120);
+    pcanbnn_dataset_t *ds = NULL;
+    char p[512];
+    snprintf(p, sizeof p, "%s/poses.csv", dir_a);
+    assert_int_equal(pcanbnn_dataset_read_csv(&ds, p, 0), PCANBNN_OK);
+    size_t n = (size_t)W * H * 3;
+    uint8_t *rgb = malloc(n), *rgb2 = malloc(n), *lit = malloc(n);
+    assert_non_null(rgb);
+    const size_t probe[3] = {3, 27, 44};
+    for (int k = 0; k < 3; k++) {
+        pcanbnn_view_t v;
+        assert_int_equal(pcanbnn_dataset_view(ds, probe[k], &v), 0);
+        uint32_t frame = (uint32_t)(probe[k] % 20);
+        assert_int_equal(pcanbnn_synth_world_render(w, &v, frame, 2, rgb), PCANBNN_OK);
+        uint8_t *file = NULL;
+        int fw, fh;
+        assert_int_equal(cvio_read_image(v.image, 3, &file, &fw, &fh), PCANBNN_OK);
+        assert_true(fw == W && fh == H);
+        assert_memory_equal(rgb, file, n); /* the render call reproduces the written image exactly */
+        free(file);
+        /* moving people and vehicles: another frame at the same pose differs, but only a little */
+        assert_int_equal(pcanbnn_synth_world_render(w, &v, frame + 9, 1, rgb2), PCANBNN_OK);
+        double d = mean_abs_diff(rgb, rgb2, n);
+        assert_true(d > 0.3 && d < 30);
+        /* lighting differs between traversals */
+        v.traversal = (v.traversal + 1) % 3;
+        assert_int_equal(pcanbnn_synth_world_render(w, &v, frame, 1, lit), PCANBNN_OK);
+        assert_true(mean_abs_diff(rgb, lit, n) > 8);
+    }
+    free(rgb);
+    free(rgb2);
+    free(lit);
+    pcanbnn_dataset_destroy(ds);
+    pcanbnn_synth_world_destroy(w);
+}
+
+static void test_world_file_checks(void **state)
+{
+    (void)state;
+    char p[512], q[600];
+    snprintf(p, sizeof p, "%s/world.json", dir_b);
+    size_t len;
+    char *text = slurp(p, &len);
+    assert_non_null(text);
+    char *seed = strstr(text, "\"seed\": 7");
+    assert_non_null(seed);
+    seed[8] = '8'; /* tamper */
+    FILE *f = fopen(p, "wb");
+    assert_non_null(f);
+    fwrite(text, 1, len, f);
+    fclose(f);
+    pcanbnn_synth_world_t *w = (pcanbnn_synth_world_t *)(uintptr_t)1, *const sentinel = w;
+    assert_int_equal(pcanbnn_synth_world_load(&w, dir_b), PCANBNN_ERR_CHECKSUM);
+    assert_non_null(strstr(pcanbnn_last_error(), "world.json"));
+    assert_ptr_equal(w, sentinel);
+    f = fopen(p, "wb");
+    fputs("{\n  \"format\": \"something-else\"\n}\n", f);
+    fclose(f);
+    assert_int_equal(pcanbnn_synth_world_load(&w, dir_b), PCANBNN_ERR_FORMAT);
+    f = fopen(p, "wb");
+    fputs("{\n  \"format\": \"pcanbnn-synth-world\",\n  \"version\": 99,\n  \"checksum\": \"crc32c:0\"\n}\n", f);
+    fclose(f);
+    assert_int_equal(pcanbnn_synth_world_load(&w, dir_b), PCANBNN_ERR_VERSION);
+    f = fopen(p, "wb");
+    fputs("{ \"format\" \"x\" }", f);
+    fclose(f);
+    assert_int_equal(pcanbnn_synth_world_load(&w, dir_b), PCANBNN_ERR_FORMAT);
+    assert_non_null(strstr(pcanbnn_last_error(), "world.json:1"));
+    snprintf(q, sizeof q, "%s/nowhere", dir_b);
+    assert_int_equal(pcanbnn_synth_world_load(&w, q), PCANBNN_ERR_NOT_FOUND);
+    assert_ptr_equal(w, sentinel);
+    /* restore for the other tests */
+    f = fopen(p, "wb");
+    seed[8] = '7';
+    fwrite(text, 1, len, f);
+    fclose(f);
+    assert_int_equal(pcanbnn_synth_world_load(&w, dir_b), PCANBNN_OK);
+    pcanbnn_synth_world_destroy(w);
+    free(text);
+}
+
+static int cancel_after(void *user, const char *stage, uint64_t done, uint64_t total)
+{
+    int *calls = user;
+    (*calls)++;
+    assert_true(done >= 1 && done <= total);
+    return !strcmp(stage, "render") && done >= 3;
+}
+
+static void test_options(void **state)
+{
+    (void)state;
+    char p[512];
+    snprintf(p, sizeof p, "%s/opt", dir_b);
+    pcanbnn_synth_options_t o;
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
+    o.width = 8;
+    assert_int_equal(pcanbnn_synth(p, &o), PCANBNN_ERR_INVALID_ARGUMENT);
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
+    o.fov_deg = 200;
+    assert_int_equal(pcanbnn_synth(p, &o), PCANBNN_ERR_INVALID_ARGUMENT);
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
+    o.size = 3;
+    assert_int_equal(pcanbnn_synth(p, &o), PCANBNN_ERR_INVALID_ARGUMENT);
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
+    int calls = 0;
+    o.progress = cancel_after;
+    o.progress_user = &calls;
+    o.threads = 1;
+    assert_int_equal(pcanbnn_synth(p, &o), PCANBNN_ERR_CANCELLED);
+    assert_true(calls >= 3);
+    pcanbnn_synth_preset_t pr;
+    assert_int_equal(pcanbnn_synth_preset_parse(&pr, "medium"), 0);
+    assert_int_equal(pr, PCANBNN_SYNTH_MEDIUM);
+    assert_int_equal(pcanbnn_synth_preset_parse(&pr, "huge"), PCANBNN_ERR_INVALID_ARGUMENT);
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_PAPER);
+    assert_true(o.views_per_path >= 600 && o.width == 640 && o.height == 480 && fabs(o.fov_deg - 40) < 1e-12);
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_MEDIUM);
+    assert_true(o.views_per_path == 150 && o.width == 640);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_deterministic),    cmocka_unit_test(test_consecutive_spacing),
+        cmocka_unit_test(test_true_overlap),     cmocka_unit_test(test_overlap_csv),
+        cmocka_unit_test(test_render_matches_files), cmocka_unit_test(test_world_file_checks),
+        cmocka_unit_test(test_options),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
