@@ -102,7 +102,7 @@ uint64_t map_bytes(const pcanbnn_map_t *m)
     b += (n + 1) * 4;
     if (m->codes) b += nc * 4;
     if (m->vecs) b += nc * (uint64_t)m->dim * 4;
-    if (m->class_off) b += (n + 1) * 4 + (uint64_t)m->class_off[n] * 4;
+    if (map_wants_explicit(m)) b += (n + 1) * 4 + (m->class_off ? (uint64_t)m->class_off[n] * 4 : 0);
     b += (uint64_t)m->n_lib * 4;
     if (m->name_off) b += (n + 1) * 4 + m->name_off[n];
     b += n * sizeof(pcanbnn_map_pose_t);

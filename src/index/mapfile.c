@@ -300,6 +300,21 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
         }
         ptr[e->id] = f.data + e->offset;
     }
+    /* the bytes no checksum covers (padding before each section and at the end) must be zero */
+    uint64_t at = HEADER_BYTES + (uint64_t)nw * sizeof(sec_entry_t);
+    for (int i = 0; i <= nw; i++) {
+        uint64_t end = i < nw ? table[i].offset : f.size;
+        if (end < at) {
+            fio_map_close(&f);
+            return BAD(PCANBNN_ERR_FORMAT, "%s: section %d overlaps the one before it", path, i);
+        }
+        for (uint64_t p = at; p < end; p++)
+            if (f.data[p]) {
+                fio_map_close(&f);
+                return BAD(PCANBNN_ERR_FORMAT, "%s: damaged padding at byte %llu", path, (unsigned long long)p);
+            }
+        if (i < nw) at = table[i].offset + table[i].size;
+    }
     m->method = (pcanbnn_method_t)h.method;
     m->bits = h.bits;
     m->dim = h.dim;

@@ -1,0 +1,373 @@
+/* test_map_file.c — the map file: save → load → save is bit-identical for every kind of map; a loaded (mapped) map
+ * answers like the original; changes to a loaded map equal a fresh build; truncated, bit-flipped and
+ * wrong-version files are refused with the right status; saves are atomic (no temporary file left behind, a failed
+ * save leaves the old file intact). */
+#include <dirent.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "core/fileio.h"
+#include "index/map.h"
+#include "pcanbnn.h"
+
+static pcanbnn_context_t *ctx;
+static char dir[256];
+
+static uint64_t rng = 0x2545F4914F6CDD1Dull;
+static uint32_t rnd(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return (uint32_t)(rng >> 11);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(dir, sizeof dir, "/tmp/test_map_file.%ld", (long)getpid());
+    if (mkdir(dir, 0755) != 0) return -1;
+    return pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL) == PCANBNN_OK ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    char p[512];
+    while (d && (e = readdir(d)))
+        if (e->d_name[0] != '.') {
+            snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+            unlink(p);
+        }
+    if (d) closedir(d);
+    rmdir(dir);
+    pcanbnn_context_destroy(ctx);
+    return 0;
+}
+
+static char *path_of(const char *name)
+{
+    static char p[8][512];
+    static int i;
+    i = (i + 1) % 8;
+    snprintf(p[i], sizeof p[i], "%s/%s", dir, name);
+    return p[i];
+}
+
+static uint8_t *slurp(const char *path, size_t *n)
+{
+    char *b;
+    assert_int_equal(fio_read_file(path, &b, n), PCANBNN_OK);
+    return (uint8_t *)b;
+}
+
+enum { K_BODW20, K_BIN12_LIB, K_BODW12_PARTIAL, K_BODF, K_PCA, K_EMPTY_LIB, K_COUNT };
+
+/* Images first..last−1 of a deterministic data set (by image index), for the map kind. */
+static void add_images(pcanbnn_map_t *m, int kind, uint32_t first, uint32_t last)
+{
+    uint32_t n = last - first, *off = malloc((n + 1) * 4);
+    char **names = malloc(n * sizeof *names);
+    pcanbnn_map_pose_t *poses = calloc(n, sizeof *poses);
+    int binary = kind != K_BODF && kind != K_PCA;
+    unsigned bits = kind == K_BODW20 ? 20 : 12;
+    uint32_t per = kind == K_BIN12_LIB || kind == K_PCA ? 1 : 21, dim = kind == K_PCA ? 64 : 8;
+    uint32_t *codes = malloc((size_t)n * per * 4);
+    float *vecs = malloc((size_t)n * per * dim * sizeof *vecs);
+    off[0] = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        uint32_t j = first + i;
+        uint64_t h = 0x9E3779B97F4A7C15ull * (j + 1);
+        uint32_t c = per == 1 ? 1 : 1 + (uint32_t)(h >> 40) % per;
+        for (uint32_t a = 0; a < c; a++) {
+            h ^= h >> 29;
+            h *= 0xBF58476D1CE4E5B9ull;
+            codes[off[i] + a] = (uint32_t)(h >> 20) & ((1u << bits) - 1);
+            for (uint32_t t = 0; t < dim; t++) vecs[(off[i] + a) * dim + t] = (float)((h >> (t % 40)) & 255) - 128;
+        }
+        off[i + 1] = off[i] + c;
+        names[i] = malloc(40);
+        snprintf(names[i], 40, "traversal%u/frame_%06u.png", j % 2, j);
+        poses[i] = (pcanbnn_map_pose_t){j * 0.25, j * -0.5, j * 0.01, (int32_t)(j % 2), 0};
+    }
+    if (binary)
+        assert_int_equal(pcanbnn_map_add_codes(m, codes, off, n, (const char *const *)names, poses), PCANBNN_OK);
+    else
+        assert_int_equal(pcanbnn_map_add_vectors(m, vecs, off, n, dim, (const char *const *)names, poses),
+                         PCANBNN_OK);
+    for (uint32_t i = 0; i < n; i++) free(names[i]);
+    free(names);
+    free(poses);
+    free(codes);
+    free(vecs);
+    free(off);
+}
+
+static pcanbnn_map_t *make_map(int kind, uint32_t n)
+{
+    pcanbnn_map_t *m;
+    switch (kind) {
+    case K_BODW20:
+        assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 20), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_RADIUS, 1), PCANBNN_OK);
+        break;
+    case K_BIN12_LIB:
+    case K_EMPTY_LIB: {
+        assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BIN, 12), PCANBNN_OK);
+        uint32_t lib[500];
+        for (int i = 0; i < 500; i++) lib[i] = (uint32_t)(i * 2654435761u) >> 20;
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, 3), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_library(m, lib, 500), PCANBNN_OK);
+        if (kind == K_EMPTY_LIB) n = 0;
+        break;
+    }
+    case K_BODW12_PARTIAL:
+        assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 12), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_CLASS_SIZE, 20), PCANBNN_OK);
+        break;
+    case K_BODF: assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODF, 8), PCANBNN_OK); break;
+    default: assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_PCA, 64), PCANBNN_OK); break;
+    }
+    if (n) add_images(m, kind, 0, n);
+    return m;
+}
+
+static void assert_same_answers(pcanbnn_map_t *a, pcanbnn_map_t *b, int kind)
+{
+    uint32_t n = (uint32_t)pcanbnn_map_images(a);
+    assert_int_equal(n, pcanbnn_map_images(b));
+    if (!n) return;
+    pcanbnn_session_t *sa, *sb;
+    assert_int_equal(pcanbnn_session_create(&sa, a), PCANBNN_OK);
+    assert_int_equal(pcanbnn_session_create(&sb, b), PCANBNN_OK);
+    pcanbnn_result_t ra[10], rb[10];
+    size_t ga, gb;
+    double *xa = malloc(n * sizeof *xa), *xb = malloc(n * sizeof *xb);
+    for (int t = 0; t < 4; t++) {
+        if (kind == K_BODF || kind == K_PCA) {
+            float q[3 * 64];
+            for (int i = 0; i < 3 * 64; i++) q[i] = (float)(rnd() % 256) - 128;
+            size_t nv = kind == K_PCA ? 1 : 3, dim = kind == K_PCA ? 64 : 8;
+            assert_int_equal(pcanbnn_session_query_vectors(sa, ra, 10, &ga, q, nv, dim), PCANBNN_OK);
+            assert_int_equal(pcanbnn_session_query_vectors(sb, rb, 10, &gb, q, nv, dim), PCANBNN_OK);
+        } else {
+            uint32_t q[21];
+            unsigned bits = kind == K_BODW20 ? 20 : 12;
+            size_t nq = kind == K_BIN12_LIB ? 1 : 21;
+            for (int i = 0; i < 21; i++) q[i] = rnd() & ((1u << bits) - 1);
+            for (int path = 1; path <= 2; path++) {
+                assert_int_equal(pcanbnn_session_set_option(sa, PCANBNN_SESSION_SEARCH, path), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(sb, PCANBNN_SESSION_SEARCH, path), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(sa, PCANBNN_SESSION_PROBE_RADIUS, 3), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(sb, PCANBNN_SESSION_PROBE_RADIUS, 3), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_query_codes(sa, ra, 10, &ga, q, nq), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_query_codes(sb, rb, 10, &gb, q, nq), PCANBNN_OK);
+            }
+        }
+        assert_int_equal(ga, gb);
+        assert_memory_equal(ra, rb, ga * sizeof *ra);
+        assert_int_equal(pcanbnn_session_scores(sa, xa, n), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_scores(sb, xb, n), PCANBNN_OK);
+        assert_memory_equal(xa, xb, n * sizeof *xa);
+    }
+    free(xa);
+    free(xb);
+    pcanbnn_session_destroy(sa);
+    pcanbnn_session_destroy(sb);
+}
+
+static void test_round_trip(void **state)
+{
+    (void)state;
+    for (int kind = 0; kind < K_COUNT; kind++) {
+        pcanbnn_map_t *m = make_map(kind, 150);
+        if (kind == K_BODW20) assert_int_equal(pcanbnn_map_set_codec(m, "CODEC-BYTES", 11), PCANBNN_OK);
+        char *p1 = path_of("a.map"), *p2 = path_of("b.map");
+        assert_int_equal(pcanbnn_map_save(m, p1), PCANBNN_OK);
+        pcanbnn_map_t *l;
+        assert_int_equal(pcanbnn_map_load(&l, ctx, p1), PCANBNN_OK);
+        pcanbnn_map_info_t ia, ib;
+        assert_int_equal(pcanbnn_map_info(m, &ia), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_info(l, &ib), PCANBNN_OK);
+        assert_int_equal(ib.mapped, 1);
+        ib.mapped = 0;
+        assert_memory_equal(&ia, &ib, sizeof ia);
+        assert_int_equal(pcanbnn_map_save(l, p2), PCANBNN_OK);
+        size_t n1, n2;
+        uint8_t *b1 = slurp(p1, &n1), *b2 = slurp(p2, &n2);
+        assert_int_equal(n1, n2);
+        assert_memory_equal(b1, b2, n1);
+        free(b1);
+        free(b2);
+        assert_same_answers(m, l, kind);
+        for (uint32_t j = 0; j < pcanbnn_map_images(m); j += 17) {
+            const char *na, *nb;
+            pcanbnn_map_pose_t pa, pb;
+            size_t idx;
+            assert_int_equal(pcanbnn_map_image(m, j, &na, &pa), PCANBNN_OK);
+            assert_int_equal(pcanbnn_map_image(l, j, &nb, &pb), PCANBNN_OK);
+            assert_string_equal(na, nb);
+            assert_memory_equal(&pa, &pb, sizeof pa);
+            assert_int_equal(pcanbnn_map_find(l, na, &idx), PCANBNN_OK);
+            assert_int_equal(idx, j);
+        }
+        if (kind == K_BODW20) {
+            const void *c;
+            size_t cs;
+            assert_int_equal(pcanbnn_map_codec(l, &c, &cs), PCANBNN_OK);
+            assert_int_equal(cs, 11);
+            assert_memory_equal(c, "CODEC-BYTES", 11);
+        }
+        pcanbnn_map_destroy(l);
+        pcanbnn_map_destroy(m);
+    }
+}
+
+/* A loaded (mapped) map, changed, equals a fresh build: copy-on-write of the mapped arrays. */
+static void test_change_loaded(void **state)
+{
+    (void)state;
+    for (int kind = 0; kind < K_COUNT; kind++) {
+        if (kind == K_EMPTY_LIB) continue;
+        pcanbnn_map_t *m = make_map(kind, 120);
+        char *p1 = path_of("c.map"), *p2 = path_of("d.map"), *p3 = path_of("e.map");
+        assert_int_equal(pcanbnn_map_save(m, p1), PCANBNN_OK);
+        pcanbnn_map_t *l;
+        assert_int_equal(pcanbnn_map_load(&l, ctx, p1), PCANBNN_OK);
+        add_images(l, kind, 120, 160);
+        uint32_t rm[3] = {5, 0, 130};
+        assert_int_equal(pcanbnn_map_remove(l, rm, 3), PCANBNN_OK);
+        pcanbnn_map_info_t info;
+        assert_int_equal(pcanbnn_map_info(l, &info), PCANBNN_OK);
+        assert_int_equal(info.mapped, 0);
+        assert_int_equal(pcanbnn_map_save(l, p2), PCANBNN_OK);
+        /* fresh: images 1..4, 6..129, 131..159 */
+        pcanbnn_map_t *f = make_map(kind, 0);
+        add_images(f, kind, 1, 5);
+        add_images(f, kind, 6, 130);
+        add_images(f, kind, 131, 160);
+        assert_int_equal(pcanbnn_map_save(f, p3), PCANBNN_OK);
+        size_t n2, n3;
+        uint8_t *b2 = slurp(p2, &n2), *b3 = slurp(p3, &n3);
+        assert_int_equal(n2, n3);
+        assert_memory_equal(b2, b3, n2);
+        free(b2);
+        free(b3);
+        assert_same_answers(l, f, kind);
+        pcanbnn_map_destroy(f);
+        pcanbnn_map_destroy(l);
+        pcanbnn_map_destroy(m);
+    }
+}
+
+static pcanbnn_status_t load_bytes(const uint8_t *b, size_t n)
+{
+    char *p = path_of("bad.map");
+    assert_int_equal(fio_write_file(p, b, n), PCANBNN_OK);
+    pcanbnn_map_t *l = NULL;
+    pcanbnn_status_t st = pcanbnn_map_load(&l, ctx, p);
+    if (st == PCANBNN_OK) pcanbnn_map_destroy(l);
+    else assert_true(strlen(pcanbnn_last_error()) > 0 && strstr(pcanbnn_last_error(), "bad.map"));
+    return st;
+}
+
+static void test_damaged(void **state)
+{
+    (void)state;
+    pcanbnn_map_t *m = make_map(K_BODW12_PARTIAL, 60);
+    char *p = path_of("good.map");
+    assert_int_equal(pcanbnn_map_save(m, p), PCANBNN_OK);
+    pcanbnn_map_destroy(m);
+    size_t n;
+    uint8_t *b = slurp(p, &n);
+    uint8_t *c = malloc(n);
+    assert_int_equal(load_bytes(b, n), PCANBNN_OK);
+    /* truncated anywhere */
+    size_t cuts[] = {0, 7, 64, 127, 128, 200, n / 3, n / 2, n - 64, n - 1};
+    for (size_t i = 0; i < sizeof cuts / sizeof cuts[0]; i++) {
+        pcanbnn_status_t st = load_bytes(b, cuts[i]);
+        assert_true(st == PCANBNN_ERR_FORMAT || st == PCANBNN_ERR_CHECKSUM);
+    }
+    /* one flipped bit anywhere (a sample of positions over the whole file) */
+    size_t step = n / 300 + 1;
+    for (size_t pos = 0; pos < n; pos += step) {
+        memcpy(c, b, n);
+        c[pos] ^= (uint8_t)(1u << (pos % 8));
+        pcanbnn_status_t st = load_bytes(c, n);
+        assert_true(st == PCANBNN_ERR_FORMAT || st == PCANBNN_ERR_CHECKSUM || st == PCANBNN_ERR_VERSION);
+    }
+    /* wrong version, with or without a matching header checksum */
+    memcpy(c, b, n);
+    uint32_t v = 2;
+    memcpy(c + 8, &v, 4);
+    assert_int_equal(load_bytes(c, n), PCANBNN_ERR_VERSION);
+    assert_non_null(strstr(pcanbnn_last_error(), "version 2"));
+    uint32_t nsec;
+    memcpy(&nsec, c + 20, 4);
+    uint32_t crc = fio_crc32c(fio_crc32c(0, c, 124), c + 128, nsec * 24);
+    memcpy(c + 124, &crc, 4);
+    assert_int_equal(load_bytes(c, n), PCANBNN_ERR_VERSION);
+    /* not a map at all; trailing bytes */
+    assert_int_equal(load_bytes((const uint8_t *)"hello world, this is not a map file at all..........", 50),
+                     PCANBNN_ERR_FORMAT);
+    uint8_t *longer = calloc(n + 64, 1);
+    memcpy(longer, b, n);
+    assert_int_equal(load_bytes(longer, n + 64), PCANBNN_ERR_FORMAT);
+    free(longer);
+    /* a missing file */
+    pcanbnn_map_t *l;
+    assert_int_equal(pcanbnn_map_load(&l, ctx, path_of("nonexistent.map")), PCANBNN_ERR_NOT_FOUND);
+    free(b);
+    free(c);
+}
+
+static void test_atomic_save(void **state)
+{
+    (void)state;
+    pcanbnn_map_t *m = make_map(K_BODW20, 30);
+    char *p = path_of("atomic.map");
+    assert_int_equal(pcanbnn_map_save(m, p), PCANBNN_OK);
+    size_t n0;
+    uint8_t *before = slurp(p, &n0);
+    /* a save that cannot complete (the target is a folder's entry that cannot be replaced: a folder) leaves the
+     * old contents intact; here: saving into a folder that does not exist fails and creates nothing */
+    assert_int_equal(pcanbnn_map_save(m, "/nonexistent-folder/x.map"), PCANBNN_ERR_IO);
+    char *d = path_of("a-folder");
+    assert_int_equal(mkdir(d, 0755), 0);
+    assert_int_not_equal(pcanbnn_map_save(m, d), PCANBNN_OK); /* rename over a folder fails */
+    rmdir(d);
+    /* no temporary files left behind */
+    DIR *dd = opendir(dir);
+    struct dirent *e;
+    while ((e = readdir(dd))) assert_null(strstr(e->d_name, ".tmp."));
+    closedir(dd);
+    size_t n1;
+    uint8_t *after = slurp(p, &n1);
+    assert_int_equal(n0, n1);
+    assert_memory_equal(before, after, n0);
+    free(before);
+    free(after);
+    pcanbnn_map_destroy(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_round_trip),
+        cmocka_unit_test(test_change_loaded),
+        cmocka_unit_test(test_damaged),
+        cmocka_unit_test(test_atomic_save),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
