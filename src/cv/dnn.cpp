@@ -72,13 +72,14 @@ pcanbnn_status_t mat_to_blob(const cv::Mat &m, cvdnn_blob_t *out, const char *wh
 }
 
 /* OpenCV 4.6 names an ONNX layer "onnx_node!" + the node's name (its output's name when the node has none), so a
- * manifest's plain node name is tried as given, then with that prefix. */
+ * manifest's plain node name is tried with that prefix first, then as given. (The prefixed layer is the node
+ * itself; a layer under the plain name can be an alias added for a graph output, without parameters.) */
 pcanbnn_status_t layer_id(const cvdnn_net_t *net, const char *name, int *id, std::string *full = nullptr)
 {
-    std::string n = name;
+    std::string n = std::string("onnx_node!") + name;
     int i = net->net.getLayerId(n);
     if (i < 0) {
-        n = std::string("onnx_node!") + name;
+        n = name;
         i = net->net.getLayerId(n);
     }
     if (i < 0) return err_set(PCANBNN_ERR_NOT_FOUND, "%s: no layer named '%s'", net->path.c_str(), name);
