@@ -1,0 +1,157 @@
+/* parts_api.c — the public part-proposer object (pcanbnn.h, section parts) over parts.h. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "capi/error.h"
+#include "cv/proposals.h"
+#include "parts/parts.h"
+#include "pcanbnn.h"
+
+struct pcanbnn_parts {
+    parts_options_t opt;
+    char *model_dir; /* owned copy; opt.bing_model_dir points here */
+};
+
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_create(pcanbnn_parts_t **out, pcanbnn_proposer_t proposer,
+                                                  const char *model_dir)
+{
+    ARG_CHECK(out, "pcanbnn_parts_create: out is NULL");
+    ARG_CHECK(parts_proposer_name((parts_proposer_t)proposer), "pcanbnn_parts_create: unknown proposer %d",
+              (int)proposer);
+    if (proposer == PCANBNN_PROPOSER_BING) {
+        pcanbnn_status_t st = cvp_bing_check(model_dir);
+        if (st) return st;
+    }
+    pcanbnn_parts_t *p = calloc(1, sizeof *p);
+    if (!p) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_parts_create: out of memory");
+    parts_options_default(&p->opt);
+    p->opt.proposer = (parts_proposer_t)proposer;
+    if (model_dir && proposer == PCANBNN_PROPOSER_BING) {
+        p->model_dir = malloc(strlen(model_dir) + 1);
+        if (!p->model_dir) {
+            free(p);
+            return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_parts_create: out of memory");
+        }
+        strcpy(p->model_dir, model_dir);
+        p->opt.bing_model_dir = p->model_dir;
+    }
+    *out = p;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API void pcanbnn_parts_destroy(pcanbnn_parts_t *parts)
+{
+    if (!parts) return;
+    free(parts->model_dir);
+    free(parts);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_option_bounds(pcanbnn_parts_option_t key, int64_t *min_value,
+                                                         int64_t *max_value)
+{
+    int64_t lo, hi;
+    switch (key) {
+    case PCANBNN_PARTS_CANDIDATES: lo = 1; hi = 100000; break;
+    case PCANBNN_PARTS_KEEP: lo = 0; hi = 100000; break;
+    case PCANBNN_PARTS_ORDER: lo = 0; hi = 2; break;
+    case PCANBNN_PARTS_WHOLE_IMAGE: lo = 0; hi = 1; break;
+    case PCANBNN_PARTS_MIN_BOX_AREA: lo = 1; hi = INT32_MAX; break;
+    case PCANBNN_PARTS_MAX_ASPECT_X100: lo = 100; hi = 100000; break;
+    default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "parts option key %d is unknown", (int)key);
+    }
+    if (min_value) *min_value = lo;
+    if (max_value) *max_value = hi;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_set_option(pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
+                                                      int64_t value)
+{
+    ARG_CHECK(parts, "pcanbnn_parts_set_option: parts is NULL");
+    int64_t lo, hi;
+    pcanbnn_status_t st = pcanbnn_parts_option_bounds(key, &lo, &hi);
+    if (st) return st;
+    ARG_CHECK(value >= lo && value <= hi, "parts option %d: value %lld outside %lld..%lld", (int)key,
+              (long long)value, (long long)lo, (long long)hi);
+    parts_options_t o = parts->opt;
+    switch (key) {
+    case PCANBNN_PARTS_CANDIDATES: o.n_candidates = (int)value; break;
+    case PCANBNN_PARTS_KEEP: o.n_keep = (int)value; break;
+    case PCANBNN_PARTS_ORDER: o.order = (parts_order_t)value; break;
+    case PCANBNN_PARTS_WHOLE_IMAGE: o.whole_image = (int)value; break;
+    case PCANBNN_PARTS_MIN_BOX_AREA: o.min_box_area = (int)value; break;
+    case PCANBNN_PARTS_MAX_ASPECT_X100: o.max_aspect_ratio = (float)value / 100.0f; break;
+    }
+    /* the pair (CANDIDATES, KEEP) must stay consistent: KEEP ≤ CANDIDATES */
+    st = parts_options_check(&o);
+    if (st) return st;
+    parts->opt = o;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_get_option(const pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
+                                                      int64_t *value)
+{
+    ARG_CHECK(parts && value, "pcanbnn_parts_get_option: NULL argument");
+    switch (key) {
+    case PCANBNN_PARTS_CANDIDATES: *value = parts->opt.n_candidates; break;
+    case PCANBNN_PARTS_KEEP: *value = parts->opt.n_keep; break;
+    case PCANBNN_PARTS_ORDER: *value = parts->opt.order; break;
+    case PCANBNN_PARTS_WHOLE_IMAGE: *value = parts->opt.whole_image; break;
+    case PCANBNN_PARTS_MIN_BOX_AREA: *value = parts->opt.min_box_area; break;
+    case PCANBNN_PARTS_MAX_ASPECT_X100: *value = (int64_t)lroundf(parts->opt.max_aspect_ratio * 100.0f); break;
+    default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "parts option key %d is unknown", (int)key);
+    }
+    return PCANBNN_OK;
+}
+
+PCANBNN_API size_t pcanbnn_parts_max(const pcanbnn_parts_t *parts)
+{
+    return parts ? (size_t)parts_max_count(&parts->opt) : 0;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_propose(const pcanbnn_parts_t *parts, int32_t *boxes, float *scores,
+                                                   size_t capacity, size_t *count, const uint8_t *bgr, int width,
+                                                   int height, size_t stride)
+{
+    ARG_CHECK(parts, "pcanbnn_parts_propose: parts is NULL");
+    ARG_CHECK(count, "pcanbnn_parts_propose: count is NULL");
+    ARG_CHECK(stride <= (size_t)INT32_MAX, "pcanbnn_parts_propose: stride %zu too large", stride);
+    int n = 0;
+    pcanbnn_status_t st = parts_propose(bgr, width, height, (int)stride, &parts->opt, boxes, scores, capacity, &n);
+    if (st) return st;
+    *count = (size_t)n;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_propose_file(const pcanbnn_parts_t *parts, int32_t *boxes, float *scores,
+                                                        size_t capacity, size_t *count, const char *path)
+{
+    ARG_CHECK(parts && count && path, "pcanbnn_parts_propose_file: NULL argument");
+    uint8_t *bgr = NULL;
+    int w = 0, h = 0;
+    pcanbnn_status_t st = cvp_read_bgr(path, &bgr, &w, &h);
+    if (st) return st;
+    int n = 0;
+    st = parts_propose(bgr, w, h, 3 * w, &parts->opt, boxes, scores, capacity, &n);
+    free(bgr);
+    if (st) return err_prefix(st, "%s", path);
+    *count = (size_t)n;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API const char *pcanbnn_proposer_name(pcanbnn_proposer_t proposer)
+{
+    return parts_proposer_name((parts_proposer_t)proposer);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbnn_proposer_t *out)
+{
+    ARG_CHECK(out, "pcanbnn_proposer_from_name: out is NULL");
+    parts_proposer_t p;
+    pcanbnn_status_t st = parts_proposer_parse(name, &p);
+    if (st) return st;
+    *out = (pcanbnn_proposer_t)p;
+    return PCANBNN_OK;
+}
