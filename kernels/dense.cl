@@ -43,10 +43,10 @@
 /* One block of row tiles [t0, t1) against column panel jp, over all of K: C rows = act(bias + X · Wpanel).
  * xsrc is Xp (packed = 1) or the caller's B × K rows (packed = 0); the two kernels below inline this with a
  * constant `packed`, so each gets only its own inner loop. */
-inline void gemm_block(__global const float *restrict xsrc, const int packed, const int B,
-                       __global const float *restrict Wp, __global const float *restrict bias,
-                       __global float *restrict C, const int K, const int Npad, const int jp, const int t0,
-                       const int t1, const int act)
+static inline void gemm_block(__global const float *restrict xsrc, const int packed, const int B,
+                              __global const float *restrict Wp, __global const float *restrict bias,
+                              __global float *restrict C, const int K, const int Npad, const int jp, const int t0,
+                              const int t1, const int act)
 {
     __global const float *wpanel = Wp + (size_t)jp * (size_t)K * NR;
     for (int k0 = 0; k0 < K; k0 += KC) {
