@@ -16,7 +16,7 @@ static void usage(FILE *f)
                "  (image,x,y,heading_deg,traversal), world.json (seed and parameters) and overlap.csv (each view's\n"
                "  nearest viewpoints on the other paths with the true view overlap). The same seed and options\n"
                "  give byte-identical files.\n"
-               "  --preset   small: 3 x 20 views at 160x120 (default); medium: 3 x 150 at 640x480;\n"
+               "  --preset   small: 3 x 20 views at 320x240 (default); medium: 3 x 150 at 640x480;\n"
                "             paper: 3 x 600 at 640x480\n"
                "  --seed N   world and path seed (default 1)\n"
                "  --fov DEG  horizontal field of view (default 40)\n"

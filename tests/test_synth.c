@@ -219,7 +219,7 @@ static void test_render_matches_files(void **state)
     assert_int_equal(pcanbnn_synth_world_load(&w, dir_a), PCANBNN_OK);
     int W, H;
     pcanbnn_synth_world_size(w, &W, &H);
-    assert_true(W == 160 && H == 120);
+    assert_true(W == 320 && H == 240);
     pcanbnn_dataset_t *ds = NULL;
     char p[512];
     snprintf(p, sizeof p, "%s/poses.csv", dir_a);

@@ -80,7 +80,7 @@ static void window_pane(const syn_style_t *st, uint32_t h, float a, float b, flo
 {
     int variant = (int)(h % 7u);
     col3(alb, st->glass, 1.0f);
-    float refl = 0.10f + 0.20f * nz_unit(nz_hash(h + 11u)) + 0.12f * b;
+    float refl = 0.03f + 0.12f * nz_unit(nz_hash(h + 11u)) + 0.06f * b;
     emit[0] += L->sky_hor[0] * refl, emit[1] += L->sky_hor[1] * refl, emit[2] += L->sky_hor[2] * refl;
     if (variant == 1 || variant == 2) { /* curtains: a light cloth over the upper part, with folds */
         float cut = 0.35f + 0.4f * nz_unit(nz_hash(h + 3u));
@@ -136,6 +136,10 @@ static void facade(const shade_ctx_t *c, const syn_obj_t *b, int e, float u, flo
         mix3(alb, st->col2, band);
     } else { /* glass curtain wall: spandrel colour between floors */
         col3(alb, st->col2, 1.0f);
+    }
+    {   /* grime and weathering on every wall: multi-octave, filtered by the footprint */
+        float g = nz_fbm(u, z, 0.7f, 5, fp, bh + 5u);
+        col3(alb, alb, 0.55f + 0.9f * g);
     }
     int n_floors = (int)(b->z1 / st->floor_h);
     float zf = z / st->floor_h;
@@ -256,7 +260,7 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
         float row = floorf(b / 0.21f);
         float sh = ((int)row & 1) ? 0.2f : 0;
         float st = floorf((a + sh) / 0.4f);
-        float tone = 0.55f + 0.55f * nz_cell((int32_t)st, (int32_t)row, 77u);
+        float tone = 0.45f + 0.8f * nz_cell((int32_t)st, (int32_t)row, 77u);
         float joint = 1.0f - nz_pulse(b, 0.21f, 0.86f, 0, fp) * nz_pulse(a + sh, 0.4f, 0.92f, 0, fp);
         float base[3] = {0.46f, 0.43f, 0.40f};
         /* a darker band of different stones in the middle (a cycle lane) and occasional drain covers */
@@ -264,11 +268,28 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
         col3(alb, base, fp > 0.3f ? 1.0f : tone);
         float j[3] = {0.12f, 0.11f, 0.10f};
         mix3(alb, j, joint * 0.9f);
+        /* scattered marks (stains, gum, fallen leaves, small covers): world-anchored blobs of high contrast */
+        {
+            float cs = 0.9f;
+            float ci = floorf(x / cs), cj = floorf(y / cs);
+            uint32_t sh = nz_hash3((uint32_t)(int32_t)ci, (uint32_t)(int32_t)cj, 4242u);
+            if ((sh & 1u) == 0 && fp < 0.25f) {
+                float sx = (ci + 0.25f + 0.5f * nz_unit(sh)) * cs, sy = (cj + 0.25f + 0.5f * nz_unit(nz_hash(sh))) * cs;
+                float rad = 0.07f + 0.12f * nz_unit(nz_hash(sh + 1u));
+                float dd = sqrtf((x - sx) * (x - sx) + (y - sy) * (y - sy));
+                float cov = nz_clamp01((rad - dd) / nz_max(fp, 0.01f) + 0.5f) * (1.0f - fp * 4.0f);
+                float mk[3];
+                float lv = (sh >> 8) & 1u ? 0.9f : 0.05f;
+                mk[0] = lv, mk[1] = lv * 0.95f, mk[2] = lv * 0.85f;
+                mix3(alb, mk, cov);
+            }
+        }
         float kerb = nz_box(best, hw - 0.3f, hw, fp);
         float k[3] = {0.78f, 0.77f, 0.74f};
         mix3(alb, k, kerb);
-        float stain = nz_value(x * 0.35f, y * 0.35f, 91u);
-        col3(alb, alb, 0.8f + 0.4f * stain);
+        /* weathering: multi-octave mottling down to the pixel footprint, so every distance has detail */
+        float stain = nz_fbm(x, y, 0.9f, 5, fp, 91u);
+        col3(alb, alb, 0.35f + 1.3f * stain);
         return;
     }
     /* find the block and lot */

@@ -45,7 +45,10 @@ void world_preset(syn_params_t *p, int preset)
     p->ov_width = 160;
     p->ov_height = 120;
     switch (preset) {
-    case PCANBNN_SYNTH_SMALL: p->width = 160, p->height = 120, p->views_per_path = 20; break;
+    case PCANBNN_SYNTH_SMALL: /* 320 × 240, not 160 × 120: at 160 × 120 SIFT finds only ~60 matches between
+                                  * consecutive views (~200 keypoints per image); at 320 × 240, 140–250 */
+        p->width = 320, p->height = 240, p->views_per_path = 20;
+        break;
     case PCANBNN_SYNTH_MEDIUM: p->width = 640, p->height = 480, p->views_per_path = 150; break;
     default: p->width = 640, p->height = 480, p->views_per_path = 600; break;
     }
@@ -145,7 +148,7 @@ static void make_styles(syn_world_t *w, rng_t *r)
         set_col(s->col2, c2[0] * 0.6, c2[1] * 0.6, c2[2] * 0.6);
         double fr = rng_u(r) < 0.5 ? 0.85 : 0.08;
         set_col(s->frame, fr, fr * rng_range(r, 0.95, 1.0), fr * rng_range(r, 0.9, 1.0));
-        set_col(s->glass, rng_range(r, 0.05, 0.15), rng_range(r, 0.10, 0.2), rng_range(r, 0.15, 0.3));
+        set_col(s->glass, rng_range(r, 0.02, 0.06), rng_range(r, 0.04, 0.09), rng_range(r, 0.06, 0.14));
         s->floor_h = (float)rng_range(r, 3.1, 3.8);
         s->win_dx = (float)rng_range(r, 2.0, 3.6);
         s->win_w = (float)(s->win_dx * rng_range(r, 0.35, 0.7));
@@ -426,7 +429,7 @@ static void make_lights(syn_world_t *w, rng_t *r)
             set_col(L->sky_top, 0.18, 0.34, 0.72);
             set_col(L->sky_hor, 0.62, 0.72, 0.86);
             set_col(L->cloud_col, 0.95, 0.95, 0.97);
-            L->cloud_cover = 0.35f, L->haze = 0.0025f, L->exposure = 1.0f;
+            L->cloud_cover = 0.35f, L->haze = 0.0010f, L->exposure = 1.0f;
         } else if (t == 1) { /* overcast */
             el = 40;
             set_col(L->sun_col, 0.30, 0.30, 0.31);
@@ -434,7 +437,7 @@ static void make_lights(syn_world_t *w, rng_t *r)
             set_col(L->sky_top, 0.55, 0.57, 0.60);
             set_col(L->sky_hor, 0.74, 0.75, 0.77);
             set_col(L->cloud_col, 0.62, 0.63, 0.66);
-            L->cloud_cover = 0.8f, L->haze = 0.005f, L->exposure = 1.05f;
+            L->cloud_cover = 0.8f, L->haze = 0.0022f, L->exposure = 1.05f;
         } else { /* late afternoon, low warm sun */
             el = 14;
             set_col(L->sun_col, 1.15, 0.78, 0.48);
@@ -442,7 +445,7 @@ static void make_lights(syn_world_t *w, rng_t *r)
             set_col(L->sky_top, 0.25, 0.32, 0.55);
             set_col(L->sky_hor, 0.92, 0.66, 0.45);
             set_col(L->cloud_col, 0.95, 0.70, 0.55);
-            L->cloud_cover = 0.25f, L->haze = 0.0035f, L->exposure = 1.1f;
+            L->cloud_cover = 0.25f, L->haze = 0.0015f, L->exposure = 1.1f;
         }
         el *= PI_F / 180.0;
         set_col(L->sun, cos(el) * cos(az), cos(el) * sin(az), sin(el));
