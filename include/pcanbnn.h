@@ -347,7 +347,7 @@ PCANBNN_API double pcanbnn_heading_diff(double a_deg, double b_deg);
  * The same seed, preset and options give byte-identical files. */
 
 typedef enum pcanbnn_synth_preset {
-    PCANBNN_SYNTH_SMALL = 0,  /* 3 × 20 views at 160 × 120, for tests */
+    PCANBNN_SYNTH_SMALL = 0,  /* 3 × 20 views at 320 × 240, for tests (SIFT needs that much to match) */
     PCANBNN_SYNTH_MEDIUM = 1, /* 3 × 150 views at 640 × 480, for the demo */
     PCANBNN_SYNTH_PAPER = 2   /* 3 × 600 views at 640 × 480, the paper's scale */
 } pcanbnn_synth_preset_t;
