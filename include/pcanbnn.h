@@ -749,6 +749,9 @@ PCANBNN_API void pcanbnn_codec_info(const pcanbnn_codec_t *codec, size_t *D, siz
                                     pcanbnn_binarizer_t *binarizer, unsigned *flags);
 /** The first min(count, pca_dims) PCA eigenvalues (training-set variances along the axes), into out. */
 PCANBNN_API pcanbnn_status_t pcanbnn_codec_eigenvalues(const pcanbnn_codec_t *codec, double *out, size_t count);
+/** Share of the training set's total variance kept by the PCA axes (Σ kept λ / trace Σ), in [0, 1]; and the
+ *  number of training rows. Either pointer may be NULL. */
+PCANBNN_API void pcanbnn_codec_training(const pcanbnn_codec_t *codec, double *variance_kept, uint64_t *n_train);
 /** codes (n words, caller-owned; uint32_t when bits ≤ 32, else uint64_t, bit i LSB first) of X (n × D,
  *  borrowed). Not thread-safe on one codec (it owns a projector); use one codec per thread. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_encode(pcanbnn_codec_t *codec, void *codes,

@@ -318,3 +318,15 @@ PCANBNN_API pcanbnn_status_t pcanbnn_codec_project(pcanbnn_codec_t *codec, float
     if (st) return err_prefix(st, "codec");
     return pcanbnn_projector_project(codec->proj, Z, X, n);
 }
+
+PCANBNN_API void pcanbnn_codec_training(const pcanbnn_codec_t *codec, double *variance_kept, uint64_t *n_train)
+{
+    if (variance_kept) {
+        double kept = 0;
+        if (codec)
+            for (uint32_t j = 0; j < codec->d; j++) kept += codec->lambda[j];
+        double f = codec && codec->total_var > 0 ? kept / codec->total_var : 0.0;
+        *variance_kept = f < 0 ? 0 : f > 1 ? 1 : f;
+    }
+    if (n_train) *n_train = codec ? codec->n_train : 0;
+}
