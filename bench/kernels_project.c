@@ -1,0 +1,126 @@
+/* kernels_project.c — the projector: OpenCL vs host vs OpenBLAS cblas_sgemm (2 threads), side by side in one run.
+ *
+ * Shape: the seed's PCA projection n = 672 rows (32 images × 21 parts) × D = 4096 → d = 128, with L2-before, and
+ * the same followed by 20-bit codes from all 128 columns (field "codes": 1). Each side is its own result
+ * {"bench": "project", "backend", "B", "K", "N", "bits", "codes", "median_s", "runs", "gflops", "max_err"}; gflops
+ * counts 2·B·K·N. Our sides time the whole call (centre the rows, GEMM, copy back; codes add Z·R and packing);
+ * OpenBLAS times the bare sgemm of the already centred rows. max_err is the largest |Z − Z_openblas|. */
+#include <cblas.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "common.h"
+#include "pcanbnn.h"
+
+#define B_ROWS 672
+#define K_IN 4096
+#define N_OUT 128
+#define CODE_BITS 20
+
+typedef struct proj_arg {
+    pcanbnn_projector_t *p;
+    float *Z;
+    uint32_t *codes;
+    const float *X, *P;
+    int failed;
+} proj_arg_t;
+
+static void run_project(void *v)
+{
+    proj_arg_t *a = v;
+    if (pcanbnn_projector_project(a->p, a->Z, a->X, B_ROWS) != PCANBNN_OK) a->failed = 1;
+}
+
+static void run_encode(void *v)
+{
+    proj_arg_t *a = v;
+    if (pcanbnn_projector_encode(a->p, a->codes, a->X, B_ROWS) != PCANBNN_OK) a->failed = 1;
+}
+
+static void run_sgemm(void *v)
+{
+    proj_arg_t *a = v;
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B_ROWS, N_OUT, K_IN, 1.0f, a->X, K_IN, a->P, N_OUT, 0.0f,
+                a->Z, N_OUT);
+}
+
+static void report(const char *backend, int codes, double t, int runs, double err)
+{
+    bench_result_begin("project", backend);
+    bench_kv_int("B", B_ROWS);
+    bench_kv_int("K", K_IN);
+    bench_kv_int("N", N_OUT);
+    bench_kv_int("bits", codes ? CODE_BITS : 0);
+    bench_kv_int("codes", codes);
+    bench_kv_num("median_s", t);
+    bench_kv_int("runs", runs);
+    bench_kv_num("gflops", 2.0 * B_ROWS * (double)K_IN * N_OUT / t * 1e-9);
+    if (err >= 0) bench_kv_num("max_err", err);
+    bench_result_end();
+}
+
+void bench_kernels_project(const bench_opts_t *o)
+{
+    openblas_set_num_threads(2);
+    float *X = malloc((size_t)B_ROWS * K_IN * sizeof(float));
+    float *Xc = malloc((size_t)B_ROWS * K_IN * sizeof(float));
+    float *P = malloc((size_t)K_IN * N_OUT * sizeof(float));
+    float *mean = malloc(K_IN * sizeof(float));
+    float *R = malloc((size_t)N_OUT * CODE_BITS * sizeof(float));
+    float *Zref = malloc((size_t)B_ROWS * N_OUT * sizeof(float));
+    float *Z = malloc((size_t)B_ROWS * N_OUT * sizeof(float));
+    uint32_t *codes = malloc(B_ROWS * sizeof(uint32_t));
+    if (!X || !Xc || !P || !mean || !R || !Zref || !Z || !codes) {
+        fprintf(stderr, "bench project: out of memory\n");
+        goto done;
+    }
+    bench_fill_uniform(X, (size_t)B_ROWS * K_IN, 7, 0.0f, 1.0f);
+    bench_fill_uniform(P, (size_t)K_IN * N_OUT, 8, -0.03f, 0.03f);
+    bench_fill_uniform(mean, K_IN, 9, 0.005f, 0.01f);
+    bench_fill_uniform(R, (size_t)N_OUT * CODE_BITS, 10, -1.0f, 1.0f);
+    /* the centred rows OpenBLAS multiplies: x / ‖x‖ − μ */
+    for (size_t i = 0; i < B_ROWS; i++) {
+        double q = 0;
+        for (size_t k = 0; k < K_IN; k++) q += (double)X[i * K_IN + k] * X[i * K_IN + k];
+        float s = q > 0 ? (float)(1.0 / sqrt(q)) : 0.0f;
+        for (size_t k = 0; k < K_IN; k++) Xc[i * K_IN + k] = s * X[i * K_IN + k] - mean[k];
+    }
+    proj_arg_t b = {NULL, Zref, NULL, Xc, P, 0};
+    const double t_blas = bench_median(run_sgemm, &b, o->runs);
+
+    const pcanbnn_backend_t backends[2] = {PCANBNN_BACKEND_OPENCL, PCANBNN_BACKEND_HOST};
+    const char *names[2] = {"opencl", "host"};
+    for (int s = 0; s < 2; s++) {
+        pcanbnn_context_t *ctx = NULL;
+        if (pcanbnn_context_create(&ctx, backends[s], NULL) != PCANBNN_OK) {
+            fprintf(stderr, "bench project: no %s backend (%s); skipped\n", names[s], pcanbnn_last_error());
+            continue;
+        }
+        pcanbnn_projector_t *p = NULL;
+        if (pcanbnn_projector_create(&p, ctx, mean, P, K_IN, N_OUT, R, N_OUT, CODE_BITS, PCANBNN_PROJECT_L2_BEFORE) !=
+            PCANBNN_OK) {
+            fprintf(stderr, "bench project: %s create failed: %s\n", names[s], pcanbnn_last_error());
+            pcanbnn_context_destroy(ctx);
+            continue;
+        }
+        proj_arg_t a = {p, Z, codes, X, P, 0};
+        double t = bench_median(run_project, &a, o->runs);
+        double err = 0;
+        for (size_t i = 0; i < (size_t)B_ROWS * N_OUT; i++) {
+            double e = fabs((double)Z[i] - Zref[i]);
+            if (!(e <= err)) err = e;
+        }
+        if (a.failed) fprintf(stderr, "bench project: %s project failed: %s\n", names[s], pcanbnn_last_error());
+        else report(names[s], 0, t, o->runs, err);
+        a.failed = 0;
+        t = bench_median(run_encode, &a, o->runs);
+        if (a.failed) fprintf(stderr, "bench project: %s encode failed: %s\n", names[s], pcanbnn_last_error());
+        else report(names[s], 1, t, o->runs, -1);
+        pcanbnn_projector_destroy(p);
+        pcanbnn_context_destroy(ctx);
+    }
+    report("openblas", 0, t_blas, o->runs, -1);
+done:
+    free(X), free(Xc), free(P), free(mean), free(R), free(Zref), free(Z), free(codes);
+}

@@ -1,0 +1,120 @@
+/* project.cl — linear projection Z = (X − μ) · P and binary codes sign(Z[:, :d'] · R) (ALGORITHMS.md §2.2–2.3).
+ *
+ * Layout (prepared by src/cl/cl_project.c):
+ *   Xc   n × D row-major floats: the rows already centred by the host while uploading, Xc = s_i · x_i − μ with
+ *        s_i = 1/‖x_i‖ under L2-before (0 for a zero row) else 1 — centring first keeps the fp32 error relative
+ *        to |x − μ| rather than |x|, and it costs nothing extra because the rows are copied anyway.
+ *   Pp   the D × d matrix P packed in column panels of NR: Pp[j][k][c] = P[k][j·NR + c] (0 for columns ≥ d), so a
+ *        work-item streams its panel contiguously along k.
+ *   Z    n × d row-major.
+ *   R    d' × bits row-major; codes: n words of `bits` bits, uint (bits ≤ 32) or ulong, bit b = (y_b ≥ 0).
+ * project_gemm: NDRange (ceil(n / MR), panels), work-groups of 1; each work-item keeps MR × NR accumulators in
+ *   registers and walks k = 0 .. D−1 in order with fma (the host twin sums in the same order).
+ * project_l2: one work-item per row of Z, divides it by its L2 norm (zero rows stay zero).
+ * project_codes: one work-item per row, y = Z[i, :d'] · R, packed LSB-first.
+ */
+
+#ifndef MR
+#define MR 8 /* rows per work-item: 4 .. 12; 8 × 32 outputs is 16 zmm accumulators on AVX-512 */
+#endif
+#ifndef NR
+#define NR 32 /* columns per work-item and panel: 16 or 32 (one or two float16) */
+#endif
+#ifndef CBITS
+#define CBITS 20 /* code bits for project_codes (1 .. 64), set by the host */
+#endif
+
+#if NR != 16 && NR != 32
+#error "NR must be 16 or 32"
+#endif
+
+kernel void project_gemm(global const float *Xc, const uint n, const uint D, global const float16 *Pp,
+                         global float *Z, const uint d)
+{
+    const uint r0 = get_global_id(0) * MR;
+    const uint j = get_global_id(1);
+    global const float *xr[MR];
+#pragma unroll
+    for (int r = 0; r < MR; r++) xr[r] = Xc + (size_t)min(r0 + r, n - 1) * D; /* tail rows repeat the last row */
+    float16 acc0[MR];
+#if NR == 32
+    float16 acc1[MR];
+#endif
+#pragma unroll
+    for (int r = 0; r < MR; r++) {
+        acc0[r] = (float16)(0.0f);
+#if NR == 32
+        acc1[r] = (float16)(0.0f);
+#endif
+    }
+    global const float16 *pp = Pp + (size_t)j * D * (NR / 16);
+    for (uint k = 0; k < D; k++) {
+        const float16 b0 = pp[(size_t)k * (NR / 16)];
+#if NR == 32
+        const float16 b1 = pp[(size_t)k * 2 + 1];
+#endif
+#pragma unroll
+        for (int r = 0; r < MR; r++) {
+            const float16 a = (float16)(xr[r][k]);
+            acc0[r] = fma(a, b0, acc0[r]);
+#if NR == 32
+            acc1[r] = fma(a, b1, acc1[r]);
+#endif
+        }
+    }
+    const uint c0 = j * NR;
+#pragma unroll
+    for (int r = 0; r < MR; r++) {
+        if (r0 + r >= n) break;
+        global float *zr = Z + (size_t)(r0 + r) * d;
+        if (c0 + NR <= d) {
+            vstore16(acc0[r], 0, zr + c0);
+#if NR == 32
+            vstore16(acc1[r], 0, zr + c0 + 16);
+#endif
+        } else {
+            float tmp[NR];
+            vstore16(acc0[r], 0, tmp);
+#if NR == 32
+            vstore16(acc1[r], 0, tmp + 16);
+#endif
+            for (uint c = c0; c < d; c++) zr[c] = tmp[c - c0];
+        }
+    }
+}
+
+kernel void project_l2(global float *Z, const uint d)
+{
+    global float *z = Z + (size_t)get_global_id(0) * d;
+    float s = 0.0f;
+    for (uint c = 0; c < d; c++) s = fma(z[c], z[c], s);
+    if (s > 0.0f) {
+        const float inv = 1.0f / sqrt(s);
+        for (uint c = 0; c < d; c++) z[c] *= inv;
+    }
+}
+
+kernel void project_codes(global const float *Z, const uint d, global const float *R, const uint dp,
+                          global void *codes)
+{
+    const uint i = get_global_id(0);
+    global const float *z = Z + (size_t)i * d;
+    float y[CBITS];
+#pragma unroll
+    for (int b = 0; b < CBITS; b++) y[b] = 0.0f;
+    for (uint c = 0; c < dp; c++) {
+        const float zc = z[c];
+        global const float *rr = R + (size_t)c * CBITS;
+#pragma unroll
+        for (int b = 0; b < CBITS; b++) y[b] = fma(zc, rr[b], y[b]);
+    }
+    ulong w = 0;
+#pragma unroll
+    for (int b = 0; b < CBITS; b++)
+        if (y[b] >= 0.0f) w |= 1ul << b;
+#if CBITS <= 32
+    ((global uint *)codes)[i] = (uint)w;
+#else
+    ((global ulong *)codes)[i] = w;
+#endif
+}

@@ -1,0 +1,35 @@
+/* cl_project.h — host side of kernels/project.cl: the packed projection on the device, upload with centring,
+ * projection, L2-after and codes (internal; not compiled with NO_OPENCL=1). Arguments are checked by the caller
+ * (src/capi/project_api.c). */
+#ifndef PCANBNN_CL_PROJECT_H
+#define PCANBNN_CL_PROJECT_H
+
+#include <pthread.h>
+#include <stddef.h>
+
+#include "pcanbnn.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+struct cl_runtime;
+typedef struct cl_project cl_project_t;
+
+/* The object borrows rt and lock (held around every use of the queue); both must outlive it. */
+pcanbnn_status_t cl_project_create(cl_project_t **out, struct cl_runtime *rt, pthread_mutex_t *lock,
+                                   const float *mean, const float *P, size_t D, size_t d, const float *R, size_t dp,
+                                   unsigned bits, unsigned flags, int threads);
+void cl_project_destroy(cl_project_t *p);
+
+/* Z (n × d) = projection of X (n × D); when codes is not NULL, also (or, with Z = NULL, only) the codes. */
+pcanbnn_status_t cl_project_run(cl_project_t *p, float *Z, void *codes, const float *X, size_t n);
+
+/* The -D options of the programs (diagnostics). */
+const char *cl_project_options(const cl_project_t *p);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
