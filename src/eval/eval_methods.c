@@ -58,8 +58,10 @@ static int cmp_name(const void *a, const void *b)
     return strcmp(((const name_idx_t *)a)->name, ((const name_idx_t *)b)->name);
 }
 
-/* Index the feature file's images by name; 1 when every view has features from `model_name`. */
-static pcanbnn_status_t feats_index(feats_t *F, const pcanbnn_eval_t *ev, const char *model_name, int *complete)
+/* Index the feature file's images by name; *complete = 1 when every view has features from `model_name` (NULL:
+ * any) and, when need_parts, the options' proposer. */
+static pcanbnn_status_t feats_index(feats_t *F, const pcanbnn_eval_t *ev, const char *model_name, int need_parts,
+                                    int *complete)
 {
     pcanbnn_features_info(F->f, &F->n_img, &F->n_parts, &F->dim);
     F->off = pcanbnn_features_offsets(F->f);
@@ -81,13 +83,31 @@ static pcanbnn_status_t feats_index(feats_t *F, const pcanbnn_eval_t *ev, const 
         found += hit != NULL;
     }
     free(ni);
-    *complete = found == ev->n_views && (!model_name || !strcmp(pcanbnn_features_model(F->f), model_name));
+    /* a file with parts also serves methods that need only part 0 */
+    const char *prop = pcanbnn_proposer_name(ev->opts.proposer), *have = pcanbnn_features_proposer(F->f);
+    int parts_ok = need_parts ? prop && !strcmp(have, prop) : 1;
+    *complete = found == ev->n_views && (!model_name || !strcmp(pcanbnn_features_model(F->f), model_name)) && parts_ok;
     return PCANBNN_OK;
 }
 
 /* Features of every view: reuse out_dir/features.pcf when it holds every image from this model, else extract. */
+/* 1 when a requested method uses the parts (bodw*, bodf); otherwise only the whole image is extracted, 21×
+ * less work. */
+static int methods_need_parts(const pcanbnn_eval_t *ev)
+{
+    for (size_t i = 0; i < ev->n_methods; i++) {
+        pcanbnn_method_t k;
+        unsigned prm;
+        if (pcanbnn_method_parse(ev->methods[i].name, &k, &prm) == PCANBNN_OK &&
+            (k == PCANBNN_METHOD_BODW || k == PCANBNN_METHOD_BODF))
+            return 1;
+    }
+    return 0;
+}
+
 static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, const char **why)
 {
+    const int need_parts = methods_need_parts(ev);
     char path[4096];
     if (eval_path(path, sizeof path, ev->out_dir, FEAT_NAME))
         return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "output folder path too long");
@@ -102,7 +122,7 @@ static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_contex
     struct stat sb;
     if (stat(path, &sb) == 0) {
         if (pcanbnn_features_open(&F->f, path) == PCANBNN_OK) {
-            st = feats_index(F, ev, pcanbnn_model_name(model), &complete);
+            st = feats_index(F, ev, pcanbnn_model_name(model), need_parts, &complete);
             if (st) goto done;
             if (complete) {
                 log_msg(PCANBNN_LOG_INFO, "%s: reusing the features of %zu images", path, F->n_img);
@@ -116,13 +136,16 @@ static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_contex
             pcanbnn_clear_error();
         }
     }
-    st = pcanbnn_parts_create(&parts, ev->opts.proposer, NULL);
-    if (st) {
-        *why = "the part proposer could not be made";
-        goto done;
+    if (need_parts) {
+        st = pcanbnn_parts_create(&parts, ev->opts.proposer, NULL);
+        if (st) {
+            *why = "the part proposer could not be made";
+            goto done;
+        }
     }
     pcanbnn_extract_summary_t sum;
-    st = pcanbnn_extract_features(model, parts, (const char *const *)ev->images, ev->n_views, path,
+    st = pcanbnn_extract_features(model, parts, parts ? pcanbnn_proposer_name(ev->opts.proposer) : NULL,
+                                  (const char *const *)ev->images, ev->n_views, path,
                                   ev->opts.progress, ev->opts.progress_user, &sum);
     if (st) {
         *why = "feature extraction failed";
@@ -135,7 +158,7 @@ static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_contex
         *why = "the feature file just written could not be read back";
         goto done;
     }
-    st = feats_index(F, ev, NULL, &complete);
+    st = feats_index(F, ev, NULL, 0, &complete);
 done:
     if (!st) {
         F->x_img = malloc((F->n_img ? F->n_img : 1) * F->dim * sizeof *F->x_img);

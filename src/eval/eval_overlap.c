@@ -61,7 +61,7 @@ static void settings_line(char *buf, size_t size, const pcanbnn_vfc_options_t *o
     (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_RANSAC_THRESHOLD, &th);
     (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_RANSAC_CONFIDENCE, &conf);
     (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_SEED, &seed);
-    snprintf(buf, size, "%s method=%g ratio=%.17g max_kp=%g ctrl=%g ransac=%.17g/%.17g seed=%g", CACHE_MAGIC, m,
+    snprintf(buf, size, "%s method=%g ratio=%.15g max_kp=%g ctrl=%g ransac=%.15g/%.15g seed=%g", CACHE_MAGIC, m,
              ratio, kp, ctrl, th, conf, seed);
 }
 
