@@ -21,6 +21,7 @@
 #include "synth/overlap.h"
 #include "synth/raycast.h"
 #include "synth/render.h"
+#include "synth/synth.h"
 #include "synth/world.h"
 #include "synth/worldfile.h"
 
@@ -283,6 +284,13 @@ static pcanbnn_status_t write_overlap(const syn_world_t *w, const char *dir, int
     free(lines);
     free(lens);
     return st;
+}
+
+pcanbnn_status_t synth_write_overlap(const syn_world_t *w, const char *dir, int threads, pcanbnn_progress_fn progress,
+                                     void *user)
+{
+    progress_t pr = {progress, user, 0, w->n_pose, 0};
+    return write_overlap(w, dir, threads < 1 ? 1 : threads, &pr);
 }
 
 static pcanbnn_status_t write_poses(const syn_world_t *w, const char *dir)
