@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "capi/error.h"
+#include "core/context.h"
 #include "index/map.h"
 
 #define MAPFILE_MAGIC "PCNBNMAP"
@@ -294,11 +295,20 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
             fio_map_close(&f);
             return BAD(PCANBNN_ERR_FORMAT, "%s: section %d (%s): wrong id, size or place", path, i, name);
         }
-        if (fio_crc32c(0, f.data + e->offset, e->size) != e->crc) {
-            fio_map_close(&f);
-            return BAD(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in section %d (%s)", path, i, name);
-        }
         ptr[e->id] = f.data + e->offset;
+    }
+    /* checksums, one section per thread (the codes and the postings are the two big ones) */
+    int bad = -1;
+#pragma omp parallel for num_threads(ctx_threads(m->ctx)) schedule(dynamic, 1)
+    for (int i = 0; i < nw; i++) {
+        if (fio_crc32c(0, f.data + table[i].offset, table[i].size) != table[i].crc) {
+#pragma omp critical(mapfile_bad)
+            if (bad < 0 || i < bad) bad = i;
+        }
+    }
+    if (bad >= 0) {
+        fio_map_close(&f);
+        return BAD(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in section %d (%s)", path, bad, sec_names[table[bad].id]);
     }
     /* the bytes no checksum covers (padding before each section and at the end) must be zero */
     uint64_t at = HEADER_BYTES + (uint64_t)nw * sizeof(sec_entry_t);
