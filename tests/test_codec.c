@@ -9,12 +9,15 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmocka.h>
 
 #include "core/fileio.h"
 #include "encode/codec.h"
+#include "features/featset.h"
 #include "encode/rng.h"
 #include "pcanbnn.h"
 
@@ -377,9 +380,80 @@ static void test_train_argument_errors(void **state)
     free(X);
 }
 
+/* `pcanbnn train` writes the same codec file as pcanbnn_codec_train with the same settings; bad input gives
+ * the documented exit codes and leaves no codec behind. Skipped when the CLI is not built ($BUILD/pcanbnn). */
+static int run_cli(const char *cli, const char *args)
+{
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "'%s' --backend host %s > '%s/cli.log' 2>&1", cli, args, dir);
+    int rc = system(cmd);
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+static void test_cli_train(void **state)
+{
+    (void)state;
+    const char *build = getenv("BUILD");
+    char cli[512];
+    snprintf(cli, sizeof cli, "%s/pcanbnn", build && build[0] ? build : "build");
+    if (access(cli, X_OK) != 0) {
+        printf("  %s not built: CLI check skipped\n", cli);
+        skip();
+    }
+    const uint32_t n_img = 40, per = 21, D = 64;
+    feat_set_t fs;
+    assert_int_equal(featset_alloc(&fs, n_img, n_img * per, D), PCANBNN_OK);
+    float *X = make_features(n_img * per, D, 9);
+    memcpy(fs.desc, X, sizeof(float) * n_img * per * D);
+    for (uint32_t i = 0; i < n_img; i++) fs.off[i] = i * per;
+    const char *feat = tmp_path("cli.feat");
+    assert_int_equal(featfile_write(feat, &fs), PCANBNN_OK);
+    featset_free(&fs);
+
+    char args[1024];
+    const char *out = tmp_path("cli.codec");
+    snprintf(args, sizeof args, "train --features '%s' --out '%s' --pca 16 --bits 12 --binarizer pcarr --seed 9 --l2 before",
+             feat, out);
+    assert_int_equal(run_cli(cli, args), 0);
+    pcanbnn_codec_t *c = NULL;
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, n_img * per, D, 16, 12, PCANBNN_BINARIZER_PCA_RR, 9,
+                                         PCANBNN_PROJECT_L2_BEFORE),
+                     PCANBNN_OK);
+    const char *lib = tmp_path("lib.codec");
+    assert_int_equal(pcanbnn_codec_save(c, lib), PCANBNN_OK);
+    size_t n1, n2;
+    uint8_t *b1 = slurp(out, &n1), *b2 = slurp(lib, &n2);
+    assert_int_equal(n1, n2);
+    assert_memory_equal(b1, b2, n1);
+    free(b1);
+    free(b2);
+    pcanbnn_codec_destroy(c);
+
+    /* usage errors → 2; unreadable or damaged features → 1; no codec written */
+    const char *none = tmp_path("none.codec");
+    snprintf(args, sizeof args, "train --features '%s' --out '%s' --bits 0", feat, none);
+    assert_int_equal(run_cli(cli, args), 2);
+    snprintf(args, sizeof args, "train --features '%s' --out '%s' --binarizer lsh", feat, none);
+    assert_int_equal(run_cli(cli, args), 1);
+    snprintf(args, sizeof args, "train --features '%s' --out '%s' --pca 65", feat, none);
+    assert_int_equal(run_cli(cli, args), 2);
+    snprintf(args, sizeof args, "train --features '%s/missing.feat' --out '%s'", dir, none);
+    assert_int_equal(run_cli(cli, args), 1);
+    size_t len;
+    uint8_t *fb = slurp(feat, &len);
+    fb[len - 100] ^= 4;
+    spit(feat, fb, len);
+    free(fb);
+    snprintf(args, sizeof args, "train --features '%s' --out '%s'", feat, none);
+    assert_int_equal(run_cli(cli, args), 1);
+    assert_true(access(none, F_OK) != 0);
+    free(X);
+}
+
 int main(void)
 {
-    snprintf(dir, sizeof dir, "/tmp/test_codec.XXXXXX");
+    struct stat sb;
+    snprintf(dir, sizeof dir, "%s/test_codec.XXXXXX", stat("/dev/shm", &sb) == 0 && S_ISDIR(sb.st_mode) ? "/dev/shm" : "/tmp");
     if (!mkdtemp(dir)) return 1;
     if (pcanbnn_context_create(&ctx, PCANBNN_BACKEND_AUTO, NULL) != PCANBNN_OK) {
         fprintf(stderr, "context: %s\n", pcanbnn_last_error());
@@ -389,7 +463,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_save_load_encode_identical), cmocka_unit_test(test_all_binarizers_and_widths),
         cmocka_unit_test(test_determinism_and_balance),    cmocka_unit_test(test_damaged_codec_refused),
-        cmocka_unit_test(test_train_argument_errors),
+        cmocka_unit_test(test_train_argument_errors),     cmocka_unit_test(test_cli_train),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     pcanbnn_context_destroy(ctx);

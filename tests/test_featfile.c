@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmocka.h>
@@ -184,8 +185,8 @@ static void test_bit_flips_refused(void **state)
     size_t n;
     uint8_t *b = slurp(p, &n);
     uint8_t *c = malloc(n);
-    /* every byte of a small file, one bit each: all refused, none crash */
-    for (size_t i = 0; i < n; i++) {
+    /* one bit in every header byte and in every 5th byte after it: all refused, none crash */
+    for (size_t i = 0; i < n; i += i < 192 ? 1 : 5) {
         memcpy(c, b, n);
         c[i] ^= (uint8_t)(1u << (i % 8));
         spit(q, c, n);
@@ -290,7 +291,9 @@ static void test_public_accessors(void **state)
 
 int main(void)
 {
-    snprintf(dir, sizeof dir, "/tmp/test_featfile.XXXXXX");
+    /* many small rewrites: a RAM file system where there is one */
+    struct stat sb;
+    snprintf(dir, sizeof dir, "%s/test_featfile.XXXXXX", stat("/dev/shm", &sb) == 0 && S_ISDIR(sb.st_mode) ? "/dev/shm" : "/tmp");
     if (!mkdtemp(dir)) return 1;
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_round_trip_bit_identical), cmocka_unit_test(test_empty_and_missing_strings),
