@@ -6,10 +6,12 @@
 #include <string.h>
 
 #include "cl/cl_runtime.h"
+#include "host/hamming.h"
 
-/* Knobs: VW = 16 (512 images per block) fills the zmm registers PoCL uses for uint16 on skylake-avx512; QPW = 8
- * queries per work-item keeps a block's planes in L1 across 8 queries while a batch of 64 still gives 8 columns of
- * work-items. Measured with bench/kernels_hamming.c (see there). */
+/* Knobs (PoCL 3.1 / skylake-avx512, one thread, 20-bit codes, 21 × 21 per image, 10^5 images, pairs/s):
+ * VW = 16 (zmm, 512 images per block) 3.7e10 against VW = 8 (ymm) 2.4e10; COMPL = 1 (complement planes, no XOR)
+ * 3.7e10 against COMPL = 0 3.4e10. QPW = 8 queries per work-item amortises the per-work-item start while a batch of
+ * 64 still gives 8 columns of work-items. */
 #ifndef CLH_VW
 #define CLH_VW 16
 #endif
@@ -33,81 +35,9 @@ struct cl_hamming {
     size_t q_codes_n, q_off_n, scores_bytes, minima_bytes;
 };
 
-void cl_hamming_layout_release(cl_hamming_layout_t *lay)
-{
-    if (!lay) return;
-    free(lay->slot_off);
-    free(lay->planes);
-    free(lay->empty);
-    memset(lay, 0, sizeof *lay);
-}
-
 static uint64_t code_at(const void *codes, unsigned bits, size_t i)
 {
     return bits <= 32 ? ((const uint32_t *)codes)[i] : ((const uint64_t *)codes)[i];
-}
-
-pcanbnn_status_t cl_hamming_layout_build(cl_hamming_layout_t *lay, const void *codes, const uint32_t *off,
-                                         size_t n_images, unsigned bits, unsigned vw, unsigned npl,
-                                         int threads)
-{
-    memset(lay, 0, sizeof *lay);
-    const size_t lanes = 32u * vw;
-    const size_t nb = (n_images + lanes - 1) / lanes;
-    lay->bits = bits;
-    lay->vw = vw;
-    lay->npl = npl;
-    lay->n_images = n_images;
-    lay->n_blocks = nb;
-    lay->slot_off = malloc((nb + 1) * sizeof *lay->slot_off);
-    lay->empty = calloc(nb * vw, sizeof *lay->empty);
-    if (!lay->slot_off || !lay->empty) goto oom;
-    /* slots of a block: the largest code count among its images */
-    lay->slot_off[0] = 0;
-    for (size_t b = 0; b < nb; b++) {
-        uint32_t mx = 0;
-        size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
-        for (size_t j = b * lanes; j < j1; j++) {
-            uint32_t c = off[j + 1] - off[j];
-            if (c > mx) mx = c;
-            if (c == 0) lay->empty[b * vw + (j - b * lanes) / 32] |= 1u << ((j - b * lanes) % 32);
-        }
-        if ((uint64_t)lay->slot_off[b] + mx > UINT32_MAX) {
-            cl_hamming_layout_release(lay);
-            return err_set(PCANBNN_ERR_UNSUPPORTED, "hamming: more than 2^32 padded slots in the bit-sliced layout");
-        }
-        lay->slot_off[b + 1] = lay->slot_off[b] + mx;
-    }
-    lay->n_slots = lay->slot_off[nb];
-    size_t words = lay->n_slots * bits * npl * vw;
-    lay->planes = calloc(words ? words : 1, sizeof *lay->planes);
-    if (!lay->planes) goto oom;
-#pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
-    for (size_t b = 0; b < nb; b++) {
-        size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
-        uint32_t ns = lay->slot_off[b + 1] - lay->slot_off[b];
-        uint32_t *blk = lay->planes + (size_t)lay->slot_off[b] * bits * npl * vw;
-        for (size_t j = b * lanes; j < j1; j++) {
-            size_t lane = j - b * lanes;
-            uint32_t cnt = off[j + 1] - off[j];
-            if (cnt == 0) continue; /* lanes of empty images: any bits; the kernel writes sentinels for them */
-            const uint32_t w = (uint32_t)(lane / 32), bit = 1u << (lane % 32);
-            for (uint32_t k = 0; k < ns; k++) {
-                /* an image with fewer codes than the block's slots repeats its first code */
-                uint64_t c = code_at(codes, bits, off[j] + (k < cnt ? k : 0));
-                uint32_t *sl = blk + (size_t)k * bits * npl * vw;
-                for (unsigned t = 0; t < bits; t++) {
-                    if ((c >> t) & 1) sl[t * npl * vw + w] |= bit;          /* the bit */
-                    else if (npl == 2) sl[(t * 2 + 1) * vw + w] |= bit;     /* its complement */
-                }
-            }
-        }
-    }
-    return PCANBNN_OK;
-oom:
-    cl_hamming_layout_release(lay);
-    return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "hamming: out of memory for the bit-sliced layout of %zu images",
-                   n_images);
 }
 
 void cl_hamming_destroy(cl_hamming_t *h)
@@ -141,8 +71,8 @@ pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread
     h->n_images = n_images;
     snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d -DCOMPL=%d", bits, CLH_VW, CLH_QPW,
              CLH_COMPL);
-    cl_hamming_layout_t lay;
-    pcanbnn_status_t st = cl_hamming_layout_build(&lay, codes, off, n_images, bits, CLH_VW, 1 + CLH_COMPL, threads);
+    ham_slices_t lay;
+    pcanbnn_status_t st = ham_slices_build(&lay, codes, off, n_images, bits, CLH_VW, 1 + CLH_COMPL, threads);
     if (st) {
         free(h);
         return st;
@@ -162,7 +92,7 @@ pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread
     if (!st) st = upload(c, &h->planes, lay.planes, plane_bytes);
     if (!st) st = upload(c, &h->slot_off, lay.slot_off, (lay.n_blocks + 1) * sizeof(uint32_t));
     if (!st) st = upload(c, &h->empty, lay.empty, lay.n_blocks * CLH_VW * sizeof(uint32_t));
-    cl_hamming_layout_release(&lay);
+    ham_slices_release(&lay);
     if (st) {
         cl_hamming_destroy(h);
         return st;
@@ -191,7 +121,6 @@ static pcanbnn_status_t run_locked(cl_hamming_t *h, uint32_t *scores, uint8_t *m
     cl_context c = clrt_context(h->rt);
     cl_command_queue q = clrt_queue(h->rt);
     size_t n_q_codes = q_off[nq];
-    size_t a0 = q_off[0];
     size_t score_bytes = nq * h->n_images * sizeof(uint32_t);
     size_t minima_bytes = minima ? n_q_codes * h->n_images : 1;
     pcanbnn_status_t st;
@@ -223,11 +152,9 @@ static pcanbnn_status_t run_locked(cl_hamming_t *h, uint32_t *scores, uint8_t *m
     CL_CHECK(clEnqueueNDRangeKernel(q, k, 2, NULL, global, local, 0, NULL, NULL));
     CL_CHECK(clEnqueueReadBuffer(q, h->scores, CL_FALSE, 0, score_bytes, scores, 0, NULL, NULL));
     if (minima) {
-        /* the kernel indexes minima by q_off[i] + a; rows before q_off[0] are not part of this call */
         CL_CHECK(clEnqueueReadBuffer(q, h->minima, CL_FALSE, 0, minima_bytes, minima, 0, NULL, NULL));
     }
     CL_CHECK(clFinish(q));
-    (void)a0;
     return PCANBNN_OK;
 }
 

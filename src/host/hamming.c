@@ -14,6 +14,12 @@
 #endif
 #endif
 
+/* Code lengths served by the bit-sliced path on AVX-512. Its cost grows with the bits (~2.5 vpternlogd per bit and
+ * 512 pairs) while vpopcntw (≤ 16 bits, 32 pairs per 3 instructions) and vpopcntd (≤ 32, 16 pairs per 3) do not:
+ * one thread, 21 × 21 codes, 10^5 images, pairs/s: 12 bits 6.1e10 sliced / 4.9e10 vpopcntw, 16 bits 4.6e10 /
+ * 4.8e10, 20 bits 3.9e10 / 2.6e10 (vpopcntd), 32 bits 1.8e10 / 2.6e10. So: sliced for 1 .. 14 and 17 .. 26. */
+#define HAM_SLICED(bits) ((bits) <= 14 || ((bits) >= 17 && (bits) <= 26))
+
 #define L HOST_HAM_LANES
 #define QG 8  /* queries per OpenMP task: a block is reused from L1 by all of them */
 #define BC 16 /* blocks per OpenMP task (512 images) */
@@ -23,12 +29,85 @@ static uint64_t code_at(const void *codes, unsigned bits, size_t i)
     return bits <= 32 ? ((const uint32_t *)codes)[i] : ((const uint64_t *)codes)[i];
 }
 
+void ham_slices_release(ham_slices_t *s)
+{
+    if (!s) return;
+    free(s->slot_off);
+    free(s->planes);
+    free(s->empty);
+    memset(s, 0, sizeof *s);
+}
+
+pcanbnn_status_t ham_slices_build(ham_slices_t *s, const void *codes, const uint32_t *off, size_t n_images,
+                                  unsigned bits, unsigned vw, unsigned npl, int threads)
+{
+    memset(s, 0, sizeof *s);
+    const size_t lanes = 32u * vw;
+    const size_t nb = (n_images + lanes - 1) / lanes;
+    s->bits = bits;
+    s->vw = vw;
+    s->npl = npl;
+    s->n_images = n_images;
+    s->n_blocks = nb;
+    s->slot_off = malloc((nb + 1) * sizeof *s->slot_off);
+    s->empty = calloc(nb * vw, sizeof *s->empty);
+    if (!s->slot_off || !s->empty) goto oom;
+    /* slots of a block: the largest code count among its images */
+    s->slot_off[0] = 0;
+    for (size_t b = 0; b < nb; b++) {
+        uint32_t mx = 0;
+        size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
+        for (size_t j = b * lanes; j < j1; j++) {
+            uint32_t c = off[j + 1] - off[j];
+            if (c > mx) mx = c;
+            if (c == 0) s->empty[b * vw + (j - b * lanes) / 32] |= 1u << ((j - b * lanes) % 32);
+        }
+        if ((uint64_t)s->slot_off[b] + mx > UINT32_MAX) {
+            ham_slices_release(s);
+            return err_set(PCANBNN_ERR_UNSUPPORTED, "hamming: more than 2^32 padded slots in the bit-sliced layout");
+        }
+        s->slot_off[b + 1] = s->slot_off[b] + mx;
+    }
+    s->n_slots = s->slot_off[nb];
+    size_t bytes = (s->n_slots * bits * npl * vw * sizeof(uint32_t) + 63) / 64 * 64;
+    s->planes = aligned_alloc(64, bytes ? bytes : 64);
+    if (!s->planes) goto oom;
+    memset(s->planes, 0, bytes ? bytes : 64);
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
+    for (size_t b = 0; b < nb; b++) {
+        size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
+        uint32_t ns = s->slot_off[b + 1] - s->slot_off[b];
+        uint32_t *blk = s->planes + (size_t)s->slot_off[b] * bits * npl * vw;
+        for (size_t j = b * lanes; j < j1; j++) {
+            size_t lane = j - b * lanes;
+            uint32_t cnt = off[j + 1] - off[j];
+            if (cnt == 0) continue; /* lanes of empty images: any bits; the sentinels are written for them */
+            const uint32_t w = (uint32_t)(lane / 32), bit = 1u << (lane % 32);
+            for (uint32_t k = 0; k < ns; k++) {
+                /* an image with fewer codes than the block's slots repeats its first code */
+                uint64_t c = code_at(codes, bits, off[j] + (k < cnt ? k : 0));
+                uint32_t *sl = blk + (size_t)k * bits * npl * vw;
+                for (unsigned t = 0; t < bits; t++) {
+                    if ((c >> t) & 1) sl[t * npl * vw + w] |= bit;      /* the bit */
+                    else if (npl == 2) sl[(t * 2 + 1) * vw + w] |= bit; /* its complement */
+                }
+            }
+        }
+    }
+    return PCANBNN_OK;
+oom:
+    ham_slices_release(s);
+    return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "hamming: out of memory for the bit-sliced layout of %zu images",
+                   n_images);
+}
+
 void host_hamming_release(host_hamming_t *h)
 {
     if (!h) return;
     free(h->slot_off);
     free(h->codes);
     free(h->empty);
+    ham_slices_release(&h->sl);
     memset(h, 0, sizeof *h);
 }
 
@@ -48,6 +127,12 @@ pcanbnn_status_t host_hamming_init(host_hamming_t *h, const void *codes, const u
 #endif
     h->n_images = n_images;
     h->n_codes = off[n_images];
+#ifdef HAM_AVX512
+    if (HAM_SLICED(bits)) {
+        h->sliced = 1;
+        return ham_slices_build(&h->sl, codes, off, n_images, bits, 16, 2, threads);
+    }
+#endif
     const size_t nb = (n_images + L - 1) / L;
     h->n_blocks = nb;
     h->slot_off = malloc((nb + 1) * sizeof *h->slot_off);
@@ -98,6 +183,7 @@ oom:
 const char *host_hamming_variant(const host_hamming_t *h)
 {
 #ifdef HAM_AVX512
+    if (h->sliced) return "avx512-bitsliced";
     return h->width == 2 ? "avx512-vpopcntw" : h->width == 4 ? "avx512-vpopcntd" : "avx512-vpopcntq";
 #else
     (void)h;
@@ -244,6 +330,204 @@ BLK_PORTABLE(blk_p16, uint16_t)
 BLK_PORTABLE(blk_p32, uint32_t)
 BLK_PORTABLE(blk_p64, uint64_t)
 
+#ifdef HAM_AVX512
+/* ---- bit-sliced path (AVX-512, HAM_SLICED bits): the scheme of kernels/hamming.cl with intrinsics ---- */
+#define T3(a, b, c, imm) _mm512_ternarylogic_epi32((a), (b), (c), (imm))
+#define SL_LANES 512
+
+/* d = popcount(g XOR q) per lane, Harley–Seal over pairs of planes (see count_bits in kernels/hamming.cl); qo[t]
+ * picks plane t or its complement. Every branch depends on BITS and loop constants only. */
+static inline __attribute__((always_inline)) void sl_count(__m512i *c, const __m512i *g, const uint32_t *qo,
+                                                           const int BITS, const int DW)
+{
+    __m512i pend[8];
+#pragma GCC unroll 8
+    for (int l = 0; l < DW; l++) c[l] = pend[l] = _mm512_setzero_si512();
+#pragma GCC unroll 32
+    for (int p = 0; p < BITS / 2; p++) {
+        const __m512i a = _mm512_load_si512(g + qo[2 * p]), b = _mm512_load_si512(g + qo[2 * p + 1]);
+        __m512i carry;
+        if (p == 0) {
+            carry = _mm512_and_si512(a, b);
+            c[0] = _mm512_xor_si512(a, b);
+        } else {
+            carry = T3(a, b, c[0], 0xe8);
+            c[0] = T3(a, b, c[0], 0x96);
+        }
+#pragma GCC unroll 8
+        for (int l = 1; l < DW; l++) {
+            if (((p + 1) & ((1 << (l - 1)) - 1)) != 0) break;
+            if ((((p + 1) >> (l - 1)) & 1) != 0) {
+                pend[l] = carry;
+                break;
+            }
+            if (p + 1 == (1 << l)) {
+                const __m512i t = _mm512_and_si512(pend[l], carry);
+                c[l] = _mm512_xor_si512(pend[l], carry);
+                carry = t;
+            } else {
+                const __m512i t = T3(pend[l], carry, c[l], 0xe8);
+                c[l] = T3(pend[l], carry, c[l], 0x96);
+                carry = t;
+            }
+        }
+    }
+    if (BITS % 2) {
+        __m512i v = _mm512_load_si512(g + qo[BITS - 1]);
+#pragma GCC unroll 8
+        for (int k = 0; k < DW; k++) {
+            const __m512i t = _mm512_and_si512(c[k], v);
+            c[k] = _mm512_xor_si512(c[k], v);
+            v = t;
+        }
+    }
+#pragma GCC unroll 8
+    for (int l = 1; l < DW; l++)
+        if ((((BITS / 2) >> (l - 1)) & 1) != 0) {
+            __m512i v = pend[l];
+#pragma GCC unroll 8
+            for (int k = l; k < DW; k++) {
+                const __m512i t = _mm512_and_si512(c[k], v);
+                c[k] = _mm512_xor_si512(c[k], v);
+                v = t;
+            }
+        }
+}
+
+typedef struct sl_args {
+    const __m512i *blk; /* the block's first slot */
+    uint32_t ns;
+    const uint32_t *empty; /* 16 words */
+    const uint64_t *q;
+    uint32_t na;
+    unsigned r;
+    uint32_t *sc;
+    uint8_t *mn;
+    size_t stride;
+    unsigned nl;
+} sl_args_t;
+
+static inline __attribute__((always_inline)) void sl_block(const sl_args_t *A, const int BITS)
+{
+    const int DW = 32 - __builtin_clz((unsigned)BITS), SW = DW + 5;
+    __m512i S[12];
+#pragma GCC unroll 12
+    for (int k = 0; k < SW; k++) S[k] = _mm512_setzero_si512();
+    const __m512i ones = _mm512_set1_epi32(-1);
+    for (uint32_t a = 0; a < A->na; a++) {
+        uint32_t qo[32];
+        for (int t = 0; t < BITS; t++) qo[t] = 2u * (uint32_t)t + (uint32_t)((A->q[a] >> t) & 1u);
+        __m512i m[7];
+#pragma GCC unroll 7
+        for (int k = 0; k < DW; k++) m[k] = ones;
+        for (uint32_t s = 0; s < A->ns; s++) {
+            __m512i d[7];
+            sl_count(d, A->blk + (size_t)s * BITS * 2, qo, BITS, DW);
+            __m512i br = _mm512_setzero_si512();
+#pragma GCC unroll 7
+            for (int k = 0; k < DW; k++) br = T3(d[k], m[k], br, 0x8e); /* borrow of d − m: d < m */
+#pragma GCC unroll 7
+            for (int k = 0; k < DW; k++) m[k] = T3(br, d[k], m[k], 0xca);
+        }
+        if (A->r >> DW) {
+#pragma GCC unroll 7
+            for (int k = 0; k < DW; k++) m[k] = _mm512_setzero_si512();
+        } else if (A->r) { /* m ← max(0, m − r) */
+            __m512i br = _mm512_setzero_si512(), diff[7];
+#pragma GCC unroll 7
+            for (int k = 0; k < DW; k++) {
+                const __m512i rk = (A->r >> k) & 1u ? ones : _mm512_setzero_si512();
+                diff[k] = T3(m[k], rk, br, 0x96);
+                br = T3(m[k], rk, br, 0x8e);
+            }
+#pragma GCC unroll 7
+            for (int k = 0; k < DW; k++) m[k] = _mm512_andnot_si512(br, diff[k]);
+        }
+        {
+            __m512i cy = _mm512_setzero_si512();
+#pragma GCC unroll 12
+            for (int k = 0; k < SW; k++) {
+                if (k < DW) {
+                    const __m512i t = T3(S[k], m[k], cy, 0xe8);
+                    S[k] = T3(S[k], m[k], cy, 0x96);
+                    cy = t;
+                } else {
+                    const __m512i t = _mm512_and_si512(S[k], cy);
+                    S[k] = _mm512_xor_si512(S[k], cy);
+                    cy = t;
+                }
+            }
+        }
+        if (A->mn) { /* un-slice 64 lanes at a time into bytes: lane bit k of plane k adds 2^k */
+            uint64_t w[7][8];
+#pragma GCC unroll 7
+            for (int k = 0; k < DW; k++) _mm512_storeu_si512(w[k], m[k]);
+            const uint64_t *e64 = (const uint64_t *)A->empty;
+            uint8_t *o = A->mn + (size_t)a * A->stride;
+            for (unsigned g = 0; g * 64 < A->nl; g++) {
+                __m512i v = _mm512_setzero_si512();
+                for (int k = 0; k < DW; k++) v = _mm512_mask_add_epi8(v, w[k][g], v, _mm512_set1_epi8((char)(1 << k)));
+                v = _mm512_mask_mov_epi8(v, e64[g], _mm512_set1_epi8((char)PCANBNN_MIN_EMPTY));
+                const unsigned left = A->nl - g * 64;
+                _mm512_mask_storeu_epi8(o + g * 64, left >= 64 ? ~0ull : (1ull << left) - 1, v);
+            }
+        }
+    }
+    uint32_t w[12][16];
+#pragma GCC unroll 12
+    for (int k = 0; k < SW; k++) _mm512_storeu_si512(w[k], S[k]);
+    const __m512i empty_score = _mm512_set1_epi32(-1);
+    for (unsigned g = 0; g * 16 < A->nl; g++) {
+        __m512i v = _mm512_setzero_si512();
+        const unsigned word = g / 2, shift = (g % 2) * 16;
+        for (int k = 0; k < SW; k++)
+            v = _mm512_mask_add_epi32(v, (__mmask16)(w[k][word] >> shift), v, _mm512_set1_epi32(1 << k));
+        v = _mm512_mask_mov_epi32(v, (__mmask16)(A->empty[word] >> shift), empty_score);
+        const unsigned left = A->nl - g * 16;
+        _mm512_mask_storeu_epi32(A->sc + g * 16, left >= 16 ? 0xffff : (__mmask16)((1u << left) - 1), v);
+    }
+}
+
+#define SL_INST(B) \
+    static void sl_block_##B(const sl_args_t *A) { sl_block(A, B); }
+SL_INST(1) SL_INST(2) SL_INST(3) SL_INST(4) SL_INST(5) SL_INST(6) SL_INST(7) SL_INST(8) SL_INST(9) SL_INST(10)
+SL_INST(11) SL_INST(12) SL_INST(13) SL_INST(14) SL_INST(17) SL_INST(18) SL_INST(19) SL_INST(20) SL_INST(21)
+SL_INST(22) SL_INST(23) SL_INST(24) SL_INST(25) SL_INST(26)
+static void (*const sl_blocks[27])(const sl_args_t *) = {
+    NULL,        sl_block_1,  sl_block_2,  sl_block_3,  sl_block_4,  sl_block_5,  sl_block_6,
+    sl_block_7,  sl_block_8,  sl_block_9,  sl_block_10, sl_block_11, sl_block_12, sl_block_13,
+    sl_block_14, NULL,        NULL,        sl_block_17, sl_block_18, sl_block_19, sl_block_20,
+    sl_block_21, sl_block_22, sl_block_23, sl_block_24, sl_block_25, sl_block_26};
+
+static void sl_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima, const uint64_t *q64,
+                      size_t a_first, const uint32_t *q_off, size_t nq, unsigned r, int threads)
+{
+    const ham_slices_t *sl = &h->sl;
+    void (*fn)(const sl_args_t *) = sl_blocks[h->bits];
+    const size_t nb = sl->n_blocks, n = h->n_images;
+    const size_t nqg = (nq + QG - 1) / QG, ntask = nqg * nb;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (size_t t = 0; t < ntask; t++) {
+        const size_t b = t % nb, qg = t / nb;
+        const size_t i1 = (qg + 1) * QG < nq ? (qg + 1) * QG : nq;
+        sl_args_t A;
+        A.blk = (const __m512i *)sl->planes + (size_t)sl->slot_off[b] * h->bits * 2;
+        A.ns = sl->slot_off[b + 1] - sl->slot_off[b];
+        A.empty = sl->empty + b * 16;
+        A.r = r;
+        A.stride = n;
+        A.nl = (unsigned)((b + 1) * SL_LANES <= n ? SL_LANES : n - b * SL_LANES);
+        for (size_t i = qg * QG; i < i1; i++) {
+            A.na = q_off[i + 1] - q_off[i];
+            A.q = q64 + (q_off[i] - a_first);
+            A.sc = scores + i * n + b * SL_LANES;
+            A.mn = minima ? minima + (size_t)q_off[i] * n + b * SL_LANES : NULL;
+            fn(&A);
+        }
+    }
+}
+#endif
+
 void host_hamming_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima, const void *q_codes,
                          const uint32_t *q_off, size_t nq, unsigned radius, int threads)
 {
@@ -272,6 +556,22 @@ void host_hamming_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *min
     if (q64)
         for (size_t a = 0; a < n_q_codes; a++) q64[a] = code_at(q_codes, h->bits, a_first + a);
     const unsigned r = radius > 255 ? 255 : radius;
+#ifdef HAM_AVX512
+    if (h->sliced) {
+        if (!q64) { /* under memory pressure: one query at a time through the stack buffer */
+            for (size_t i = 0; i < nq; i++) {
+                uint32_t qo1[2] = {0, q_off[i + 1] - q_off[i]};
+                for (uint32_t a = 0; a < qo1[1]; a++) qbuf[a] = code_at(q_codes, h->bits, q_off[i] + a);
+                sl_scores(h, scores + i * h->n_images, minima ? minima + (size_t)q_off[i] * h->n_images : NULL, qbuf,
+                          0, qo1, 1, r, threads);
+            }
+        } else {
+            sl_scores(h, scores, minima, q64, a_first, q_off, nq, r, threads);
+        }
+        if (own) free(q64);
+        return;
+    }
+#endif
     const size_t nb = h->n_blocks, n = h->n_images;
     const size_t nqg = (nq + QG - 1) / QG, nbc = (nb + BC - 1) / BC, ntask = nqg * nbc;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)

@@ -8,7 +8,9 @@
  * lane-wise vector min with no horizontal reduction. Codes are stored in the narrowest lane that holds them:
  * 16-bit when bits ≤ 16 and the target has AVX512-BITALG (vpopcntw: 32 pairs per instruction), 32-bit when
  * bits ≤ 32 (vpopcntd), else 64-bit (vpopcntq). Builds without AVX512-VPOPCNTDQ run a portable loop over the
- * same layout. The result is exact, so it equals the OpenCL kernel bit for bit. */
+ * same layout. For 1 .. 14 and 17 .. 26 bits on AVX-512 the kernel's bit-sliced scheme is faster (20 bits: ~50
+ * vpternlogd per 512 pairs against 3 instructions per 16 for vpopcntd), so the host runs it too, with intrinsics,
+ * on the same ham_slices_t layout (see HAM_SLICED in hamming.c). The result is exact, so it equals the OpenCL kernel bit for bit. */
 #ifndef PCANBNN_HOST_HAMMING_H
 #define PCANBNN_HOST_HAMMING_H
 
@@ -23,6 +25,22 @@ extern "C" {
 
 #define HOST_HAM_LANES 32 /* images per block */
 
+/* Bit-sliced layout (kernels/hamming.cl reads it, and so does the host's AVX-512 path): blocks of
+ * 32·vw images, lane l of a block is bit l % 32 of word l / 32 of a vw-word vector; slot k of a block holds code k
+ * of each image (an image with fewer codes repeats its first code); planes[((slot · bits) + t) · npl + n] is bit t
+ * of the slot's codes (n = 0) or its complement (n = 1, only with npl = 2); empty[b] marks images with no codes. */
+typedef struct ham_slices {
+    unsigned bits, vw, npl;
+    size_t n_images, n_blocks, n_slots; /* n_slots: Σ over blocks of the largest code count in the block */
+    uint32_t *slot_off;                 /* [n_blocks + 1] */
+    uint32_t *planes;                   /* [n_slots][bits][npl][vw], 64-byte aligned */
+    uint32_t *empty;                    /* [n_blocks][vw] */
+} ham_slices_t;
+
+pcanbnn_status_t ham_slices_build(ham_slices_t *s, const void *codes, const uint32_t *off, size_t n_images,
+                                  unsigned bits, unsigned vw, unsigned npl, int threads);
+void ham_slices_release(ham_slices_t *s);
+
 typedef struct host_hamming {
     unsigned bits;
     unsigned width;         /* bytes per stored code: 2, 4 or 8 */
@@ -30,6 +48,8 @@ typedef struct host_hamming {
     uint32_t *slot_off;     /* [n_blocks + 1]: block b owns slots slot_off[b] .. slot_off[b+1] */
     void *codes;            /* [n_slots][HOST_HAM_LANES] codes of `width` bytes, 64-byte aligned */
     uint32_t *empty;        /* [n_blocks]: bit l set when image 32·b + l has no codes */
+    int sliced;             /* 1: the bit-sliced path below is used instead (AVX-512, 1 .. 14 and 17 .. 26 bits) */
+    ham_slices_t sl;        /* vw = 16, npl = 2 */
 } host_hamming_t;
 
 /* Copy a CSR database (codes: uint32_t words for bits ≤ 32 else uint64_t; off: n_images + 1 entries) into *h.
@@ -43,7 +63,8 @@ void host_hamming_release(host_hamming_t *h);
 void host_hamming_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima, const void *q_codes,
                          const uint32_t *q_off, size_t nq, unsigned radius, int threads);
 
-/* Name of the inner loop this build uses ("avx512-vpopcntw", "avx512-vpopcntd", "avx512-vpopcntq", "portable"). */
+/* Name of the inner loop in use ("avx512-bitsliced", "avx512-vpopcntw", "avx512-vpopcntd", "avx512-vpopcntq",
+ * "portable"). */
 const char *host_hamming_variant(const host_hamming_t *h);
 
 #ifdef __cplusplus
