@@ -1,9 +1,9 @@
 /* kernels_hamming.c — ADC minima (pcanbnn_hamdb_scores) side by side in one run:
  *   "opencl"  the library on its OpenCL backend (kernels/hamming.cl, bit-sliced),
- *   "host"    the library on its host backend (src/host/hamming.c),
- *   "avx512"  the best hand-vectorised loop written here, independently of the library: 16 images per zmm,
- *             slot-major, vpxord + vpopcntd + vpminud, two query codes per database load (the fastest of the
- *             variants tried, see the notes at avx512_scores),
+ *   "host"    the library on its host backend (src/host/hamming.c: at 20 bits a bit-sliced AVX-512 loop, the
+ *             fastest hand-vectorised loop found for this CPU),
+ *   "avx512"  the straightforward hand-vectorised popcount loop, written here independently of the library: 16
+ *             images per zmm, slot-major, vpxord + vpopcntd + vpminud, two query codes per database load,
  *   "scalar"  a plain scalar triple loop over the CSR arrays (OpenMP over images, auto-vectorisation off).
  * Case: 20-bit codes, 21 codes per image and per query, databases of 10^4, 10^5, 10^6 images (--quick: no 10^6),
  * batches of 1 and 64 queries, radius 1. A pair is one query code against one database code, so a call makes
@@ -100,9 +100,8 @@ typedef struct avx_arg {
     uint32_t *scores;
 } avx_arg_t;
 
-/* Variants tried on this machine (2 cores, 20-bit, 10^5 images × 64 queries): one query code per pass over a
- * block, 32 images per block as two zmm, and this one (two query codes per pass, 16 images per block); this one
- * was the fastest. The empty-image sentinel is not handled (the bench database has no empty images). */
+/* Three instructions per 16 pairs, bound by the vector ports (vpopcntd has one). The empty-image sentinel is not
+ * handled (the bench database has no empty images). */
 static void avx512_scores(void *p)
 {
     avx_arg_t *A = p;
