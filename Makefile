@@ -180,7 +180,8 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $(LIB_A)
 	$(Q)$(CXX) -o $@ $< $(TEST_SUPPORT_OBJ) $(LIB_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL) $(TEST_LIBS)
 
 .SECONDEXPANSION:
-$(BUILD)/bench/bench_%: $(BUILD)/obj/bench/bench_%.o $$(patsubst %.c,$(BUILD)/obj/%.o,$$(wildcard bench/$$*_*.c)) \
+# (no '%' inside the $$ functions: make would substitute the stem into it)
+$(BUILD)/bench/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix $(BUILD)/obj/,$$(wildcard bench/$$*_*.c))) \
                         $(BUILD)/obj/bench/common.o $(LIB_A)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  LD      $@")
