@@ -34,7 +34,7 @@ $(MODEL_VENV_OK):
 	@echo "  VENV    $(MODELS_DIR)/.venv (numpy, onnx)"
 	$(Q)$(MODEL_PYTHON) -m venv $(MODELS_DIR)/.venv || { echo "model: '$(MODEL_PYTHON) -m venv' failed" \
 	    "(Debian: apt-get install python3-venv)" >&2; exit 1; }
-	$(Q)$(MODEL_PY) -m pip install -q --disable-pip-version-check numpy onnx
+	$(Q)$(MODEL_PY) -m pip install -q --disable-pip-version-check "numpy>=1.24" "onnx==1.23.2"
 	$(Q)touch $@
 
 $(EFFNET_WHEEL):

@@ -221,6 +221,40 @@ static void test_manifest_errors(void **state)
     assert_non_null(strstr(pcanbnn_last_error(), "no-such-model"));
 }
 
+/* Mutated manifests (seeded byte flips, insertions, truncations) never crash and either parse or fail with
+ * PCANBNN_ERR_FORMAT and a detail naming the file (a replayable fuzz pass of the parser). */
+static void test_manifest_mutations(void **state)
+{
+    (void)state;
+    rng_state = 0x5EEDF00Dull;
+    static const char alphabet[] = "=# \n\t0123456789.-abcxyz,/\r\x01\xff";
+    char buf[sizeof GOOD + 64];
+    int parsed = 0;
+    for (int it = 0; it < 3000; it++) {
+        size_t n = strlen(GOOD);
+        memcpy(buf, GOOD, n);
+        int edits = 1 + (int)(urand() * 4);
+        for (int e = 0; e < edits; e++) {
+            size_t at = (size_t)(urand() * (double)n);
+            int kind = (int)(urand() * 3);
+            char c = alphabet[(size_t)(urand() * (sizeof alphabet - 1))];
+            if (kind == 0) buf[at] = c;
+            else if (kind == 1 && n + 1 < sizeof buf) memmove(buf + at + 1, buf + at, n - at), buf[at] = c, n++;
+            else n = at;
+        }
+        cnn_manifest_t m;
+        pcanbnn_status_t st = cnn_manifest_parse(buf, n, "fuzz/manifest", &m);
+        if (st == PCANBNN_OK) {
+            parsed++;
+            assert_true(m.input_width >= 1 && m.input_height >= 1 && m.name[0]);
+        } else {
+            assert_int_equal(st, PCANBNN_ERR_FORMAT);
+            assert_non_null(strstr(pcanbnn_last_error(), "fuzz/manifest"));
+        }
+    }
+    print_message("  3000 mutated manifests: %d still valid, the rest refused with a FORMAT detail\n", parsed);
+}
+
 static void test_manifest_locate(void **state)
 {
     (void)state;
@@ -515,6 +549,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_manifest_good),
         cmocka_unit_test(test_manifest_errors),
+        cmocka_unit_test(test_manifest_mutations),
         cmocka_unit_test(test_manifest_locate),
         cmocka_unit_test(test_preprocess_mean),
         cmocka_unit_test(test_preprocess_crop),
