@@ -21,6 +21,9 @@
 #ifndef CLH_COMPL
 #define CLH_COMPL 1
 #endif
+#ifndef CLH_EXTRA_OPTIONS
+#define CLH_EXTRA_OPTIONS "" /* e.g. " -DHAM_PORTABLE" to test the plain-OpenCL logic on an AVX-512 device */
+#endif
 #define CLH_LANES (32 * CLH_VW)
 
 struct cl_hamming {
@@ -69,8 +72,8 @@ pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread
     h->lock = lock;
     h->bits = bits;
     h->n_images = n_images;
-    snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d -DCOMPL=%d", bits, CLH_VW, CLH_QPW,
-             CLH_COMPL);
+    snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d -DCOMPL=%d%s", bits, CLH_VW, CLH_QPW,
+             CLH_COMPL, CLH_EXTRA_OPTIONS);
     ham_slices_t lay;
     pcanbnn_status_t st = ham_slices_build(&lay, codes, off, n_images, bits, CLH_VW, 1 + CLH_COMPL, threads);
     if (st) {
