@@ -242,6 +242,7 @@ static void test_render_matches_files(void **state)
         /* moving people and vehicles: another frame at the same pose differs, but only a little */
         assert_int_equal(pcanbnn_synth_world_render(w, &v, frame + 9, 1, rgb2), PCANBNN_OK);
         double d = mean_abs_diff(rgb, rgb2, n);
+        print_message("view %zu: frame %u vs %u: mean abs diff %.3f\n", probe[k], frame, frame + 9, d);
         assert_true(d > 0.3 && d < 30);
         /* lighting differs between traversals */
         v.traversal = (v.traversal + 1) % 3;

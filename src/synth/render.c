@@ -272,14 +272,14 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
         {
             float cs = 0.9f;
             float ci = floorf(x / cs), cj = floorf(y / cs);
-            uint32_t sh = nz_hash3((uint32_t)(int32_t)ci, (uint32_t)(int32_t)cj, 4242u);
-            if ((sh & 1u) == 0 && fp < 0.25f) {
-                float sx = (ci + 0.25f + 0.5f * nz_unit(sh)) * cs, sy = (cj + 0.25f + 0.5f * nz_unit(nz_hash(sh))) * cs;
-                float rad = 0.07f + 0.12f * nz_unit(nz_hash(sh + 1u));
+            uint32_t mh = nz_hash3((uint32_t)(int32_t)ci, (uint32_t)(int32_t)cj, 4242u);
+            if ((mh & 1u) == 0 && fp < 0.25f) {
+                float sx = (ci + 0.25f + 0.5f * nz_unit(mh)) * cs, sy = (cj + 0.25f + 0.5f * nz_unit(nz_hash(mh))) * cs;
+                float rad = 0.07f + 0.12f * nz_unit(nz_hash(mh + 1u));
                 float dd = sqrtf((x - sx) * (x - sx) + (y - sy) * (y - sy));
                 float cov = nz_clamp01((rad - dd) / nz_max(fp, 0.01f) + 0.5f) * (1.0f - fp * 4.0f);
                 float mk[3];
-                float lv = (sh >> 8) & 1u ? 0.9f : 0.05f;
+                float lv = (mh >> 8) & 1u ? 0.9f : 0.05f;
                 mk[0] = lv, mk[1] = lv * 0.95f, mk[2] = lv * 0.85f;
                 mix3(alb, mk, cov);
             }
@@ -630,17 +630,19 @@ pcanbnn_status_t render_frame(const syn_world_t *w, const syn_pose_t *pose, int 
     uint32_t fh = nz_hash3((uint32_t)pose->frame, (uint32_t)t, 0xabcdu);
     float expo = w->light[t].exposure * (1.0f + 0.04f * (nz_unit(fh) - 0.5f));
     float s_lo = (float)((0.5 * height - height) / f), s_hi = (float)((0.5 * height) / f);
-    pcanbnn_status_t st = PCANBNN_OK;
+    int failed = 0;
     #pragma omp parallel num_threads(threads)
     {
         rc_scratch_t sc;
-        pcanbnn_status_t my = rc_scratch_init(&sc, w);
-        if (my != PCANBNN_OK) {
-            #pragma omp critical(pcanbnn_synth_err)
-            st = my;
+        if (rc_scratch_init(&sc, w) != PCANBNN_OK) {
+            #pragma omp atomic write
+            failed = 1;
         }
         #pragma omp barrier
-        if (st == PCANBNN_OK) {
+        int bad;
+        #pragma omp atomic read
+        bad = failed;
+        if (!bad) {
             #pragma omp for schedule(dynamic, 4)
             for (int i = 0; i < width; i++) {
                 float dx, dy, il;
@@ -666,5 +668,5 @@ pcanbnn_status_t render_frame(const syn_world_t *w, const syn_pose_t *pose, int 
         }
         rc_scratch_free(&sc);
     }
-    return st;
+    return failed ? err_set(PCANBNN_ERR_OUT_OF_MEMORY, "synth: out of memory (ray scratch)") : PCANBNN_OK;
 }

@@ -143,9 +143,49 @@ static void progress_tick(progress_t *pr, const char *stage)
     }
 }
 
+/* The first failure inside a parallel region: status and its detail, copied out of the worker's thread-local
+ * error slot so that the calling thread can report it. */
+typedef struct first_error {
+    pcanbnn_status_t st;
+    int failed; /* read with atomics inside loops */
+    char detail[1024];
+} first_error_t;
+
+static void first_error_set(first_error_t *e, pcanbnn_status_t st)
+{
+    #pragma omp critical(pcanbnn_synth_err)
+    if (!e->failed) {
+        e->st = st;
+        snprintf(e->detail, sizeof e->detail, "%s", pcanbnn_last_error());
+        #pragma omp atomic write
+        e->failed = 1;
+    }
+}
+
+static int first_error_seen(first_error_t *e)
+{
+    int f;
+    #pragma omp atomic read
+    f = e->failed;
+    return f;
+}
+
+static pcanbnn_status_t first_error_report(const first_error_t *e)
+{
+    return e->failed ? err_set(e->st, "%s", e->detail) : PCANBNN_OK;
+}
+
+static int cancelled(progress_t *pr)
+{
+    int c;
+    #pragma omp atomic read
+    c = pr->cancel;
+    return c;
+}
+
 static pcanbnn_status_t render_all(const syn_world_t *w, const char *dir, int threads, progress_t *pr)
 {
-    pcanbnn_status_t st = PCANBNN_OK;
+    first_error_t fe = {PCANBNN_OK, 0, ""};
     size_t npx = (size_t)w->p.width * w->p.height * 3;
     #pragma omp parallel num_threads(threads)
     {
@@ -153,29 +193,19 @@ static pcanbnn_status_t render_all(const syn_world_t *w, const char *dir, int th
         char path[4200];
         #pragma omp for schedule(dynamic, 1)
         for (size_t i = 0; i < w->n_pose; i++) {
-            int stop;
-            #pragma omp atomic read
-            stop = pr->cancel;
-            if (stop || st != PCANBNN_OK) continue;
+            if (cancelled(pr) || first_error_seen(&fe)) continue;
             pcanbnn_status_t my = rgb ? PCANBNN_OK : err_set(PCANBNN_ERR_OUT_OF_MEMORY, "synth: out of memory");
             if (my == PCANBNN_OK) my = render_frame(w, &w->pose[i], w->p.width, w->p.height, 1, rgb);
             if (my == PCANBNN_OK) {
                 image_name(path, sizeof path, dir, &w->pose[i]);
                 my = cvio_write_png(path, rgb, w->p.width, w->p.height, 3);
             }
-            if (my != PCANBNN_OK) {
-                /* keep the first failure's detail: copy it out of this thread's slot */
-                #pragma omp critical(pcanbnn_synth_err)
-                if (st == PCANBNN_OK) {
-                    st = my;
-                    log_msg(PCANBNN_LOG_DEBUG, "synth: %s", pcanbnn_last_error());
-                }
-            }
-            progress_tick(pr, "render");
+            if (my != PCANBNN_OK) first_error_set(&fe, my);
+            else progress_tick(pr, "render");
         }
         free(rgb);
     }
-    return st;
+    return first_error_report(&fe);
 }
 
 /* For a given view: the k nearest viewpoints on path t (indices into w->pose, by distance then index). */
@@ -208,6 +238,7 @@ static pcanbnn_status_t write_overlap(const syn_world_t *w, const char *dir, int
     char *lines = malloc(n * per_view * line_max);
     size_t *lens = calloc(n, sizeof *lens);
     pcanbnn_status_t st = PCANBNN_OK;
+    first_error_t fe = {PCANBNN_OK, 0, ""};
     if (!lines || !lens) {
         free(lines);
         free(lens);
@@ -220,17 +251,10 @@ static pcanbnn_status_t write_overlap(const syn_world_t *w, const char *dir, int
         pcanbnn_status_t my = rc_scratch_init(&sc, w);
         float *pts = malloc(npts * 3 * sizeof *pts);
         if (my == PCANBNN_OK && !pts) my = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "synth: out of memory (overlap)");
-        if (my != PCANBNN_OK) {
-            #pragma omp critical(pcanbnn_synth_err)
-            st = my;
-        }
-        #pragma omp barrier
+        if (my != PCANBNN_OK) first_error_set(&fe, my);
         #pragma omp for schedule(dynamic, 2)
         for (size_t i = 0; i < n; i++) {
-            int stop;
-            #pragma omp atomic read
-            stop = pr->cancel;
-            if (stop || st != PCANBNN_OK) continue;
+            if (cancelled(pr) || first_error_seen(&fe)) continue;
             const syn_pose_t *a = &w->pose[i];
             size_t np;
             overlap_points(w, &sc, a, pts, &np);
@@ -259,6 +283,7 @@ static pcanbnn_status_t write_overlap(const syn_world_t *w, const char *dir, int
         free(pts);
         rc_scratch_free(&sc);
     }
+    st = first_error_report(&fe);
     if (st == PCANBNN_OK && pr->cancel) st = err_set(PCANBNN_ERR_CANCELLED, "synth: cancelled");
     if (st == PCANBNN_OK) {
         /* compact into one text */
