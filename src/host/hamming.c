@@ -69,10 +69,11 @@ pcanbnn_status_t ham_slices_build(ham_slices_t *s, const void *codes, const uint
         s->slot_off[b + 1] = s->slot_off[b] + mx;
     }
     s->n_slots = s->slot_off[nb];
-    size_t bytes = (s->n_slots * bits * npl * vw * sizeof(uint32_t) + 63) / 64 * 64;
-    s->planes = aligned_alloc(64, bytes ? bytes : 64);
+    /* at least one slot, so that a database of empty images still has a (zero) plane buffer to upload */
+    size_t bytes = ((s->n_slots ? s->n_slots : 1) * bits * npl * vw * sizeof(uint32_t) + 63) / 64 * 64;
+    s->planes = aligned_alloc(64, bytes);
     if (!s->planes) goto oom;
-    memset(s->planes, 0, bytes ? bytes : 64);
+    memset(s->planes, 0, bytes);
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
     for (size_t b = 0; b < nb; b++) {
         size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
