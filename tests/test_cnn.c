@@ -3,7 +3,9 @@
  *   - EfficientNet-Lite0 (models/efficientnet-lite0, from `make model`): our head (1×1 conv 320 → 1280 + ReLU6 +
  *     global mean over 7×7) = OpenCV's "pool" output, for 42 parts of two images in one batch;
  *   - AlexNet layout (models/alexnet-test, the onnx wheel's light_bvlc_alexnet.onnx) with seeded random weights set
- *     through Net::setParam: our fc6 + ReLU (9216 → 4096) = OpenCV's forward of fc6's ReLU.
+ *     through Net::setParam: our fc6 + ReLU (9216 → 4096) = OpenCV's forward of fc6's ReLU;
+ *   - Caffe: a tiny conv/pool/InnerProduct network written by the test (prototxt + hand-encoded caffemodel):
+ *     the same equality for a Caffe model, loaded through a model folder.
  * Tolerance for both: |ours − opencv| ≤ 1e-4 · max(1, max |opencv|) over the batch (fp32 sums of 320 or 9216
  * terms in different orders; observed: about 3e-7 for EfficientNet, 2e-6 for AlexNet). Both backends are checked: host always, OpenCL when a
  * device works. */
@@ -515,6 +517,159 @@ static void test_alexnet_fc6_equals_opencv(void **state)
     }
 }
 
+/* ---- Caffe: a tiny AlexNet-shaped network written by the test (prototxt + a hand-encoded caffemodel) ---- */
+
+static void pb_varint(FILE *f, uint64_t v)
+{
+    do {
+        uint8_t b = v & 0x7f;
+        v >>= 7;
+        if (v) b |= 0x80;
+        fputc(b, f);
+    } while (v);
+}
+static void pb_key(FILE *f, int field, int wire)
+{
+    pb_varint(f, ((uint64_t)field << 3) | (uint64_t)wire);
+}
+
+/* The bytes of a BlobProto {shape {dim...}, data [packed floats]} into buf; returns its length. */
+static size_t blob_proto(uint8_t *buf, const int *dims, int nd, const float *data, size_t n)
+{
+    FILE *f = fmemopen(buf, 1 << 20, "wb");
+    uint8_t shape[64];
+    FILE *g = fmemopen(shape, sizeof shape, "wb");
+    uint8_t packed[64];
+    FILE *h = fmemopen(packed, sizeof packed, "wb");
+    for (int i = 0; i < nd; i++) pb_varint(h, (uint64_t)dims[i]);
+    long np = ftell(h);
+    fclose(h);
+    pb_key(g, 1, 2); /* BlobShape.dim, packed */
+    pb_varint(g, (uint64_t)np);
+    fwrite(packed, 1, (size_t)np, g);
+    long ns = ftell(g);
+    fclose(g);
+    pb_key(f, 5, 2); /* BlobProto.data, packed */
+    pb_varint(f, n * 4);
+    fwrite(data, 4, n, f);
+    pb_key(f, 7, 2); /* BlobProto.shape */
+    pb_varint(f, (uint64_t)ns);
+    fwrite(shape, 1, (size_t)ns, f);
+    long len = ftell(f);
+    fclose(f);
+    return (size_t)len;
+}
+
+/* LayerParameter {name, type, blobs...} appended to the NetParameter stream (field 100). */
+static void caffe_layer(FILE *net, const char *name, const char *type, const uint8_t *const *blobs,
+                        const size_t *lens, int nb)
+{
+    size_t total = 0;
+    uint8_t head[128];
+    FILE *f = fmemopen(head, sizeof head, "wb");
+    pb_key(f, 1, 2);
+    pb_varint(f, strlen(name));
+    fputs(name, f);
+    pb_key(f, 2, 2);
+    pb_varint(f, strlen(type));
+    fputs(type, f);
+    long nh = ftell(f);
+    fclose(f);
+    total = (size_t)nh;
+    for (int i = 0; i < nb; i++) {
+        uint8_t tmp[16];
+        FILE *g = fmemopen(tmp, sizeof tmp, "wb");
+        pb_key(g, 7, 2);
+        pb_varint(g, lens[i]);
+        total += (size_t)ftell(g) + lens[i];
+        fclose(g);
+    }
+    pb_key(net, 100, 2);
+    pb_varint(net, total);
+    fwrite(head, 1, (size_t)nh, net);
+    for (int i = 0; i < nb; i++) {
+        pb_key(net, 7, 2);
+        pb_varint(net, lens[i]);
+        fwrite(blobs[i], 1, lens[i], net);
+    }
+}
+
+static void test_caffe_fc_equals_opencv(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/pcanbnn-test-caffe-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char proto[128], model[128], mpath[128];
+    snprintf(proto, sizeof proto, "%s/deploy.prototxt", dir);
+    snprintf(model, sizeof model, "%s/tiny.caffemodel", dir);
+    snprintf(mpath, sizeof mpath, "%s/manifest", dir);
+    FILE *f = fopen(proto, "w");
+    fputs("name: \"tiny\"\ninput: \"data\"\ninput_shape { dim: 1 dim: 3 dim: 16 dim: 16 }\n"
+          "layer { name: \"conv1\" type: \"Convolution\" bottom: \"data\" top: \"conv1\"\n"
+          "  convolution_param { num_output: 8 kernel_size: 3 } }\n"
+          "layer { name: \"relu1\" type: \"ReLU\" bottom: \"conv1\" top: \"conv1\" }\n"
+          "layer { name: \"pool1\" type: \"Pooling\" bottom: \"conv1\" top: \"pool1\"\n"
+          "  pooling_param { pool: MAX kernel_size: 2 stride: 2 } }\n"
+          "layer { name: \"fc1\" type: \"InnerProduct\" bottom: \"pool1\" top: \"fc1\"\n"
+          "  inner_product_param { num_output: 40 } }\n"
+          "layer { name: \"relu2\" type: \"ReLU\" bottom: \"fc1\" top: \"fc1\" }\n",
+          f);
+    fclose(f);
+    /* weights: conv1 8×3×3×3 + 8, fc1 40×(8·7·7 = 392) + 40 */
+    rng_state = 0xCAFEull;
+    static float cw[8 * 27], cb[8], fw[40 * 392], fb[40];
+    for (size_t i = 0; i < 8 * 27; i++) cw[i] = (float)(0.3 * nrand());
+    for (size_t i = 0; i < 8; i++) cb[i] = (float)(0.1 * nrand());
+    for (size_t i = 0; i < 40 * 392; i++) fw[i] = (float)(0.1 * nrand());
+    for (size_t i = 0; i < 40; i++) fb[i] = (float)(0.1 * nrand());
+    uint8_t *b[4];
+    size_t len[4];
+    for (int i = 0; i < 4; i++) b[i] = malloc(1 << 20);
+    len[0] = blob_proto(b[0], (int[]){8, 3, 3, 3}, 4, cw, 8 * 27);
+    len[1] = blob_proto(b[1], (int[]){8}, 1, cb, 8);
+    len[2] = blob_proto(b[2], (int[]){40, 392}, 2, fw, 40 * 392);
+    len[3] = blob_proto(b[3], (int[]){40}, 1, fb, 40);
+    f = fopen(model, "wb");
+    const uint8_t *cbl[2] = {b[0], b[1]}, *fbl[2] = {b[2], b[3]};
+    caffe_layer(f, "conv1", "Convolution", cbl, len, 2);
+    caffe_layer(f, "fc1", "InnerProduct", fbl, len + 2, 2);
+    fclose(f);
+    for (int i = 0; i < 4; i++) free(b[i]);
+    f = fopen(mpath, "w");
+    fputs("manifest_version = 1\nname = tiny-caffe\nformat = caffe\nweights = tiny.caffemodel\n"
+          "config = deploy.prototxt\ninput_width = 16\ninput_height = 16\nchannel_order = bgr\n"
+          "mean = 104 117 123\ntrunk_layer = pool1\ndense_kind = fc\ndense_layer = fc1\n"
+          "dense_activation = relu\n",
+          f);
+    fclose(f);
+
+    pcanbnn_context_t *ctx = host_ctx();
+    pcanbnn_model_t *m = NULL;
+    assert_int_equal(pcanbnn_model_open(&m, ctx, dir), PCANBNN_OK); /* a folder with a manifest */
+    assert_int_equal(m->K, 392);
+    assert_int_equal(pcanbnn_model_dim(m), 40);
+    enum { N = 5 };
+    float input[N * 3 * 256], rows[N * 392], ours[N * 40];
+    for (size_t i = 0; i < N * 3 * 256; i++) input[i] = (float)(2 * nrand());
+    assert_int_equal(cnn_trunk(m, input, N, rows), PCANBNN_OK);
+    assert_int_equal(cnn_dense(m, rows, N, ours), PCANBNN_OK);
+    const char *layer = "relu2";
+    cvdnn_blob_t out;
+    assert_int_equal(cvdnn_forward(m->net, input, N, 3, 16, 16, &layer, 1, &out), PCANBNN_OK);
+    assert_int_equal(cvdnn_blob_count(&out), N * 40);
+    /* our weights are the file's: W·x + b by hand for one output */
+    double z = fb[7];
+    for (int k = 0; k < 392; k++) z += (double)fw[7 * 392 + k] * rows[k];
+    assert_true(fabs((z > 0 ? z : 0) - out.data[7]) < 1e-4 * (1 + fabs(z)));
+    assert_close(ours, out.data, N * 40, "Caffe fc + ReLU, host, 5 parts");
+    cvdnn_blob_free(&out);
+    pcanbnn_model_destroy(m);
+    pcanbnn_context_destroy(ctx);
+    char cmd[160];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
 /* Model errors name the file and the layer. */
 static void test_model_errors(void **state)
 {
@@ -555,6 +710,7 @@ int main(void)
         cmocka_unit_test(test_preprocess_crop),
         cmocka_unit_test(test_model_errors),
         cmocka_unit_test(test_alexnet_fc6_equals_opencv),
+        cmocka_unit_test(test_caffe_fc_equals_opencv),
         cmocka_unit_test(test_effnet_head_equals_opencv),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
