@@ -488,11 +488,15 @@ static int make_agents(syn_world_t *w, rng_t *r)
 }
 
 /* ---- viewpoint paths ----
- * Routes through street crossings (node i ↔ street[i]); see the design notes in synth.c. */
+ * Routes through street crossings (node i ↔ street[i], 60 m apart). Within the paper preset's first ~900 m:
+ * paths 0 and 1 start together eastwards (same street, same direction), then 1 goes on while 0 turns, runs on
+ * a parallel street behind a row of buildings, and walks some of 0's streets the other way; path 2 starts
+ * where 0 turns north and follows 0 for ~480 m (different sidewalk offsets, jitter and glances), walks a street
+ * of 1's the other way, then shares 1's route southwards. Crossings give small overlaps. */
 static const int route_nodes[SYN_PATHS][24][2] = {
     {{0, 0}, {2, 0}, {2, 2}, {4, 2}, {4, 4}, {1, 4}, {1, 1}, {3, 1}, {3, 5}, {0, 5}, {0, 2}, {-1, -1}},
     {{0, 0}, {3, 0}, {3, 2}, {2, 2}, {2, 4}, {5, 4}, {5, 1}, {1, 1}, {1, 4}, {-1, -1}},
-    {{1, 2}, {4, 2}, {4, 4}, {4, 5}, {0, 5}, {0, 2}, {0, 0}, {2, 0}, {2, 2}, {-1, -1}},
+    {{2, 0}, {2, 2}, {4, 2}, {4, 4}, {2, 4}, {2, 5}, {5, 5}, {5, 1}, {1, 1}, {-1, -1}},
 };
 
 typedef struct polyline {
