@@ -67,10 +67,28 @@ void eval_note_missing(pcanbnn_eval_t *ev, const char *fmt, ...)
 #endif
     ;
 
+/* Features of the data set's views as the methods use them (borrowed arrays). Image i (a feature image, not a
+ * view) owns parts off[i] .. off[i+1]) of desc (n_parts × dim, row-major), part off[i] being the whole image;
+ * x_img holds the part-0 rows contiguously (n_img × dim). feat_of_view maps a view to its feature image or
+ * EV_NO_FEATURES. f is the feature file behind the arrays (NULL when they come from elsewhere). */
+#define EV_NO_FEATURES UINT32_MAX
+typedef struct ev_feats {
+    pcanbnn_features_t *f;
+    size_t n_img, n_parts, dim;
+    const uint32_t *off;
+    const float *desc;
+    uint32_t *feat_of_view;
+    float *x_img;
+} ev_feats_t;
+
 /* Stage: ev->tasks.overlap, o_ransac, o_raw, o_true, reason, rho. */
 pcanbnn_status_t eval_overlaps(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx);
 /* Stage: ev->methods (skipped ones noted in ev->missing). Fails only on cancellation or out of memory. */
 pcanbnn_status_t eval_methods(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx);
+/* The methods on features already in memory (what eval_methods runs after extracting or loading them). */
+pcanbnn_status_t eval_methods_run(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, const ev_feats_t *F);
+/* Stage: ev->band_sel / band_n from the tasks' overlaps (needs tasks.overlap set). */
+pcanbnn_status_t eval_select_bands(pcanbnn_eval_t *ev);
 /* Stage: every output file in ev->out_dir. */
 pcanbnn_status_t eval_report(pcanbnn_eval_t *ev);
 

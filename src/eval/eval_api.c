@@ -151,7 +151,7 @@ static pcanbnn_status_t load_views(pcanbnn_eval_t *ev)
     return st;
 }
 
-static pcanbnn_status_t select_bands(pcanbnn_eval_t *ev)
+pcanbnn_status_t eval_select_bands(pcanbnn_eval_t *ev)
 {
     const ev_tasks_t *t = &ev->tasks;
     uint32_t *order = malloc((t->n ? t->n : 1) * sizeof *order);
@@ -263,7 +263,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_eval_run(pcanbnn_eval_t **out, pcanbnn_cont
             st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%zu tasks", n);
     }
     if (!st) st = eval_overlaps(ev, ctx);
-    if (!st) st = select_bands(ev);
+    if (!st) st = eval_select_bands(ev);
     if (!st) st = eval_methods(ev, ctx);
     if (!st) st = eval_report(ev);
     if (st) {

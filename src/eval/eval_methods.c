@@ -22,7 +22,9 @@
 #include "eval/eval.h"
 
 #define FEAT_NAME "features.pcf"
-#define NO_INDEX UINT32_MAX
+#define NO_INDEX EV_NO_FEATURES
+
+typedef ev_feats_t feats_t;
 
 static double now_s(void)
 {
@@ -30,15 +32,6 @@ static double now_s(void)
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
-
-typedef struct feats {
-    pcanbnn_features_t *f;
-    size_t n_img, n_parts, dim;
-    const uint32_t *off;
-    const float *desc;
-    uint32_t *feat_of_view; /* n_views: feature image index or NO_INDEX */
-    float *x_img;           /* n_img × dim: part-0 rows */
-} feats_t;
 
 static void feats_free(feats_t *F)
 {
@@ -383,8 +376,17 @@ pcanbnn_status_t eval_methods(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
         feats_free(&F);
         return PCANBNN_OK;
     }
+    st = eval_methods_run(ev, ctx, &F);
+    feats_free(&F);
+    return st;
+}
+
+pcanbnn_status_t eval_methods_run(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, const ev_feats_t *F)
+{
+    pcanbnn_status_t st = PCANBNN_OK;
+    const char *why = "";
     size_t nf = 0;
-    for (size_t v = 0; v < ev->n_views; v++) nf += F.feat_of_view[v] == NO_INDEX;
+    for (size_t v = 0; v < ev->n_views; v++) nf += F->feat_of_view[v] == NO_INDEX;
     if (nf) eval_note_missing(ev, "features of %zu views: not in the feature file (they score last)", nf);
 
     codecs_t C = {0};
@@ -393,7 +395,7 @@ pcanbnn_status_t eval_methods(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
         ev_method_t m = ev->methods[i];
         double t1 = now_s();
         why = "";
-        st = run_method(&m, ev, ctx, &F, &C, &why);
+        st = run_method(&m, ev, ctx, F, &C, &why);
         if (st == PCANBNN_ERR_CANCELLED || st == PCANBNN_ERR_OUT_OF_MEMORY) break;
         if (st) {
             eval_note_missing(ev, "%s: %s (%s)", m.name, why, pcanbnn_last_error());
@@ -406,6 +408,5 @@ pcanbnn_status_t eval_methods(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
     for (size_t i = kept; i < ev->n_methods; i++) memset(&ev->methods[i], 0, sizeof ev->methods[i]);
     ev->n_methods = kept;
     codecs_free(&C);
-    feats_free(&F);
     return st;
 }
