@@ -6,9 +6,9 @@
  *
  * Why bit-sliced: PoCL 3.1 compiles for skylake-avx512, which has no vector popcount, so a plain
  * popcount(q ^ g) kernel runs at ~7e9 pairs/s. Here the database is transposed so that one bit of a 32*VW-lane
- * vector belongs to one image: XOR with the query's bit masks, a carry-save (Harley–Seal) counter, a borrow-chain
- * comparator and a bit-select minimum are all plain AND/OR/XOR on wide vectors (vpternlog on AVX-512), about
- * 90 logic ops for 32*VW code pairs at 20 bits.
+ * vector belongs to one image: choosing each plane or its complement by the query's bit (COMPL), a carry-save
+ * (Harley–Seal) counter, a borrow-chain comparator and a bit-select minimum are all AND/OR/XOR on wide vectors:
+ * ~50 vpternlogd for 512 code pairs at 20 bits on AVX-512 (3.7e10 pairs/s on one core of the dev machine).
  *
  * Layout (built by src/cl/cl_hamming.c from the CSR database):
  *   images are grouped in blocks of LANES = 32*VW consecutive images; lane L of a block is bit (L % 32) of
@@ -22,7 +22,7 @@
  * Outputs: scores[i * n_images + j] (uint; SCORE_EMPTY for an empty image j), and when want_minima != 0
  *   minima[(q_off[i] + a) * n_images + j] (uchar; MIN_EMPTY for an empty image j).
  * NDRange: (number of blocks, ceil(nq / QPW)), work-groups of 1: each work-item runs QPW queries over one block,
- * whose planes (slots · BITS · 4·VW bytes, ~27 KB for 21 slots of 20 bits at VW = 16) stay in L1 meanwhile.
+ * whose planes (slots · BITS · NPL · 4·VW bytes, 54 KB for 21 slots of 20 bits at VW = 16) stay in L1/L2 meanwhile.
  */
 
 #ifndef BITS
@@ -36,7 +36,8 @@
 #endif
 #ifndef COMPL
 #define COMPL 1 /* 1: the database stores each plane and its complement, and the query's bits choose which one is
-                   loaded (no XOR: ~30% fewer vector ops for twice the memory); 0: one plane, XOR with the query */
+                   loaded (no XOR: 20 fewer vector ops per slot at 20 bits, for twice the memory); 0: one plane and
+                   an XOR with the query's bit masks */
 #endif
 #ifndef QMAX
 #define QMAX 32 /* most codes per query (API limit); sets the width of the score counter */
@@ -45,7 +46,6 @@
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
 #define VT CAT(uint, VW)
-#define VLOAD CAT(vload, VW)
 #define VSTORE CAT(vstore, VW)
 #define LANES (32 * VW)
 #define NPL (1 + COMPL)
