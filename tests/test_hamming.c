@@ -1,6 +1,7 @@
 /* test_hamming.c — ADC minima (pcanbnn_hamdb_*): host and OpenCL against a naive triple loop on random data and
  * edge shapes, the Hamming-ball identity by explicit enumeration (ALGORITHMS.md §3.6.2), the degenerate cases of
  * §3.6.4, and argument checks. OpenCL cases are skipped with a message when no device works. */
+#include <pthread.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -392,6 +393,70 @@ static void test_opencl_degenerate(void **state)
     degenerate(cl_ctx);
 }
 
+/* A database is shared by threads: concurrent calls (host: no shared scratch; OpenCL: serialised on the
+ * context's queue) each get the right answer. */
+typedef struct conc_arg {
+    pcanbnn_hamdb_t *db;
+    const rcase_t *c;
+    const uint32_t *want;
+    int bad;
+} conc_arg_t;
+
+static void *conc_worker(void *p)
+{
+    conc_arg_t *a = p;
+    size_t ns = a->c->nq * a->c->n_images;
+    uint32_t *got = malloc(ns * sizeof *got);
+    if (!got) {
+        a->bad = 1;
+        return NULL;
+    }
+    for (int rep = 0; rep < 4; rep++) {
+        if (pcanbnn_hamdb_scores(a->db, got, NULL, a->c->q.words, a->c->q_off, a->c->nq, 1) != PCANBNN_OK ||
+            memcmp(got, a->want, ns * sizeof *got))
+            a->bad = 1;
+    }
+    free(got);
+    return NULL;
+}
+
+static void concurrent(pcanbnn_context_t *ctx)
+{
+    rcase_t c;
+    rcase_make(&c, 20, 2000, 9, 21, 21, 1);
+    uint32_t *want = malloc(c.nq * c.n_images * sizeof *want);
+    assert_non_null(want);
+    naive_scores(&c.db, c.off, c.n_images, &c.q, c.q_off, c.nq, 1, want, NULL);
+    pcanbnn_hamdb_t *db;
+    assert_int_equal(pcanbnn_hamdb_create(&db, ctx, c.db.words, c.off, c.n_images, 20), PCANBNN_OK);
+    conc_arg_t args[3];
+    pthread_t th[3];
+    for (int t = 0; t < 3; t++) {
+        args[t] = (conc_arg_t){db, &c, want, 0};
+        assert_int_equal(pthread_create(&th[t], NULL, conc_worker, &args[t]), 0);
+    }
+    for (int t = 0; t < 3; t++) {
+        pthread_join(th[t], NULL);
+        assert_int_equal(args[t].bad, 0);
+    }
+    pcanbnn_hamdb_destroy(db);
+    free(want);
+    rcase_free(&c);
+}
+
+static void test_host_concurrent(void **state)
+{
+    (void)state;
+    concurrent(host_ctx);
+}
+
+static void test_opencl_concurrent(void **state)
+{
+    (void)state;
+    if (!cl_ctx) skip();
+    concurrent(cl_ctx);
+}
+
 static void expect_invalid(pcanbnn_status_t st, const char *what)
 {
     if (st != PCANBNN_ERR_INVALID_ARGUMENT) fail_msg("%s: status %d, want INVALID_ARGUMENT", what, (int)st);
@@ -446,7 +511,8 @@ int main(void)
         cmocka_unit_test(test_host_edges),       cmocka_unit_test(test_opencl_edges),
         cmocka_unit_test(test_opencl_vs_host),   cmocka_unit_test(test_host_ball),
         cmocka_unit_test(test_opencl_ball),      cmocka_unit_test(test_host_degenerate),
-        cmocka_unit_test(test_opencl_degenerate), cmocka_unit_test(test_bad_arguments),
+        cmocka_unit_test(test_opencl_degenerate), cmocka_unit_test(test_host_concurrent),
+        cmocka_unit_test(test_opencl_concurrent), cmocka_unit_test(test_bad_arguments),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
