@@ -791,7 +791,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_method_parse(const char *name, pcanbnn_meth
 PCANBNN_API pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsigned param, char *buf,
                                                    size_t size);
 
-/** Pose of a map image: position in metres, heading as the data set gives it, and the traversal id. Plain data. */
+/** Pose of a map image: position in metres, heading in degrees (as pcanbnn_view_t), traversal id. Plain data. */
 typedef struct pcanbnn_map_pose {
     double x;
     double y;
@@ -889,6 +889,25 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_save(const pcanbnn_ma
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
                                                                const char *path);
 
+/* ---- maps from feature files (see the features section) ---- */
+
+/** Append images of a feature file, prepared for the map's method: bin → part 0 (the whole image) encoded with
+ *  codec; bodw → every part (at most 32) encoded; dcnn → part 0's descriptor; pca<d> → part 0 projected by the
+ *  codec's PCA, first d coordinates; bodf<d> → every part projected, first d coordinates (d = 0: all the codec's
+ *  PCA dimensions). images: n indices into the file (NULL: every image, n ignored); names come from the file;
+ *  poses: one per added image, or NULL. codec (borrowed; may be NULL for dcnn) must take the file's descriptor
+ *  length and, for binary maps, make the map's bits. Images are added in batches of 512; a failure keeps the
+ *  batches already added. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, pcanbnn_codec_t *codec,
+                                                                       const pcanbnn_features_t *feats,
+                                                                       const uint32_t *images, size_t n,
+                                                                       const pcanbnn_map_pose_t *poses);
+/** Experience library from a feature file (a second data set or a held-out traversal): the codes of part 0 of
+ *  each image (bin) or of every part (bodw), encoded with codec; then as pcanbnn_map_set_library. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map,
+                                                                               pcanbnn_codec_t *codec,
+                                                                               const pcanbnn_features_t *feats);
+
 /* ---- query sessions ---- */
 
 /** Search paths. */
@@ -954,6 +973,14 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_vectors(pca
                                                                             size_t *n_results,
                                                                             const float *vectors,
                                                                             size_t n_vectors, size_t dim);
+/** Localize from precomputed features: desc is one image's n_parts × dim descriptors (part 0 the whole image;
+ *  borrowed), prepared as pcanbnn_map_add_features prepares an image, then queried as by query_codes or
+ *  query_vectors. The codec is not thread-safe: use one per thread. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session,
+                                                                             pcanbnn_codec_t *codec,
+                                                                             pcanbnn_result_t *results, size_t k,
+                                                                             size_t *n_results, const float *desc,
+                                                                             size_t n_parts, size_t dim);
 /** After a query: the score of every map image (scores: images entries, caller-owned). */
 PCANBNN_API pcanbnn_status_t pcanbnn_session_scores(const pcanbnn_session_t *session, double *scores,
                                                     size_t n_images);

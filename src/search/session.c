@@ -17,6 +17,7 @@
 #include "index/map.h"
 #include "linalg/flann_index.h"
 #include "search/rank.h"
+#include "search/session.h"
 
 /* Real-valued maps with at least this many vectors use the kd-tree in AUTO. */
 #define KDTREE_MIN_VECTORS 50000u
@@ -58,6 +59,8 @@ struct pcanbnn_session {
     float *kdist;
     size_t kcap;
 };
+
+const pcanbnn_map_t *session_map(const pcanbnn_session_t *s) { return s->map; }
 
 static pcanbnn_status_t oom(void) { return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "session: out of memory"); }
 

@@ -1,0 +1,423 @@
+/* cmd_localize.c — `pcanbnn localize`: each query image against a map; the top-k map images with scores and poses,
+ * one CSV line or JSON record per query; per-query latency statistics; with query poses, how the nearest-viewpoint
+ * map image ranks (against chance). */
+#define _GNU_SOURCE
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+/* from cmd_map.c */
+pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
+                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
+pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pcanbnn_map_t *map,
+                              pcanbnn_codec_t **out);
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: pcanbnn localize --map MAP (--features FEATS | --images DIR|LIST|CSV --model MODEL)\n"
+            "                        [--poses CSV|DIR] [--traversal T] [--top K] [--format csv|json] [--out FILE]\n"
+            "                        [--codec CODEC] [--proposer edgeboxes|selective-search|none]\n"
+            "                        [--search auto|brute|inverted|kdtree] [--probe R]\n"
+            "                        [--ties expected|optimistic|pessimistic]\n"
+            "  Queries are the images of a feature file (--features), or image files run through the whole\n"
+            "  pipeline (--images: a folder, a text file with one path per line, or a poses CSV; needs --model, the\n"
+            "  model the map's features were made with). One CSV line (query,image_1,score_1,rank_1,x_1,y_1,\n"
+            "  heading_1,...) or JSON record per query. With --poses (the queries' poses) the summary also gives\n"
+            "  the rank of each query's nearest-viewpoint map image against chance.\n"
+            "  --top K        results per query (default 10)\n"
+            "  --traversal T  only the queries of traversal T (needs --poses)\n"
+            "  --codec        encode with this codec instead of the one embedded in the map\n"
+            "  --search, --probe  search path and probe radius R (per-code minima exact up to R, capped above)\n"
+            "  Exit status: 0 all queries answered, 3 some queries skipped (reported), 1 error, 2 usage.\n");
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void json_str(FILE *o, const char *s)
+{
+    fputc('"', o);
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\') fprintf(o, "\\%c", *s);
+        else if ((unsigned char)*s < 0x20) fprintf(o, "\\u%04x", *s);
+        else fputc(*s, o);
+    }
+    fputc('"', o);
+}
+
+static void csv_str(FILE *o, const char *s)
+{
+    if (!strpbrk(s, ",\"\n")) {
+        fputs(s, o);
+        return;
+    }
+    fputc('"', o);
+    for (; *s; s++) {
+        if (*s == '"') fputc('"', o);
+        fputc(*s, o);
+    }
+    fputc('"', o);
+}
+
+static int has_image_ext(const char *n)
+{
+    const char *e = strrchr(n, '.');
+    if (!e) return 0;
+    static const char *ext[] = {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".bmp", ".tif", ".tiff"};
+    for (size_t i = 0; i < sizeof ext / sizeof ext[0]; i++)
+        if (!strcasecmp(e, ext[i])) return 1;
+    return 0;
+}
+
+static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
+
+/* Image paths from a folder (sorted), a poses CSV, or a list file (one path per line). */
+static int list_images(const char *arg, char ***out, size_t *n_out)
+{
+    size_t n = 0, cap = 64;
+    char **v = malloc(cap * sizeof *v);
+    struct stat sb;
+    if (!v) return -1;
+    size_t la = strlen(arg);
+    if (stat(arg, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        DIR *d = opendir(arg);
+        struct dirent *e;
+        while (d && (e = readdir(d))) {
+            if (e->d_name[0] == '.' || !has_image_ext(e->d_name)) continue;
+            if (n == cap) v = realloc(v, (cap *= 2) * sizeof *v);
+            if (!v) break;
+            v[n] = malloc(la + strlen(e->d_name) + 2);
+            sprintf(v[n++], "%s/%s", arg, e->d_name);
+        }
+        if (d) closedir(d);
+        if (v) qsort(v, n, sizeof *v, cmp_str);
+    } else if (la > 4 && !strcasecmp(arg + la - 4, ".csv")) {
+        pcanbnn_dataset_t *ds;
+        pcanbnn_status_t st = pcanbnn_dataset_read_csv(&ds, arg, PCANBNN_DATASET_NO_IMAGE_CHECK);
+        if (st) {
+            free(v);
+            return cli_fail("localize", "--images", st);
+        }
+        for (size_t i = 0; i < pcanbnn_dataset_size(ds) && v; i++) {
+            pcanbnn_view_t view;
+            if (pcanbnn_dataset_view(ds, i, &view)) continue;
+            if (n == cap) v = realloc(v, (cap *= 2) * sizeof *v);
+            if (v) v[n++] = strdup(view.image);
+        }
+        pcanbnn_dataset_destroy(ds);
+    } else {
+        FILE *f = fopen(arg, "r");
+        if (!f) {
+            fprintf(stderr, "pcanbnn localize: cannot open %s\n", arg);
+            free(v);
+            return 1;
+        }
+        char line[4096];
+        while (v && fgets(line, sizeof line, f)) {
+            line[strcspn(line, "\r\n")] = 0;
+            if (!line[0] || line[0] == '#') continue;
+            if (n == cap) v = realloc(v, (cap *= 2) * sizeof *v);
+            if (v) v[n++] = strdup(line);
+        }
+        fclose(f);
+    }
+    if (!v) return cli_fail("localize", "--images", PCANBNN_ERR_OUT_OF_MEMORY);
+    if (n == 0) {
+        fprintf(stderr, "pcanbnn localize: no images in %s\n", arg);
+        free(v);
+        return 1;
+    }
+    *out = v;
+    *n_out = n;
+    return 0;
+}
+
+/* Index of the map image nearest to pose q (position, heading within 90°), or −1. */
+static long nearest_view(const pcanbnn_map_t *map, const pcanbnn_map_pose_t *q)
+{
+    long best = -1;
+    double bd = INFINITY;
+    for (size_t j = 0; j < pcanbnn_map_images(map); j++) {
+        pcanbnn_map_pose_t p;
+        if (pcanbnn_map_image(map, j, NULL, &p)) continue;
+        double dh = fabs(fmod(fabs(p.heading - q->heading), 360.0));
+        if (dh > 180) dh = 360 - dh;
+        if (dh >= 90) continue;
+        double d = hypot(p.x - q->x, p.y - q->y);
+        if (d < bd) {
+            bd = d;
+            best = (long)j;
+        }
+    }
+    return best;
+}
+
+static int run_localize(int argc, char **argv)
+{
+    const char *map_path = NULL, *feats_path = NULL, *images_arg = NULL, *model_arg = NULL, *poses_arg = NULL;
+    const char *format = "csv", *out_path = NULL, *codec_path = NULL, *proposer = "edgeboxes", *search = "auto";
+    const char *ties = "expected";
+    int traversal = -1, probe = -1;
+    long top = 10;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "pcanbnn localize: '%s' needs a value (or is unknown)\n", a);
+            return 2;
+        }
+        const char *v = argv[++i];
+        char *end = NULL;
+        if (!strcmp(a, "--map")) map_path = v;
+        else if (!strcmp(a, "--features")) feats_path = v;
+        else if (!strcmp(a, "--images")) images_arg = v;
+        else if (!strcmp(a, "--model")) model_arg = v;
+        else if (!strcmp(a, "--poses")) poses_arg = v;
+        else if (!strcmp(a, "--format")) format = v;
+        else if (!strcmp(a, "--out")) out_path = v;
+        else if (!strcmp(a, "--codec")) codec_path = v;
+        else if (!strcmp(a, "--proposer")) proposer = v;
+        else if (!strcmp(a, "--search")) search = v;
+        else if (!strcmp(a, "--ties")) ties = v;
+        else if (!strcmp(a, "--traversal")) traversal = (int)strtol(v, &end, 10);
+        else if (!strcmp(a, "--probe")) probe = (int)strtol(v, &end, 10);
+        else if (!strcmp(a, "--top")) top = strtol(v, &end, 10);
+        else {
+            fprintf(stderr, "pcanbnn localize: unknown argument '%s'\n", a);
+            return 2;
+        }
+        if (end && (*end || end == v)) {
+            fprintf(stderr, "pcanbnn localize: %s: '%s' is not a number\n", a, v);
+            return 2;
+        }
+    }
+    if (!map_path || (!feats_path == !images_arg) || (images_arg && !model_arg) || top < 1 || top > 100000 ||
+        (strcmp(format, "csv") && strcmp(format, "json"))) {
+        fprintf(stderr, "pcanbnn localize: need --map and one of --features or --images (with --model); "
+                        "--top 1..100000; --format csv or json\n");
+        usage(stderr);
+        return 2;
+    }
+    static const char *searches[] = {"auto", "brute", "inverted", "kdtree"};
+    static const char *tie_names[] = {"expected", "optimistic", "pessimistic"};
+    int search_i = -1, ties_i = -1;
+    for (int i = 0; i < 4; i++)
+        if (!strcmp(search, searches[i])) search_i = i;
+    for (int i = 0; i < 3; i++)
+        if (!strcmp(ties, tie_names[i])) ties_i = i;
+    if (search_i < 0 || ties_i < 0) {
+        fprintf(stderr, "pcanbnn localize: --search auto|brute|inverted|kdtree, --ties expected|optimistic|pessimistic\n");
+        return 2;
+    }
+
+    pcanbnn_context_t *ctx = NULL;
+    pcanbnn_map_t *map = NULL;
+    pcanbnn_codec_t *codec = NULL;
+    pcanbnn_features_t *feats = NULL;
+    pcanbnn_session_t *ses = NULL;
+    uint32_t *sel = NULL;
+    pcanbnn_map_pose_t *qposes = NULL;
+    size_t n_sel = 0;
+    char tmp_feats[4096] = "";
+    FILE *out = stdout;
+    int rc = 0;
+    pcanbnn_status_t st;
+    if ((st = cli_context(&ctx))) return cli_fail("localize", "context", st);
+    if ((st = pcanbnn_map_load(&map, ctx, map_path))) rc = cli_fail("localize", "--map", st);
+    pcanbnn_map_info_t info;
+    if (!rc) pcanbnn_map_info(map, &info);
+    if (!rc && (st = mapcli_codec(ctx, codec_path, map, &codec))) rc = cli_fail("localize", "codec", st);
+    if (!rc && !codec && info.method != PCANBNN_METHOD_DCNN) {
+        fprintf(stderr, "pcanbnn localize: the map has no embedded codec: give --codec\n");
+        rc = 1;
+    }
+    if (!rc && images_arg) {
+        /* the whole pipeline: the query images' features into a private temporary feature file */
+        char **images = NULL;
+        size_t n_images = 0;
+        rc = list_images(images_arg, &images, &n_images);
+        pcanbnn_model_t *model = NULL;
+        pcanbnn_parts_t *parts = NULL;
+        int use_parts = (info.method == PCANBNN_METHOD_BODW || info.method == PCANBNN_METHOD_BODF) &&
+                        strcmp(proposer, "none") != 0;
+        pcanbnn_proposer_t kind = PCANBNN_PROPOSER_EDGEBOXES;
+        if (!rc && use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind)))
+            rc = cli_fail("localize", "--proposer", st);
+        if (!rc && (st = pcanbnn_model_open(&model, ctx, model_arg))) rc = cli_fail("localize", "--model", st);
+        if (!rc && use_parts && (st = pcanbnn_parts_create(&parts, kind, NULL)))
+            rc = cli_fail("localize", "proposer", st);
+        if (!rc) {
+            const char *tmpdir = getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
+            snprintf(tmp_feats, sizeof tmp_feats, "%s/pcanbnn-localize-%ld.feat", tmpdir, (long)getpid());
+            pcanbnn_extract_summary_t sum;
+            st = pcanbnn_extract_features(model, parts, use_parts ? pcanbnn_proposer_name(kind) : NULL,
+                                          (const char *const *)images, n_images, tmp_feats, cli_progress, NULL,
+                                          &sum);
+            cli_progress_done();
+            if (st) rc = cli_fail("localize", "query features", st);
+            else if (sum.failed)
+                fprintf(stderr, "pcanbnn localize: %llu of %llu query images could not be read (skipped)\n",
+                        (unsigned long long)sum.failed, (unsigned long long)sum.images);
+            if (!rc && sum.failed) rc = -3; /* remembered: exit 3 at the end */
+        }
+        pcanbnn_parts_destroy(parts);
+        pcanbnn_model_destroy(model);
+        for (size_t i = 0; i < n_images; i++) free(images[i]);
+        free(images);
+        feats_path = tmp_feats;
+    }
+    int skipped_images = rc == -3;
+    if (rc == -3) rc = 0;
+    if (!rc && (st = pcanbnn_features_open(&feats, feats_path))) rc = cli_fail("localize", "query features", st);
+    if (!rc && (st = mapcli_select(poses_arg, feats, traversal, &sel, &n_sel, &qposes)))
+        rc = cli_fail("localize", "--poses", st);
+    if (!rc && (st = pcanbnn_session_create(&ses, map))) rc = cli_fail("localize", "session", st);
+    if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, search_i)))
+        rc = cli_fail("localize", "--search", st);
+    if (!rc && probe >= 0 && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_PROBE_RADIUS, probe)))
+        rc = cli_fail("localize", "--probe", st);
+    if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_TIES, ties_i)))
+        rc = cli_fail("localize", "--ties", st);
+    if (!rc && out_path && !(out = fopen(out_path, "w"))) {
+        fprintf(stderr, "pcanbnn localize: cannot write %s\n", out_path);
+        rc = 1;
+    }
+    size_t dim = 0, n_map = pcanbnn_map_images(map ? map : NULL);
+    pcanbnn_result_t *res = rc ? NULL : malloc((size_t)top * sizeof *res);
+    double *lat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *lat);
+    if (!rc && (!res || !lat)) rc = cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
+    size_t answered = 0, failed = 0, gt_n = 0, gt_top = 0;
+    double gt_rank_sum = 0;
+    if (!rc) {
+        pcanbnn_features_info(feats, NULL, NULL, &dim);
+        const uint32_t *off = pcanbnn_features_offsets(feats);
+        const float *desc = pcanbnn_features_descriptors(feats);
+        if (!strcmp(format, "csv")) {
+            fprintf(out, "query");
+            if (qposes) fprintf(out, ",query_x,query_y,query_heading");
+            for (long r = 1; r <= top; r++)
+                fprintf(out, ",image_%ld,score_%ld,rank_%ld,x_%ld,y_%ld,heading_%ld", r, r, r, r, r, r);
+            fprintf(out, "\n");
+        }
+        for (size_t q = 0; q < n_sel; q++) {
+            uint32_t i = sel[q];
+            const char *qname = pcanbnn_features_image_name(feats, i);
+            size_t got = 0;
+            double t0 = now_s();
+            st = off[i + 1] > off[i] ? pcanbnn_session_query_features(ses, codec, res, (size_t)top, &got,
+                                                                       desc + (size_t)off[i] * dim,
+                                                                       off[i + 1] - off[i], dim)
+                                     : PCANBNN_ERR_FORMAT;
+            double t = now_s() - t0;
+            cli_progress(NULL, "localize", q + 1, n_sel);
+            if (st) {
+                fprintf(stderr, "pcanbnn localize: query '%s' skipped: %s: %s\n", qname, pcanbnn_status_string(st),
+                        off[i + 1] > off[i] ? pcanbnn_last_error() : "no parts");
+                failed++;
+                continue;
+            }
+            lat[answered++] = t;
+            if (!strcmp(format, "csv")) {
+                csv_str(out, qname);
+                if (qposes) fprintf(out, ",%.3f,%.3f,%.2f", qposes[q].x, qposes[q].y, qposes[q].heading);
+                for (size_t r = 0; r < (size_t)top; r++) {
+                    if (r >= got) {
+                        fprintf(out, ",,,,,,");
+                        continue;
+                    }
+                    const char *name;
+                    pcanbnn_map_image(map, res[r].image, &name, NULL);
+                    fputc(',', out);
+                    csv_str(out, name);
+                    fprintf(out, ",%.6g,%.6g,%.3f,%.3f,%.2f", res[r].score, res[r].rank, res[r].pose.x,
+                            res[r].pose.y, res[r].pose.heading);
+                }
+                fputc('\n', out);
+            } else {
+                fprintf(out, "{\"query\": ");
+                json_str(out, qname);
+                if (qposes)
+                    fprintf(out, ", \"pose\": {\"x\": %.3f, \"y\": %.3f, \"heading\": %.2f}", qposes[q].x, qposes[q].y,
+                            qposes[q].heading);
+                fprintf(out, ", \"latency_ms\": %.3f, \"results\": [", 1e3 * t);
+                for (size_t r = 0; r < got; r++) {
+                    const char *name;
+                    pcanbnn_map_image(map, res[r].image, &name, NULL);
+                    fprintf(out, "%s{\"image\": ", r ? ", " : "");
+                    json_str(out, name);
+                    fprintf(out,
+                            ", \"index\": %u, \"score\": %.6g, \"rank\": %.6g, \"x\": %.3f, \"y\": %.3f, "
+                            "\"heading\": %.2f, \"traversal\": %d}",
+                            res[r].image, res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y, res[r].pose.heading,
+                            res[r].pose.traversal);
+                }
+                fprintf(out, "]}\n");
+            }
+            if (qposes) { /* where the nearest-viewpoint map image ranks */
+                long nv = nearest_view(map, &qposes[q]);
+                double rk;
+                if (nv >= 0 && !pcanbnn_session_rank(ses, (size_t)nv, &rk)) {
+                    gt_n++;
+                    gt_rank_sum += rk;
+                    gt_top += rk <= (double)top;
+                }
+            }
+        }
+        cli_progress_done();
+    }
+    if (!rc && answered) {
+        qsort(lat, answered, sizeof *lat, cmp_double);
+        double med = answered % 2 ? lat[answered / 2] : 0.5 * (lat[answered / 2 - 1] + lat[answered / 2]);
+        size_t i90 = (size_t)(0.90 * (answered - 1) + 0.5), i99 = (size_t)(0.99 * (answered - 1) + 0.5);
+        int64_t path = 0;
+        pcanbnn_session_get_option(ses, PCANBNN_SESSION_LAST_PATH, &path);
+        fprintf(stderr,
+                "localize: %zu queries answered, %zu skipped, against %zu map images (%s search); latency "
+                "median %.3f ms, p90 %.3f ms, p99 %.3f ms, max %.3f ms\n",
+                answered, failed, n_map, searches[path >= 0 && path < 4 ? path : 0], 1e3 * med, 1e3 * lat[i90],
+                1e3 * lat[i99], 1e3 * lat[answered - 1]);
+        if (gt_n)
+            fprintf(stderr,
+                    "localize: nearest-viewpoint map image: mean rank %.1f of %zu; in the top %ld for %.1f%% of "
+                    "queries (chance %.1f%%)\n",
+                    gt_rank_sum / (double)gt_n, n_map, top, 100.0 * (double)gt_top / (double)gt_n,
+                    100.0 * (double)(top < (long)n_map ? (size_t)top : n_map) / (double)(n_map ? n_map : 1));
+    }
+    if (!rc && failed) fprintf(stderr, "pcanbnn localize: %zu of %zu queries skipped (see above)\n", failed, n_sel);
+    if (out && out != stdout) fclose(out);
+    if (tmp_feats[0]) unlink(tmp_feats);
+    free(res);
+    free(lat);
+    free(sel);
+    free(qposes);
+    pcanbnn_session_destroy(ses);
+    pcanbnn_features_destroy(feats);
+    pcanbnn_codec_destroy(codec);
+    pcanbnn_map_destroy(map);
+    pcanbnn_context_destroy(ctx);
+    if (!rc && (failed || skipped_images)) rc = 3;
+    return rc;
+}
+
+const cli_command_t cli_cmd_localize = {"localize", "rank a map's images for query images or features", run_localize};

@@ -1,0 +1,487 @@
+/* cmd_map.c — `pcanbnn map build|add|remove|info`: maps from feature files, incremental changes, a description.
+ * Also the two helpers `pcanbnn localize` shares (poses for a feature file's images; the codec of a map). */
+#define _GNU_SOURCE
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: pcanbnn map build --features FEATS --method METHOD --out MAP [--codec CODEC]\n"
+            "                         [--poses CSV|DIR] [--traversal T] [--radius R] [--class-size N]\n"
+            "                         [--library FEATS2 --k K] [--no-inverted]\n"
+            "       pcanbnn map add --map MAP --features FEATS [--codec CODEC] [--poses CSV|DIR] [--traversal T]\n"
+            "                       [--out MAP2]\n"
+            "       pcanbnn map remove --map MAP (--name IMAGE ... | --names FILE | --traversal T) [--out MAP2]\n"
+            "       pcanbnn map info --map MAP [--json]\n"
+            "  METHOD: bin12/16/20, bodw12/16/20 (any 1-32 bits), dcnn, pca128/256/512, bodf (bodf128 ...).\n"
+            "  --codec     the codec made by `pcanbnn train` (needed except for dcnn); it is embedded in the map, so\n"
+            "              add and localize find it there\n"
+            "  --poses     the data set's poses CSV (or its folder): each image's pose, matched by image path\n"
+            "  --traversal only the images of this traversal (needs --poses)\n"
+            "  --radius    full-library place classes: Hamming balls of radius R (default 0)\n"
+            "  --class-size  N library codes per database code (partial balls, ALGORITHMS.md 3.3)\n"
+            "  --library   an experience library: the codes of FEATS2 (another data set or traversal), each\n"
+            "              database code's place class being its K nearest library codes (--k, default 1)\n"
+            "  --no-inverted  no inverted file (smaller; brute-force search only)\n"
+            "  Changes are written atomically to --out (default: over MAP).\n");
+}
+
+/* ---- helpers shared with cmd_localize.c ---- */
+
+typedef struct {
+    const char *image;
+    size_t index;
+} name_ref_t;
+
+static int cmp_ref(const void *a, const void *b)
+{
+    return strcmp(((const name_ref_t *)a)->image, ((const name_ref_t *)b)->image);
+}
+
+/* Images of `feats` to use and their poses: with poses_arg (a CSV or a folder with poses.csv), every image must
+ * have a pose, matched by its path; traversal ≥ 0 keeps that traversal only. Without poses_arg every image is
+ * used and *poses is NULL. Caller frees *sel and *poses. */
+pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
+                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses)
+{
+    size_t n = 0;
+    pcanbnn_features_info(feats, &n, NULL, NULL);
+    *sel = malloc((n ? n : 1) * sizeof **sel);
+    *poses = NULL;
+    *n_sel = 0;
+    if (!*sel) return PCANBNN_ERR_OUT_OF_MEMORY;
+    if (!poses_arg) {
+        if (traversal >= 0) {
+            fprintf(stderr, "pcanbnn: --traversal needs --poses (traversals come from the data set)\n");
+            return PCANBNN_ERR_INVALID_ARGUMENT;
+        }
+        for (size_t i = 0; i < n; i++) (*sel)[i] = (uint32_t)i;
+        *n_sel = n;
+        return PCANBNN_OK;
+    }
+    char csv[4096];
+    struct stat sb;
+    if (stat(poses_arg, &sb) == 0 && S_ISDIR(sb.st_mode)) snprintf(csv, sizeof csv, "%s/poses.csv", poses_arg);
+    else snprintf(csv, sizeof csv, "%s", poses_arg);
+    pcanbnn_dataset_t *ds;
+    pcanbnn_status_t st = pcanbnn_dataset_read_csv(&ds, csv, PCANBNN_DATASET_NO_IMAGE_CHECK);
+    if (st) return st;
+    size_t nv = pcanbnn_dataset_size(ds);
+    name_ref_t *refs = malloc((nv ? nv : 1) * sizeof *refs);
+    *poses = malloc((n ? n : 1) * sizeof **poses);
+    if (!refs || !*poses) {
+        free(refs);
+        pcanbnn_dataset_destroy(ds);
+        return PCANBNN_ERR_OUT_OF_MEMORY;
+    }
+    for (size_t i = 0; i < nv && !st; i++) {
+        pcanbnn_view_t v;
+        st = pcanbnn_dataset_view(ds, i, &v);
+        refs[i].image = v.image;
+        refs[i].index = i;
+    }
+    qsort(refs, nv, sizeof *refs, cmp_ref);
+    for (size_t i = 0; i < n && !st; i++) {
+        name_ref_t key = {pcanbnn_features_image_name(feats, i), 0};
+        name_ref_t *hit = bsearch(&key, refs, nv, sizeof *refs, cmp_ref);
+        if (!hit) {
+            fprintf(stderr, "pcanbnn: image '%s' of the feature file has no pose in %s\n", key.image, csv);
+            st = PCANBNN_ERR_NOT_FOUND;
+            break;
+        }
+        pcanbnn_view_t v;
+        st = pcanbnn_dataset_view(ds, hit->index, &v);
+        if (st || (traversal >= 0 && v.traversal != traversal)) continue;
+        (*sel)[*n_sel] = (uint32_t)i;
+        (*poses)[*n_sel] = (pcanbnn_map_pose_t){v.x, v.y, v.heading_deg, v.traversal, 0};
+        (*n_sel)++;
+    }
+    free(refs);
+    pcanbnn_dataset_destroy(ds);
+    return st;
+}
+
+/* The codec to encode with: the file given, else the one embedded in the map, else NULL (dcnn needs none). */
+pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pcanbnn_map_t *map,
+                              pcanbnn_codec_t **out)
+{
+    *out = NULL;
+    if (path) return pcanbnn_codec_load(out, ctx, path);
+    const void *data = NULL;
+    size_t size = 0;
+    if (map) {
+        pcanbnn_status_t st = pcanbnn_map_codec(map, &data, &size);
+        if (st) return st;
+    }
+    if (!size) return PCANBNN_OK;
+    /* the codec API loads from files: write the embedded bytes to a private temporary file */
+    const char *tmpdir = getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s/pcanbnn-codec-XXXXXX", tmpdir);
+    int fd = mkstemp(tmp);
+    if (fd < 0) return PCANBNN_ERR_IO;
+    size_t done = 0;
+    while (done < size) {
+        ssize_t k = write(fd, (const char *)data + done, size - done);
+        if (k <= 0) break;
+        done += (size_t)k;
+    }
+    close(fd);
+    pcanbnn_status_t st = done == size ? pcanbnn_codec_load(out, ctx, tmp) : PCANBNN_ERR_IO;
+    unlink(tmp);
+    return st;
+}
+
+/* ---- subcommands ---- */
+
+typedef struct {
+    const char *features, *method, *out, *codec, *poses, *library, *map, *names_file;
+    int traversal, radius, class_size, k, no_inverted, json;
+    const char *names[256];
+    int n_names;
+} args_t;
+
+static int parse(args_t *a, int argc, char **argv)
+{
+    memset(a, 0, sizeof *a);
+    a->traversal = -1;
+    a->k = 1;
+    for (int i = 2; i < argc; i++) {
+        const char *s = argv[i];
+        if (!strcmp(s, "--help") || !strcmp(s, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        if (!strcmp(s, "--no-inverted")) {
+            a->no_inverted = 1;
+            continue;
+        }
+        if (!strcmp(s, "--json")) {
+            a->json = 1;
+            continue;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "pcanbnn map: '%s' needs a value (or is unknown)\n", s);
+            return 2;
+        }
+        const char *v = argv[++i];
+        char *end = NULL;
+        if (!strcmp(s, "--features")) a->features = v;
+        else if (!strcmp(s, "--method")) a->method = v;
+        else if (!strcmp(s, "--out")) a->out = v;
+        else if (!strcmp(s, "--codec")) a->codec = v;
+        else if (!strcmp(s, "--poses")) a->poses = v;
+        else if (!strcmp(s, "--library")) a->library = v;
+        else if (!strcmp(s, "--map")) a->map = v;
+        else if (!strcmp(s, "--names")) a->names_file = v;
+        else if (!strcmp(s, "--name")) {
+            if (a->n_names == 256) {
+                fprintf(stderr, "pcanbnn map: more than 256 --name; use --names FILE\n");
+                return 2;
+            }
+            a->names[a->n_names++] = v;
+        } else if (!strcmp(s, "--traversal")) a->traversal = (int)strtol(v, &end, 10);
+        else if (!strcmp(s, "--radius")) a->radius = (int)strtol(v, &end, 10);
+        else if (!strcmp(s, "--class-size")) a->class_size = (int)strtol(v, &end, 10);
+        else if (!strcmp(s, "--k")) a->k = (int)strtol(v, &end, 10);
+        else {
+            fprintf(stderr, "pcanbnn map: unknown argument '%s'\n", s);
+            return 2;
+        }
+        if (end && (*end || end == v)) {
+            fprintf(stderr, "pcanbnn map: %s: '%s' is not a number\n", s, v);
+            return 2;
+        }
+    }
+    return -1;
+}
+
+static int read_file_bytes(const char *path, char **data, size_t *size)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return -1;
+    size_t cap = 1 << 16, n = 0;
+    char *b = malloc(cap);
+    while (b) {
+        size_t k = fread(b + n, 1, cap - n, f);
+        n += k;
+        if (k == 0) break;
+        if (n == cap) {
+            char *nb = realloc(b, cap *= 2);
+            if (!nb) {
+                free(b);
+                b = NULL;
+            } else {
+                b = nb;
+            }
+        }
+    }
+    fclose(f);
+    if (!b) return -1;
+    *data = b;
+    *size = n;
+    return 0;
+}
+
+static void print_info(const pcanbnn_map_t *m, const char *path, int json)
+{
+    pcanbnn_map_info_t in;
+    if (pcanbnn_map_info(m, &in)) return;
+    char method[32];
+    pcanbnn_method_format(in.method, in.param, method, sizeof method);
+    const char *classes = in.library_codes ? "experience library" : in.class_size ? "partial balls" : "full-library balls";
+    if (json) {
+        printf("{\"map\": \"%s\", \"method\": \"%s\", \"images\": %llu, \"codes\": %llu, \"place_classes\": \"%s\", "
+               "\"radius\": %u, \"class_size\": %u, \"library_k\": %u, \"library_codes\": %llu, "
+               "\"class_codes\": %llu, \"inverted\": %s, \"postings\": %llu, \"bytes\": %llu, \"codec_bytes\": %llu}\n",
+               path, method, (unsigned long long)in.images, (unsigned long long)in.codes, classes, in.radius,
+               in.class_size, in.library_k, (unsigned long long)in.library_codes, (unsigned long long)in.class_codes,
+               in.inverted ? "true" : "false", (unsigned long long)in.postings, (unsigned long long)in.bytes,
+               (unsigned long long)in.codec_bytes);
+        return;
+    }
+    printf("map:           %s\n", path);
+    printf("method:        %s\n", method);
+    printf("images:        %llu (%llu %s)\n", (unsigned long long)in.images, (unsigned long long)in.codes,
+           in.method == PCANBNN_METHOD_BIN || in.method == PCANBNN_METHOD_BODW ? "codes" : "vectors");
+    if (in.method == PCANBNN_METHOD_BIN || in.method == PCANBNN_METHOD_BODW) {
+        printf("place classes: %s", classes);
+        if (in.library_codes)
+            printf(" (%llu codes, k = %u; %llu class codes)\n", (unsigned long long)in.library_codes, in.library_k,
+                   (unsigned long long)in.class_codes);
+        else if (in.class_size)
+            printf(" (N^p = %u; %llu class codes)\n", in.class_size, (unsigned long long)in.class_codes);
+        else
+            printf(" (radius %u)\n", in.radius);
+        printf("inverted file: %s", in.inverted ? "yes" : "no");
+        if (in.inverted) printf(" (%llu postings)", (unsigned long long)in.postings);
+        printf("\n");
+    }
+    printf("memory:        %llu bytes (%.1f per image)\n", (unsigned long long)in.bytes,
+           in.images ? (double)in.bytes / (double)in.images : 0.0);
+    printf("codec:         %s\n", in.codec_bytes ? "embedded" : "none");
+    if (in.images) {
+        const char *name;
+        pcanbnn_map_pose_t p;
+        if (!pcanbnn_map_image(m, 0, &name, &p))
+            printf("first image:   %s at (%.2f, %.2f) heading %.1f, traversal %d\n", name, p.x, p.y, p.heading,
+                   p.traversal);
+    }
+}
+
+static int cmd_build(args_t *a)
+{
+    if (!a->features || !a->method || !a->out) {
+        fprintf(stderr, "pcanbnn map build: --features, --method and --out are required\n");
+        return 2;
+    }
+    pcanbnn_method_t method;
+    unsigned param;
+    pcanbnn_status_t st = pcanbnn_method_parse(a->method, &method, &param);
+    if (st) return cli_fail("map build", "--method", st);
+    pcanbnn_context_t *ctx = NULL;
+    pcanbnn_features_t *feats = NULL, *lib = NULL;
+    pcanbnn_codec_t *codec = NULL;
+    pcanbnn_map_t *map = NULL;
+    uint32_t *sel = NULL;
+    pcanbnn_map_pose_t *poses = NULL;
+    size_t n_sel = 0;
+    int rc = 0;
+    if ((st = cli_context(&ctx))) return cli_fail("map build", "context", st);
+    if ((st = pcanbnn_features_open(&feats, a->features))) rc = cli_fail("map build", "--features", st);
+    if (!rc && method != PCANBNN_METHOD_DCNN && !a->codec) {
+        fprintf(stderr, "pcanbnn map build: method %s needs --codec\n", a->method);
+        rc = 2;
+    }
+    if (!rc && a->codec && (st = pcanbnn_codec_load(&codec, ctx, a->codec))) rc = cli_fail("map build", "--codec", st);
+    if (!rc && (st = pcanbnn_map_create(&map, ctx, method, param))) rc = cli_fail("map build", "map", st);
+    if (!rc && a->radius && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_RADIUS, a->radius)))
+        rc = cli_fail("map build", "--radius", st);
+    if (!rc && a->class_size && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_CLASS_SIZE, a->class_size)))
+        rc = cli_fail("map build", "--class-size", st);
+    if (!rc && a->no_inverted && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_INVERTED, 0)))
+        rc = cli_fail("map build", "--no-inverted", st);
+    if (!rc && a->library) {
+        if ((st = pcanbnn_map_set_option(map, PCANBNN_MAP_LIBRARY_K, a->k))) rc = cli_fail("map build", "--k", st);
+        else if ((st = pcanbnn_features_open(&lib, a->library))) rc = cli_fail("map build", "--library", st);
+        else if ((st = pcanbnn_map_set_library_features(map, codec, lib))) {
+            rc = cli_fail("map build", "library", st);
+        }
+    }
+    if (!rc && (st = mapcli_select(a->poses, feats, a->traversal, &sel, &n_sel, &poses)))
+        rc = cli_fail("map build", "--poses", st);
+    if (!rc && n_sel == 0) {
+        fprintf(stderr, "pcanbnn map build: no image selected (traversal %d)\n", a->traversal);
+        rc = 1;
+    }
+    if (!rc && (st = pcanbnn_map_add_features(map, codec, feats, sel, n_sel, poses)))
+        rc = cli_fail("map build", "adding images", st);
+    if (!rc && a->codec) {
+        char *bytes;
+        size_t size;
+        if (read_file_bytes(a->codec, &bytes, &size)) {
+            fprintf(stderr, "pcanbnn map build: cannot read %s to embed it\n", a->codec);
+            rc = 1;
+        } else {
+            if ((st = pcanbnn_map_set_codec(map, bytes, size))) rc = cli_fail("map build", "embedding the codec", st);
+            free(bytes);
+        }
+    }
+    if (!rc && (st = pcanbnn_map_save(map, a->out))) rc = cli_fail("map build", "saving", st);
+    if (!rc && !cli_opt_quiet) print_info(map, a->out, 0);
+    free(sel);
+    free(poses);
+    pcanbnn_map_destroy(map);
+    pcanbnn_codec_destroy(codec);
+    pcanbnn_features_destroy(lib);
+    pcanbnn_features_destroy(feats);
+    pcanbnn_context_destroy(ctx);
+    return rc;
+}
+
+static int cmd_add(args_t *a)
+{
+    if (!a->map || !a->features) {
+        fprintf(stderr, "pcanbnn map add: --map and --features are required\n");
+        return 2;
+    }
+    pcanbnn_context_t *ctx = NULL;
+    pcanbnn_map_t *map = NULL;
+    pcanbnn_features_t *feats = NULL;
+    pcanbnn_codec_t *codec = NULL;
+    uint32_t *sel = NULL;
+    pcanbnn_map_pose_t *poses = NULL;
+    size_t n_sel = 0, before = 0;
+    int rc = 0;
+    pcanbnn_status_t st;
+    if ((st = cli_context(&ctx))) return cli_fail("map add", "context", st);
+    if ((st = pcanbnn_map_load(&map, ctx, a->map))) rc = cli_fail("map add", "--map", st);
+    if (!rc && (st = pcanbnn_features_open(&feats, a->features))) rc = cli_fail("map add", "--features", st);
+    if (!rc && (st = mapcli_codec(ctx, a->codec, map, &codec))) rc = cli_fail("map add", "codec", st);
+    if (!rc && (st = mapcli_select(a->poses, feats, a->traversal, &sel, &n_sel, &poses)))
+        rc = cli_fail("map add", "--poses", st);
+    if (!rc) before = pcanbnn_map_images(map);
+    if (!rc && (st = pcanbnn_map_add_features(map, codec, feats, sel, n_sel, poses)))
+        rc = cli_fail("map add", "adding images", st);
+    if (!rc && (st = pcanbnn_map_save(map, a->out ? a->out : a->map))) rc = cli_fail("map add", "saving", st);
+    if (!rc && !cli_opt_quiet)
+        printf("map add: %zu images added, %zu in %s\n", pcanbnn_map_images(map) - before, pcanbnn_map_images(map),
+               a->out ? a->out : a->map);
+    free(sel);
+    free(poses);
+    pcanbnn_codec_destroy(codec);
+    pcanbnn_features_destroy(feats);
+    pcanbnn_map_destroy(map);
+    pcanbnn_context_destroy(ctx);
+    return rc;
+}
+
+static int cmd_remove(args_t *a)
+{
+    if (!a->map || (!a->n_names && !a->names_file && a->traversal < 0)) {
+        fprintf(stderr, "pcanbnn map remove: --map and one of --name, --names, --traversal are required\n");
+        return 2;
+    }
+    pcanbnn_context_t *ctx = NULL;
+    pcanbnn_map_t *map = NULL;
+    int rc = 0;
+    pcanbnn_status_t st;
+    if ((st = cli_context(&ctx))) return cli_fail("map remove", "context", st);
+    if ((st = pcanbnn_map_load(&map, ctx, a->map))) {
+        pcanbnn_context_destroy(ctx);
+        return cli_fail("map remove", "--map", st);
+    }
+    size_t n = pcanbnn_map_images(map), n_rm = 0;
+    uint32_t *rm = malloc((n ? n : 1) * sizeof *rm);
+    char *mark = calloc(n ? n : 1, 1);
+    if (!rm || !mark) rc = cli_fail("map remove", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
+    for (int i = 0; !rc && i < a->n_names; i++) {
+        size_t idx;
+        if ((st = pcanbnn_map_find(map, a->names[i], &idx))) rc = cli_fail("map remove", "--name", st);
+        else mark[idx] = 1;
+    }
+    if (!rc && a->names_file) {
+        FILE *f = fopen(a->names_file, "r");
+        if (!f) {
+            fprintf(stderr, "pcanbnn map remove: cannot open %s\n", a->names_file);
+            rc = 1;
+        }
+        char line[4096];
+        size_t lineno = 0;
+        while (!rc && f && fgets(line, sizeof line, f)) {
+            lineno++;
+            line[strcspn(line, "\r\n")] = 0;
+            if (!line[0] || line[0] == '#') continue;
+            size_t idx;
+            if ((st = pcanbnn_map_find(map, line, &idx))) {
+                fprintf(stderr, "pcanbnn map remove: %s:%zu: no image '%s' in the map\n", a->names_file, lineno, line);
+                rc = 1;
+            } else {
+                mark[idx] = 1;
+            }
+        }
+        if (f) fclose(f);
+    }
+    for (size_t j = 0; !rc && a->traversal >= 0 && j < n; j++) {
+        pcanbnn_map_pose_t p;
+        if (!pcanbnn_map_image(map, j, NULL, &p) && p.traversal == a->traversal) mark[j] = 1;
+    }
+    for (size_t j = 0; !rc && j < n; j++)
+        if (mark[j]) rm[n_rm++] = (uint32_t)j;
+    if (!rc && (st = pcanbnn_map_remove(map, rm, n_rm))) rc = cli_fail("map remove", "removing", st);
+    if (!rc && (st = pcanbnn_map_save(map, a->out ? a->out : a->map))) rc = cli_fail("map remove", "saving", st);
+    if (!rc && !cli_opt_quiet)
+        printf("map remove: %zu images removed, %zu left in %s\n", n_rm, pcanbnn_map_images(map),
+               a->out ? a->out : a->map);
+    free(rm);
+    free(mark);
+    pcanbnn_map_destroy(map);
+    pcanbnn_context_destroy(ctx);
+    return rc;
+}
+
+static int cmd_info(args_t *a)
+{
+    if (!a->map) {
+        fprintf(stderr, "pcanbnn map info: --map is required\n");
+        return 2;
+    }
+    pcanbnn_context_t *ctx = NULL;
+    pcanbnn_map_t *map = NULL;
+    pcanbnn_status_t st;
+    /* the host backend: describing a map needs no device */
+    if ((st = pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL))) return cli_fail("map info", "context", st);
+    if ((st = pcanbnn_map_load(&map, ctx, a->map))) {
+        pcanbnn_context_destroy(ctx);
+        return cli_fail("map info", "--map", st);
+    }
+    print_info(map, a->map, a->json);
+    pcanbnn_map_destroy(map);
+    pcanbnn_context_destroy(ctx);
+    return 0;
+}
+
+static int run_map(int argc, char **argv)
+{
+    if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+        usage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    args_t a;
+    int r = parse(&a, argc, argv);
+    if (r >= 0) return r;
+    if (!strcmp(argv[1], "build")) return cmd_build(&a);
+    if (!strcmp(argv[1], "add")) return cmd_add(&a);
+    if (!strcmp(argv[1], "remove")) return cmd_remove(&a);
+    if (!strcmp(argv[1], "info")) return cmd_info(&a);
+    fprintf(stderr, "pcanbnn map: unknown subcommand '%s' (build, add, remove, info)\n", argv[1]);
+    return 2;
+}
+
+const cli_command_t cli_cmd_map = {"map", "build, change or describe a localization map", run_map};

@@ -1,0 +1,10 @@
+/* session.h — internal view of query sessions (see session.c). */
+#ifndef PCANBNN_SEARCH_SESSION_H
+#define PCANBNN_SEARCH_SESSION_H
+
+#include "pcanbnn.h"
+
+/* The map a session queries. */
+const pcanbnn_map_t *session_map(const pcanbnn_session_t *s);
+
+#endif
