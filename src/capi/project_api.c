@@ -111,7 +111,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_projector_project(pcanbnn_projector_t *proj
     pcanbnn_status_t st = check_rows(proj, X, n, "pcanbnn_projector_project");
     if (st) return st;
 #ifndef PCANBNN_NO_OPENCL
-    if (proj->cl) st = cl_project_run(proj->cl, Z, NULL, X, n);
+    if (proj->cl) st = cl_project_run(proj->cl, Z, NULL, X, n, ctx_threads(proj->ctx));
     else
 #endif
         st = host_project_run(&proj->host, Z, X, n, ctx_threads(proj->ctx));
@@ -128,7 +128,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_projector_encode(pcanbnn_projector_t *proj,
     if (st) return st;
 #ifndef PCANBNN_NO_OPENCL
     if (proj->cl) {
-        st = cl_project_run(proj->cl, NULL, codes, X, n);
+        st = cl_project_run(proj->cl, NULL, codes, X, n, ctx_threads(proj->ctx));
         return st ? err_prefix(st, "pcanbnn_projector_encode(%zu rows)", n) : st;
     }
 #endif

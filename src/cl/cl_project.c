@@ -21,7 +21,6 @@ struct cl_project {
     size_t D, d, dp, panels;
     unsigned bits, flags;
     float *mean; /* host copy, for centring while uploading */
-    int threads;
     char options[96];
     cl_kernel k_gemm, k_l2, k_codes;
     cl_mem pp, R;
@@ -65,7 +64,6 @@ pcanbnn_status_t cl_project_create(cl_project_t **out, cl_runtime_t *rt, pthread
     p->dp = dp;
     p->bits = bits;
     p->flags = flags;
-    p->threads = threads;
     p->panels = (d + CLP_NR - 1) / CLP_NR;
     snprintf(p->options, sizeof p->options, "-DMR=%d -DNR=%d -DCBITS=%u", CLP_MR, CLP_NR, bits ? bits : 1);
     pcanbnn_status_t st = PCANBNN_OK;
@@ -120,7 +118,7 @@ static pcanbnn_status_t ensure(cl_context c, cl_mem *buf, size_t *cap, size_t by
     return PCANBNN_OK;
 }
 
-static pcanbnn_status_t run_locked(cl_project_t *p, float *Z, void *codes, const float *X, size_t n)
+static pcanbnn_status_t run_locked(cl_project_t *p, float *Z, void *codes, const float *X, size_t n, int threads)
 {
     cl_context c = clrt_context(p->rt);
     cl_command_queue q = clrt_queue(p->rt);
@@ -134,7 +132,7 @@ static pcanbnn_status_t run_locked(cl_project_t *p, float *Z, void *codes, const
     cl_int err;
     float *xm = clEnqueueMapBuffer(q, p->x, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, xb, 0, NULL, NULL, &err);
     CL_CHECK(err);
-    host_project_center(xm, X, n, p->D, p->mean, (p->flags & PCANBNN_PROJECT_L2_BEFORE) != 0, p->threads);
+    host_project_center(xm, X, n, p->D, p->mean, (p->flags & PCANBNN_PROJECT_L2_BEFORE) != 0, threads);
     CL_CHECK(clEnqueueUnmapMemObject(q, p->x, xm, 0, NULL, NULL));
     cl_uint n32 = (cl_uint)n, D32 = (cl_uint)p->D, d32 = (cl_uint)p->d, dp32 = (cl_uint)p->dp;
     CL_CHECK(clSetKernelArg(p->k_gemm, 0, sizeof(cl_mem), &p->x));
@@ -165,10 +163,10 @@ static pcanbnn_status_t run_locked(cl_project_t *p, float *Z, void *codes, const
     return PCANBNN_OK;
 }
 
-pcanbnn_status_t cl_project_run(cl_project_t *p, float *Z, void *codes, const float *X, size_t n)
+pcanbnn_status_t cl_project_run(cl_project_t *p, float *Z, void *codes, const float *X, size_t n, int threads)
 {
     pthread_mutex_lock(p->lock);
-    pcanbnn_status_t st = run_locked(p, Z, codes, X, n);
+    pcanbnn_status_t st = run_locked(p, Z, codes, X, n, threads);
     pthread_mutex_unlock(p->lock);
     return st;
 }

@@ -22,8 +22,9 @@ pcanbnn_status_t cl_project_create(cl_project_t **out, struct cl_runtime *rt, pt
                                    unsigned bits, unsigned flags, int threads);
 void cl_project_destroy(cl_project_t *p);
 
-/* Z (n × d) = projection of X (n × D); when codes is not NULL, also (or, with Z = NULL, only) the codes. */
-pcanbnn_status_t cl_project_run(cl_project_t *p, float *Z, void *codes, const float *X, size_t n);
+/* Z (n × d) = projection of X (n × D); when codes is not NULL, also (or, with Z = NULL, only) the codes. `threads`
+ * host threads centre the rows while uploading them. */
+pcanbnn_status_t cl_project_run(cl_project_t *p, float *Z, void *codes, const float *X, size_t n, int threads);
 
 /* The -D options of the programs (diagnostics). */
 const char *cl_project_options(const cl_project_t *p);
