@@ -3,7 +3,7 @@
 # target that builds (through build/.deps-ok). Needs root or sudo when something is missing.
 set -e
 PKGS="pkg-config xxd libopencv-dev libopencv-contrib-dev libeigen3-dev libflann-dev liblz4-dev libopenblas-dev
-libcmocka-dev"
+libcmocka-dev python3 python3-venv python3-pip"
 if [ "${NO_OPENCL:-}" != "1" ]; then
     PKGS="$PKGS ocl-icd-opencl-dev opencl-headers ocl-icd-libopencl1 pocl-opencl-icd clinfo"
 fi
