@@ -260,7 +260,7 @@ static void test_orientation_map(void **state)
             assert_true(E[i] >= 0 && E[i] <= 1);
             mx = fmaxf(mx, E[i]);
         }
-        assert_true(mx == 1.0f);
+        assert_true(fabsf(mx - 1.0f) < 1e-6f);
     }
     free(img);
     free(E);

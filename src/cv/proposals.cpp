@@ -91,8 +91,13 @@ cv::Mat view_bgr(const uint8_t *bgr, int w, int h, size_t stride)
 
 cv::Mat sobel_edges(const cv::Mat &img)
 {
+    /* a light Gaussian first: raw Sobel answers every pixel of noise and texture, and EdgeBoxes' run time
+     * grows with the number of small edge groups (measured on opencv-doc's baboon.jpg, 512 × 512: 20 s
+     * without, 8 s with σ = 1, before the cluster threshold below) */
+    cv::Mat smooth;
+    cv::GaussianBlur(img, smooth, cv::Size(0, 0), CVP_EDGE_SIGMA, CVP_EDGE_SIGMA, cv::BORDER_REFLECT);
     std::vector<cv::Mat> ch;
-    cv::split(img, ch);
+    cv::split(smooth, ch);
     cv::Mat E = cv::Mat::zeros(img.size(), CV_32F);
     for (const cv::Mat &c : ch) {
         cv::Mat dx, dy, mag;
@@ -103,7 +108,7 @@ cv::Mat sobel_edges(const cv::Mat &img)
     }
     double mx = 0;
     cv::minMaxLoc(E, nullptr, &mx);
-    if (mx > 0) E *= 1.0 / mx;
+    if (mx > 0) E = cv::min(E * (1.0 / mx), 1.0); /* the reciprocal may round a hair above 1 */
     return E;
 }
 
@@ -253,9 +258,13 @@ extern "C" pcanbnn_status_t cvp_edgeboxes(const uint8_t *bgr, int w, int h, size
         cv::Mat E = sobel_edges(img);
         cv::Mat O = orientation(E);
         cv::Mat En = edge_nms(E, O);
-        /* defaults of the installed edgeboxes.hpp, except the three knobs the part set controls */
-        cv::Ptr<cv::ximgproc::EdgeBoxes> eb = cv::ximgproc::createEdgeBoxes(
-            0.65f, 0.75f, 1.0f, 0.01f, max_boxes, 0.1f, 0.5f, 0.5f, max_aspect_ratio, min_box_area, 2.0f, 1.5f);
+        /* defaults of the installed edgeboxes.hpp, except the three knobs the part set controls and
+         * clusterMinMag: the defaults suit structured-forest edges, which are already free of texture; on
+         * Sobel edges, dropping edge groups of total magnitude < CVP_EDGE_CLUSTER_MIN_MAG removes the noise
+         * groups that make EdgeBoxes slow (baboon.jpg: 8 s → 1.5 s; the three-rectangle oracle unchanged) */
+        cv::Ptr<cv::ximgproc::EdgeBoxes> eb =
+            cv::ximgproc::createEdgeBoxes(0.65f, 0.75f, 1.0f, 0.01f, max_boxes, 0.1f, 0.5f, CVP_EDGE_CLUSTER_MIN_MAG,
+                                          max_aspect_ratio, min_box_area, 2.0f, 1.5f);
         std::vector<cv::Rect> rects;
         cv::Mat scores;
         eb->getBoundingBoxes(En, O, rects, scores);

@@ -1,8 +1,9 @@
 /* proposals.h — object proposal windows from OpenCV 4.6 + contrib, as C functions (ALGORITHMS.md §4.3).
  *
- *  - EdgeBoxes (cv::ximgproc) on a model-free edge map: the per-channel maximum of the Sobel gradient magnitude,
- *    divided by its maximum, thinned by non-maximum suppression along the orientation map below. The structured
- *    forest edge model is not needed.
+ *  - EdgeBoxes (cv::ximgproc) on a model-free edge map: the per-channel maximum of the Sobel gradient magnitude
+ *    of the image smoothed by a Gaussian (σ = CVP_EDGE_SIGMA), divided by its maximum, thinned by non-maximum
+ *    suppression along the orientation map below. The structured forest edge model is not needed. EdgeBoxes
+ *    runs with the header's defaults except clusterMinMag = CVP_EDGE_CLUSTER_MIN_MAG (see proposals.cpp).
  *  - Orientation map (Dollár's formula, as the SED toolbox computes it): E smoothed by a triangle filter of
  *    radius 4, second derivatives Oxx, Oxy, Oyy by Sobel, O = mod(atan(Oyy · sign(−Oxy) / (Oxx + 1e-5)), π).
  *    sign(0) is taken as +1 so that a perfectly horizontal edge (Oxy = 0 exactly) gets π/2, not 0. O is the
@@ -30,6 +31,8 @@ extern "C" {
 #endif
 
 #define CVP_SS_MAX_SIDE 500
+#define CVP_EDGE_SIGMA 1.0
+#define CVP_EDGE_CLUSTER_MIN_MAG 2.0f
 
 /* A list of proposal windows, best first. Owned by the list: free with cvp_boxes_free. */
 typedef struct cvp_boxes {
@@ -40,7 +43,8 @@ typedef struct cvp_boxes {
 
 void cvp_boxes_free(cvp_boxes_t *b);
 
-/* Edge map E (w × h floats, caller-owned) in [0, 1]: per-channel max Sobel magnitude / its maximum. */
+/* Edge map E (w × h floats, caller-owned) in [0, 1]: per-channel max Sobel magnitude of the smoothed image /
+ * its maximum. */
 pcanbnn_status_t cvp_sobel_edges(const uint8_t *bgr, int w, int h, size_t stride, float *E);
 /* Orientation map O (w × h floats, caller-owned) in [0, π) of an edge map E (borrowed), formula above. */
 pcanbnn_status_t cvp_orientation(const float *E, int w, int h, float *O);
