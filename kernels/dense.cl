@@ -10,11 +10,12 @@
  *   C     [mt·MR][Npad] act(X · Wᵀ + b), padded rows and columns (the host reads the B × N corner).
  *   Yp    [B/P][Npad]   mean of each group of P consecutive rows of C (dense_pool).
  *
- * Scheme (dense_gemm, dense_gemm_rows): one work-item per (column panel, block of row tiles), work-group size 1, so that PoCL's CPU
- * device turns each work-item into straight-line code on explicit float16 vectors (one AVX-512 register each).
- * The K loop is blocked by KC: the panel's KC × NR slice of Wp stays in L1 while every row tile of the block
- * streams its MR × KC slice of Xp (which stays in L2 across the block); MR × NR accumulators live in registers
- * (12 × 2 float16 = 24 of the 32 zmm registers by default) and are spilled to C between K blocks.
+ * Scheme (dense_gemm, dense_gemm_rows): one work-item per (group of column panels, block of row tiles),
+ * work-group size 1, so that PoCL's CPU device turns each work-item into straight-line code on explicit float16
+ * vectors (one AVX-512 register each). The K loop is blocked by KC; per K block the item visits its panels in turn:
+ * a panel's KC × NR slice of Wp stays in L1 while every row tile of the block streams its MR × KC slice of X,
+ * which stays in L2 across the tiles and the panels. MR × NR accumulators live in registers (12 × 2 float16 = 24
+ * of the 32 zmm registers by default) and are spilled to C between K blocks.
  * Summation order per output: bias, then k = 0 .. K-1 with fused multiply-add (the host twin does the same).
  */
 
@@ -40,93 +41,100 @@
 #endif
 #define NV (NR / 16)
 
-/* One block of row tiles [t0, t1) against column panel jp, over all of K: C rows = act(bias + X · Wpanel).
+/* Row tiles [t0, t1) against column panels [jp0, jp1), over all of K: C = act(bias + X · Wᵀ) on that block.
  * xsrc is Xp (packed = 1) or the caller's B × K rows (packed = 0); the two kernels below inline this with a
  * constant `packed`, so each gets only its own inner loop. */
 static inline void gemm_block(__global const float *restrict xsrc, const int packed, const int B,
                               __global const float *restrict Wp, __global const float *restrict bias,
-                              __global float *restrict C, const int K, const int Npad, const int jp, const int t0,
-                              const int t1, const int act)
+                              __global float *restrict C, const int K, const int Npad, const int jp0, const int jp1,
+                              const int t0, const int t1, const int act)
 {
-    __global const float *wpanel = Wp + (size_t)jp * (size_t)K * NR;
     for (int k0 = 0; k0 < K; k0 += KC) {
         const int kn = min(KC, K - k0);
         const int last = k0 + KC >= K;
-        __global const float16 *w = (__global const float16 *)(wpanel + (size_t)k0 * NR);
-        for (int t = t0; t < t1; t++) {
-            float16 acc[MR][NV];
-            __global float *c = C + (size_t)t * MR * (size_t)Npad + (size_t)jp * NR;
-            if (k0 == 0) {
-#pragma unroll
-                for (int v = 0; v < NV; v++) {
-                    const float16 b = vload16(0, bias + (size_t)jp * NR + 16 * v);
-#pragma unroll
-                    for (int r = 0; r < MR; r++) acc[r][v] = b;
-                }
-            } else {
-#pragma unroll
-                for (int r = 0; r < MR; r++)
-#pragma unroll
-                    for (int v = 0; v < NV; v++) acc[r][v] = vload16(0, c + (size_t)r * Npad + 16 * v);
-            }
-            if (packed) {
-                /* Xp tile: MR consecutive floats per k, one stream. */
-                __global const float *x = xsrc + ((size_t)t * K + k0) * MR;
-                for (int k = 0; k < kn; k++) {
-                    float16 wv[NV];
-#pragma unroll
-                    for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
-#pragma unroll
-                    for (int r = 0; r < MR; r++) {
-                        const float16 xr = (float16)(x[k * MR + r]);
-#pragma unroll
-                        for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
-                    }
-                }
-            } else {
-                /* The caller's rows: MR streams of stride K. Rows past B repeat row B-1 (their outputs are
-                 * padding, never read), which keeps the loop free of branches. */
-                __global const float *x[MR];
-#pragma unroll
-                for (int r = 0; r < MR; r++) x[r] = xsrc + (size_t)min(t * MR + r, B - 1) * K + k0;
-                for (int k = 0; k < kn; k++) {
-                    float16 wv[NV];
-#pragma unroll
-                    for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
-#pragma unroll
-                    for (int r = 0; r < MR; r++) {
-                        const float16 xr = (float16)(x[r][k]);
-#pragma unroll
-                        for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
-                    }
-                }
-            }
-            if (last && act != 0) {
-#pragma unroll
-                for (int r = 0; r < MR; r++)
+        /* The block's KC-slice of X stays in L2 across the item's panels; each panel's slice of W in L1 across
+         * the row tiles. */
+        for (int jp = jp0; jp < jp1; jp++) {
+            __global const float16 *w = (__global const float16 *)(Wp + ((size_t)jp * K + k0) * NR);
+            for (int t = t0; t < t1; t++) {
+                float16 acc[MR][NV];
+                __global float *c = C + (size_t)t * MR * (size_t)Npad + (size_t)jp * NR;
+                if (k0 == 0) {
 #pragma unroll
                     for (int v = 0; v < NV; v++) {
-                        acc[r][v] = fmax(acc[r][v], (float16)0.0f);
-                        if (act == 2) acc[r][v] = fmin(acc[r][v], (float16)6.0f);
+                        const float16 b = vload16(0, bias + (size_t)jp * NR + 16 * v);
+#pragma unroll
+                        for (int r = 0; r < MR; r++) acc[r][v] = b;
                     }
+                } else {
+#pragma unroll
+                    for (int r = 0; r < MR; r++)
+#pragma unroll
+                        for (int v = 0; v < NV; v++) acc[r][v] = vload16(0, c + (size_t)r * Npad + 16 * v);
+                }
+                if (packed) {
+                    /* Xp tile: MR consecutive floats per k, one stream. */
+                    __global const float *x = xsrc + ((size_t)t * K + k0) * MR;
+                    for (int k = 0; k < kn; k++) {
+                        float16 wv[NV];
+#pragma unroll
+                        for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
+#pragma unroll
+                        for (int r = 0; r < MR; r++) {
+                            const float16 xr = (float16)(x[k * MR + r]);
+#pragma unroll
+                            for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
+                        }
+                    }
+                } else {
+                    /* The caller's rows: MR streams of stride K. Rows past B repeat row B-1 (their outputs are
+                     * padding, never read), which keeps the loop free of branches. */
+                    __global const float *x[MR];
+#pragma unroll
+                    for (int r = 0; r < MR; r++) x[r] = xsrc + (size_t)min(t * MR + r, B - 1) * K + k0;
+                    for (int k = 0; k < kn; k++) {
+                        float16 wv[NV];
+#pragma unroll
+                        for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
+#pragma unroll
+                        for (int r = 0; r < MR; r++) {
+                            const float16 xr = (float16)(x[r][k]);
+#pragma unroll
+                            for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
+                        }
+                    }
+                }
+                if (last && act != 0) {
+#pragma unroll
+                    for (int r = 0; r < MR; r++)
+#pragma unroll
+                        for (int v = 0; v < NV; v++) {
+                            acc[r][v] = fmax(acc[r][v], (float16)0.0f);
+                            if (act == 2) acc[r][v] = fmin(acc[r][v], (float16)6.0f);
+                        }
+                }
+#pragma unroll
+                for (int r = 0; r < MR; r++)
+#pragma unroll
+                    for (int v = 0; v < NV; v++) vstore16(acc[r][v], 0, c + (size_t)r * Npad + 16 * v);
             }
-#pragma unroll
-            for (int r = 0; r < MR; r++)
-#pragma unroll
-                for (int v = 0; v < NV; v++) vstore16(acc[r][v], 0, c + (size_t)r * Npad + 16 * v);
         }
     }
 }
 
-/* Work-item (jp, ib): column panel jp × row tiles [ib · tiles_per_block, +tiles_per_block), X packed (Xp).
- * act: 0 none, 1 relu, 2 relu6. Used when many column panels reuse each row of X (the packing pays off). */
+/* Work-item (g, ib): column panels [g · panels_per_item, +panels_per_item) ∩ [0, panels) × row tiles
+ * [ib · tiles_per_block, +tiles_per_block) ∩ [0, tiles_total), X packed (Xp). act: 0 none, 1 relu, 2 relu6.
+ * Used when many column panels reuse each row of X (the packing pays off). */
 __kernel __attribute__((reqd_work_group_size(1, 1, 1)))
 void dense_gemm(__global const float *restrict Xp, __global const float *restrict Wp,
                 __global const float *restrict bias, __global float *restrict C, const int K, const int Npad,
-                const int tiles_per_block, const int tiles_total, const int act)
+                const int tiles_per_block, const int tiles_total, const int act, const int panels_per_item,
+                const int panels)
 {
     const int t0 = get_global_id(1) * tiles_per_block;
-    gemm_block(Xp, 1, 0, Wp, bias, C, K, Npad, get_global_id(0), t0, min(t0 + tiles_per_block, tiles_total), act);
+    const int jp0 = get_global_id(0) * panels_per_item;
+    gemm_block(Xp, 1, 0, Wp, bias, C, K, Npad, jp0, min(jp0 + panels_per_item, panels), t0,
+               min(t0 + tiles_per_block, tiles_total), act);
 }
 
 /* Same, reading the caller's X (B × K) directly: for few column panels (N ≲ 256), where packing X would cost
@@ -134,10 +142,13 @@ void dense_gemm(__global const float *restrict Xp, __global const float *restric
 __kernel __attribute__((reqd_work_group_size(1, 1, 1)))
 void dense_gemm_rows(__global const float *restrict X, __global const float *restrict Wp,
                      __global const float *restrict bias, __global float *restrict C, const int K, const int Npad,
-                     const int tiles_per_block, const int tiles_total, const int act, const int B)
+                     const int tiles_per_block, const int tiles_total, const int act, const int panels_per_item,
+                     const int panels, const int B)
 {
     const int t0 = get_global_id(1) * tiles_per_block;
-    gemm_block(X, 0, B, Wp, bias, C, K, Npad, get_global_id(0), t0, min(t0 + tiles_per_block, tiles_total), act);
+    const int jp0 = get_global_id(0) * panels_per_item;
+    gemm_block(X, 0, B, Wp, bias, C, K, Npad, jp0, min(jp0 + panels_per_item, panels), t0,
+               min(t0 + tiles_per_block, tiles_total), act);
 }
 
 /* Xp[t][k][r] = X[t·MR + r][k] (0 for rows ≥ B). One work-item per (PACK_KC-long piece of K, row tile), work-group

@@ -27,8 +27,8 @@ typedef struct shape {
     int with_bias;
 } shape_t;
 
-/* Tile sizes in use: MR = 12, NR = 32, KC = 384 (both backends), and OpenCL packs X from 8 column panels
- * (N > 224) on; the shapes straddle all of them. */
+/* Tile sizes in use: MR = 12, NR = 32, KC = 384 (both backends); OpenCL packs X from 8 column panels (N > 224)
+ * on and gives a work item up to 8 panels while 32 items remain; the shapes straddle all of them. */
 static const shape_t shapes[] = {
     {1, 1, 1, 1, PCANBNN_ACT_NONE, 1},      /* smallest */
     {1, 37, 5, 1, PCANBNN_ACT_RELU, 0},     /* B = 1, no bias */
@@ -41,6 +41,8 @@ static const shape_t shapes[] = {
     {7, 2000, 17, 7, PCANBNN_ACT_RELU, 1},  /* N < one panel: rows split for parallelism */
     {400, 300, 40, 1, PCANBNN_ACT_RELU, 1}, /* B over one row block (336) */
     {11, 9216, 45, 1, PCANBNN_ACT_RELU6, 1},/* the fc6 K: 24 K blocks */
+    {26, 130, 2100, 13, PCANBNN_ACT_NONE, 1}, /* 66 panels: OpenCL work items take 2 panels each */
+    {5, 50, 8200, 1, PCANBNN_ACT_RELU, 1},    /* 257 panels: 8 per item, the last item gets 1 */
 };
 
 static uint64_t rng_state;

@@ -28,6 +28,12 @@ static const char dense_options[] = "-DMR=" STR(CLD_MR) " -DNR=" STR(CLD_NR) " -
  * reads X in place (PCA shape 672 × 4096 → 128: 2× faster than pack + dense_gemm; fc6 with 128 panels: packing
  * saves ~10%). */
 #define CLD_PACK_MIN_PANELS 8
+/* A work item takes up to this many column panels in turn for each K block, so that the block's KC-slice of X,
+ * loaded into L2 once, serves them all: X traffic from L3 drops by that factor (at B = 672 with one panel per
+ * item it is ~16 GB/s, and the loaded shared machine made that the bottleneck: 8 panels ran ~1.4× faster than 1,
+ * 4 panels ~1.3×). Kept to at least CLD_PPI_MIN_ITEMS items for load balance. */
+#define CLD_PPI_MAX 8
+#define CLD_PPI_MIN_ITEMS 32
 
 struct cl_dense {
     cl_runtime_t *rt;
@@ -188,8 +194,14 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
         ARG(kg, 0, d->xp);
     } else {
         ARG(kg, 0, xbuf);
-        ARG(kg, 9, iB);
+        ARG(kg, 11, iB);
     }
+    /* Panels per work item: the most (up to CLD_PPI_MAX) that still leaves CLD_PPI_MIN_ITEMS items. */
+    size_t ppi = CLD_PPI_MAX;
+    while (ppi > 1 && (np + ppi - 1) / ppi * nb < CLD_PPI_MIN_ITEMS) ppi /= 2;
+    const cl_int ippi = (cl_int)ppi, inp = (cl_int)np;
+    ARG(kg, 9, ippi);
+    ARG(kg, 10, inp);
     ARG(kg, 1, d->w);
     ARG(kg, 2, d->bias);
     ARG(kg, 3, d->c);
@@ -199,7 +211,7 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
     ARG(kg, 7, itiles);
     ARG(kg, 8, iact);
     {
-        const size_t g[2] = {np, nb}, l[2] = {1, 1};
+        const size_t g[2] = {(np + ppi - 1) / ppi, nb}, l[2] = {1, 1};
         CL_CHECK_GOTO(clEnqueueNDRangeKernel(q, kg, 2, NULL, g, l, 0, NULL, NULL), st, done);
     }
     cl_mem result = d->c;
