@@ -249,6 +249,8 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
             fs.off[acc.n_images] = o;
             memcpy(fs.boxes, acc.boxes, acc.n_parts * 4 * sizeof *fs.boxes);
             memcpy(fs.desc, acc.desc, acc.n_parts * acc.dim * sizeof *fs.desc);
+            free(acc.desc); /* the largest array: do not hold it twice while the file is written */
+            acc.desc = NULL;
             fs.model = strdup(man->name);
             fs.proposer = strdup(proposer);
             if (st || !fs.model || !fs.proposer)
