@@ -25,6 +25,9 @@
 #define CLH_EXTRA_OPTIONS "" /* e.g. " -DHAM_PORTABLE" to test the plain-OpenCL logic on an AVX-512 device */
 #endif
 #define CLH_LANES (32 * CLH_VW)
+#ifndef CLH_CHUNK_BYTES
+#define CLH_CHUNK_BYTES ((size_t)256 << 20) /* most output bytes (scores + minima) of one launch */
+#endif
 
 struct cl_hamming {
     cl_runtime_t *rt;
@@ -174,10 +177,23 @@ pcanbnn_status_t cl_hamming_scores(cl_hamming_t *h, uint32_t *scores, uint8_t *m
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_hamdb_scores: out of memory");
     }
     for (size_t a = 0; a < n_q_codes; a++) q64[a] = code_at(q_codes, h->bits, a0 + a);
-    for (size_t i = 0; i <= nq; i++) qo[i] = q_off[i] - (uint32_t)a0;
-    uint8_t *mo = minima ? minima + a0 * h->n_images : NULL;
+    /* Launch in chunks of queries whose outputs fit CLH_CHUNK_BYTES of device memory (10^6 images × 64 queries
+     * with minima would need 1.6 GB). A failure in a later chunk leaves the earlier chunks' outputs written. */
+    const size_t n = h->n_images;
+    pcanbnn_status_t st = PCANBNN_OK;
     pthread_mutex_lock(h->lock);
-    pcanbnn_status_t st = run_locked(h, scores, mo, q64, qo, nq, radius);
+    for (size_t i = 0; i < nq && !st;) {
+        size_t j = i, bytes = 0;
+        do {
+            bytes += n * sizeof(uint32_t) + (minima ? (size_t)(q_off[j + 1] - q_off[j]) * n : 0);
+            j++;
+        } while (j < nq && bytes + n * sizeof(uint32_t) + (minima ? (size_t)(q_off[j + 1] - q_off[j]) * n : 0) <=
+                               CLH_CHUNK_BYTES);
+        for (size_t k = 0; k <= j - i; k++) qo[k] = q_off[i + k] - q_off[i];
+        st = run_locked(h, scores + i * n, minima ? minima + (size_t)q_off[i] * n : NULL, q64 + (q_off[i] - a0), qo,
+                        j - i, radius);
+        i = j;
+    }
     pthread_mutex_unlock(h->lock);
     free(q64);
     free(qo);
