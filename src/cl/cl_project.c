@@ -14,6 +14,9 @@
 #define CLP_MR 8
 #endif
 #define CLP_NR 32
+#ifndef CLP_CHUNK_BYTES
+#define CLP_CHUNK_BYTES ((size_t)256 << 20) /* most input bytes of one launch */
+#endif
 
 struct cl_project {
     cl_runtime_t *rt;
@@ -165,8 +168,17 @@ static pcanbnn_status_t run_locked(cl_project_t *p, float *Z, void *codes, const
 
 pcanbnn_status_t cl_project_run(cl_project_t *p, float *Z, void *codes, const float *X, size_t n, int threads)
 {
+    /* rows in chunks whose input fits CLP_CHUNK_BYTES of device memory (16384 rows of 4096 floats) */
+    size_t rows = CLP_CHUNK_BYTES / (p->D * sizeof(float));
+    if (rows < CLP_MR) rows = CLP_MR;
+    const size_t wsz = p->bits <= 32 ? 4 : 8;
+    pcanbnn_status_t st = PCANBNN_OK;
     pthread_mutex_lock(p->lock);
-    pcanbnn_status_t st = run_locked(p, Z, codes, X, n, threads);
+    for (size_t r = 0; r < n && !st; r += rows) {
+        const size_t m = n - r < rows ? n - r : rows;
+        st = run_locked(p, Z ? Z + r * p->d : NULL, codes ? (char *)codes + r * wsz : NULL, X + r * p->D, m,
+                        threads);
+    }
     pthread_mutex_unlock(p->lock);
     return st;
 }
