@@ -196,9 +196,7 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
         ARG(kg, 0, xbuf);
         ARG(kg, 11, iB);
     }
-    /* Panels per work item: the most (up to CLD_PPI_MAX) that still leaves CLD_PPI_MIN_ITEMS items. */
-    size_t ppi = CLD_PPI_MAX;
-    while (ppi > 1 && (np + ppi - 1) / ppi * nb < CLD_PPI_MIN_ITEMS) ppi /= 2;
+    const size_t ppi = host_dense_panels_per_item(np, nb, CLD_PPI_MAX, CLD_PPI_MIN_ITEMS);
     const cl_int ippi = (cl_int)ppi, inp = (cl_int)np;
     ARG(kg, 9, ippi);
     ARG(kg, 10, inp);

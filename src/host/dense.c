@@ -18,6 +18,9 @@
 /* Below this many column panels, packing X costs more than its contiguous reads save: read the rows in place
  * (as the OpenCL path does). */
 #define HOST_PACK_MIN_PANELS 8
+/* Column panels per work item, visited in turn for each K block so that the block's X slice serves them all from
+ * L2 (as in the OpenCL path, see cl_dense.c). */
+#define HOST_PPI_MAX 8
 
 typedef float v16f __attribute__((vector_size(64)));
 typedef int32_t v16i __attribute__((vector_size(64)));
@@ -65,6 +68,13 @@ void host_dense_blocking(size_t tiles, size_t np, size_t mr, size_t max_rows, si
     size_t tpb = (tiles + nb - 1) / nb;
     *tiles_per_block = tpb;
     *blocks = (tiles + tpb - 1) / tpb;
+}
+
+size_t host_dense_panels_per_item(size_t np, size_t blocks, size_t max_ppi, size_t min_items)
+{
+    size_t ppi = max_ppi ? max_ppi : 1;
+    while (ppi > 1 && (np + ppi - 1) / ppi * blocks < min_items) ppi /= 2;
+    return ppi;
 }
 
 pcanbnn_status_t host_dense_init(host_dense_t *h, const float *W, const float *bias, size_t N, size_t K,
@@ -116,7 +126,7 @@ static int grow(float **buf, size_t *cap, size_t n)
 /* Xp[t][k][r] = X[t·MR + r][k], zero rows beyond B. */
 static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles, int threads)
 {
-#pragma omp parallel for schedule(static) num_threads(threads)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (size_t t = 0; t < tiles; t++) {
         float *o = xp + t * K * MR;
         for (size_t r = 0; r < MR; r++) {
@@ -208,24 +218,30 @@ pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, s
 
     size_t tpb, nb;
     host_dense_blocking(tiles, np, MR, HOST_BLOCK_ROWS, 4 * (size_t)threads, &tpb, &nb);
-    const size_t items = np * nb;
+    const size_t ppi = host_dense_panels_per_item(np, nb, HOST_PPI_MAX, 16 * (size_t)threads);
+    const size_t groups_n = (np + ppi - 1) / ppi;
+    const size_t items = groups_n * nb;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (size_t item = 0; item < items; item++) {
-        const size_t jp = item % np, ib = item / np;
+        const size_t jp0 = item % groups_n * ppi, ib = item / groups_n;
+        const size_t jp1 = jp0 + ppi < np ? jp0 + ppi : np;
         const size_t t0 = ib * tpb, t1 = t0 + tpb < tiles ? t0 + tpb : tiles;
-        const float *panel = h->wp + jp * K * NR;
         for (size_t k0 = 0; k0 < K; k0 += KC) {
             const size_t kn = K - k0 < KC ? K - k0 : KC;
             const int last = k0 + KC >= K;
-            for (size_t t = t0; t < t1; t++) {
-                float *c = cbuf + t * MR * Npad + jp * NR;
-                const float *b = k0 == 0 ? h->bias + jp * NR : NULL;
-                if (packed) {
-                    tile_packed(c, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn, b, last, h->act);
-                } else {
-                    const float *xr[MR];
-                    for (size_t r = 0; r < MR; r++) xr[r] = X + (t * MR + r < B ? t * MR + r : B - 1) * K + k0;
-                    tile_rows(c, Npad, xr, panel + k0 * NR, kn, b, last, h->act);
+            for (size_t jp = jp0; jp < jp1; jp++) {
+                const float *panel = h->wp + jp * K * NR;
+                for (size_t t = t0; t < t1; t++) {
+                    float *c = cbuf + t * MR * Npad + jp * NR;
+                    const float *b = k0 == 0 ? h->bias + jp * NR : NULL;
+                    if (packed) {
+                        tile_packed(c, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn, b, last, h->act);
+                    } else {
+                        const float *xr[MR];
+                        for (size_t r = 0; r < MR; r++)
+                            xr[r] = X + (t * MR + r < B ? t * MR + r : B - 1) * K + k0;
+                        tile_rows(c, Npad, xr, panel + k0 * NR, kn, b, last, h->act);
+                    }
                 }
             }
         }

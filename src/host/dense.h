@@ -2,7 +2,8 @@
  * in C + OpenMP (internal).
  *
  * Same scheme as the kernel: W repacked once into column panels of HOST_DENSE_NR contiguous along K, X repacked
- * per call into row tiles of HOST_DENSE_MR, a K loop blocked by HOST_DENSE_KC, register tiles of MR × NR written
+ * per call into row tiles of HOST_DENSE_MR (read in place when N has few panels), a K loop blocked by
+ * HOST_DENSE_KC with each work item visiting up to 8 panels per K block, register tiles of MR × NR written
  * with GCC vector extensions (the compiler picks the widest vectors of the target: zmm with -march=native on an
  * AVX-512 machine, plain SSE otherwise). Summation order per output is bias, then k = 0 .. K-1 with fused
  * multiply-add where the target has it: the same order as the kernel, so the two agree to a few ulps. */
@@ -44,6 +45,10 @@ void host_dense_pack_w(float *wp, const float *W, size_t N, size_t K, size_t nr,
  * that there are at least `min_items` (panel, block) work items when the shape allows. */
 void host_dense_blocking(size_t tiles, size_t np, size_t mr, size_t max_rows, size_t min_items,
                          size_t *tiles_per_block, size_t *blocks);
+
+/* Column panels per work item: the largest power of two ≤ max_ppi that leaves ≥ min_items (panel group, block)
+ * items, else 1. */
+size_t host_dense_panels_per_item(size_t np, size_t blocks, size_t max_ppi, size_t min_items);
 
 /* Copy W and bias (NULL = zero) into *h, repacked. Arguments are checked by the caller. On failure *h needs no
  * release. */
