@@ -158,6 +158,28 @@ static void test_part_set_invariants(void **state)
     free(img);
 }
 
+static void test_small_and_flat_images(void **state)
+{
+    (void)state;
+    /* tiny, flat and elongated images: no failure, the whole image first, invariants hold */
+    const int sz[][2] = {{1, 1}, {2, 3}, {31, 31}, {640, 24}, {24, 640}};
+    parts_options_t o;
+    parts_options_default(&o);
+    int32_t bx[21 * 4];
+    float sc[21];
+    for (size_t i = 0; i < sizeof sz / sizeof sz[0]; i++) {
+        int w = sz[i][0], h = sz[i][1], n = 0;
+        uint8_t *img = malloc((size_t)w * h * 3);
+        for (int flat = 0; flat < 2; flat++) {
+            for (int j = 0; j < w * h * 3; j++) img[j] = flat ? 90 : (uint8_t)((j * 7919) % 251);
+            assert_int_equal(parts_propose(img, w, h, 3 * w, &o, bx, sc, 21, &n), PCANBNN_OK);
+            check_part_set(bx, sc, n, &o, w, h);
+            if (flat) assert_int_equal(n, 1); /* no edges, no windows */
+        }
+        free(img);
+    }
+}
+
 static void test_select_rules(void **state)
 {
     (void)state;
@@ -339,6 +361,9 @@ static void test_bing_model_folder(void **state)
     assert_int_equal(n, n2);
     assert_memory_equal(bx, bx2, sizeof(int32_t) * 4 * n);
     printf("  BING: %d parts\n", n);
+    /* a tiny image yields no windows: just the whole image, not an error */
+    assert_int_equal(parts_propose(img, 5, 3, 3 * W, &o, bx2, sc, 21, &n2), PCANBNN_OK);
+    assert_int_equal(n2, 1);
     free(img);
 }
 
@@ -421,6 +446,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_edgeboxes_finds_rectangles), cmocka_unit_test(test_part_set_invariants),
         cmocka_unit_test(test_select_rules),               cmocka_unit_test(test_orientation_map),
+        cmocka_unit_test(test_small_and_flat_images),
         cmocka_unit_test(test_selective_search_deterministic), cmocka_unit_test(test_bing_model_folder),
         cmocka_unit_test(test_public_api),
     };

@@ -367,9 +367,8 @@ extern "C" pcanbnn_status_t cvp_bing(const uint8_t *bgr, int w, int h, size_t st
         run_quietly([&]() { ok = bing->computeSaliency(img, found); });
         if (!ok)
             return err_set(PCANBNN_ERR_BACKEND, "BING: computeSaliency failed with the model in '%s'", dir);
-        if (found.empty())
-            return err_set(PCANBNN_ERR_BACKEND, "BING: no windows with the model in '%s' (is it the right model?)",
-                           dir);
+        /* with the model files checked above, no windows is a real answer (images below BING's 16-pixel
+         * smallest window give none) */
         size_t n = std::min(found.size(), (size_t)max_boxes);
         pcanbnn_status_t s = alloc_boxes(out, n);
         if (s) return s;
