@@ -7,9 +7,9 @@
 
 #include "host/dense.h"
 
-/* Knobs passed to kernels/dense.cl; W is packed here with the same NR and X tiles use the same MR. 12 × 32 with
- * K blocks of 384 was the fastest of MR ∈ {6, 8, 12, 14} × NR ∈ {32, 64} × KC ∈ {128, 256, 384} on PoCL 3.1 /
- * skylake-avx512 (2 cores) for the fc6 shapes. */
+/* Knobs passed to kernels/dense.cl; W is packed here with the same NR and X tiles use the same MR. On PoCL 3.1 /
+ * skylake-avx512 (2 cores, quiet machine) 12 × 32 with K blocks of 384 reached 230–264 GFLOP/s on the fc6 shapes
+ * (B = 210, 672); 8 × 32, 14 × 32, 8 × 48, 6 × 64 and KC 128 / 256 were slower or within run-to-run noise. */
 #define CLD_MR 12
 #define CLD_NR 32
 #define CLD_KC 384
