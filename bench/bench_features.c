@@ -8,7 +8,7 @@
  *   full    OpenCV dnn forward of the same 21 crops through the whole head ("pool"): the complete model in
  *           OpenCV, the reference that trunk + dense is measured against            backend "opencv-full"
  * Each result: {"bench": "features", "stage", "backend", "images", "parts", "median_s", "runs", "images_per_s",
- * "parts_per_s"}; images_per_s counts images of 21 parts. usage: bench_features [--quick] [--json] [--runs N] */
+ * "parts_per_s"}; images_per_s counts images of 21 parts. trunk and full take turns run by run. usage: bench_features [--quick] [--json] [--runs N] */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -25,6 +25,7 @@
 
 typedef struct arg {
     pcanbnn_model_t *model;
+    pcanbnn_model_t *full; /* a second instance: asking one OpenCV Net for other outputs re-plans it each time */
     const pcanbnn_parts_t *parts;
     const uint8_t *img;
     int32_t *boxes;
@@ -63,13 +64,41 @@ static void run_full(void *p)
     for (size_t i0 = 0; i0 < NB; i0 += CNN_TRUNK_CHUNK) {
         size_t nb = NB - i0 < CNN_TRUNK_CHUNK ? NB - i0 : CNN_TRUNK_CHUNK;
         cvdnn_blob_t out;
-        if (cvdnn_forward(a->model->net, a->input + i0 * 3 * m->input_width * m->input_height, (int)nb, 3,
+        if (cvdnn_forward(a->full->net, a->input + i0 * 3 * m->input_width * m->input_height, (int)nb, 3,
                           m->input_height, m->input_width, &layer, 1, &out)) {
             a->failed = 1;
             return;
         }
         cvdnn_blob_free(&out);
     }
+}
+
+static int cmp_double(const void *x, const void *y)
+{
+    const double a = *(const double *)x, b = *(const double *)y;
+    return (a > b) - (a < b);
+}
+
+/* Time f and g taking turns, run by run after one warm-up each, so that drifting load on a shared machine hits
+ * both alike; medians into *tf, *tg. */
+static void median_pair(void (*f)(void *), void (*g)(void *), void *arg, int runs, double *tf, double *tg)
+{
+    double a[64], b[64];
+    if (runs > 64) runs = 64;
+    f(arg);
+    g(arg);
+    for (int r = 0; r < runs; r++) {
+        double t0 = bench_now();
+        f(arg);
+        double t1 = bench_now();
+        g(arg);
+        a[r] = t1 - t0;
+        b[r] = bench_now() - t1;
+    }
+    qsort(a, (size_t)runs, sizeof *a, cmp_double);
+    qsort(b, (size_t)runs, sizeof *b, cmp_double);
+    *tf = runs % 2 ? a[runs / 2] : 0.5 * (a[runs / 2 - 1] + a[runs / 2]);
+    *tg = runs % 2 ? b[runs / 2] : 0.5 * (b[runs / 2 - 1] + b[runs / 2]);
 }
 
 static void report(const char *stage, const char *backend, size_t images, double t, int runs)
@@ -165,8 +194,16 @@ int main(int argc, char **argv)
     a.failed = 0;
     double t = bench_median(run_crops, &a, o.runs);
     report("crops", "opencv", 1, t, o.runs);
-    t = bench_median(run_trunk, &a, o.runs);
+    /* the trunk and the complete model in OpenCV take turns (the comparison the pipeline is measured by), each on
+     * its own network instance */
+    double t_full;
+    if (pcanbnn_model_open(&a.full, host, manifest)) {
+        fprintf(stderr, "bench_features: model: %s\n", pcanbnn_last_error());
+        return 1;
+    }
+    median_pair(run_trunk, run_full, &a, o.runs, &t, &t_full);
     report("trunk", "opencv", 1, t, o.runs);
+    report("full", "opencv-full", 1, t_full, o.runs);
     /* dense over the parts of many images: the one image's rows repeated */
     for (size_t i = 1; i < dense_images; i++)
         memcpy(a.rows + i * NB * row_sz, a.rows, NB * row_sz * sizeof(float));
@@ -183,8 +220,6 @@ int main(int argc, char **argv)
             pcanbnn_model_destroy(mo);
         }
     }
-    t = bench_median(run_full, &a, o.runs);
-    report("full", "opencv-full", 1, t, o.runs);
     if (a.failed) fprintf(stderr, "bench_features: a stage failed: %s\n", pcanbnn_last_error());
     bench_end();
     pcanbnn_parts_destroy(parts);
@@ -194,6 +229,7 @@ int main(int argc, char **argv)
     free(a.scratch);
     free(a.rows);
     free(a.desc);
+    pcanbnn_model_destroy(a.full);
     pcanbnn_model_destroy(model);
     pcanbnn_context_destroy(ocl);
     pcanbnn_context_destroy(host);
