@@ -6,6 +6,7 @@
 #include "synth/render.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -597,7 +598,7 @@ static size_t make_dynamic(const syn_world_t *w, const syn_pose_t *pose, syn_obj
 /* linear → 8-bit sRGB-like curve with a soft shoulder, 4096 steps over [0, 1.5) */
 #define TONE_N 4096
 static uint8_t tone_lut[TONE_N];
-static int tone_ready;
+static pthread_once_t tone_once = PTHREAD_ONCE_INIT;
 
 static void tone_init(void)
 {
@@ -613,13 +614,7 @@ static void tone_init(void)
 pcanbnn_status_t render_frame(const syn_world_t *w, const syn_pose_t *pose, int width, int height, int threads,
                               uint8_t *rgb)
 {
-    #pragma omp critical(pcanbnn_synth_tone)
-    {
-        if (!tone_ready) {
-            tone_init();
-            tone_ready = 1;
-        }
-    }
+    pthread_once(&tone_once, tone_init);
     syn_obj_t dyn[MAX_DYN];
     uint32_t dyn_agent[MAX_DYN];
     size_t n_dyn = make_dynamic(w, pose, dyn, dyn_agent);

@@ -9,6 +9,7 @@
 #include <errno.h>
 #include <math.h>
 #include <omp.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -134,13 +135,19 @@ typedef struct progress {
     int cancel;
 } progress_t;
 
+/* Plain mutexes rather than named OpenMP critical sections: those become exported .gomp_critical_user_* symbols. */
+static pthread_mutex_t progress_lock = PTHREAD_MUTEX_INITIALIZER;
+static pthread_mutex_t error_lock = PTHREAD_MUTEX_INITIALIZER;
+
 static void progress_tick(progress_t *pr, const char *stage)
 {
-    #pragma omp critical(pcanbnn_synth_progress)
-    {
-        pr->done++;
-        if (pr->fn && !pr->cancel && pr->fn(pr->user, stage, pr->done, pr->total) != 0) pr->cancel = 1;
+    pthread_mutex_lock(&progress_lock);
+    pr->done++;
+    if (pr->fn && !pr->cancel && pr->fn(pr->user, stage, pr->done, pr->total) != 0) {
+        #pragma omp atomic write
+        pr->cancel = 1;
     }
+    pthread_mutex_unlock(&progress_lock);
 }
 
 /* The first failure inside a parallel region: status and its detail, copied out of the worker's thread-local
@@ -153,13 +160,14 @@ typedef struct first_error {
 
 static void first_error_set(first_error_t *e, pcanbnn_status_t st)
 {
-    #pragma omp critical(pcanbnn_synth_err)
+    pthread_mutex_lock(&error_lock);
     if (!e->failed) {
         e->st = st;
         snprintf(e->detail, sizeof e->detail, "%s", pcanbnn_last_error());
         #pragma omp atomic write
         e->failed = 1;
     }
+    pthread_mutex_unlock(&error_lock);
 }
 
 static int first_error_seen(first_error_t *e)
