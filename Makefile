@@ -16,6 +16,10 @@
 # Extra rules from other modules live in mk/*.mk.
 
 comma := ,
+# Build in parallel on all cores unless the caller chose -j.
+ifeq ($(findstring j,$(firstword -$(MAKEFLAGS)))$(filter -j%,$(MAKEFLAGS)),)
+MAKEFLAGS += -j$(shell nproc 2>/dev/null || echo 2)
+endif
 SONAME_MAJOR := 0
 VERSION := 0.1.0
 
