@@ -19,7 +19,12 @@
 extern "C" {
 #endif
 
-#define HOST_DENSE_MR 12  /* rows per register tile */
+/* Rows per register tile: MR × NR/16 accumulators (+ NR/16 for W) must fit the vector registers. */
+#if defined(__AVX512F__)
+#define HOST_DENSE_MR 12  /* 24 + 2 of 32 zmm */
+#else
+#define HOST_DENSE_MR 3   /* AVX2: 12 + 4 of 16 ymm (SSE and others spill somewhat; still correct) */
+#endif
 #define HOST_DENSE_NR 32  /* columns per register tile and W panel (two 16-float vectors) */
 #define HOST_DENSE_KC 384 /* K block */
 
