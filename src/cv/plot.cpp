@@ -269,15 +269,21 @@ pcanbnn_status_t draw_lines(const char *path, const plot_chart_t *c, const plot_
     return write_png(path, img);
 }
 
-/* Split a caption at '\n'. */
-std::vector<std::string> lines_of(const char *s)
+/* A caption split at '\n' (at most 8 lines; the rest is dropped). A plain array rather than a std::vector, so
+ * that no std template is instantiated here and exported from the shared library. */
+struct caption_lines {
+    std::string line[8];
+    int n = 0;
+};
+
+caption_lines lines_of(const char *s)
 {
-    std::vector<std::string> out;
+    caption_lines out;
     if (!s) return out;
     const char *p = s;
-    while (true) {
+    while (out.n < 8) {
         const char *e = std::strchr(p, '\n');
-        out.emplace_back(p, e ? (size_t)(e - p) : std::strlen(p));
+        out.line[out.n++].assign(p, e ? (size_t)(e - p) : std::strlen(p));
         if (!e) break;
         p = e + 1;
     }
@@ -289,7 +295,7 @@ pcanbnn_status_t draw_montage(const char *path, const char *title, const char *c
 {
     const double fs = std::max(0.35, cw / 700.0);
     int cap_lines = 1;
-    for (size_t i = 0; i < n && captions; i++) cap_lines = std::max(cap_lines, (int)lines_of(captions[i]).size());
+    for (size_t i = 0; i < n && captions; i++) cap_lines = std::max(cap_lines, lines_of(captions[i]).n);
     const int lineh = (int)std::ceil(22 * fs / 0.45), pad = 6;
     const int cell_h = ch + cap_lines * lineh + pad;
     const int rows = (int)((n + cols - 1) / cols);
@@ -322,9 +328,9 @@ pcanbnn_status_t draw_montage(const char *path, const char *title, const char *c
             rs.copyTo(img(cv::Rect(cell.x + (cw - w) / 2, cell.y + (ch - h) / 2, w, h)));
         }
         if (captions && captions[i]) {
-            std::vector<std::string> ls = lines_of(captions[i]);
-            for (size_t k = 0; k < ls.size(); k++)
-                text(img, ls[k], cv::Point(cell.x + 2, cell.y + ch + (int)(k + 1) * lineh - 4), fs);
+            caption_lines ls = lines_of(captions[i]);
+            for (int k = 0; k < ls.n; k++)
+                text(img, ls.line[k], cv::Point(cell.x + 2, cell.y + ch + (k + 1) * lineh - 4), fs);
         }
     }
     return write_png(path, img);

@@ -267,7 +267,7 @@ pcanbnn_status_t eval_overlaps(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
         if (cur[t].reason & 0x80000000u || cancelled) continue;
         pcanbnn_status_t s = measure_pair(cache, po, vo, th, conf, ev->images[ev->tasks.query[t]],
                                           ev->images[ev->tasks.relevant[t]], &cur[t]);
-#pragma omp critical(eval_overlap_progress)
+#pragma omp critical
         {
             if (s && !first) {
                 first = s;
