@@ -88,6 +88,27 @@ static void add_range(pcanbnn_map_t *m, const data_t *d, uint32_t first, uint32_
     free(off);
 }
 
+/* Add the listed images of d (in list order) in one call. */
+static void add_list(pcanbnn_map_t *m, const data_t *d, const uint32_t *list, uint32_t count)
+{
+    uint32_t *off = malloc((count + 1) * sizeof *off), *codes = malloc((size_t)d->off[d->n] * sizeof *codes);
+    const char **names = malloc(count * sizeof *names);
+    pcanbnn_map_pose_t *poses = malloc(count * sizeof *poses);
+    off[0] = 0;
+    for (uint32_t i = 0; i < count; i++) {
+        uint32_t j = list[i], c = d->off[j + 1] - d->off[j];
+        memcpy(codes + off[i], d->codes + d->off[j], c * sizeof *codes);
+        off[i + 1] = off[i] + c;
+        names[i] = d->names[j];
+        poses[i] = d->poses[j];
+    }
+    assert_int_equal(pcanbnn_map_add_codes(m, codes, off, count, names, poses), PCANBNN_OK);
+    free(off);
+    free(codes);
+    free(names);
+    free(poses);
+}
+
 static void assert_maps_equal(const pcanbnn_map_t *a, const pcanbnn_map_t *b)
 {
     assert_int_equal(a->n_images, b->n_images);
@@ -431,14 +452,16 @@ static void check_add_remove(pcanbnn_method_t method, unsigned b, uint32_t maxc,
         assert_int_equal(pcanbnn_map_set_option(fresh, PCANBNN_MAP_LIBRARY_K, 2), PCANBNN_OK);
         assert_int_equal(pcanbnn_map_set_library(fresh, lib, 200), PCANBNN_OK);
     }
-    for (uint32_t j = 0; j < n; j++)
-        if (!dead[j]) add_range(fresh, &d, j, j + 1);
+    uint32_t alive[300], n_alive = 0, gone[300], n_gone = 0;
+    for (uint32_t j = 0; j < n; j++) {
+        if (dead[j]) gone[n_gone++] = j;
+        else alive[n_alive++] = j;
+    }
+    add_list(fresh, &d, alive, n_alive);
     assert_maps_equal(inc, fresh);
     /* then add the removed ones back at the end: equal to a build in that order */
-    for (uint32_t j = 0; j < n; j++)
-        if (dead[j]) add_range(inc, &d, j, j + 1);
-    for (uint32_t j = 0; j < n; j++)
-        if (dead[j]) add_range(fresh, &d, j, j + 1);
+    add_list(inc, &d, gone, n_gone);
+    add_list(fresh, &d, gone, n_gone);
     assert_maps_equal(inc, fresh);
     /* names still resolve after the changes */
     size_t idx;
