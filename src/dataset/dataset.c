@@ -129,6 +129,7 @@ int ds_parse_int(const char *s, long lo, long hi, long *out)
 
 void ds_format_double(char *buf, size_t size, double v)
 {
+    if (!buf || size < 32) return;
     for (int prec = 15; prec <= 17; prec++) {
         snprintf(buf, size, "%.*g", prec, v);
         if (strtod(buf, NULL) == v) return;
