@@ -343,7 +343,8 @@ PCANBNN_API double pcanbnn_heading_diff(double a_deg, double b_deg);
  *   poses.csv            readable by pcanbnn_dataset_read_csv (traversal = path 0..2);
  *   world.json           seed and parameters, enough to rebuild the world (pcanbnn_synth_world_load);
  *   overlap.csv          for each view and each other path, its `neighbours` nearest viewpoints there with the
- *                        true overlap (pcanbnn_synth_world_overlap).
+ *                        true overlap (pcanbnn_synth_world_overlap), columns image,traversal,other_image,
+ *                        other_traversal,rank,distance_m,heading_diff_deg,overlap (images relative to out_dir).
  * The same seed, preset and options give byte-identical files. */
 
 typedef enum pcanbnn_synth_preset {
