@@ -418,8 +418,8 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_world_render(const 
 /** VFC solver. */
 typedef enum pcanbnn_vfc_method {
     PCANBNN_VFC_SPARSE = 0, /* M control points, O(N M²) per iteration (default) */
-    PCANBNN_VFC_FULL = 1,   /* N×N kernel system, O(N³) per iteration, O(N²) memory */
-    PCANBNN_VFC_FAST = 2    /* low-rank kernel (top L eigenpairs) + Woodbury, O(N L²) per iteration */
+    PCANBNN_VFC_FULL = 1,   /* N×N kernel system, O(N³) per iteration, O(N²) memory; N ≤ 12000 */
+    PCANBNN_VFC_FAST = 2    /* low-rank kernel (top L eigenpairs) + Woodbury, O(N L²) per iteration; N ≤ 12000 */
 } pcanbnn_vfc_method_t;
 
 /** How the overlap verifies putative matches. */
@@ -491,7 +491,8 @@ typedef struct pcanbnn_vfc_result pcanbnn_vfc_result_t;
 /** VFC on given putative matches: x1, x2 are n × 2 pixel coordinates of match i in image 1 and image 2
  *  (borrowed, copied into the result). opts NULL = defaults. Fewer than 5 matches or a degenerate point set is
  *  not an error: the result then has 0 inliers and the reason. Non-finite coordinates →
- *  PCANBNN_ERR_INVALID_ARGUMENT naming the match. The caller owns *out (pcanbnn_vfc_result_destroy). */
+ *  PCANBNN_ERR_INVALID_ARGUMENT naming the match; full or fast VFC on more than 12000 matches →
+ *  PCANBNN_ERR_UNSUPPORTED. The caller owns *out (pcanbnn_vfc_result_destroy). */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_vfc_run(pcanbnn_vfc_result_t **out,
                                                               const pcanbnn_vfc_options_t *opts,
                                                               const double *x1, const double *x2, size_t n);

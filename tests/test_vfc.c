@@ -384,6 +384,22 @@ static void test_degenerate(void **state)
         }
         pcanbnn_vfc_options_destroy(o);
     }
+    /* full VFC beyond its N×N memory cap is refused with a pointer to the sparse method */
+    {
+        size_t big = 12001;
+        double *b1 = malloc(big * 2 * sizeof *b1), *b2 = malloc(big * 2 * sizeof *b2);
+        int *bt = malloc(big * sizeof *bt);
+        make_matches(big, 0.5, 1.0, b1, b2, bt);
+        pcanbnn_vfc_options_t *o = opts_method(PCANBNN_VFC_FULL);
+        r = NULL;
+        assert_int_equal(pcanbnn_vfc_run(&r, o, b1, b2, big), PCANBNN_ERR_UNSUPPORTED);
+        assert_null(r);
+        assert_non_null(strstr(pcanbnn_last_error(), "sparse"));
+        pcanbnn_vfc_options_destroy(o);
+        free(b1);
+        free(b2);
+        free(bt);
+    }
     /* non-finite input is an argument error naming the match */
     make_matches(20, 0.0, 1.0, x1, x2, truth);
     x2[2 * 7 + 1] = NAN;

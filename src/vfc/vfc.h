@@ -28,6 +28,7 @@ extern "C" {
 #define VFC_MAX_DIM 3
 #define VFC_MIN_MATCHES 5     /* the C++ port's MIN_POINT_NUMBER */
 #define VFC_MIN_SCALE 0.1     /* the C++ port's MIN_STANDARD_DEVIATION, in input units (pixels) */
+#define VFC_MAX_DENSE 12000   /* full and fast VFC hold N×N doubles (1.1 GB each at this N); beyond, use sparse */
 
 typedef enum vfc_method { VFC_SPARSE = 0, VFC_FULL = 1, VFC_FAST = 2 } vfc_method_t;
 

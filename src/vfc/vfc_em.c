@@ -296,6 +296,12 @@ pcanbnn_status_t vfc_fit(const vfc_params_t *prm, const double *X, const double 
     ARG_CHECK(!ctrl || m >= 1, "vfc_fit: explicit control points but m = 0");
     pcanbnn_status_t st = vfc_params_check(prm);
     if (st != PCANBNN_OK) return st;
+    if (prm->method != VFC_SPARSE && n > VFC_MAX_DENSE)
+        return err_set(PCANBNN_ERR_UNSUPPORTED,
+                       "%s VFC on %zu matches needs two %zu×%zu matrices (%.1f GiB); at most %d matches, use the "
+                       "sparse method",
+                       prm->method == VFC_FULL ? "full" : "fast", n, n, n,
+                       2.0 * (double)n * (double)n * 8.0 / 1073741824.0, VFC_MAX_DENSE);
 
     em_model_t mdl = {.method = prm->method, .n = n, .d = d};
     double *K = NULL, *U = NULL, *Kt = NULL, *Q = NULL, *S = NULL, *ctrl_buf = NULL;
