@@ -3,7 +3,8 @@
  *   brute force on the OpenCL kernel ("opencl") and on its host twin ("host"), and the inverted multi-probe index
  *   ("inverted") at probe radii R = 1, 2, 3 (per-code minima exact up to R, capped above), plus what AUTO picks;
  *   each row reports hit_at_1, the share of queries whose source image is ranked first;
- *   map load time (memory-mapped file, every checksum verified, plus the kernel database) per size.
+ *   map load time (memory-mapped file, every checksum verified, contents validated) per size, and the first
+ *   brute-force query after it (which makes the kernel database).
  * Queries are noisy copies of map images (each bit flipped with probability 0.1), the situation of a robot
  * revisiting a place; latency is per single query (median and p99 over all queries of all runs).
  * usage: bench_query [--quick] [--json] [--runs N] [--max-images N] */
@@ -185,23 +186,40 @@ int main(int argc, char **argv)
         pcanbnn_result_t(*got)[TOPK] = malloc(nq * sizeof *got);
         for (int b = 0; b < 2; b++) {
             if (!ctxs[b]) continue;
-            double lt[64];
+            /* load = map + verify every checksum + validate; the kernel database is made on the first
+             * brute-force query, timed separately (first_query_ms) */
+            double lt[64], ft[64];
             int lr = runs > 64 ? 64 : runs;
             pcanbnn_map_t *l = NULL;
             for (int r = 0; r <= lr; r++) { /* r = 0: warm-up (page cache) */
                 if (l) pcanbnn_map_destroy(l);
                 double t0 = bench_now();
                 if ((st = pcanbnn_map_load(&l, ctxs[b], path))) die("load", st);
-                if (r) lt[r - 1] = bench_now() - t0;
+                double t1 = bench_now();
+                pcanbnn_session_t *fs;
+                pcanbnn_result_t fr[TOPK];
+                size_t fg;
+                if ((st = pcanbnn_session_create(&fs, l))) die("session", st);
+                pcanbnn_session_set_option(fs, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE);
+                if ((st = pcanbnn_session_query_codes(fs, fr, TOPK, &fg, queries, PER))) die("query", st);
+                double t2 = bench_now();
+                pcanbnn_session_destroy(fs);
+                if (r) {
+                    lt[r - 1] = t1 - t0;
+                    ft[r - 1] = t2 - t1;
+                }
             }
             qsort(lt, (size_t)lr, sizeof *lt, cmp_double);
+            qsort(ft, (size_t)lr, sizeof *ft, cmp_double);
             double lmed = lr % 2 ? lt[lr / 2] : 0.5 * (lt[lr / 2 - 1] + lt[lr / 2]);
+            double fmed = lr % 2 ? ft[lr / 2] : 0.5 * (ft[lr / 2 - 1] + ft[lr / 2]);
             bench_result_begin("load", names[b]);
             bench_kv_int("images", n);
             bench_kv_int("file_bytes", (long long)info.bytes);
             bench_kv_num("median_s", lmed);
             bench_kv_int("runs", lr);
             bench_kv_num("load_ms", lmed * 1e3);
+            bench_kv_num("first_query_ms", fmed * 1e3);
             bench_result_end();
 
             pcanbnn_session_t *s;

@@ -154,14 +154,23 @@ int map_lookup_name(const pcanbnn_map_t *m, const char *name, uint32_t *index)
 
 /* ---- derived state ------------------------------------------------------------------------------------ */
 
-/* Make the kernel database for the scoring codes of arrays (off, codes) with n images; NULL when n = 0. */
-static pcanbnn_status_t make_db(const pcanbnn_map_t *m, pcanbnn_hamdb_t **out, const uint32_t *off,
-                                const uint32_t *codes, uint32_t n)
+pcanbnn_status_t map_get_db(const pcanbnn_map_t *cm, pcanbnn_hamdb_t **out)
 {
-    *out = NULL;
-    if (!map_is_binary(m) || n == 0) return PCANBNN_OK;
-    pcanbnn_status_t st = pcanbnn_hamdb_create(out, m->ctx, codes, off, n, m->bits);
-    return st ? err_prefix(st, "map: kernel database") : PCANBNN_OK;
+    /* the kernel database is derived state, built on first use: loads and changes stay cheap, and maps that
+     * are only searched through the inverted file never pay for it */
+    pcanbnn_map_t *m = (pcanbnn_map_t *)cm;
+    pcanbnn_status_t st = PCANBNN_OK;
+    pthread_mutex_lock(&m->lazy_lock);
+    if (!m->db && m->n_images && map_is_binary(m)) {
+        st = pcanbnn_hamdb_create(&m->db, m->ctx, map_score_codes(m), map_score_off(m), m->n_images, m->bits);
+        if (st) {
+            m->db = NULL;
+            st = err_prefix(st, "map: kernel database");
+        }
+    }
+    *out = m->db;
+    pthread_mutex_unlock(&m->lazy_lock);
+    return st;
 }
 
 /* Everything derived except the kernel database. */
@@ -186,11 +195,8 @@ static pcanbnn_status_t refresh_rest(pcanbnn_map_t *m)
 
 pcanbnn_status_t map_refresh(pcanbnn_map_t *m)
 {
-    pcanbnn_hamdb_t *db;
-    pcanbnn_status_t st = make_db(m, &db, map_score_off(m), map_score_codes(m), m->n_images);
-    if (st) return st;
     pcanbnn_hamdb_destroy(m->db);
-    m->db = db;
+    m->db = NULL;
     return refresh_rest(m);
 }
 
@@ -411,9 +417,7 @@ pcanbnn_status_t map_add_codes(pcanbnn_map_t *m, const uint32_t *codes, const ui
     free(cls);
     const uint32_t *s_off = map_score_off(m), *s_codes = map_score_codes(m);
     uint32_t *if_off = m->if_off, *if_post = m->if_post;
-    pcanbnn_hamdb_t *db = NULL;
     if (m->inverted) st = inv_append(&if_off, &if_post, m->bits, s_codes, s_off, n0, (uint32_t)n_new);
-    if (st == PCANBNN_OK) st = make_db(m, &db, s_off, s_codes, (uint32_t)n_new);
     if (st) {
         if (if_off != m->if_off) {
             free(if_off);
@@ -433,7 +437,7 @@ pcanbnn_status_t map_add_codes(pcanbnn_map_t *m, const uint32_t *codes, const ui
     free(gen);
     m->n_images = (uint32_t)n_new;
     pcanbnn_hamdb_destroy(m->db);
-    m->db = db;
+    m->db = NULL;
     return refresh_rest(m);
 }
 
@@ -540,7 +544,6 @@ pcanbnn_status_t map_remove(pcanbnn_map_t *m, const uint32_t *images, size_t n)
     uint32_t *off = NULL, *cls_off = NULL, *name_off = NULL, *if_off = m->if_off, *if_post = m->if_post;
     void *items = NULL, *cls = NULL, *names = NULL;
     pcanbnn_map_pose_t *poses = NULL;
-    pcanbnn_hamdb_t *db = NULL;
     if (st == PCANBNN_OK)
         st = compact_csr(m->off, m->codes ? (const void *)m->codes : (const void *)m->vecs,
                          m->codes ? 4 : (size_t)m->dim * 4, n0, remap, keep, &off, &items);
@@ -555,8 +558,6 @@ pcanbnn_status_t map_remove(pcanbnn_map_t *m, const uint32_t *images, size_t n)
                 if (remap[j] != INV_DEAD) poses[remap[j]] = m->poses[j];
     }
     if (st == PCANBNN_OK && m->if_off) st = inv_remove(&if_off, &if_post, m->bits, remap);
-    if (st == PCANBNN_OK && map_is_binary(m))
-        st = make_db(m, &db, cls_off ? cls_off : off, cls_off ? (const uint32_t *)cls : (const uint32_t *)items, keep);
     free(remap);
     if (st) {
         free(off); free(items); free(cls_off); free(cls); free(name_off); free(names); free(poses);
@@ -594,7 +595,7 @@ pcanbnn_status_t map_remove(pcanbnn_map_t *m, const uint32_t *images, size_t n)
     }
     m->n_images = keep;
     pcanbnn_hamdb_destroy(m->db);
-    m->db = db;
+    m->db = NULL;
     return refresh_rest(m);
 }
 

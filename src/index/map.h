@@ -68,9 +68,9 @@ struct pcanbnn_map {
     int mapped; /* 1: all arrays above point into `file` */
 
     /* derived, rebuilt after every change (never saved) */
-    pcanbnn_hamdb_t *db;       /* hamming kernel database over the scoring codes */
+    pcanbnn_hamdb_t *db;       /* hamming kernel database over the scoring codes, built on first use */
     struct map_kdtree *kdtree; /* FLANN index over all vectors, built on first use (real-valued maps) */
-    pthread_mutex_t lazy_lock; /* guards building `kdtree` from concurrent sessions */
+    pthread_mutex_t lazy_lock; /* guards building `db` and `kdtree` from concurrent sessions */
     uint32_t *vec_image;       /* off[n] entries: image of each vector (kd-tree path) */
     uint32_t max_per_image;
     uint64_t generation; /* bumped by every change: sessions made before it refuse to run */
@@ -110,8 +110,11 @@ void map_library_knn(uint32_t *out, uint32_t g, const uint32_t *lib, uint32_t n_
 
 /* Copy mapped arrays into owned memory (before any change). */
 pcanbnn_status_t map_own(pcanbnn_map_t *m);
-/* Rebuild the derived state (kernel database, kd-tree, name hash) after a change or a load. */
+/* Rebuild the derived state (name index, vector owners; the kernel database and kd-tree are dropped and made
+ * again on first use) after a change or a load. */
 pcanbnn_status_t map_refresh(pcanbnn_map_t *m);
+/* The kernel database of the scoring codes, made on first use (thread-safe); NULL for an empty map. */
+pcanbnn_status_t map_get_db(const pcanbnn_map_t *m, pcanbnn_hamdb_t **db);
 /* Build the inverted file from scratch (also used by tests as the reference for incremental updates). */
 pcanbnn_status_t map_build_inverted(const pcanbnn_map_t *m, uint32_t **if_off, uint32_t **if_post);
 /* Bytes held by the map's arrays. */

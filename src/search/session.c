@@ -215,9 +215,11 @@ static pcanbnn_status_t brute_codes(pcanbnn_session_t *s, const uint32_t *codes,
     uint32_t q_off[2] = {0, nq}, n = s->n;
     unsigned active, cap = code_cap(s, &active);
     unsigned rs = map_score_radius(m);
-    pcanbnn_status_t st;
+    pcanbnn_hamdb_t *db;
+    pcanbnn_status_t st = map_get_db(m, &db);
+    if (st) return st;
     if (!active) {
-        st = pcanbnn_hamdb_scores(m->db, s->scores, NULL, codes, q_off, 1, rs);
+        st = pcanbnn_hamdb_scores(db, s->scores, NULL, codes, q_off, 1, rs);
     } else {
         size_t need = (size_t)nq * n;
         if (need > s->minima_cap) {
@@ -226,7 +228,7 @@ static pcanbnn_status_t brute_codes(pcanbnn_session_t *s, const uint32_t *codes,
             s->minima = p;
             s->minima_cap = need;
         }
-        st = pcanbnn_hamdb_scores(m->db, s->scores, s->minima, codes, q_off, 1, rs);
+        st = pcanbnn_hamdb_scores(db, s->scores, s->minima, codes, q_off, 1, rs);
         if (st == PCANBNN_OK) {
             for (uint32_t j = 0; j < n; j++) s->scores[j] = 0;
             for (uint32_t a = 0; a < nq; a++) {
