@@ -90,7 +90,7 @@ static pcanbnn_status_t params_from_options(syn_params_t *p, int *threads, pcanb
               "pcanbnn_synth: image size %d x %d not in 16..8192", p->width, p->height);
     ARG_CHECK(isfinite(p->fov_deg) && p->fov_deg >= 5 && p->fov_deg <= 150,
               "pcanbnn_synth: fov_deg %g not in 5..150", p->fov_deg);
-    /* the shortest route is 1140 m; steps are at most 1.15 × spacing */
+    /* the shortest route is 1200 m; steps are at most 1.15 × spacing (650 × 1.5 × 1.15 + 5 < 1194) */
     ARG_CHECK(p->views_per_path >= 2 && p->views_per_path <= 650,
               "pcanbnn_synth: views_per_path %d not in 2..650", p->views_per_path);
     ARG_CHECK(p->neighbours >= 1 && p->neighbours <= 64, "pcanbnn_synth: neighbours %d not in 1..64", p->neighbours);

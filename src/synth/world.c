@@ -552,14 +552,15 @@ static int make_paths(syn_world_t *w, rng_t *r)
             glance_c[n_glance] = g;
             glance_a[n_glance++] = (rng_u(r) < 0.5 ? -1 : 1) * rng_range(r, 18, 35);
         }
-        double s = 2.0 + rng_range(r, 0, 0.7); /* start a bit into the route so the smoothing window fits */
+        double s = 5.0 + rng_range(r, 0, 0.7); /* start a bit into the route so the smoothing window fits */
         for (int i = 0; i < vpp; i++) {
             double ss = s;
-            if (ss > total - 4) ss = total - 4; /* the routes are long enough for the paper preset */
+            if (ss > total - 6) ss = total - 6; /* the routes are long enough for the paper preset */
             double xa, ya, xb, yb, xc, yc;
-            route_point(&pl, ss - 3.0, &xa, &ya);
+            /* tangent and position smoothed over ±5 m: corners become turns over ~7 views */
+            route_point(&pl, ss - 5.0, &xa, &ya);
             route_point(&pl, ss, &xb, &yb);
-            route_point(&pl, ss + 3.0, &xc, &yc);
+            route_point(&pl, ss + 5.0, &xc, &yc);
             double tx = xc - xa, ty = yc - ya, tl = hypot(tx, ty);
             tx /= tl, ty /= tl;
             double off = path_offset(t, ss);
