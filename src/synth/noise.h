@@ -30,9 +30,10 @@ static inline uint32_t nz_hash3(uint32_t a, uint32_t b, uint32_t c)
 /* uniform in [0, 1) */
 static inline float nz_unit(uint32_t h) { return (float)(h >> 8) * (1.0f / 16777216.0f); }
 
+/* Lattice value: one hash of a linear mix (3× cheaper than nz_hash3; good enough for value noise). */
 static inline float nz_cell(int32_t x, int32_t y, uint32_t seed)
 {
-    return nz_unit(nz_hash3((uint32_t)x, (uint32_t)y, seed));
+    return nz_unit(nz_hash((uint32_t)x * 0x8da6b343u ^ (uint32_t)y * 0xd8163841u ^ seed * 0xcb1ab31fu));
 }
 
 /* 2-D value noise in [0, 1), smooth (C1) interpolation of a hashed lattice. */
