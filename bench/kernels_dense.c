@@ -5,7 +5,8 @@
  * "median_s", "runs", "gflops", "max_err"}; gflops counts 2·B·K·N. Our sides time the whole call (pack X, GEMM
  * with bias and ReLU, read back); OpenBLAS times the bare sgemm. max_err is the largest |Y − Y_openblas − b|
  * after ReLU on both, a sanity check that each side computed the product it was timed on. The sides take turns
- * run by run (after one warm-up call each), so that drifting load on a shared machine hits all three alike. */
+ * run by run (after one warm-up call each), so that drifting load on a shared machine hits all three alike. Each
+ * layer's weights are uploaded once per backend and reused for its batch sizes (as a real caller would). */
 #include <cblas.h>
 #include <math.h>
 #include <stdio.h>
@@ -80,52 +81,38 @@ static double max_err(const float *Y, const float *ref, const float *bias, size_
     return e;
 }
 
-void bench_kernels_dense(const bench_opts_t *o)
+/* One layer (K → N, weights uploaded once per backend) at each batch size in Bs. */
+static void bench_layer(const bench_opts_t *o, pcanbnn_context_t *const ctx[2], size_t K, size_t N, const size_t *Bs,
+                        size_t n_b, unsigned seed)
 {
-    static const dense_case_t full[] = {{21, 9216, 4096}, {210, 9216, 4096}, {672, 9216, 4096}, {672, 4096, 128}};
-    static const dense_case_t quick[] = {{21, 9216, 4096}, {210, 9216, 4096}, {672, 4096, 128}};
-    const dense_case_t *cases = o->quick ? quick : full;
-    const size_t n_cases = o->quick ? sizeof quick / sizeof quick[0] : sizeof full / sizeof full[0];
-
-    openblas_set_num_threads(2);
-    pcanbnn_context_t *ctx[2] = {NULL, NULL};
-    const char *names[3] = {"opencl", "host", "openblas"};
-    if (pcanbnn_context_create(&ctx[0], PCANBNN_BACKEND_OPENCL, NULL) != PCANBNN_OK) {
-        fprintf(stderr, "bench dense: no OpenCL backend (%s); OpenCL side skipped\n", pcanbnn_last_error());
-        ctx[0] = NULL;
+    static const char *const names[3] = {"opencl", "host", "openblas"};
+    size_t B_max = 0;
+    for (size_t i = 0; i < n_b; i++) B_max = Bs[i] > B_max ? Bs[i] : B_max;
+    float *X = malloc(B_max * K * sizeof(float));
+    float *W = malloc(N * K * sizeof(float));
+    float *bias = malloc(N * sizeof(float));
+    float *out[3] = {malloc(B_max * N * sizeof(float)), malloc(B_max * N * sizeof(float)),
+                     malloc(B_max * N * sizeof(float))};
+    pcanbnn_dense_t *dense[2] = {NULL, NULL};
+    if (!X || !W || !bias || !out[0] || !out[1] || !out[2]) {
+        fprintf(stderr, "bench dense: out of memory for %zu × %zu → %zu\n", B_max, K, N);
+        goto done;
     }
-    if (pcanbnn_context_create(&ctx[1], PCANBNN_BACKEND_HOST, NULL) != PCANBNN_OK) {
-        fprintf(stderr, "bench dense: no host context (%s)\n", pcanbnn_last_error());
-        ctx[1] = NULL;
-    }
-
-    for (size_t ci = 0; ci < n_cases; ci++) {
-        const dense_case_t *c = &cases[ci];
-        float *X = malloc(c->B * c->K * sizeof(float));
-        float *W = malloc(c->N * c->K * sizeof(float));
-        float *bias = malloc(c->N * sizeof(float));
-        float *ref = malloc(c->B * c->N * sizeof(float));
-        float *Y = malloc(c->B * c->N * sizeof(float));
-        float *Y2 = malloc(c->B * c->N * sizeof(float));
-        if (!X || !W || !bias || !ref || !Y || !Y2) {
-            fprintf(stderr, "bench dense: out of memory for %zu × %zu → %zu\n", c->B, c->K, c->N);
-            free(X), free(W), free(bias), free(ref), free(Y), free(Y2);
-            continue;
+    bench_fill_uniform(X, B_max * K, seed, -1.0f, 1.0f);
+    bench_fill_uniform(W, N * K, seed + 1, -0.05f, 0.05f);
+    bench_fill_uniform(bias, N, seed + 2, -0.5f, 0.5f);
+    for (int s = 0; s < 2; s++)
+        if (ctx[s] && pcanbnn_dense_create(&dense[s], ctx[s], W, bias, N, K, PCANBNN_ACT_RELU) != PCANBNN_OK) {
+            fprintf(stderr, "bench dense: %s create failed: %s\n", names[s], pcanbnn_last_error());
+            dense[s] = NULL;
         }
-        bench_fill_uniform(X, c->B * c->K, 1 + (unsigned)ci, -1.0f, 1.0f);
-        bench_fill_uniform(W, c->N * c->K, 100 + (unsigned)ci, -0.05f, 0.05f);
-        bench_fill_uniform(bias, c->N, 200 + (unsigned)ci, -0.5f, 0.5f);
 
-        fwd_arg_t arg[3] = {{NULL, Y, X, W, c->B, c->K, c->N, 0}, {NULL, Y2, X, W, c->B, c->K, c->N, 0},
-                            {NULL, ref, X, W, c->B, c->K, c->N, 0}};
+    for (size_t bi = 0; bi < n_b; bi++) {
+        const dense_case_t c = {Bs[bi], K, N};
+        fwd_arg_t arg[3];
         void (*fn[3])(void *) = {run_forward, run_forward, run_sgemm};
-        int on[3] = {0, 0, 1};
-        for (int s = 0; s < 2; s++) {
-            if (!ctx[s]) continue;
-            if (pcanbnn_dense_create(&arg[s].dense, ctx[s], W, bias, c->N, c->K, PCANBNN_ACT_RELU) != PCANBNN_OK)
-                fprintf(stderr, "bench dense: %s create failed: %s\n", names[s], pcanbnn_last_error());
-            else on[s] = 1;
-        }
+        for (int s = 0; s < 3; s++) arg[s] = (fwd_arg_t){s < 2 ? dense[s] : NULL, out[s], X, W, c.B, K, N, 0};
+        const int on[3] = {dense[0] != NULL, dense[1] != NULL, 1};
         double t[3][BENCH_MAX_RUNS];
         const int runs = o->runs < BENCH_MAX_RUNS ? o->runs : BENCH_MAX_RUNS;
         for (int r = -1; r < runs; r++) /* r = -1: warm-up */
@@ -138,11 +125,31 @@ void bench_kernels_dense(const bench_opts_t *o)
         for (int s = 0; s < 3; s++) {
             if (!on[s]) continue;
             if (arg[s].failed) fprintf(stderr, "bench dense: %s forward failed: %s\n", names[s], pcanbnn_last_error());
-            else report(names[s], c, median(t[s], runs), runs, s < 2 ? max_err(arg[s].Y, ref, bias, c->B, c->N) : -1);
-            pcanbnn_dense_destroy(arg[s].dense);
+            else report(names[s], &c, median(t[s], runs), runs, s < 2 ? max_err(out[s], out[2], bias, c.B, N) : -1);
         }
-        free(X), free(W), free(bias), free(ref), free(Y), free(Y2);
     }
+done:
+    pcanbnn_dense_destroy(dense[0]);
+    pcanbnn_dense_destroy(dense[1]);
+    free(X), free(W), free(bias), free(out[0]), free(out[1]), free(out[2]);
+}
+
+void bench_kernels_dense(const bench_opts_t *o)
+{
+    static const size_t fc6_full[] = {21, 210, 672}, fc6_quick[] = {21, 210}, pca[] = {672};
+    openblas_set_num_threads(2);
+    pcanbnn_context_t *ctx[2] = {NULL, NULL};
+    if (pcanbnn_context_create(&ctx[0], PCANBNN_BACKEND_OPENCL, NULL) != PCANBNN_OK) {
+        fprintf(stderr, "bench dense: no OpenCL backend (%s); OpenCL side skipped\n", pcanbnn_last_error());
+        ctx[0] = NULL;
+    }
+    if (pcanbnn_context_create(&ctx[1], PCANBNN_BACKEND_HOST, NULL) != PCANBNN_OK) {
+        fprintf(stderr, "bench dense: no host context (%s)\n", pcanbnn_last_error());
+        ctx[1] = NULL;
+    }
+    if (o->quick) bench_layer(o, ctx, 9216, 4096, fc6_quick, 2, 1);
+    else bench_layer(o, ctx, 9216, 4096, fc6_full, 3, 1);
+    bench_layer(o, ctx, 4096, 128, pca, 1, 11);
     pcanbnn_context_destroy(ctx[0]);
     pcanbnn_context_destroy(ctx[1]);
 }
