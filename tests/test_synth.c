@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include <dirent.h>
 
 #include <cmocka.h>
 
@@ -324,13 +325,40 @@ static void test_options(void **state)
     pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
     o.size = 3;
     assert_int_equal(pcanbnn_synth(p, &o), PCANBNN_ERR_INVALID_ARGUMENT);
+    /* a cancelled run over an existing data set (another seed) leaves it as it was, with no staging left */
+    char q[512];
+    size_t l0, l1, i0, i1;
+    snprintf(q, sizeof q, "%s/poses.csv", dir_b);
+    char *before = slurp(q, &l0);
+    snprintf(q, sizeof q, "%s/images/t0_00000.png", dir_b);
+    char *img_before = slurp(q, &i0);
+    assert_non_null(before);
+    assert_non_null(img_before);
     pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
     int calls = 0;
+    o.seed = 99;
     o.progress = cancel_after;
     o.progress_user = &calls;
     o.threads = 1;
-    assert_int_equal(pcanbnn_synth(p, &o), PCANBNN_ERR_CANCELLED);
+    assert_int_equal(pcanbnn_synth(dir_b, &o), PCANBNN_ERR_CANCELLED);
     assert_true(calls >= 3);
+    snprintf(q, sizeof q, "%s/poses.csv", dir_b);
+    char *after = slurp(q, &l1);
+    snprintf(q, sizeof q, "%s/images/t0_00000.png", dir_b);
+    char *img_after = slurp(q, &i1);
+    assert_true(after && img_after && l0 == l1 && i0 == i1);
+    assert_memory_equal(before, after, l0);
+    assert_memory_equal(img_before, img_after, i0);
+    free(before);
+    free(after);
+    free(img_before);
+    free(img_after);
+    DIR *d = opendir(dir_b);
+    assert_non_null(d);
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) assert_null(strstr(e->d_name, "staging"));
+    closedir(d);
+    (void)p;
     pcanbnn_synth_preset_t pr;
     assert_int_equal(pcanbnn_synth_preset_parse(&pr, "medium"), 0);
     assert_int_equal(pr, PCANBNN_SYNTH_MEDIUM);

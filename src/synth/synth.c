@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "capi/error.h"
 #include "core/fileio.h"
@@ -344,6 +345,39 @@ static pcanbnn_status_t write_poses(const syn_world_t *w, const char *dir)
     return st;
 }
 
+/* Remove the staging folder and whatever of ours is in it (images, overlap.csv, stray temporaries). */
+static void remove_staging(const syn_world_t *w, const char *stage)
+{
+    char path[4300];
+    for (size_t i = 0; i < w->n_pose; i++) {
+        image_name(path, sizeof path, stage, &w->pose[i]);
+        unlink(path);
+    }
+    snprintf(path, sizeof path, "%s/overlap.csv", stage);
+    unlink(path);
+    snprintf(path, sizeof path, "%s/images", stage);
+    rmdir(path);
+    rmdir(stage);
+}
+
+/* Move the staged images and overlap.csv into out_dir (each rename is atomic). */
+static pcanbnn_status_t commit_staging(const syn_world_t *w, const char *stage, const char *out_dir)
+{
+    char from[4300], to[4300];
+    for (size_t i = 0; i <= w->n_pose; i++) {
+        if (i < w->n_pose) {
+            image_name(from, sizeof from, stage, &w->pose[i]);
+            image_name(to, sizeof to, out_dir, &w->pose[i]);
+        } else {
+            snprintf(from, sizeof from, "%s/overlap.csv", stage);
+            snprintf(to, sizeof to, "%s/overlap.csv", out_dir);
+        }
+        if (rename(from, to) != 0)
+            return err_set(PCANBNN_ERR_IO, "%s: cannot move into place from %s: %s", to, from, strerror(errno));
+    }
+    return PCANBNN_OK;
+}
+
 PCANBNN_API pcanbnn_status_t pcanbnn_synth(const char *out_dir, const pcanbnn_synth_options_t *opts)
 {
     ARG_CHECK(out_dir != NULL && out_dir[0] != '\0', "pcanbnn_synth: out_dir is NULL or empty");
@@ -353,26 +387,37 @@ PCANBNN_API pcanbnn_status_t pcanbnn_synth(const char *out_dir, const pcanbnn_sy
     progress_t pr = {0};
     pcanbnn_status_t st = params_from_options(&p, &threads, &pr.fn, &pr.user, opts);
     if (st != PCANBNN_OK) return st;
-    char images[4200];
+    /* Everything is rendered into a staging folder inside out_dir and moved into place only when complete, so
+     * that a failure or a cancel leaves an existing data set as it was. */
+    char images[4200], stage[4200], stage_images[4300];
     snprintf(images, sizeof images, "%s/images", out_dir);
+    snprintf(stage, sizeof stage, "%s/.synth-staging.%ld", out_dir, (long)getpid());
+    snprintf(stage_images, sizeof stage_images, "%s/images", stage);
     st = mkdir_p(images);
+    if (st == PCANBNN_OK) st = mkdir_p(stage_images);
     if (st != PCANBNN_OK) return st;
     syn_world_t *w = NULL;
     st = world_build(&w, &p);
-    if (st != PCANBNN_OK) return st;
+    if (st != PCANBNN_OK) {
+        rmdir(stage_images);
+        rmdir(stage);
+        return st;
+    }
     pr.total = w->n_pose;
-    st = render_all(w, out_dir, threads, &pr);
+    st = render_all(w, stage, threads, &pr);
     if (st == PCANBNN_OK && pr.cancel) st = err_set(PCANBNN_ERR_CANCELLED, "synth: cancelled while rendering");
+    if (st == PCANBNN_OK) {
+        pr.done = 0;
+        st = write_overlap(w, stage, threads, &pr);
+    }
+    if (st == PCANBNN_OK) st = commit_staging(w, stage, out_dir);
     if (st == PCANBNN_OK) st = write_poses(w, out_dir);
     if (st == PCANBNN_OK) {
         char path[4200];
         snprintf(path, sizeof path, "%s/world.json", out_dir);
         st = worldfile_write(path, w);
     }
-    if (st == PCANBNN_OK) {
-        pr.done = 0;
-        st = write_overlap(w, out_dir, threads, &pr);
-    }
+    remove_staging(w, stage);
     world_free(w);
     return st;
 }
