@@ -20,6 +20,8 @@
  * 4.8e10, 20 bits 3.9e10 / 2.6e10 (vpopcntd), 32 bits 1.8e10 / 2.6e10. So: sliced for 1 .. 14 and 17 .. 26. */
 #define HAM_SLICED(bits) ((bits) <= 14 || ((bits) >= 17 && (bits) <= 26))
 
+#define HAM_PAIRS_PER_THREAD 4e6
+
 #define L HOST_HAM_LANES
 #define QG 8  /* queries per OpenMP task: a block is reused from L1 by all of them */
 #define BC 16 /* blocks per OpenMP task (512 images) */
@@ -532,6 +534,15 @@ static void sl_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima
 void host_hamming_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima, const void *q_codes,
                          const uint32_t *q_off, size_t nq, unsigned radius, int threads)
 {
+    /* One more thread only per HAM_PAIRS_PER_THREAD pairs (~0.1 ms of work on one core): a small call is done
+     * before a second thread would even start, and on a loaded machine the region's closing barrier would wait
+     * for that thread's next time slice (measured: 10^4 images × 1 query took 16 ms with 2 threads under load,
+     * against 0.1 ms of work). */
+    {
+        const double pairs = (double)(q_off[nq] - q_off[0]) * (double)h->n_codes;
+        const double want = pairs / HAM_PAIRS_PER_THREAD;
+        if (want < threads) threads = want < 1 ? 1 : (int)want;
+    }
     void (*fn)(const blk_args_t *);
 #ifdef HAM_AVX512
 #ifdef HAM_BITALG
