@@ -70,6 +70,15 @@ typedef struct ham_case {
     uint32_t *want; /* host result */
 } ham_case_t;
 
+/* Threads for a loop of `pairs` pairs at `per_thread` pairs per extra thread: the rule the library's host path
+ * uses (src/host/hamming.c), so that small calls are compared without an OpenMP start-up on either side. */
+static int threads_for(const ham_case_t *c, double per_thread)
+{
+    double want = (double)c->nq * PER * (double)c->n_images * PER / per_thread;
+    int procs = omp_get_num_procs();
+    return want < 1 ? 1 : want < procs ? (int)want : procs;
+}
+
 /* ---- the plain scalar loop ---- */
 typedef struct scalar_arg {
     const ham_case_t *c;
@@ -81,7 +90,7 @@ __attribute__((optimize("no-tree-vectorize"))) static void scalar_scores(void *p
     scalar_arg_t *s = p;
     const ham_case_t *c = s->c;
     const long n = (long)c->n_images;
-#pragma omp parallel for schedule(static) num_threads(omp_get_num_procs())
+#pragma omp parallel for schedule(static) num_threads(threads_for(c, 2e5))
     for (long j = 0; j < n; j++)
         for (size_t i = 0; i < c->nq; i++) {
             uint32_t sum = 0;
@@ -146,7 +155,7 @@ static void avx512_scores(void *p)
     const ham_case_t *c = A->c;
     const long nb = (long)d->n_blocks;
     const __m512i rr = _mm512_set1_epi32(RADIUS), big = _mm512_set1_epi32(255);
-#pragma omp parallel for schedule(dynamic, 16) num_threads(omp_get_num_procs())
+#pragma omp parallel for schedule(dynamic, 16) num_threads(threads_for(c, 4e6))
     for (long b = 0; b < nb; b++) {
         const __m512i *G = (const __m512i *)(d->g + (size_t)d->slot_off[b] * 16);
         const uint32_t ns = d->slot_off[b + 1] - d->slot_off[b];
