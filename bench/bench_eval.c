@@ -4,7 +4,7 @@
  *   methods  all 11 headline methods on random features (codec training on the database features, map build,
  *            1,800 queries each), one result per method and one for the whole stage;
  *   curves   band sorting/sampling and y(x) for 6 bands × 11 methods × 3 tie rules.
- * Random descriptors change the ranks, not the work. --quick: 3 × 200 poses, 512-d descriptors, 11 parts.
+ * Random descriptors change the ranks, not the work. --quick: 3 × 100 poses, 512-d descriptors, 4 parts.
  * usage: bench_eval [--quick] [--json] [--runs N] */
 #include <math.h>
 #include <stdint.h>
@@ -111,7 +111,7 @@ int main(int argc, char **argv)
 {
     bench_opts_t o;
     bench_parse(&o, argc, argv, "");
-    const size_t per_path = o.quick ? 200 : 600, dim = o.quick ? 512 : 1280, parts = o.quick ? 11 : 21;
+    const size_t per_path = o.quick ? 100 : 600, dim = o.quick ? 512 : 1280, parts = o.quick ? 4 : 21;
     bench_case_t c;
     memset(&c, 0, sizeof c);
     make_views(&c, per_path);

@@ -326,11 +326,14 @@ static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_c
     if (st) goto done;
     unsigned map_param = r.binary ? param : (kind == PCANBNN_METHOD_PCA ? param : 0);
     st = pcanbnn_map_create(&map, ctx, kind, map_param);
+    /* exact scores: brute force over the map (the seed's scale is far below where an inverted file or kd-trees
+     * pay off, and the kd-tree path is approximate), so no inverted file either */
+    if (!st && r.binary) st = pcanbnn_map_set_option(map, PCANBNN_MAP_INVERTED, 0);
     if (!st)
         st = r.binary ? pcanbnn_map_add_codes(map, r.codes, r.off, F->n_img, NULL, NULL)
                       : pcanbnn_map_add_vectors(map, r.vecs, r.off, F->n_img, r.dim, NULL, NULL);
     if (!st) st = pcanbnn_session_create(&ses, map);
-    if (!st) st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_AUTO);
+    if (!st) st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE);
     if (st) {
         *why = "the map could not be built";
         goto done;

@@ -474,6 +474,10 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
             sb_printf(&b, "### No overlap (O = 0): %zu tasks\n\n", ev->band_n[bi]);
         else
             sb_printf(&b, "### Band %s %%: %zu tasks\n\n", bd->name, ev->band_n[bi]);
+        if (!ev->band_n[bi]) {
+            sb_printf(&b, "No task falls into this band.\n\n");
+            continue;
+        }
         sb_printf(&b, "| method | top-1 | top-5 %% | top-10 %% | mean rank |\n|---|---|---|---|---|\n");
         for (size_t m = 0; m < ev->n_methods; m++) {
             eval_curve(ev, m, bi, ev->opts.ties, y);
