@@ -40,8 +40,15 @@ void host_project_center(float *out, const float *X, size_t n, size_t D, const f
         float *o = out + i * D;
         float s = 1.0f;
         if (l2_before) {
+            /* 16 float partial sums (a strict-order double sum does not vectorise and costs ~40% of a PCA call),
+             * added in double */
+            float part[16] = {0};
+            size_t k = 0;
+            for (; k + 16 <= D; k += 16)
+                for (int l = 0; l < 16; l++) part[l] += x[k + l] * x[k + l];
             double q = 0;
-            for (size_t k = 0; k < D; k++) q += (double)x[k] * x[k];
+            for (; k < D; k++) q += (double)x[k] * x[k];
+            for (int l = 0; l < 16; l++) q += part[l];
             s = q > 0 ? (float)(1.0 / sqrt(q)) : 0.0f;
         }
         for (size_t k = 0; k < D; k++) o[k] = s * x[k] - mean[k];
