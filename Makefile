@@ -162,10 +162,17 @@ $(BUILD)/obj/gen/kernels_embedded.o: $(GEN_KERNELS) $(BUILD)/config.mk
 
 $(BUILD)/obj/cli/pcanbnn.o: $(BUILD)/gen/cli_commands.h
 
-$(LIB_SO): $(LIB_OBJ)
+# Exports: exactly the names in tests/exports/*.txt (C++ template instances and OpenMP's named critical sections
+# would otherwise leak out of the C++ adapters as weak/common symbols).
+$(BUILD)/exports.map: $(wildcard tests/exports/*.txt)
+	@mkdir -p $(dir $@)
+	$(Q){ echo "{ global:"; cat tests/exports/*.txt | sed 's/#.*//; s/[[:space:]]//g' | grep -v '^$$' | \
+	  sed 's/$$/;/'; echo "local: *; };"; } > $@
+
+$(LIB_SO): $(LIB_OBJ) $(BUILD)/exports.map
 	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CXX) -shared -Wl,-soname,libpcanbnn.so.$(SONAME_MAJOR) -o $@.$(VERSION) $(LIB_OBJ) $(SAN_LD) -fopenmp \
-	    $(LDLIBS_ALL)
+	$(Q)$(CXX) -shared -Wl,-soname,libpcanbnn.so.$(SONAME_MAJOR) -Wl,--version-script,$(BUILD)/exports.map \
+	    -o $@.$(VERSION) $(LIB_OBJ) $(SAN_LD) -fopenmp $(LDLIBS_ALL)
 	$(Q)ln -sf libpcanbnn.so.$(VERSION) $@.$(SONAME_MAJOR)
 	$(Q)ln -sf libpcanbnn.so.$(VERSION) $@
 
