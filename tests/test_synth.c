@@ -18,6 +18,10 @@
 
 #include "cv/image_io.h"
 #include "pcanbnn.h"
+#include "synth/raycast.h"
+#include "synth/render.h"
+#include "synth/world.h"
+#include "synth/worldfile.h"
 
 static char dir_a[256], dir_b[256];
 
@@ -302,6 +306,53 @@ static void test_world_file_checks(void **state)
     free(text);
 }
 
+/* The column walker (rendering) and the any-hit walker (visibility) agree: for sampled pixels of several views,
+ * nothing lies before the rendered hit, and something lies just after it (or nothing at all for sky). */
+static void test_raycast_consistency(void **state)
+{
+    (void)state;
+    char p[512];
+    snprintf(p, sizeof p, "%s/world.json", dir_a);
+    syn_params_t prm;
+    assert_int_equal(worldfile_read(p, &prm), PCANBNN_OK);
+    syn_world_t *w = NULL;
+    assert_int_equal(world_build(&w, &prm), PCANBNN_OK);
+    rc_scratch_t sc;
+    assert_int_equal(rc_scratch_init(&sc, w), PCANBNN_OK);
+    int W = 96, H = 72;
+    double f = world_focal(w, W);
+    float oz = (float)w->p.cam_z;
+    size_t n_obj = 0, n_sky = 0, n_ground = 0;
+    for (size_t v = 0; v < w->n_pose; v += 9) {
+        const syn_pose_t *ps = &w->pose[v];
+        float ox = (float)ps->x, oy = (float)ps->y;
+        for (int i = 0; i < W; i += 3) {
+            float dx, dy, il;
+            render_column_dir(ps->heading_deg, i, W, f, &dx, &dy, &il);
+            float sh = (float)(0.5 * H / f) * il * 1.01f;
+            rc_column(w, NULL, 0, &sc, ox, oy, oz, dx, dy, -sh, sh);
+            for (int j = 0; j < H; j += 2) {
+                float sl = -(float)((j + 0.5 - 0.5 * H) / f) * il;
+                rc_hit_t h = rc_pixel(w, NULL, &sc, ox, oy, oz, dx, dy, sl);
+                /* (rc_occluded only bumps the scratch's mailbox; the column entries stay valid) */
+                if (h.obj == RC_SKY) {
+                    assert_int_equal(rc_occluded(w, &sc, ox, oy, oz, dx, dy, sl, 2000.0f, 0.0f), 0);
+                    n_sky++;
+                    continue;
+                }
+                float tol = 0.02f + 0.002f * h.t;
+                assert_int_equal(rc_occluded(w, &sc, ox, oy, oz, dx, dy, sl, h.t, tol), 0);
+                assert_int_equal(rc_occluded(w, &sc, ox, oy, oz, dx, dy, sl, h.t + 2 * tol, 0.0f), 1);
+                if (h.obj == RC_GROUND) n_ground++;
+                else n_obj++;
+            }
+        }
+    }
+    assert_true(n_obj > 1000 && n_sky > 500 && n_ground > 1000);
+    rc_scratch_free(&sc);
+    world_free(w);
+}
+
 static int cancel_after(void *user, const char *stage, uint64_t done, uint64_t total)
 {
     int *calls = user;
@@ -375,7 +426,7 @@ int main(void)
         cmocka_unit_test(test_deterministic),    cmocka_unit_test(test_consecutive_spacing),
         cmocka_unit_test(test_true_overlap),     cmocka_unit_test(test_overlap_csv),
         cmocka_unit_test(test_render_matches_files), cmocka_unit_test(test_world_file_checks),
-        cmocka_unit_test(test_options),
+        cmocka_unit_test(test_raycast_consistency), cmocka_unit_test(test_options),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
