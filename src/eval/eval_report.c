@@ -435,7 +435,8 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
               nd - 1, nd);
     sb_printf(&b, "| relevant image | nearest viewpoint with abs(Δheading) < %g°, %s |\n", ev->opts.heading_deg,
               ev->opts.same_traversal ? "any traversal" : "from another traversal");
-    sb_printf(&b, "| distractors | abs(Δheading) ≥ %g° or viewing areas (40°, 50 m) disjoint; seed %llu |\n",
+    sb_printf(&b, "| distractors | %s, abs(Δheading) ≥ %g° or viewing areas (40°, 50 m) disjoint; seed %llu |\n",
+              ev->opts.same_traversal ? "any view but the query" : "views of the other traversals",
               ev->opts.heading_deg, (unsigned long long)ev->opts.seed);
     sb_printf(&b, "| difficulty | LDI = 1/O, O = VFC inliers of (query, relevant); sorted %s, stable, ties by task id |\n",
               ev->opts.global_sort ? "over all tasks" : "per traversal");
