@@ -290,6 +290,35 @@ static void test_opencl_vs_host(void **state)
     rcase_free(&c);
 }
 
+/* A database past the OpenCL path's complement-plane limit (16 MB sliced) runs the XOR variant of the kernel;
+ * it must agree with the host. */
+static void test_opencl_large(void **state)
+{
+    (void)state;
+    if (!cl_ctx) skip();
+    rcase_t c;
+    rcase_make(&c, 20, 350000, 2, 21, 21, 0); /* ~3.9e6 codes: ~19 MB sliced with complements */
+    const size_t ns = c.nq * c.n_images;
+    uint32_t *s1 = malloc(ns * 4), *s2 = malloc(ns * 4);
+    assert_true(s1 && s2);
+    pcanbnn_hamdb_t *d1, *d2;
+    assert_int_equal(pcanbnn_hamdb_create(&d1, host_ctx, c.db.words, c.off, c.n_images, 20), PCANBNN_OK);
+    assert_int_equal(pcanbnn_hamdb_create(&d2, cl_ctx, c.db.words, c.off, c.n_images, 20), PCANBNN_OK);
+    char opts[256];
+    if (pcanbnn_context_program_options(cl_ctx, "hamming", opts, sizeof opts) == PCANBNN_OK) {
+        printf("# large database built with: %s\n", opts);
+        assert_non_null(strstr(opts, "-DCOMPL=0"));
+    }
+    assert_int_equal(pcanbnn_hamdb_scores(d1, s1, NULL, c.q.words, c.q_off, c.nq, 1), PCANBNN_OK);
+    assert_int_equal(pcanbnn_hamdb_scores(d2, s2, NULL, c.q.words, c.q_off, c.nq, 1), PCANBNN_OK);
+    assert_memory_equal(s1, s2, ns * 4);
+    pcanbnn_hamdb_destroy(d1);
+    pcanbnn_hamdb_destroy(d2);
+    free(s1);
+    free(s2);
+    rcase_free(&c);
+}
+
 /* §3.6.2: for b ≤ 12 enumerate each place class C_j = ∪_g B(g, r) explicitly and take min_{c ∈ C_j} H(q, c);
  * it must equal the kernel's per-query-code minimum max(0, min_g H(q, g) − r). */
 static void ball_identity(pcanbnn_context_t *ctx)
@@ -509,7 +538,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_host_random),      cmocka_unit_test(test_opencl_random),
         cmocka_unit_test(test_host_edges),       cmocka_unit_test(test_opencl_edges),
-        cmocka_unit_test(test_opencl_vs_host),   cmocka_unit_test(test_host_ball),
+        cmocka_unit_test(test_opencl_vs_host),   cmocka_unit_test(test_opencl_large),
+        cmocka_unit_test(test_host_ball),
         cmocka_unit_test(test_opencl_ball),      cmocka_unit_test(test_host_degenerate),
         cmocka_unit_test(test_opencl_degenerate), cmocka_unit_test(test_host_concurrent),
         cmocka_unit_test(test_opencl_concurrent), cmocka_unit_test(test_bad_arguments),

@@ -9,8 +9,7 @@
 #include "host/hamming.h"
 
 /* Knobs (PoCL 3.1 / skylake-avx512, one thread, 20-bit codes, 21 × 21 per image, 10^5 images, pairs/s):
- * VW = 16 (zmm, 512 images per block) 3.7e10 against VW = 8 (ymm) 2.4e10; COMPL = 1 (complement planes, no XOR)
- * 3.7e10 against COMPL = 0 3.4e10. QPW = 8 queries per work-item amortises the per-work-item start while a batch of
+ * VW = 16 (zmm, 512 images per block) 3.7e10 against VW = 8 (ymm) 2.4e10; COMPL: see below. QPW = 8 queries per work-item amortises the per-work-item start while a batch of
  * 64 still gives 8 columns of work-items. */
 #ifndef CLH_VW
 #define CLH_VW 16
@@ -18,8 +17,12 @@
 #ifndef CLH_QPW
 #define CLH_QPW 8
 #endif
-#ifndef CLH_COMPL
-#define CLH_COMPL 1
+/* COMPL = 1 (complement planes) only while the sliced database stays under CLH_COMPL_MAX_BYTES: beyond the caches a
+ * call streams the whole database, and the doubled planes cost more than the XOR they save (10^6 images, one
+ * query: 2.3e10 pairs/s with COMPL = 0 against 1.9e10; 10^5 images, 8 queries: 3.4e10 against 3.7e10). Define
+ * CLH_COMPL to force either. */
+#ifndef CLH_COMPL_MAX_BYTES
+#define CLH_COMPL_MAX_BYTES ((size_t)16 << 20)
 #endif
 #ifndef CLH_EXTRA_OPTIONS
 #define CLH_EXTRA_OPTIONS "" /* e.g. " -DHAM_PORTABLE" to test the plain-OpenCL logic on an AVX-512 device */
@@ -75,10 +78,16 @@ pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread
     h->lock = lock;
     h->bits = bits;
     h->n_images = n_images;
-    snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d -DCOMPL=%d%s", bits, CLH_VW, CLH_QPW,
-             CLH_COMPL, CLH_EXTRA_OPTIONS);
+#ifdef CLH_COMPL
+    const int use_compl = CLH_COMPL;
+#else
+    /* the sliced size with complements: one bit per code and plane, two planes per bit (padding ignored) */
+    const int use_compl = (double)off[n_images] * bits * 2 / 8 <= (double)CLH_COMPL_MAX_BYTES;
+#endif
+    snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d -DCOMPL=%d%s", bits, CLH_VW, CLH_QPW, use_compl,
+             CLH_EXTRA_OPTIONS);
     ham_slices_t lay;
-    pcanbnn_status_t st = ham_slices_build(&lay, codes, off, n_images, bits, CLH_VW, 1 + CLH_COMPL, threads);
+    pcanbnn_status_t st = ham_slices_build(&lay, codes, off, n_images, bits, CLH_VW, 1 + use_compl, threads);
     if (st) {
         free(h);
         return st;
