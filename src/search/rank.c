@@ -67,20 +67,48 @@ size_t rank_topk_u32(uint32_t *idx, size_t k, const uint32_t *scores, uint32_t n
     return k;
 }
 
-size_t rank_topk_sparse(uint32_t *idx, uint32_t *idx_score, size_t k, const uint32_t *ids, const uint32_t *sc,
-                        uint32_t m)
+static int cmp_u32(const void *a, const void *b)
 {
-    pair_t *p = malloc((m ? m : 1) * sizeof *p);
-    if (!p) return 0;
-    for (uint32_t i = 0; i < m; i++) p[i] = (pair_t){sc[ids[i]], ids[i]};
-    qsort(p, m, sizeof *p, cmp_pair);
-    if (k > m) k = m;
-    for (size_t i = 0; i < k; i++) {
-        idx[i] = p[i].id;
-        idx_score[i] = p[i].score;
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+    return (x > y) - (x < y);
+}
+
+size_t rank_topk_sparse(uint32_t *idx, uint32_t *idx_score, size_t k, const uint32_t *ids, const uint32_t *sc,
+                        uint32_t m, const uint32_t *hist, uint32_t max_score)
+{
+    if (k == 0 || m == 0) return 0;
+    /* threshold t over all images (hist): everything scoring below t is selected, then ties at t by index;
+     * only the candidates are sorted, never the whole touched set */
+    uint64_t below = 0;
+    uint32_t t = 0;
+    while (t <= max_score && below + hist[t] < k) below += hist[t++];
+    pair_t *low = malloc(((size_t)(below < m ? below : m) + 1) * sizeof *low);
+    uint32_t *tie = malloc(((size_t)(t <= max_score ? hist[t] : 0) + 1) * sizeof *tie);
+    if (!low || !tie) {
+        free(low);
+        free(tie);
+        return 0;
     }
-    free(p);
-    return k;
+    size_t nl = 0, nt = 0;
+    for (uint32_t i = 0; i < m; i++) {
+        uint32_t j = ids[i], v = sc[j];
+        if (v < t) low[nl++] = (pair_t){v, j};
+        else if (v == t) tie[nt++] = j;
+    }
+    qsort(low, nl, sizeof *low, cmp_pair);
+    qsort(tie, nt, sizeof *tie, cmp_u32);
+    size_t got = 0;
+    for (size_t i = 0; i < nl && got < k; i++, got++) {
+        idx[got] = low[i].id;
+        idx_score[got] = low[i].score;
+    }
+    for (size_t i = 0; i < nt && got < k; i++, got++) {
+        idx[got] = tie[i];
+        idx_score[got] = t;
+    }
+    free(low);
+    free(tie);
+    return got;
 }
 
 /* max-heap on (score, index) holding the k best so far */

@@ -23,10 +23,11 @@ uint64_t rank_below(const uint32_t *hist, uint32_t s);
 /* The k best of n integer scores by (score, index): idx[0 .. return value). hist as from rank_hist_u32. */
 size_t rank_topk_u32(uint32_t *idx, size_t k, const uint32_t *scores, uint32_t n, const uint32_t *hist,
                      uint32_t max_score);
-/* Same over a sparse set: distinct ids[0..m), image id's score in sc[id]; idx_score receives the scores. */
+/* Same over a sparse set: distinct ids[0..m) with image id's score in sc[id]; hist counts every image (also
+ * those outside the set, which must all score above the set's scores). idx_score receives the scores. Returns
+ * fewer than k when the set is exhausted. */
 size_t rank_topk_sparse(uint32_t *idx, uint32_t *idx_score, size_t k, const uint32_t *ids, const uint32_t *sc,
-                        uint32_t m);
-
+                        uint32_t m, const uint32_t *hist, uint32_t max_score);
 /* The k best of n real scores by (score, index): idx[0 .. return value), ascending. */
 size_t rank_topk_f64(uint32_t *idx, size_t k, const double *scores, uint32_t n);
 /* #better and #equal of score s among n real scores. */

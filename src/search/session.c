@@ -21,11 +21,13 @@
 
 /* Real-valued maps with at least this many vectors use the kd-tree in AUTO. */
 #define KDTREE_MIN_VECTORS 50000u
-/* Rough per-operation costs for the AUTO choice between brute force and the inverted file (seconds); measured
- * orders of magnitude on the development machine (bench/bench_query.c), not tuned constants. */
-#define COST_PAIR 1e-10   /* one query-code × class-code pair in the kernel */
-#define COST_PROBE 8e-9   /* one inverted-file probe (offset lookup, likely a cache miss) */
-#define COST_POSTING 3e-9 /* one posting (random access to the image's stamp and accumulator) */
+/* Per-operation costs for the AUTO choice between brute force and the inverted file (seconds), fitted to
+ * bench_query on the development machine (2 shared cores, bodw20: brute ≈ 2.4e-10 s per code pair on the host
+ * and OpenCL paths at 10^6 images; the inverted file ≈ 2e-8 s per probe and 8e-8 s per posting, which includes
+ * the random accesses to the per-image scratch and the top-k selection). Orders of magnitude, not tuned. */
+#define COST_PAIR 2.4e-10  /* one query-code × class-code pair in the kernel */
+#define COST_PROBE 2e-8    /* one inverted-file probe (an offset lookup, usually a cache miss) */
+#define COST_POSTING 8e-8  /* one posting (the image's stamp and accumulator, its share of the selection) */
 #define COST_IMAGE 1e-9   /* a pass over the per-image scores (selection) */
 
 struct pcanbnn_session {
@@ -340,7 +342,7 @@ static pcanbnn_status_t topk_u32(pcanbnn_session_t *s, pcanbnn_result_t *results
         got = rank_topk_u32(s->sel, k, s->scores, s->n, s->hist, s->max_score);
         for (size_t i = 0; i < got; i++) s->sel_score[i] = s->scores[s->sel[i]];
     } else {
-        got = rank_topk_sparse(s->sel, s->sel_score, k, s->touched, s->acc, s->n_touched);
+        got = rank_topk_sparse(s->sel, s->sel_score, k, s->touched, s->acc, s->n_touched, s->hist, s->max_score);
         /* fewer touched images than k: the rest are untouched, in index order, all at the default score (which
          * is above every touched score) */
         for (uint32_t j = 0; j < s->n && got < k; j++)
