@@ -1,0 +1,49 @@
+#!/bin/sh
+# The CLI pipeline end to end on a few views of the small synthetic preset: synth (deterministic), features
+# (a missing image is reported by path and skipped, exit 3), train, map build/info, localize (CSV and JSON).
+set -e
+BUILD=${BUILD:-build}
+P="$BUILD/pcanbnn"
+t=$(mktemp -d)
+trap 'rm -rf "$t"' EXIT
+"$P" --quiet synth --out "$t/a" --preset small --seed 7 > /dev/null
+"$P" --quiet synth --out "$t/b" --preset small --seed 7 > /dev/null
+diff -r "$t/a" "$t/b" > /dev/null || { echo "synth is not deterministic"; exit 1; }
+head -1 "$t/a/poses.csv" | grep -q '^image,x,y,heading_deg,traversal'
+[ "$(ls "$t/a/images" | wc -l)" -ge 50 ] || { echo "too few images"; exit 1; }
+[ -s "$t/a/overlap.csv" ] && [ -s "$t/a/world.json" ]
+
+if [ ! -f models/efficientnet-lite0/manifest ]; then
+    echo "no default model (make model): features/train/map/localize part skipped"
+    exit 0
+fi
+# a small subset: 8 views of traversal 0 as the map, 4 of traversal 1 as queries, plus one missing image
+{ head -1 "$t/a/poses.csv"; grep ',0$' "$t/a/poses.csv" | head -8; grep ',1$' "$t/a/poses.csv" | head -4; } \
+    > "$t/a/sub.csv"
+cp "$t/a/sub.csv" "$t/a/bad.csv"
+echo "images/does-not-exist.png,0,0,0,1" >> "$t/a/bad.csv"
+set +e
+"$P" --quiet features --dataset "$t/a/bad.csv" --model efficientnet-lite0 --out "$t/bad.feat" \
+    > "$t/out" 2> "$t/err"; rc=$?
+set -e
+[ "$rc" -eq 3 ] || { echo "features with a missing image: exit $rc, expected 3"; cat "$t/err"; exit 1; }
+grep -q 'does-not-exist.png' "$t/err" || { echo "the missing image is not named"; cat "$t/err"; exit 1; }
+"$P" --quiet features --dataset "$t/a/sub.csv" --model efficientnet-lite0 --out "$t/f.feat"
+"$P" --quiet train --features "$t/f.feat" --out "$t/c.codec" --pca 16 --bits 12
+"$P" --quiet map build --features "$t/f.feat" --codec "$t/c.codec" --method bodw12 --poses "$t/a/sub.csv" \
+    --traversal 0 --out "$t/m.map"
+"$P" map info --map "$t/m.map" | tee "$t/info"
+grep -q 'bodw12' "$t/info"
+"$P" --quiet localize --map "$t/m.map" --features "$t/f.feat" --poses "$t/a/sub.csv" --traversal 1 --top 3 \
+    --out "$t/r.csv"
+[ "$(wc -l < "$t/r.csv")" -ge 4 ] || { echo "localize wrote too few lines"; cat "$t/r.csv"; exit 1; }
+"$P" --quiet localize --map "$t/m.map" --features "$t/f.feat" --traversal 1 --poses "$t/a/sub.csv" --top 3 \
+    --format json --out "$t/r.json"
+grep -q '"query"' "$t/r.json"
+# a damaged map is refused with a message naming the file
+head -c 100 "$t/m.map" > "$t/trunc.map"
+set +e
+"$P" map info --map "$t/trunc.map" > /dev/null 2> "$t/err"; rc=$?
+set -e
+[ "$rc" -ne 0 ] && grep -q 'trunc.map' "$t/err" || { echo "truncated map accepted (exit $rc)"; exit 1; }
+echo "cli pipeline ok"
