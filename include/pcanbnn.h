@@ -885,7 +885,9 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_codec(const pcanbnn_map_t *map, const v
 /** Save atomically (temporary file, fsync, rename: a failed save leaves an existing file intact). The format is
  *  versioned and checksummed (CRC-32C per section and over the header) and laid out so that load can map it. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_save(const pcanbnn_map_t *map, const char *path);
-/** Load a map: the file is memory-mapped and its arrays are used in place (a later add/remove copies them).
+/** Load a map: the file is memory-mapped and its arrays are used in place (a later add/remove copies them);
+ *  every checksum is verified and the contents validated. The kernel database for brute-force search and the
+ *  kd-tree are made on first use (by the first query that needs them, thread-safe).
  *  Truncated, damaged or wrong-version files fail with PCANBNN_ERR_FORMAT / _CHECKSUM / _VERSION and a detail.
  *  Keeps a reference to ctx. The caller owns *out. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
@@ -914,7 +916,9 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_set_library_features(
 
 /** Search paths. */
 typedef enum pcanbnn_search {
-    PCANBNN_SEARCH_AUTO = 0,     /* the fastest path expected to give the same answer (default) */
+    PCANBNN_SEARCH_AUTO = 0,     /* default. Binary maps: the path a cost model expects to be faster (both
+                                    give the same scores). Real-valued maps: the kd-tree from 50,000 vectors
+                                    up (approximate), else brute force */
     PCANBNN_SEARCH_BRUTE = 1,    /* every image: the hamming kernel (binary) or an exact float loop (real) */
     PCANBNN_SEARCH_INVERTED = 2, /* binary maps with an inverted file: multi-probe up to the probe radius */
     PCANBNN_SEARCH_KDTREE = 3    /* real-valued maps: FLANN kd-trees, approximate */
