@@ -290,32 +290,34 @@ static void test_opencl_vs_host(void **state)
     rcase_free(&c);
 }
 
-/* A database past the OpenCL path's complement-plane limit (16 MB sliced) runs the XOR variant of the kernel;
- * it must agree with the host. */
-static void test_opencl_large(void **state)
+/* A database past the complement-plane limit (16 MB sliced) runs the XOR variants of the host and OpenCL loops;
+ * both must agree with the naive loop. */
+static void test_large(void **state)
 {
     (void)state;
-    if (!cl_ctx) skip();
     rcase_t c;
     rcase_make(&c, 20, 350000, 2, 21, 21, 0); /* ~3.9e6 codes: ~19 MB sliced with complements */
     const size_t ns = c.nq * c.n_images;
-    uint32_t *s1 = malloc(ns * 4), *s2 = malloc(ns * 4);
-    assert_true(s1 && s2);
-    pcanbnn_hamdb_t *d1, *d2;
-    assert_int_equal(pcanbnn_hamdb_create(&d1, host_ctx, c.db.words, c.off, c.n_images, 20), PCANBNN_OK);
-    assert_int_equal(pcanbnn_hamdb_create(&d2, cl_ctx, c.db.words, c.off, c.n_images, 20), PCANBNN_OK);
-    char opts[256];
-    if (pcanbnn_context_program_options(cl_ctx, "hamming", opts, sizeof opts) == PCANBNN_OK) {
-        printf("# large database built with: %s\n", opts);
-        assert_non_null(strstr(opts, "-DCOMPL=0"));
+    uint32_t *want = malloc(ns * 4), *got = malloc(ns * 4);
+    assert_true(want && got);
+    naive_scores(&c.db, c.off, c.n_images, &c.q, c.q_off, c.nq, 1, want, NULL);
+    pcanbnn_context_t *ctxs[2] = {host_ctx, cl_ctx};
+    for (int k = 0; k < 2; k++) {
+        if (!ctxs[k]) continue;
+        pcanbnn_hamdb_t *db;
+        assert_int_equal(pcanbnn_hamdb_create(&db, ctxs[k], c.db.words, c.off, c.n_images, 20), PCANBNN_OK);
+        char opts[256];
+        if (k == 1 && pcanbnn_context_program_options(cl_ctx, "hamming", opts, sizeof opts) == PCANBNN_OK) {
+            printf("# large database built with: %s\n", opts);
+            assert_non_null(strstr(opts, "-DCOMPL=0"));
+        }
+        memset(got, 0, ns * 4);
+        assert_int_equal(pcanbnn_hamdb_scores(db, got, NULL, c.q.words, c.q_off, c.nq, 1), PCANBNN_OK);
+        assert_memory_equal(got, want, ns * 4);
+        pcanbnn_hamdb_destroy(db);
     }
-    assert_int_equal(pcanbnn_hamdb_scores(d1, s1, NULL, c.q.words, c.q_off, c.nq, 1), PCANBNN_OK);
-    assert_int_equal(pcanbnn_hamdb_scores(d2, s2, NULL, c.q.words, c.q_off, c.nq, 1), PCANBNN_OK);
-    assert_memory_equal(s1, s2, ns * 4);
-    pcanbnn_hamdb_destroy(d1);
-    pcanbnn_hamdb_destroy(d2);
-    free(s1);
-    free(s2);
+    free(want);
+    free(got);
     rcase_free(&c);
 }
 
@@ -538,7 +540,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_host_random),      cmocka_unit_test(test_opencl_random),
         cmocka_unit_test(test_host_edges),       cmocka_unit_test(test_opencl_edges),
-        cmocka_unit_test(test_opencl_vs_host),   cmocka_unit_test(test_opencl_large),
+        cmocka_unit_test(test_opencl_vs_host),   cmocka_unit_test(test_large),
         cmocka_unit_test(test_host_ball),
         cmocka_unit_test(test_opencl_ball),      cmocka_unit_test(test_host_degenerate),
         cmocka_unit_test(test_opencl_degenerate), cmocka_unit_test(test_host_concurrent),

@@ -21,6 +21,7 @@
 #define HAM_SLICED(bits) ((bits) <= 14 || ((bits) >= 17 && (bits) <= 26))
 
 #define HAM_PAIRS_PER_THREAD 4e6
+#define HAM_COMPL_MAX_BYTES ((size_t)16 << 20)
 
 #define L HOST_HAM_LANES
 #define QG 8  /* queries per OpenMP task: a block is reused from L1 by all of them */
@@ -133,7 +134,10 @@ pcanbnn_status_t host_hamming_init(host_hamming_t *h, const void *codes, const u
 #ifdef HAM_AVX512
     if (HAM_SLICED(bits)) {
         h->sliced = 1;
-        return ham_slices_build(&h->sl, codes, off, n_images, bits, 16, 2, threads);
+        /* complement planes (no XOR) while the layout stays cache-sized; past that a call streams the whole
+         * database and the XOR variant's half-size planes win (as in src/cl/cl_hamming.c) */
+        const unsigned npl = (double)off[n_images] * bits * 2 / 8 <= (double)HAM_COMPL_MAX_BYTES ? 2 : 1;
+        return ham_slices_build(&h->sl, codes, off, n_images, bits, 16, npl, threads);
     }
 #endif
     const size_t nb = (n_images + L - 1) / L;
@@ -341,14 +345,18 @@ BLK_PORTABLE(blk_p64, uint64_t)
 /* d = popcount(g XOR q) per lane, Harley–Seal over pairs of planes (see count_bits in kernels/hamming.cl); qo[t]
  * picks plane t or its complement. Every branch depends on BITS and loop constants only. */
 static inline __attribute__((always_inline)) void sl_count(__m512i *c, const __m512i *g, const uint32_t *qo,
-                                                           const int BITS, const int DW)
+                                                           const int BITS, const int DW, const int COMPL)
 {
+    /* plane t of the XOR: with complements qo[t] indexes it, else qo[t] is the query bit as a mask */
+#define SL_PLANE(t)                                      \
+    (COMPL ? _mm512_load_si512(g + qo[t])               \
+           : _mm512_xor_si512(_mm512_load_si512(g + (t)), _mm512_set1_epi32((int)qo[t])))
     __m512i pend[8];
 #pragma GCC unroll 8
     for (int l = 0; l < DW; l++) c[l] = pend[l] = _mm512_setzero_si512();
 #pragma GCC unroll 32
     for (int p = 0; p < BITS / 2; p++) {
-        const __m512i a = _mm512_load_si512(g + qo[2 * p]), b = _mm512_load_si512(g + qo[2 * p + 1]);
+        const __m512i a = SL_PLANE(2 * p), b = SL_PLANE(2 * p + 1);
         __m512i carry;
         if (p == 0) {
             carry = _mm512_and_si512(a, b);
@@ -376,7 +384,7 @@ static inline __attribute__((always_inline)) void sl_count(__m512i *c, const __m
         }
     }
     if (BITS % 2) {
-        __m512i v = _mm512_load_si512(g + qo[BITS - 1]);
+        __m512i v = SL_PLANE(BITS - 1);
 #pragma GCC unroll 8
         for (int k = 0; k < DW; k++) {
             const __m512i t = _mm512_and_si512(c[k], v);
@@ -397,6 +405,8 @@ static inline __attribute__((always_inline)) void sl_count(__m512i *c, const __m
         }
 }
 
+#undef SL_PLANE
+
 typedef struct sl_args {
     const __m512i *blk; /* the block's first slot */
     uint32_t ns;
@@ -410,7 +420,7 @@ typedef struct sl_args {
     unsigned nl;
 } sl_args_t;
 
-static inline __attribute__((always_inline)) void sl_block(const sl_args_t *A, const int BITS)
+static inline __attribute__((always_inline)) void sl_block(const sl_args_t *A, const int BITS, const int COMPL)
 {
     const int DW = 32 - __builtin_clz((unsigned)BITS), SW = DW + 5;
     __m512i S[12];
@@ -419,13 +429,16 @@ static inline __attribute__((always_inline)) void sl_block(const sl_args_t *A, c
     const __m512i ones = _mm512_set1_epi32(-1);
     for (uint32_t a = 0; a < A->na; a++) {
         uint32_t qo[32];
-        for (int t = 0; t < BITS; t++) qo[t] = 2u * (uint32_t)t + (uint32_t)((A->q[a] >> t) & 1u);
+        for (int t = 0; t < BITS; t++) {
+            const uint32_t bit = (uint32_t)((A->q[a] >> t) & 1u);
+            qo[t] = COMPL ? 2u * (uint32_t)t + bit : 0u - bit;
+        }
         __m512i m[7];
 #pragma GCC unroll 7
         for (int k = 0; k < DW; k++) m[k] = ones;
         for (uint32_t s = 0; s < A->ns; s++) {
             __m512i d[7];
-            sl_count(d, A->blk + (size_t)s * BITS * 2, qo, BITS, DW);
+            sl_count(d, A->blk + (size_t)s * BITS * (1 + COMPL), qo, BITS, DW, COMPL);
             __m512i br = _mm512_setzero_si512();
 #pragma GCC unroll 7
             for (int k = 0; k < DW; k++) br = T3(d[k], m[k], br, 0x8e); /* borrow of d − m: d < m */
@@ -491,22 +504,25 @@ static inline __attribute__((always_inline)) void sl_block(const sl_args_t *A, c
     }
 }
 
-#define SL_INST(B) \
-    static void sl_block_##B(const sl_args_t *A) { sl_block(A, B); }
+#define SL_INST(B)                                                                  \
+    static void sl_block_##B(const sl_args_t *A) { sl_block(A, B, 1); }              \
+    static void sl_block_x##B(const sl_args_t *A) { sl_block(A, B, 0); }
 SL_INST(1) SL_INST(2) SL_INST(3) SL_INST(4) SL_INST(5) SL_INST(6) SL_INST(7) SL_INST(8) SL_INST(9) SL_INST(10)
 SL_INST(11) SL_INST(12) SL_INST(13) SL_INST(14) SL_INST(17) SL_INST(18) SL_INST(19) SL_INST(20) SL_INST(21)
 SL_INST(22) SL_INST(23) SL_INST(24) SL_INST(25) SL_INST(26)
-static void (*const sl_blocks[27])(const sl_args_t *) = {
-    NULL,        sl_block_1,  sl_block_2,  sl_block_3,  sl_block_4,  sl_block_5,  sl_block_6,
-    sl_block_7,  sl_block_8,  sl_block_9,  sl_block_10, sl_block_11, sl_block_12, sl_block_13,
-    sl_block_14, NULL,        NULL,        sl_block_17, sl_block_18, sl_block_19, sl_block_20,
-    sl_block_21, sl_block_22, sl_block_23, sl_block_24, sl_block_25, sl_block_26};
+/* [bits][complement planes] */
+#define SL_PAIR(B) {sl_block_x##B, sl_block_##B}
+static void (*const sl_blocks[27][2])(const sl_args_t *) = {
+    {NULL, NULL}, SL_PAIR(1),  SL_PAIR(2),  SL_PAIR(3),  SL_PAIR(4),  SL_PAIR(5),  SL_PAIR(6),
+    SL_PAIR(7),   SL_PAIR(8),  SL_PAIR(9),  SL_PAIR(10), SL_PAIR(11), SL_PAIR(12), SL_PAIR(13),
+    SL_PAIR(14),  {NULL, NULL}, {NULL, NULL}, SL_PAIR(17), SL_PAIR(18), SL_PAIR(19), SL_PAIR(20),
+    SL_PAIR(21),  SL_PAIR(22), SL_PAIR(23), SL_PAIR(24), SL_PAIR(25), SL_PAIR(26)};
 
 static void sl_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima, const uint64_t *q64,
                       size_t a_first, const uint32_t *q_off, size_t nq, unsigned r, int threads)
 {
     const ham_slices_t *sl = &h->sl;
-    void (*fn)(const sl_args_t *) = sl_blocks[h->bits];
+    void (*fn)(const sl_args_t *) = sl_blocks[h->bits][sl->npl == 2];
     const size_t nb = sl->n_blocks, n = h->n_images;
     const size_t nqg = (nq + QG - 1) / QG, ntask = nqg * nb;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
@@ -514,7 +530,7 @@ static void sl_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *minima
         const size_t b = t % nb, qg = t / nb;
         const size_t i1 = (qg + 1) * QG < nq ? (qg + 1) * QG : nq;
         sl_args_t A;
-        A.blk = (const __m512i *)sl->planes + (size_t)sl->slot_off[b] * h->bits * 2;
+        A.blk = (const __m512i *)sl->planes + (size_t)sl->slot_off[b] * h->bits * sl->npl;
         A.ns = sl->slot_off[b + 1] - sl->slot_off[b];
         A.empty = sl->empty + b * 16;
         A.r = r;

@@ -49,7 +49,7 @@ typedef struct host_hamming {
     void *codes;            /* [n_slots][HOST_HAM_LANES] codes of `width` bytes, 64-byte aligned */
     uint32_t *empty;        /* [n_blocks]: bit l set when image 32·b + l has no codes */
     int sliced;             /* 1: the bit-sliced path below is used instead (AVX-512, 1 .. 14 and 17 .. 26 bits) */
-    ham_slices_t sl;        /* vw = 16, npl = 2 */
+    ham_slices_t sl;        /* vw = 16; npl = 2 up to 16 MB of planes, else 1 (XOR with the query instead) */
 } host_hamming_t;
 
 /* Copy a CSR database (codes: uint32_t words for bits ≤ 32 else uint64_t; off: n_images + 1 entries) into *h.
