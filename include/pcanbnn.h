@@ -239,8 +239,9 @@ PCANBNN_API size_t pcanbnn_hamdb_codes(const pcanbnn_hamdb_t *db);
 /** ADC minima for nq queries in one launch. Query i owns q_codes[q_off[i] .. q_off[i+1]) (at most 32 codes,
  *  same word type as the database), q_off has nq + 1 entries. For every (query i, image j):
  *     scores[i * n_images + j] = Σ_a min_g max(0, popcount(q_a XOR g) − radius)
- *  (eq. (2) with full-library place classes of radius r; PCANBNN_SCORE_EMPTY when image j has no codes; 0 for a
- *  query with no codes). If minima is not NULL, minima[(q_off[i] + a) * n_images + j] receives the per-query-code
+ *  (eq. (2) with full-library place classes of radius r; PCANBNN_SCORE_EMPTY when image j has no codes, even for
+ *  a query with no codes; otherwise 0 for a query with no codes). Large batches run in chunks: on a failure
+ *  after the first chunk, the outputs of earlier chunks are already written. If minima is not NULL, minima[(q_off[i] + a) * n_images + j] receives the per-query-code
  *  minimum (PCANBNN_MIN_EMPTY for an empty image). Outputs are caller-owned; inputs borrowed. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_hamdb_scores(pcanbnn_hamdb_t *db, uint32_t *scores,
                                                                    uint8_t *minima, const void *q_codes,
