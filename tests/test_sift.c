@@ -2,6 +2,7 @@
  * shifted copy, RANSAC verification, drawing, and errors that name the path. */
 #define _DEFAULT_SOURCE /* mkdtemp */
 #include <math.h>
+#include <pthread.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -333,6 +334,50 @@ static void test_overlap_shifted_pair(void **state)
     pcanbnn_kpcache_destroy(NULL);
 }
 
+/* A cache shared by threads: concurrent overlaps of the same pair agree, and each image is held once. */
+typedef struct par_arg {
+    pcanbnn_kpcache_t *cache;
+    size_t O;
+    pcanbnn_status_t st;
+} par_arg_t;
+
+static void *par_overlap(void *p)
+{
+    par_arg_t *a = p;
+    pcanbnn_vfc_result_t *r = NULL;
+    a->st = pcanbnn_overlap(&r, a->cache, NULL, path_a, path_b);
+    a->O = pcanbnn_vfc_result_inliers(r, NULL);
+    pcanbnn_vfc_result_destroy(r);
+    return NULL;
+}
+
+static void test_cache_threads(void **state)
+{
+    (void)state;
+    pcanbnn_kpcache_t *cache;
+    assert_int_equal(pcanbnn_kpcache_create(&cache, 0), PCANBNN_OK);
+    enum { T = 4 };
+    pthread_t th[T];
+    par_arg_t args[T];
+    for (int i = 0; i < T; i++) {
+        args[i] = (par_arg_t){cache, 0, PCANBNN_OK};
+        assert_int_equal(pthread_create(&th[i], NULL, par_overlap, &args[i]), 0);
+    }
+    for (int i = 0; i < T; i++) pthread_join(th[i], NULL);
+    for (int i = 0; i < T; i++) {
+        assert_int_equal(args[i].st, PCANBNN_OK);
+        assert_true(args[i].O > 150);
+        assert_int_equal(args[i].O, args[0].O);
+    }
+    size_t images;
+    uint64_t hits, misses;
+    pcanbnn_kpcache_stats(cache, &images, &hits, &misses);
+    assert_int_equal(images, 2);
+    assert_int_equal(hits + misses, 2 * T);
+    assert_true(misses >= 2);
+    pcanbnn_kpcache_destroy(cache);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -342,6 +387,7 @@ int main(void)
         cmocka_unit_test(test_errors_name_the_path),
         cmocka_unit_test(test_flat_image_has_no_keypoints),
         cmocka_unit_test(test_overlap_shifted_pair),
+        cmocka_unit_test(test_cache_threads),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

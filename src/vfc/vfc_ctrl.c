@@ -42,7 +42,8 @@ size_t vfc_choose_ctrl(const double *X, size_t n, size_t d, size_t m, uint64_t s
     row_ref_t *r = malloc(n * sizeof *r);
     uint32_t *uniq = malloc(n * sizeof *uniq);
     if (!r || !uniq) {
-        /* fall back to the first distinct-by-construction choice: the first min(m, n) rows */
+        /* out of memory for the de-duplication: take the first min(m, n) rows (possibly with repeats; the
+         * M-step solver falls back to pivoted factorisations when K̃ is singular) */
         free(r);
         free(uniq);
         size_t k = m < n ? m : n;
