@@ -411,6 +411,27 @@ static void test_binarizer_names(void **state)
     assert_null(pcanbnn_binarizer_name((pcanbnn_binarizer_t)7));
 }
 
+static void test_rng_golden(void **state)
+{
+    (void)state;
+    /* the seeded streams behind every trained codec: a change here silently changes all codecs, so the first
+     * values are pinned (integers exactly; normals to 1e-12, allowing libm's last-bit differences) */
+    static const uint64_t want_u64[4] = {0xf4aa51180a7fdf56ull, 0xbe2e5718a3bab79bull, 0x20cce7783b783025ull,
+                                         0xf5e1923178abc8ddull};
+    static const double want_n[4] = {-0.013431445750121812, -0.30065291930077542, 1.9649860298577309,
+                                     -0.49830005716940795};
+    enc_rng_t r;
+    enc_rng_seed(&r, 42, 2);
+    for (int i = 0; i < 4; i++) assert_true(enc_rng_u64(&r) == want_u64[i]);
+    enc_rng_seed(&r, 42, 2);
+    for (int i = 0; i < 4; i++) assert_true(fabs(enc_rng_normal(&r) - want_n[i]) < 1e-12);
+    /* streams of one seed differ */
+    enc_rng_t a, b;
+    enc_rng_seed(&a, 42, 1);
+    enc_rng_seed(&b, 42, 2);
+    assert_true(enc_rng_u64(&a) != enc_rng_u64(&b));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -424,6 +445,7 @@ int main(void)
         cmocka_unit_test(test_srp_collision_probability),
         cmocka_unit_test(test_bit_balance_and_determinism),
         cmocka_unit_test(test_binarizer_names),
+        cmocka_unit_test(test_rng_golden),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
