@@ -124,9 +124,10 @@ static int grow(float **buf, size_t *cap, size_t n)
 }
 
 /* Xp[t][k][r] = X[t·MR + r][k], zero rows beyond B. */
-static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles, int threads)
+static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles)
 {
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    /* Orphaned work-sharing loop: called inside host_dense_forward's parallel region; ends with a barrier. */
+#pragma omp for schedule(dynamic, 1)
     for (size_t t = 0; t < tiles; t++) {
         float *o = xp + t * K * MR;
         for (size_t r = 0; r < MR; r++) {
@@ -214,43 +215,52 @@ pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, s
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "dense: cannot allocate scratch for %zu rows", B);
     }
     float *const xp = h->xp, *const cbuf = h->cbuf;
-    if (packed) pack_x(xp, X, B, K, tiles, threads);
 
     size_t tpb, nb;
-    host_dense_blocking(tiles, np, MR, HOST_BLOCK_ROWS, 4 * (size_t)threads, &tpb, &nb);
+    host_dense_blocking(tiles, np, MR, HOST_BLOCK_ROWS, 8 * (size_t)threads, &tpb, &nb);
     const size_t ppi = host_dense_panels_per_item(np, nb, HOST_PPI_MAX, 16 * (size_t)threads);
     const size_t groups_n = (np + ppi - 1) / ppi;
     const size_t items = groups_n * nb;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-    for (size_t item = 0; item < items; item++) {
-        const size_t jp0 = item % groups_n * ppi, ib = item / groups_n;
-        const size_t jp1 = jp0 + ppi < np ? jp0 + ppi : np;
-        const size_t t0 = ib * tpb, t1 = t0 + tpb < tiles ? t0 + tpb : tiles;
-        for (size_t k0 = 0; k0 < K; k0 += KC) {
-            const size_t kn = K - k0 < KC ? K - k0 : KC;
-            const int last = k0 + KC >= K;
-            for (size_t jp = jp0; jp < jp1; jp++) {
-                const float *panel = h->wp + jp * K * NR;
-                for (size_t t = t0; t < t1; t++) {
-                    float *c = cbuf + t * MR * Npad + jp * NR;
-                    const float *b = k0 == 0 ? h->bias + jp * NR : NULL;
-                    if (packed) {
-                        tile_packed(c, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn, b, last, h->act);
-                    } else {
-                        const float *xr[MR];
-                        for (size_t r = 0; r < MR; r++)
-                            xr[r] = X + (t * MR + r < B ? t * MR + r : B - 1) * K + k0;
-                        tile_rows(c, Npad, xr, panel + k0 * NR, kn, b, last, h->act);
+    /* One parallel region per call (fewer fork/joins and barriers to wait for on a loaded machine). */
+#pragma omp parallel num_threads(threads)
+    {
+        if (packed) pack_x(xp, X, B, K, tiles);
+#pragma omp for schedule(dynamic, 1)
+        for (size_t item = 0; item < items; item++) {
+            const size_t jp0 = item % groups_n * ppi, ib = item / groups_n;
+            const size_t jp1 = jp0 + ppi < np ? jp0 + ppi : np;
+            const size_t t0 = ib * tpb, t1 = t0 + tpb < tiles ? t0 + tpb : tiles;
+            for (size_t k0 = 0; k0 < K; k0 += KC) {
+                const size_t kn = K - k0 < KC ? K - k0 : KC;
+                const int last = k0 + KC >= K;
+                for (size_t jp = jp0; jp < jp1; jp++) {
+                    const float *panel = h->wp + jp * K * NR;
+                    for (size_t t = t0; t < t1; t++) {
+                        float *c = cbuf + t * MR * Npad + jp * NR;
+                        const float *b = k0 == 0 ? h->bias + jp * NR : NULL;
+                        if (packed) {
+                            tile_packed(c, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn, b, last, h->act);
+                        } else {
+                            const float *xr[MR];
+                            for (size_t r = 0; r < MR; r++)
+                                xr[r] = X + (t * MR + r < B ? t * MR + r : B - 1) * K + k0;
+                            tile_rows(c, Npad, xr, panel + k0 * NR, kn, b, last, h->act);
+                        }
+                        /* Without pooling, the finished tile goes straight to Y while it is in L1 (no second pass,
+                         * no second parallel region to wait for). */
+                        if (last && pool <= 1) {
+                            const size_t r1 = (t + 1) * MR < B ? (t + 1) * MR : B;
+                            const size_t cols = N - jp * NR < NR ? N - jp * NR : NR;
+                            for (size_t r = t * MR; r < r1; r++)
+                                memcpy(Y + r * N + jp * NR, cbuf + r * Npad + jp * NR, cols * sizeof(float));
+                        }
                     }
                 }
             }
         }
     }
 
-    if (pool <= 1) {
-#pragma omp parallel for schedule(static) num_threads(threads)
-        for (size_t b = 0; b < B; b++) memcpy(Y + b * N, cbuf + b * Npad, N * sizeof(float));
-    } else {
+    if (pool > 1) {
         const size_t groups = B / pool;
         const float inv = 1.0f / (float)pool;
 #pragma omp parallel for schedule(static) num_threads(threads)
