@@ -11,6 +11,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <time.h>
 
 #include "common.h"
 #include "pcanbnn.h"
@@ -54,6 +55,16 @@ static void report(const char *backend, const dense_case_t *c, double t, int run
 }
 
 #define BENCH_MAX_RUNS 64
+/* Pause before each timed call: lets the previous side's worker threads go idle. libgomp's threads spin after a
+ * parallel region (GOMP_SPINCOUNT, 300k PAUSEs: milliseconds on this CPU) and OpenBLAS's threads do too; on 2
+ * cores a spinning pool slows whichever side runs next. */
+#define SIDE_PAUSE_MS 30
+
+static void pause_ms(int ms)
+{
+    const struct timespec ts = {0, ms * 1000000L};
+    nanosleep(&ts, NULL);
+}
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -118,6 +129,7 @@ static void bench_layer(const bench_opts_t *o, pcanbnn_context_t *const ctx[2], 
         for (int r = -1; r < runs; r++) /* r = -1: warm-up */
             for (int s = 0; s < 3; s++) {
                 if (!on[s]) continue;
+                pause_ms(SIDE_PAUSE_MS);
                 const double t0 = bench_now();
                 fn[s](&arg[s]);
                 if (r >= 0) t[s][r] = bench_now() - t0;
