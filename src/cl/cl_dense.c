@@ -46,8 +46,6 @@ struct cl_dense {
     size_t xp_bytes, c_bytes, yp_bytes;
 };
 
-const char *cl_dense_options(void) { return dense_options; }
-
 void cl_dense_destroy(cl_dense_t *d)
 {
     if (!d) return;

@@ -24,9 +24,6 @@ void cl_dense_destroy(cl_dense_t *d);
  * checked B ≥ 1, pool ≥ 1, B % pool == 0. */
 pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_t B, size_t pool);
 
-/* Build options the object's program was built with (e.g. "-DMR=12 -DNR=32 -DKC=384"); static storage. */
-const char *cl_dense_options(void);
-
 #ifdef __cplusplus
 }
 #endif
