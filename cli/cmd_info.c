@@ -51,24 +51,27 @@ static int run_info(int argc, char **argv)
     printf("\n");
     if (b == PCANBNN_BACKEND_OPENCL) {
         /* run each kernel once on tiny inputs so that each program is built with the knobs it really uses */
+        /* failures show up below as "not built" with their detail */
         float W[4] = {1, 2, 3, 4}, X[2] = {1, 1}, Y[2], Z[2];
+        pcanbnn_status_t ks = PCANBNN_OK;
         pcanbnn_dense_t *dn = NULL;
         if (pcanbnn_dense_create(&dn, ctx, W, NULL, 2, 2, PCANBNN_ACT_NONE) == PCANBNN_OK)
-            (void)pcanbnn_dense_forward(dn, Y, X, 1, 1);
+            ks = pcanbnn_dense_forward(dn, Y, X, 1, 1);
         pcanbnn_dense_destroy(dn);
         pcanbnn_projector_t *pj = NULL;
         float R[1] = {1};
         uint32_t code;
         if (pcanbnn_projector_create(&pj, ctx, NULL, W, 2, 2, R, 1, 1, 0) == PCANBNN_OK) {
-            (void)pcanbnn_projector_project(pj, Z, X, 1);
-            (void)pcanbnn_projector_encode(pj, &code, X, 1);
+            ks = pcanbnn_projector_project(pj, Z, X, 1);
+            if (ks == PCANBNN_OK) ks = pcanbnn_projector_encode(pj, &code, X, 1);
         }
         pcanbnn_projector_destroy(pj);
         pcanbnn_hamdb_t *db = NULL;
         uint32_t codes[2] = {1, 2}, off[2] = {0, 2}, qoff[2] = {0, 1}, score;
         if (pcanbnn_hamdb_create(&db, ctx, codes, off, 1, 2) == PCANBNN_OK)
-            (void)pcanbnn_hamdb_scores(db, &score, NULL, codes, qoff, 1, 0);
+            ks = pcanbnn_hamdb_scores(db, &score, NULL, codes, qoff, 1, 0);
         pcanbnn_hamdb_destroy(db);
+        (void)ks;
         pcanbnn_clear_error();
         printf("programs (knobs as built; unset knobs take the defaults in kernels/NAME.cl):\n");
         static const char *progs[] = {"dense", "project", "hamming"};

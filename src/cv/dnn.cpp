@@ -1,5 +1,6 @@
 /* dnn.cpp — OpenCV dnn side of the CNN trunk (see dnn.h). No exception leaves this file: every extern "C" body
  * runs inside dnn_guard(), which maps cv::Exception / std::bad_alloc / anything else to a status. */
+#include "core/cxx_guard.hpp"
 #include "cv/dnn.h"
 
 #include <sys/stat.h>
@@ -27,17 +28,7 @@ namespace {
 
 template <typename F> pcanbnn_status_t dnn_guard(const char *what, F &&body)
 {
-    try {
-        return body();
-    } catch (const cv::Exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: OpenCV: %s", what, e.what());
-    } catch (const std::bad_alloc &) {
-        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", what);
-    } catch (const std::exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: %s", what, e.what());
-    } catch (...) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: unknown C++ exception", what);
-    }
+    return cxx_guard("OpenCV", what, std::forward<F>(body));
 }
 
 pcanbnn_status_t check_file(const char *path, const char *what)

@@ -1,5 +1,6 @@
 /* plot.cpp — OpenCV drawing of line/scatter charts and image montages (see plot.h). No exception leaves this
  * file: every extern "C" body runs inside plot_guard(). */
+#include "core/cxx_guard.hpp"
 #include "cv/plot.h"
 
 #include <sys/stat.h>
@@ -23,17 +24,7 @@ namespace {
 
 template <typename F> pcanbnn_status_t plot_guard(const char *what, F &&body)
 {
-    try {
-        return body();
-    } catch (const cv::Exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: OpenCV: %s", what, e.what());
-    } catch (const std::bad_alloc &) {
-        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", what);
-    } catch (const std::exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: %s", what, e.what());
-    } catch (...) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: unknown C++ exception", what);
-    }
+    return cxx_guard("OpenCV", what, std::forward<F>(body));
 }
 
 const int FONT = cv::FONT_HERSHEY_SIMPLEX;

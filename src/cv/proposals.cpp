@@ -1,6 +1,7 @@
 /* proposals.cpp — OpenCV side of the part proposers (see proposals.h). No exception leaves this file: every
  * extern "C" body runs inside cvp_guard(), which maps cv::Exception / std::bad_alloc / anything else to a
  * status. */
+#include "core/cxx_guard.hpp"
 #include "cv/proposals.h"
 
 #include <fcntl.h>
@@ -61,17 +62,7 @@ template <typename F> void run_quietly(F &&body)
 
 template <typename F> pcanbnn_status_t cvp_guard(const char *what, F &&body)
 {
-    try {
-        return body();
-    } catch (const cv::Exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: OpenCV: %s", what, e.what());
-    } catch (const std::bad_alloc &) {
-        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", what);
-    } catch (const std::exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: %s", what, e.what());
-    } catch (...) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: unknown C++ exception", what);
-    }
+    return cxx_guard("OpenCV", what, std::forward<F>(body));
 }
 
 pcanbnn_status_t check_image(const char *what, const uint8_t *bgr, int w, int h, size_t stride)

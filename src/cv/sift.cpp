@@ -1,5 +1,6 @@
 /* sift.cpp — OpenCV side of the overlap pipeline (see sift.h). No exception leaves this file: every extern "C"
  * body runs inside cvsift_guard(), which maps cv::Exception / std::bad_alloc / anything else to a status. */
+#include "core/cxx_guard.hpp"
 #include "cv/sift.h"
 
 #include <sys/stat.h>
@@ -25,17 +26,7 @@ namespace {
 
 template <typename F> pcanbnn_status_t cvsift_guard(const char *what, F &&body)
 {
-    try {
-        return body();
-    } catch (const cv::Exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: OpenCV: %s", what, e.what());
-    } catch (const std::bad_alloc &) {
-        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", what);
-    } catch (const std::exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: %s", what, e.what());
-    } catch (...) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: unknown C++ exception", what);
-    }
+    return cxx_guard("OpenCV", what, std::forward<F>(body));
 }
 
 /* Read an image, telling "missing" from "present but not decodable". */

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "capi/error.h"
+#include "core/bytes.h"
 #include "core/fileio.h"
 #include "encode/binarize.h"
 #include "linalg/pca.h"
@@ -14,35 +15,6 @@
 #define CODEC_MAGIC "PCNBCODC"
 #define CODEC_VERSION 1u
 #define CODEC_HEADER 128u
-
-static void put_u32(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static void put_u64(uint8_t *p, uint64_t v)
-{
-    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static uint32_t get_u32(const uint8_t *p)
-{
-    uint32_t v = 0;
-    for (int i = 0; i < 4; i++) v |= (uint32_t)p[i] << (8 * i);
-    return v;
-}
-static uint64_t get_u64(const uint8_t *p)
-{
-    uint64_t v = 0;
-    for (int i = 0; i < 8; i++) v |= (uint64_t)p[i] << (8 * i);
-    return v;
-}
-
-static int host_is_little_endian(void)
-{
-    const uint16_t one = 1;
-    uint8_t b;
-    memcpy(&b, &one, 1);
-    return b == 1;
-}
 
 static pcanbnn_codec_t *codec_new(pcanbnn_context_t *ctx, uint32_t D, uint32_t d, uint32_t bits, uint32_t d_prime)
 {

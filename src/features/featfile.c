@@ -31,6 +31,7 @@
 #include <string.h>
 
 #include "capi/error.h"
+#include "core/bytes.h"
 
 #define FEAT_MAGIC "PCNBFEAT"
 #define FEAT_VERSION 1u
@@ -39,35 +40,6 @@
 #define FEAT_NSEC 6
 
 static const char *const sec_name[FEAT_NSEC] = {"offsets", "boxes", "descriptors", "names", "model", "proposer"};
-
-static void put_u32(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static void put_u64(uint8_t *p, uint64_t v)
-{
-    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static uint32_t get_u32(const uint8_t *p)
-{
-    uint32_t v = 0;
-    for (int i = 0; i < 4; i++) v |= (uint32_t)p[i] << (8 * i);
-    return v;
-}
-static uint64_t get_u64(const uint8_t *p)
-{
-    uint64_t v = 0;
-    for (int i = 0; i < 8; i++) v |= (uint64_t)p[i] << (8 * i);
-    return v;
-}
-
-static int host_is_little_endian(void)
-{
-    const uint16_t one = 1;
-    uint8_t b;
-    memcpy(&b, &one, 1);
-    return b == 1;
-}
 
 static uint64_t align_up(uint64_t x) { return (x + FEAT_ALIGN - 1) / FEAT_ALIGN * FEAT_ALIGN; }
 

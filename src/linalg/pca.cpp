@@ -1,4 +1,5 @@
 /* pca.cpp — Eigen implementations behind pca.h. Every extern "C" body runs inside pca_guard(). */
+#include "core/cxx_guard.hpp"
 #include "linalg/pca.h"
 
 #include <algorithm>
@@ -26,15 +27,7 @@ using MatC = Eigen::MatrixXd;
 
 template <typename F> pcanbnn_status_t pca_guard(const char *what, F &&body)
 {
-    try {
-        return body();
-    } catch (const std::bad_alloc &) {
-        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", what);
-    } catch (const std::exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: Eigen: %s", what, e.what());
-    } catch (...) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: unknown C++ exception", what);
-    }
+    return cxx_guard("Eigen", what, std::forward<F>(body));
 }
 
 /* Orthonormalise column j of W against columns 0..j-1 (two passes of modified Gram–Schmidt, which is enough

@@ -1,4 +1,5 @@
 /* vfc_linalg.cpp — Eigen implementations behind vfc_linalg.h. Every extern "C" body runs inside vla_guard(). */
+#include "core/cxx_guard.hpp"
 #include "linalg/vfc_linalg.h"
 
 #include <algorithm>
@@ -28,15 +29,7 @@ using Map = Eigen::Map<MatR>;
 
 template <typename F> pcanbnn_status_t vla_guard(const char *what, F &&body)
 {
-    try {
-        return body();
-    } catch (const std::bad_alloc &) {
-        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", what);
-    } catch (const std::exception &e) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: Eigen: %s", what, e.what());
-    } catch (...) {
-        return err_set(PCANBNN_ERR_BACKEND, "%s: unknown C++ exception", what);
-    }
+    return cxx_guard("Eigen", what, std::forward<F>(body));
 }
 
 bool all_finite(const MatR &x) { return x.allFinite(); }
