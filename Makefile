@@ -156,6 +156,9 @@ $(BUILD)/obj/%.o: %.cpp $(BUILD)/config.mk
 	@$(if $(Q),echo "  CXX     $<")
 	$(Q)$(CXX) $(CXXFLAGS_ALL) -c $< -o $@
 
+# benches include <cblas.h> (OpenBLAS is their reference, never the library's)
+$(BUILD)/obj/bench/%.o: CFLAGS_ALL += $(BENCH_CFLAGS)
+
 $(BUILD)/obj/gen/kernels_embedded.o: $(GEN_KERNELS) $(BUILD)/config.mk
 	@mkdir -p $(dir $@)
 	$(Q)$(CC) $(CFLAGS_ALL) -c $< -o $@
@@ -191,6 +194,8 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $(LIB_A)
 	$(Q)$(CXX) -o $@ $< $(TEST_SUPPORT_OBJ) $(LIB_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL) $(TEST_LIBS)
 
 .SECONDEXPANSION:
+# keep object files of tests and benches (make would delete them as intermediates)
+.SECONDARY:
 # (no '%' inside the $$ functions: make would substitute the stem into it)
 $(BUILD)/bench/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix $(BUILD)/obj/,$$(wildcard bench/$$*_*.c))) \
                         $(BUILD)/obj/bench/common.o $(LIB_A)
@@ -200,7 +205,7 @@ $(BUILD)/bench/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix
 
 # ---- running ------------------------------------------------------------------------------------------
 test: all
-	$(Q)BUILD=$(BUILD) sh tests/run_tests.sh $(TEST_BIN)
+	$(Q)BUILD=$(BUILD) SAN_LD="$(SAN_LD)" sh tests/run_tests.sh $(TEST_BIN)
 
 bench: all
 	$(Q)$(BUILD)/bench/bench_kernels

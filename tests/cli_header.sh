@@ -9,6 +9,6 @@ ${CC:-gcc} -std=c99 -pedantic -Werror -Wall -Wextra -Iinclude -c "$t/h.c" -o "$t
 cp "$t/h.c" "$t/h.cpp"
 ${CXX:-g++} -std=c++11 -pedantic -Werror -Wall -Wextra -Iinclude -c "$t/h.cpp" -o "$t/h2.o"
 # and a program linked against the shared library reports the same version
-${CC:-gcc} -std=c99 "$t/h.c" -Iinclude -L"$BUILD" -lpcanbnn -Wl,-rpath,"$PWD/$BUILD" -o "$t/h"
+${CC:-gcc} -std=c99 $SAN_LD "$t/h.c" -Iinclude -L"$BUILD" -lpcanbnn -Wl,-rpath,"$PWD/$BUILD" -o "$t/h"
 "$t/h"
 echo "header ok"
