@@ -11,7 +11,7 @@
 #          ONLY="src/core src/capi ..."   build the library from those folders only (module work)
 #
 # Layout: every src/**/*.c and src/**/*.cpp goes into the library; tests/test_*.c are one cmocka program each;
-# bench/bench_X.c is a benchmark, linked with its parts bench/X_*.c and bench/common.c; cli/pcanbnn.c + cli/cmd_*.c is the CLI
+# bench/bench_X.c is the benchmark $(BUILD)/bench_X, linked with its parts bench/X_*.c and bench/common.c; cli/pcanbnn.c + cli/cmd_*.c is the CLI
 # (each cmd_NAME.c defines `const cli_command_t cli_cmd_NAME`, collected into a generated table).
 # Extra rules from other modules live in mk/*.mk.
 
@@ -103,7 +103,7 @@ TEST_SUPPORT := $(filter-out $(TEST_SRC),$(wildcard tests/*.c))
 TEST_SUPPORT_OBJ := $(TEST_SUPPORT:%.c=$(BUILD)/obj/%.o)
 
 BENCH_MAIN := $(sort $(wildcard bench/bench_*.c))
-BENCH_BIN := $(BENCH_MAIN:bench/%.c=$(BUILD)/bench/%)
+BENCH_BIN := $(BENCH_MAIN:bench/%.c=$(BUILD)/%)
 
 LIB_SO := $(BUILD)/libpcanbnn.so
 LIB_A := $(BUILD)/libpcanbnn.a
@@ -197,7 +197,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $(LIB_A)
 # keep object files of tests and benches (make would delete them as intermediates)
 .SECONDARY:
 # (no '%' inside the $$ functions: make would substitute the stem into it)
-$(BUILD)/bench/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix $(BUILD)/obj/,$$(wildcard bench/$$*_*.c))) \
+$(BUILD)/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix $(BUILD)/obj/,$$(wildcard bench/$$*_*.c))) \
                         $(BUILD)/obj/bench/common.o $(LIB_A)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  LD      $@")
@@ -207,8 +207,10 @@ $(BUILD)/bench/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix
 test: all
 	$(Q)BUILD=$(BUILD) SAN_LD="$(SAN_LD)" sh tests/run_tests.sh $(TEST_BIN)
 
+# every benchmark, quick by default: `make bench BENCH_ARGS=` for the full runs, BENCH_ARGS=--json for JSON
+BENCH_ARGS ?= --quick
 bench: all
-	$(Q)$(BUILD)/bench/bench_kernels
+	$(Q)for b in $(BENCH_BIN); do echo "== $$b $(BENCH_ARGS)"; $$b $(BENCH_ARGS) || exit 1; done
 
 install: lib cli
 	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/bin \

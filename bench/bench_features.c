@@ -32,6 +32,8 @@ typedef struct arg {
     float *input, *rows, *desc;
     uint8_t *scratch;
     size_t n; /* parts per call */
+    pcanbnn_codec_t *codec;
+    uint32_t *codes;
     int failed;
 } arg_t;
 
@@ -45,6 +47,11 @@ static void run_crops(void *p)
 {
     arg_t *a = p;
     if (cnn_crops(&a->model->man, a->img, W, H, (size_t)W * 3, a->boxes, NB, a->input, a->scratch)) a->failed = 1;
+}
+static void run_codes(void *p)
+{
+    arg_t *a = p;
+    if (pcanbnn_codec_encode(a->codec, a->codes, a->desc, a->n)) a->failed = 1;
 }
 static void run_trunk(void *p)
 {
@@ -204,6 +211,10 @@ int main(int argc, char **argv)
     median_pair(run_trunk, run_full, &a, o.runs, &t, &t_full);
     report("trunk", "opencv", 1, t, o.runs);
     report("full", "opencv-full", 1, t_full, o.runs);
+    /* OpenCV's own cost of the dense stage on the same crops: the complete model runs trunk + head + pool, so
+     * full − trunk, both medians of the same alternating runs (a difference of two noisy medians: read it with
+     * the "dense" results below, per image) */
+    if (t_full > t) report("dense", "opencv-full-minus-trunk", 1, t_full - t, o.runs);
     /* dense over the parts of many images: the one image's rows repeated */
     for (size_t i = 1; i < dense_images; i++)
         memcpy(a.rows + i * NB * row_sz, a.rows, NB * row_sz * sizeof(float));
@@ -219,6 +230,26 @@ int main(int argc, char **argv)
             if (!b.failed) report("dense", "opencl", dense_images, t, o.runs);
             pcanbnn_model_destroy(mo);
         }
+    }
+    /* PCA + codes: a codec (PCA 128, ITQ 20 bits) trained on these descriptors, encoding them on each backend */
+    pcanbnn_context_t *ctxs[2] = {host, ocl};
+    static const char *names[2] = {"host", "opencl"};
+    for (int c = 0; c < 2 && !a.failed; c++) {
+        if (!ctxs[c]) continue;
+        pcanbnn_codec_t *codec = NULL;
+        const size_t rows = dense_images * NB;
+        size_t pd = model->dim < 128 ? model->dim : 128;
+        if (pcanbnn_codec_train(&codec, ctxs[c], a.desc, rows, model->dim, pd, 20, PCANBNN_BINARIZER_ITQ, 1,
+                                PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER)) {
+            fprintf(stderr, "bench_features: codec: %s\n", pcanbnn_last_error());
+            break;
+        }
+        a.codec = codec;
+        a.codes = malloc(rows * sizeof(uint32_t));
+        t = bench_median(run_codes, &a, o.runs);
+        if (!a.failed) report("codes", names[c], dense_images, t, o.runs);
+        free(a.codes);
+        pcanbnn_codec_destroy(codec);
     }
     if (a.failed) fprintf(stderr, "bench_features: a stage failed: %s\n", pcanbnn_last_error());
     bench_end();
