@@ -23,13 +23,6 @@ typedef struct render_case {
     size_t next;
 } render_case_t;
 
-static double cpu_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void run_render(void *arg)
 {
     render_case_t *c = arg;
@@ -99,9 +92,9 @@ int main(int argc, char **argv)
     const int thr[2] = {1, 2};
     for (int k = 0; k < 2; k++) {
         render_case_t c = {w, thr[k], o.quick ? 4 : 12, rgb, 0};
-        double c0 = cpu_now();
+        double c0 = bench_cpu_now();
         double med = bench_median(run_render, &c, o.runs) / c.frames;
-        double cpu = (cpu_now() - c0) / (double)(c.frames * (o.runs + 1));
+        double cpu = (bench_cpu_now() - c0) / (double)(c.frames * (o.runs + 1));
         bench_result_begin("render", "host");
         bench_kv_int("width", w->p.width);
         bench_kv_int("height", w->p.height);

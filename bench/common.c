@@ -40,6 +40,13 @@ double bench_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+double bench_cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -59,6 +66,24 @@ double bench_median(void (*fn)(void *), void *arg, int runs)
     }
     qsort(t, (size_t)runs, sizeof t[0], cmp_double);
     return runs % 2 ? t[runs / 2] : 0.5 * (t[runs / 2 - 1] + t[runs / 2]);
+}
+
+double bench_median_cpu(void (*fn)(void *), void *arg, int runs, double *cpu_s)
+{
+    double w[64], cp[64];
+    if (runs > 64) runs = 64;
+    if (runs < 1) runs = 1;
+    fn(arg); /* warm-up */
+    for (int i = 0; i < runs; i++) {
+        double t0 = bench_now(), c0 = bench_cpu_now();
+        fn(arg);
+        cp[i] = bench_cpu_now() - c0;
+        w[i] = bench_now() - t0;
+    }
+    qsort(w, (size_t)runs, sizeof w[0], cmp_double);
+    qsort(cp, (size_t)runs, sizeof cp[0], cmp_double);
+    *cpu_s = cp[runs / 2];
+    return w[runs / 2];
 }
 
 static void cpu_model(char *buf, size_t n)

@@ -14,10 +14,16 @@ typedef struct bench_opts {
 /* Parse --quick, --json, --runs N, --help. Unknown options: message + exit(2). */
 void bench_parse(bench_opts_t *o, int argc, char **argv, const char *usage_extra);
 
-double bench_now(void); /* monotonic seconds */
+double bench_now(void);     /* monotonic seconds */
+double bench_cpu_now(void); /* process CPU seconds, all threads */
 
 /* Time fn(arg) `runs` times after one warm-up; returns the median seconds, stores all in times (may be NULL). */
 double bench_median(void (*fn)(void *), void *arg, int runs);
+
+/* Like bench_median, and also the median process CPU seconds (all threads) per run into *cpu_s. Under load, wall
+ * time measures the neighbours as much as the code, while work per CPU-second stays close to the per-core
+ * throughput (spin-waiting threads count too, so it errs low). */
+double bench_median_cpu(void (*fn)(void *), void *arg, int runs, double *cpu_s);
 
 /* One result: a JSON object body built with bench_kv_* calls between bench_result_begin and bench_result_end.
  * In text mode the same fields are printed as one aligned line. */

@@ -8,7 +8,7 @@
  * Case: 20-bit codes, 21 codes per image and per query, databases of 10^4, 10^5, 10^6 images (--quick: no 10^6),
  * batches of 1 and 64 queries, radius 1. A pair is one query code against one database code, so a call makes
  * nq · 21 · images · 21 pairs; "pairs_per_cpu_s" divides by the process CPU seconds instead of the wall time (see
- * measure()). Every side is checked against the library's host result (field "ok"). Sides that
+ * bench_median_cpu()). Every side is checked against the library's host result (field "ok"). Sides that
  * would take longer than a few seconds per run (the scalar loop on large cases) are left out. */
 #include <omp.h>
 #include <stdint.h>
@@ -29,40 +29,6 @@
 #define BITS 20
 #define PER 21
 #define RADIUS 1
-
-/* Wall and process CPU seconds (all threads) per run, medians of `runs` after one warm-up. The CPU figure is
- * reported as well because the dev machines are shared: under load, wall time measures the neighbours as much as
- * the code, while work / CPU-seconds stays close to the per-core throughput (spin-waiting threads count too, so it
- * errs low). */
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double cpu_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static double measure(void (*fn)(void *), void *arg, int runs, double *cpu_s)
-{
-    double w[64], c[64];
-    if (runs > 64) runs = 64;
-    fn(arg);
-    for (int i = 0; i < runs; i++) {
-        double t0 = bench_now(), c0 = cpu_now();
-        fn(arg);
-        c[i] = cpu_now() - c0;
-        w[i] = bench_now() - t0;
-    }
-    qsort(w, (size_t)runs, sizeof w[0], cmp_d);
-    qsort(c, (size_t)runs, sizeof c[0], cmp_d);
-    *cpu_s = c[runs / 2];
-    return w[runs / 2];
-}
 
 typedef struct ham_case {
     size_t n_images, nq;
@@ -286,25 +252,25 @@ void bench_kernels_hamming(const bench_opts_t *o)
             }
             if (dbc) {
                 lib_arg_t a = {dbc, &c, scores, 0};
-                double cpu, t = measure(lib_scores, &a, o->runs, &cpu);
+                double cpu, t = bench_median_cpu(lib_scores, &a, o->runs, &cpu);
                 if (a.failed) fprintf(stderr, "bench hamming: OpenCL scores: %s\n", pcanbnn_last_error());
                 else report("opencl", &c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
             }
             {
                 lib_arg_t a = {dbh, &c, scores, 0};
-                double cpu, t = measure(lib_scores, &a, o->runs, &cpu);
+                double cpu, t = bench_median_cpu(lib_scores, &a, o->runs, &cpu);
                 report("host", &c, t, cpu, o->runs, !a.failed && same(scores, c.want, c.nq * n));
             }
 #ifdef BENCH_AVX512
             if (have_avx) {
                 avx_arg_t a = {&ad, &c, scores};
-                double cpu, t = measure(avx512_scores, &a, o->runs, &cpu);
+                double cpu, t = bench_median_cpu(avx512_scores, &a, o->runs, &cpu);
                 report("avx512", &c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
             }
 #endif
             if (pairs <= scalar_max_pairs) {
                 scalar_arg_t a = {&c, scores};
-                double cpu, t = measure(scalar_scores, &a, o->runs, &cpu);
+                double cpu, t = bench_median_cpu(scalar_scores, &a, o->runs, &cpu);
                 report("scalar", &c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
             }
         }

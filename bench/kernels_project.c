@@ -3,7 +3,7 @@
  * Shape: the seed's PCA projection n = 672 rows (32 images × 21 parts) × D = 4096 → d = 128, with L2-before, and
  * the same followed by 20-bit codes from all 128 columns (field "codes": 1). Each side is its own result
  * {"bench": "project", "backend", "B", "K", "N", "bits", "codes", "median_s", "runs", "gflops", "max_err"}; gflops
- * counts 2·B·K·N, "gflops_per_cpu_s" the same per process CPU second (see measure()). Our sides time the whole call (centre the rows, GEMM, copy back; codes add Z·R and packing);
+ * counts 2·B·K·N, "gflops_per_cpu_s" the same per process CPU second (see bench_median_cpu() in common.h). Our sides time the whole call (centre the rows, GEMM, copy back; codes add Z·R and packing);
  * OpenBLAS times the bare sgemm of the already centred rows. max_err is the largest |Z − Z_openblas|. */
 #include <cblas.h>
 #include <math.h>
@@ -19,40 +19,6 @@
 #define K_IN 4096
 #define N_OUT 128
 #define CODE_BITS 20
-
-/* Wall and process CPU seconds (all threads) per run, medians of `runs` after one warm-up. The CPU figure is
- * reported as well because the dev machines are shared: under load, wall time measures the neighbours as much as
- * the code, while work / CPU-seconds stays close to the per-core throughput (spin-waiting threads count too, so it
- * errs low). */
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double cpu_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static double measure(void (*fn)(void *), void *arg, int runs, double *cpu_s)
-{
-    double w[64], c[64];
-    if (runs > 64) runs = 64;
-    fn(arg);
-    for (int i = 0; i < runs; i++) {
-        double t0 = bench_now(), c0 = cpu_now();
-        fn(arg);
-        c[i] = cpu_now() - c0;
-        w[i] = bench_now() - t0;
-    }
-    qsort(w, (size_t)runs, sizeof w[0], cmp_d);
-    qsort(c, (size_t)runs, sizeof c[0], cmp_d);
-    *cpu_s = c[runs / 2];
-    return w[runs / 2];
-}
 
 typedef struct proj_arg {
     pcanbnn_projector_t *p;
@@ -126,7 +92,7 @@ void bench_kernels_project(const bench_opts_t *o)
     }
     proj_arg_t b = {NULL, Zref, NULL, Xc, P, 0};
     double cpu_blas;
-    const double t_blas = measure(run_sgemm, &b, o->runs, &cpu_blas);
+    const double t_blas = bench_median_cpu(run_sgemm, &b, o->runs, &cpu_blas);
 
     const pcanbnn_backend_t backends[2] = {PCANBNN_BACKEND_OPENCL, PCANBNN_BACKEND_HOST};
     const char *names[2] = {"opencl", "host"};
@@ -144,7 +110,7 @@ void bench_kernels_project(const bench_opts_t *o)
             continue;
         }
         proj_arg_t a = {p, Z, codes, X, P, 0};
-        double cpu, t = measure(run_project, &a, o->runs, &cpu);
+        double cpu, t = bench_median_cpu(run_project, &a, o->runs, &cpu);
         double err = 0;
         for (size_t i = 0; i < (size_t)B_ROWS * N_OUT; i++) {
             double e = fabs((double)Z[i] - Zref[i]);
@@ -153,7 +119,7 @@ void bench_kernels_project(const bench_opts_t *o)
         if (a.failed) fprintf(stderr, "bench project: %s project failed: %s\n", names[s], pcanbnn_last_error());
         else report(names[s], 0, t, cpu, o->runs, err);
         a.failed = 0;
-        t = measure(run_encode, &a, o->runs, &cpu);
+        t = bench_median_cpu(run_encode, &a, o->runs, &cpu);
         if (a.failed) fprintf(stderr, "bench project: %s encode failed: %s\n", names[s], pcanbnn_last_error());
         else report(names[s], 1, t, cpu, o->runs, -1);
         pcanbnn_projector_destroy(p);
