@@ -23,6 +23,9 @@ void cli_progress_done(void);
 /* Print "pcanbnn NAME: <what>: <status text>: <detail>" to stderr and return exit code 1. */
 int cli_fail(const char *cmd, const char *what, pcanbnn_status_t st);
 
+/* Write s as a JSON string literal (quotes, escapes for '"', '\\' and control characters). */
+void cli_json_string(FILE *f, const char *s);
+
 /* Make a context from the global options (--backend, --device) that pcanbnn.c parsed. */
 pcanbnn_status_t cli_context(pcanbnn_context_t **out);
 

@@ -52,17 +52,6 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static void json_str(FILE *o, const char *s)
-{
-    fputc('"', o);
-    for (; *s; s++) {
-        if (*s == '"' || *s == '\\') fprintf(o, "\\%c", *s);
-        else if ((unsigned char)*s < 0x20) fprintf(o, "\\u%04x", *s);
-        else fputc(*s, o);
-    }
-    fputc('"', o);
-}
-
 static void csv_str(FILE *o, const char *s)
 {
     if (!strpbrk(s, ",\"\n")) {
@@ -356,7 +345,7 @@ static int run_localize(int argc, char **argv)
                 fputc('\n', out);
             } else {
                 fprintf(out, "{\"query\": ");
-                json_str(out, qname);
+                cli_json_string(out, qname);
                 if (qposes)
                     fprintf(out, ", \"pose\": {\"x\": %.3f, \"y\": %.3f, \"heading\": %.2f}", qposes[q].x, qposes[q].y,
                             qposes[q].heading);
@@ -365,7 +354,7 @@ static int run_localize(int argc, char **argv)
                     const char *name;
                     pcanbnn_map_image(map, res[r].image, &name, NULL);
                     fprintf(out, "%s{\"image\": ", r ? ", " : "");
-                    json_str(out, name);
+                    cli_json_string(out, name);
                     fprintf(out,
                             ", \"index\": %u, \"score\": %.6g, \"rank\": %.6g, \"x\": %.3f, \"y\": %.3f, "
                             "\"heading\": %.2f, \"traversal\": %d}",

@@ -7,18 +7,6 @@
 
 #include "cli.h"
 
-static void json_string(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
-        else if (c < 0x20) fprintf(f, "\\u%04x", c);
-        else fputc(c, f);
-    }
-    fputc('"', f);
-}
-
 static int set_option(pcanbnn_vfc_options_t *o, pcanbnn_vfc_option_t key, const char *flag, const char *text)
 {
     char *end;
@@ -142,9 +130,9 @@ static int run_overlap(int argc, char **argv)
         pcanbnn_vfc_reason_t why = pcanbnn_vfc_result_reason(r);
         if (json) {
             printf("{\"image_a\": ");
-            json_string(stdout, img[0]);
+            cli_json_string(stdout, img[0]);
             printf(", \"image_b\": ");
-            json_string(stdout, img[1]);
+            cli_json_string(stdout, img[1]);
             printf(", \"keypoints\": [%zu, %zu], \"putative\": %zu, \"verify\": \"%s\"", ka, kb, n, vname);
             if (ver == PCANBNN_VERIFY_VFC) printf(", \"method\": \"%s\"", mname);
             printf(", \"overlap\": %zu, \"difficulty\": ", O);
@@ -152,10 +140,10 @@ static int run_overlap(int argc, char **argv)
             else printf("null");
             printf(", \"reason\": ");
             if (why == PCANBNN_VFC_REASON_NONE) printf("null");
-            else json_string(stdout, pcanbnn_vfc_result_detail(r));
+            else cli_json_string(stdout, pcanbnn_vfc_result_detail(r));
             if (draw) {
                 printf(", \"drawing\": ");
-                json_string(stdout, draw);
+                cli_json_string(stdout, draw);
             }
             printf("}\n");
         } else {

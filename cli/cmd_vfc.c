@@ -14,18 +14,6 @@ static const char *method_name(pcanbnn_vfc_method_t m)
     return m == PCANBNN_VFC_FULL ? "full" : m == PCANBNN_VFC_FAST ? "fast" : "sparse";
 }
 
-static void json_string(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
-        else if (c < 0x20) fprintf(f, "\\u%04x", c);
-        else fputc(c, f);
-    }
-    fputc('"', f);
-}
-
 /* --opt NAME=VALUE: any VFC option by its name (pcanbnn_vfc_option_name). */
 static int set_named_option(pcanbnn_vfc_options_t *o, const char *kv)
 {
@@ -210,12 +198,12 @@ static int run_vfc(int argc, char **argv)
         const char *method = method_name(pcanbnn_vfc_result_method(r));
         if (json) {
             printf("{\"file\": ");
-            json_string(stdout, path);
+            cli_json_string(stdout, path);
             printf(", \"method\": \"%s\", \"matches\": %zu, \"inliers\": %zu, \"iterations\": [%u, %u], "
                    "\"sigma2\": %.17g, \"gamma\": %.17g, \"reason\": ",
                    method, n, k, it1, it2, sigma2, gamma);
             if (why == PCANBNN_VFC_REASON_NONE) printf("null");
-            else json_string(stdout, pcanbnn_vfc_result_detail(r));
+            else cli_json_string(stdout, pcanbnn_vfc_result_detail(r));
             printf(", \"inlier_indices\": [");
             for (size_t i = 0; i < k; i++) printf("%s%u", i ? ", " : "", idx[i]);
             printf("], \"posteriors\": [");

@@ -17,6 +17,18 @@ int cli_fail(const char *cmd, const char *what, pcanbnn_status_t st)
     return 1;
 }
 
+void cli_json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
+        else if (c < 0x20) fprintf(f, "\\u%04x", c);
+        else fputc(c, f);
+    }
+    fputc('"', f);
+}
+
 pcanbnn_status_t cli_context(pcanbnn_context_t **out)
 {
     pcanbnn_backend_t b = PCANBNN_BACKEND_AUTO;
