@@ -138,14 +138,7 @@ static pcanbnn_status_t ensure(cl_dense_t *d, cl_mem *buf, size_t *cap, size_t b
     if (bytes > d->max_alloc)
         return err_set(PCANBNN_ERR_UNSUPPORTED, "dense: %s needs a %zu-byte buffer, the device allows %llu; "
                        "call with fewer rows", what, bytes, (unsigned long long)d->max_alloc);
-    if (*buf) clReleaseMemObject(*buf);
-    *buf = NULL;
-    *cap = 0;
-    cl_int err;
-    *buf = clCreateBuffer(clrt_context(d->rt), CL_MEM_READ_WRITE, bytes, NULL, &err);
-    CL_CHECK(err);
-    *cap = bytes;
-    return PCANBNN_OK;
+    return clrt_buffer_reserve(clrt_context(d->rt), buf, cap, bytes, CL_MEM_READ_WRITE);
 }
 
 #define ARG(k, i, v) CL_CHECK_GOTO(clSetKernelArg(k, i, sizeof(v), &(v)), st, done)

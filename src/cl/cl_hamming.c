@@ -116,20 +116,6 @@ pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread
     return PCANBNN_OK;
 }
 
-/* Make *buf hold at least `bytes` (contents not kept). */
-static pcanbnn_status_t ensure(cl_context c, cl_mem *buf, size_t *cap, size_t bytes, cl_mem_flags flags)
-{
-    if (*buf && *cap >= bytes) return PCANBNN_OK;
-    if (*buf) clReleaseMemObject(*buf);
-    *buf = NULL;
-    *cap = 0;
-    cl_int err;
-    *buf = clCreateBuffer(c, flags, bytes, NULL, &err);
-    CL_CHECK(err);
-    *cap = bytes;
-    return PCANBNN_OK;
-}
-
 static pcanbnn_status_t run_locked(cl_hamming_t *h, uint32_t *scores, uint8_t *minima, const uint64_t *q64,
                                    const uint32_t *q_off, size_t nq, unsigned radius)
 {
@@ -139,12 +125,12 @@ static pcanbnn_status_t run_locked(cl_hamming_t *h, uint32_t *scores, uint8_t *m
     size_t score_bytes = nq * h->n_images * sizeof(uint32_t);
     size_t minima_bytes = minima ? n_q_codes * h->n_images : 1;
     pcanbnn_status_t st;
-    if ((st = ensure(c, &h->q_codes, &h->q_codes_n, (n_q_codes ? n_q_codes : 1) * sizeof(uint64_t),
+    if ((st = clrt_buffer_reserve(c, &h->q_codes, &h->q_codes_n, (n_q_codes ? n_q_codes : 1) * sizeof(uint64_t),
                      CL_MEM_READ_ONLY)))
         return st;
-    if ((st = ensure(c, &h->q_off, &h->q_off_n, (nq + 1) * sizeof(uint32_t), CL_MEM_READ_ONLY))) return st;
-    if ((st = ensure(c, &h->scores, &h->scores_bytes, score_bytes, CL_MEM_WRITE_ONLY))) return st;
-    if ((st = ensure(c, &h->minima, &h->minima_bytes, minima_bytes, CL_MEM_WRITE_ONLY))) return st;
+    if ((st = clrt_buffer_reserve(c, &h->q_off, &h->q_off_n, (nq + 1) * sizeof(uint32_t), CL_MEM_READ_ONLY))) return st;
+    if ((st = clrt_buffer_reserve(c, &h->scores, &h->scores_bytes, score_bytes, CL_MEM_WRITE_ONLY))) return st;
+    if ((st = clrt_buffer_reserve(c, &h->minima, &h->minima_bytes, minima_bytes, CL_MEM_WRITE_ONLY))) return st;
     if (n_q_codes)
         CL_CHECK(clEnqueueWriteBuffer(q, h->q_codes, CL_FALSE, 0, n_q_codes * sizeof(uint64_t), q64, 0, NULL,
                                       NULL));

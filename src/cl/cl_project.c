@@ -108,19 +108,6 @@ pcanbnn_status_t cl_project_create(cl_project_t **out, cl_runtime_t *rt, pthread
     return PCANBNN_OK;
 }
 
-static pcanbnn_status_t ensure(cl_context c, cl_mem *buf, size_t *cap, size_t bytes, cl_mem_flags flags)
-{
-    if (*buf && *cap >= bytes) return PCANBNN_OK;
-    if (*buf) clReleaseMemObject(*buf);
-    *buf = NULL;
-    *cap = 0;
-    cl_int err;
-    *buf = clCreateBuffer(c, flags, bytes, NULL, &err);
-    CL_CHECK(err);
-    *cap = bytes;
-    return PCANBNN_OK;
-}
-
 static pcanbnn_status_t run_locked(cl_project_t *p, float *Z, void *codes, const float *X, size_t n, int threads)
 {
     cl_context c = clrt_context(p->rt);
@@ -128,9 +115,9 @@ static pcanbnn_status_t run_locked(cl_project_t *p, float *Z, void *codes, const
     const size_t xb = n * p->D * sizeof(float), zb = n * p->d * sizeof(float);
     const size_t cb = n * (p->bits <= 32 ? 4 : 8);
     pcanbnn_status_t st;
-    if ((st = ensure(c, &p->x, &p->x_bytes, xb, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR))) return st;
-    if ((st = ensure(c, &p->z, &p->z_bytes, zb, CL_MEM_READ_WRITE))) return st;
-    if (codes && (st = ensure(c, &p->codes, &p->codes_bytes, cb, CL_MEM_WRITE_ONLY))) return st;
+    if ((st = clrt_buffer_reserve(c, &p->x, &p->x_bytes, xb, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR))) return st;
+    if ((st = clrt_buffer_reserve(c, &p->z, &p->z_bytes, zb, CL_MEM_READ_WRITE))) return st;
+    if (codes && (st = clrt_buffer_reserve(c, &p->codes, &p->codes_bytes, cb, CL_MEM_WRITE_ONLY))) return st;
     /* upload with centring: the rows are written once, straight into the mapped device buffer */
     cl_int err;
     float *xm = clEnqueueMapBuffer(q, p->x, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, xb, 0, NULL, NULL, &err);

@@ -521,6 +521,19 @@ pcanbnn_status_t clrt_cache_file(const cl_runtime_t *rt, const char *name, const
     return PCANBNN_OK;
 }
 
+pcanbnn_status_t clrt_buffer_reserve(cl_context c, cl_mem *buf, size_t *cap, size_t bytes, cl_mem_flags flags)
+{
+    if (*buf && *cap >= bytes) return PCANBNN_OK;
+    if (*buf) clReleaseMemObject(*buf);
+    *buf = NULL;
+    *cap = 0;
+    cl_int err;
+    *buf = clCreateBuffer(c, flags, bytes, NULL, &err);
+    CL_CHECK(err);
+    *cap = bytes;
+    return PCANBNN_OK;
+}
+
 /* Build every embedded program with its default knobs: proves that the device builds our programs. */
 pcanbnn_status_t clrt_warmup(cl_runtime_t *rt)
 {

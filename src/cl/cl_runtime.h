@@ -39,6 +39,10 @@ const char *clrt_program_name(int i);
 pcanbnn_status_t clrt_cache_file(const cl_runtime_t *rt, const char *name, const char *options, char *buf,
                                  size_t size);
 
+/* Make *buf hold at least `bytes` (contents not kept): keeps a large enough buffer, else releases it and creates
+ * one of exactly `bytes` with `flags`; *cap tracks the size. For per-call scratch that grows on demand. */
+pcanbnn_status_t clrt_buffer_reserve(cl_context c, cl_mem *buf, size_t *cap, size_t bytes, cl_mem_flags flags);
+
 /* Embedded source of kernels/<name>.cl, or NULL. */
 const char *clrt_source(const char *name, size_t *len);
 
