@@ -741,6 +741,15 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_train(pcanbnn_codec
                                                                   size_t pca_dims, unsigned bits,
                                                                   pcanbnn_binarizer_t binarizer, uint64_t seed,
                                                                   unsigned flags);
+/** A codec that reuses base's PCA (mean and its first pca_dims ≤ base's PCA dims axes, eigenvalues, flags)
+ *  and trains only a new binariser of `bits` bits, seeded by `seed`, on X (n × D, borrowed; the rows base was
+ *  trained on, for the same codec training would give; only ITQ reads them, other binarisers accept NULL).
+ *  The PCA is the costly part of training: one base at the largest dims serves every smaller size and code
+ *  width. Caller owns *out; base may be destroyed afterwards. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_derive(pcanbnn_codec_t **out,
+                                                                   const pcanbnn_codec_t *base, const float *X,
+                                                                   size_t n, size_t pca_dims, unsigned bits,
+                                                                   pcanbnn_binarizer_t binarizer, uint64_t seed);
 /** Save atomically to a codec file (mean, projection, rotation, settings; magic, version, checksum). */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_save(const pcanbnn_codec_t *codec, const char *path);
 /** Load a codec file; a damaged file is refused with a detail naming it. ctx as for train. Caller owns *out. */

@@ -244,6 +244,89 @@ static void test_all_binarizers_and_widths(void **state)
     free(X);
 }
 
+/* A codec derived from a wider base PCA equals the codec trained directly: same mean and axes, eigenvalues and
+ * settings; PCA-sign codes identical, ITQ codes (trained on float instead of double projections) nearly so; the
+ * derived codec stands alone (its base destroyed) and round-trips through a file. Bad arguments are refused. */
+static void test_derive_from_base(void **state)
+{
+    (void)state;
+    const size_t n = 600, D = 96, wide = 64, d = 32;
+    float *X = make_features(n, D, 11);
+    pcanbnn_codec_t *base = NULL;
+    assert_int_equal(pcanbnn_codec_train(&base, ctx, X, n, D, wide, 1, PCANBNN_BINARIZER_PCA_SIGN, 5, 0), PCANBNN_OK);
+    const pcanbnn_binarizer_t kinds[] = {PCANBNN_BINARIZER_PCA_SIGN, PCANBNN_BINARIZER_ITQ, PCANBNN_BINARIZER_PCA_RR,
+                                         PCANBNN_BINARIZER_SRP};
+    const unsigned widths[] = {12, 20};
+    uint32_t *a = malloc(n * 4), *b = malloc(n * 4);
+    float *za = malloc(n * d * sizeof *za), *zb = malloc(n * d * sizeof *zb);
+    for (int t = 0; t < 4; t++)
+        for (int w = 0; w < 2; w++) {
+            pcanbnn_codec_t *direct = NULL, *derived = NULL;
+            assert_int_equal(pcanbnn_codec_train(&direct, ctx, X, n, D, d, widths[w], kinds[t], 9, 0), PCANBNN_OK);
+            assert_int_equal(pcanbnn_codec_derive(&derived, base, X, n, d, widths[w], kinds[t], 9), PCANBNN_OK);
+            size_t pd, pD;
+            unsigned pb;
+            pcanbnn_binarizer_t pk;
+            pcanbnn_codec_info(derived, &pD, &pd, &pb, &pk, NULL);
+            assert_int_equal(pD, D);
+            assert_int_equal(pd, d);
+            assert_int_equal(pb, widths[w]);
+            assert_int_equal(pk, kinds[t]);
+            double la[32], lb[32];
+            assert_int_equal(pcanbnn_codec_eigenvalues(direct, la, d), PCANBNN_OK);
+            assert_int_equal(pcanbnn_codec_eigenvalues(derived, lb, d), PCANBNN_OK);
+            for (size_t i = 0; i < d; i++) assert_true(fabs(la[i] - lb[i]) <= 1e-9 * (1 + fabs(la[i])));
+            double va, vb;
+            pcanbnn_codec_training(direct, &va, NULL);
+            pcanbnn_codec_training(derived, &vb, NULL);
+            assert_true(fabs(va - vb) < 1e-9);
+            assert_int_equal(pcanbnn_codec_project(direct, za, X, n), PCANBNN_OK);
+            assert_int_equal(pcanbnn_codec_project(derived, zb, X, n), PCANBNN_OK);
+            for (size_t i = 0; i < n * d; i++) assert_true(fabsf(za[i] - zb[i]) <= 1e-4f * (1 + fabsf(za[i])));
+            assert_int_equal(pcanbnn_codec_encode(direct, a, X, n), PCANBNN_OK);
+            assert_int_equal(pcanbnn_codec_encode(derived, b, X, n), PCANBNN_OK);
+            size_t diff = 0;
+            for (size_t i = 0; i < n; i++) diff += (size_t)__builtin_popcount(a[i] ^ b[i]);
+            if (kinds[t] == PCANBNN_BINARIZER_ITQ)
+                assert_true(diff <= n * widths[w] / 100); /* ≤ 1 % of the bits */
+            else
+                assert_true(diff <= n * widths[w] / 1000); /* only bits on the rounding edge */
+            pcanbnn_codec_destroy(direct);
+            if (t == 1 && w == 1) { /* outlives its base, and saves like any codec */
+                pcanbnn_codec_destroy(base);
+                base = NULL;
+                const char *p = tmp_path("derived.codec");
+                assert_int_equal(pcanbnn_codec_save(derived, p), PCANBNN_OK);
+                pcanbnn_codec_t *l = NULL;
+                assert_int_equal(pcanbnn_codec_load(&l, ctx, p), PCANBNN_OK);
+                assert_int_equal(pcanbnn_codec_encode(l, a, X, n), PCANBNN_OK);
+                assert_memory_equal(a, b, n * 4);
+                pcanbnn_codec_destroy(l);
+                assert_int_equal(pcanbnn_codec_train(&base, ctx, X, n, D, wide, 1, PCANBNN_BINARIZER_PCA_SIGN, 5, 0),
+                                 PCANBNN_OK);
+            }
+            pcanbnn_codec_destroy(derived);
+        }
+    pcanbnn_codec_t *c = NULL;
+    assert_int_equal(pcanbnn_codec_derive(&c, base, X, n, wide + 1, 8, PCANBNN_BINARIZER_ITQ, 1),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_derive(&c, base, X, n, 8, 9, PCANBNN_BINARIZER_ITQ, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_derive(&c, base, NULL, n, 8, 8, PCANBNN_BINARIZER_ITQ, 1),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_derive(&c, NULL, X, n, 8, 8, PCANBNN_BINARIZER_ITQ, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_codec_derive(&c, base, X, n, 8, 0, PCANBNN_BINARIZER_SRP, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_null(c);
+    /* binarisers without training rows need no X */
+    assert_int_equal(pcanbnn_codec_derive(&c, base, NULL, 0, 8, 8, PCANBNN_BINARIZER_PCA_RR, 1), PCANBNN_OK);
+    pcanbnn_codec_destroy(c);
+    pcanbnn_codec_destroy(base);
+    free(a);
+    free(b);
+    free(za);
+    free(zb);
+    free(X);
+}
+
 static void test_determinism_and_balance(void **state)
 {
     (void)state;
@@ -464,6 +547,7 @@ int main(void)
         cmocka_unit_test(test_save_load_encode_identical), cmocka_unit_test(test_all_binarizers_and_widths),
         cmocka_unit_test(test_determinism_and_balance),    cmocka_unit_test(test_damaged_codec_refused),
         cmocka_unit_test(test_train_argument_errors),     cmocka_unit_test(test_cli_train),
+        cmocka_unit_test(test_derive_from_base),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     pcanbnn_context_destroy(ctx);

@@ -116,6 +116,76 @@ done:
     return PCANBNN_OK;
 }
 
+PCANBNN_API pcanbnn_status_t pcanbnn_codec_derive(pcanbnn_codec_t **out, const pcanbnn_codec_t *base, const float *X,
+                                                  size_t n, size_t pca_dims, unsigned bits,
+                                                  pcanbnn_binarizer_t binarizer, uint64_t seed)
+{
+    ARG_CHECK(out, "pcanbnn_codec_derive: out is NULL");
+    ARG_CHECK(base, "pcanbnn_codec_derive: base is NULL");
+    ARG_CHECK(X || binarizer != PCANBNN_BINARIZER_ITQ, "pcanbnn_codec_derive: X is NULL (ITQ trains on it)");
+    ARG_CHECK(n >= 2 || binarizer != PCANBNN_BINARIZER_ITQ,
+              "pcanbnn_codec_derive: need at least 2 training rows for ITQ, got %zu", n);
+    ARG_CHECK(pca_dims >= 1 && pca_dims <= base->d,
+              "pcanbnn_codec_derive: pca_dims = %zu, must be 1..%u (the base codec's PCA dims)", pca_dims, base->d);
+    ARG_CHECK(bits >= 1 && bits <= 64, "pcanbnn_codec_derive: bits = %u, must be 1..64", bits);
+    ARG_CHECK(pcanbnn_binarizer_name(binarizer), "pcanbnn_codec_derive: unknown binarizer %d", (int)binarizer);
+    const size_t d = pca_dims, D = base->D, db = base->d;
+    size_t rows = enc_binarizer_rows(binarizer, d, bits);
+    ARG_CHECK(rows > 0, "pcanbnn_codec_derive: binarizer '%s' needs bits <= pca_dims (bits = %u, pca_dims = %zu)",
+              pcanbnn_binarizer_name(binarizer), bits, pca_dims);
+    pcanbnn_codec_t *c = codec_new(base->ctx, (uint32_t)D, (uint32_t)d, bits, (uint32_t)rows);
+    double *R = malloc(rows * bits * sizeof *R);
+    const int itq = binarizer == PCANBNN_BINARIZER_ITQ;
+    float *Zf = itq ? malloc(n * d * sizeof *Zf) : NULL;
+    double *Z = itq ? malloc(n * d * sizeof *Z) : NULL;
+    pcanbnn_projector_t *proj = NULL;
+    pcanbnn_status_t st = PCANBNN_OK;
+    if (!c || !R || (itq && (!Zf || !Z))) {
+        st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_codec_derive: out of memory (n = %zu, d = %zu)", n, d);
+        goto done;
+    }
+    /* the base's mean and its first d principal axes: what training on the same rows to d dims would give */
+    memcpy(c->mean, base->mean, D * sizeof *c->mean);
+    for (size_t i = 0; i < D; i++) memcpy(c->W + i * d, base->W + i * db, d * sizeof *c->W);
+    memcpy(c->lambda, base->lambda, d * sizeof *c->lambda);
+    if (itq) {
+        /* the training rows' projections (without L2_AFTER, as in training), on the project kernel */
+        st = pcanbnn_projector_create(&proj, base->ctx, c->mean, c->W, D, d, NULL, 0, 0,
+                                      base->flags & PCANBNN_PROJECT_L2_BEFORE);
+        if (!st) st = pcanbnn_projector_project(proj, Zf, X, n);
+        if (st) {
+            st = err_prefix(st, "pcanbnn_codec_derive");
+            goto done;
+        }
+        for (size_t i = 0; i < n * d; i++) Z[i] = Zf[i];
+    }
+    size_t dp = 0;
+    st = enc_binarizer_train(binarizer, Z, n, d, bits, seed, R, &dp);
+    if (st) goto done;
+    if (dp != rows) {
+        st = err_set(PCANBNN_ERR_INTERNAL, "pcanbnn_codec_derive: binarizer rows %zu != %zu", dp, rows);
+        goto done;
+    }
+    for (size_t i = 0; i < rows * bits; i++) c->R[i] = (float)R[i];
+    c->binarizer = binarizer;
+    c->flags = base->flags;
+    c->seed = seed;
+    c->itq_iters = itq ? ENC_ITQ_ITERS : 0;
+    c->n_train = base->n_train;
+    c->total_var = base->total_var;
+done:
+    pcanbnn_projector_destroy(proj);
+    free(R);
+    free(Zf);
+    free(Z);
+    if (st) {
+        pcanbnn_codec_destroy(c);
+        return st;
+    }
+    *out = c;
+    return PCANBNN_OK;
+}
+
 PCANBNN_API pcanbnn_status_t pcanbnn_codec_save(const pcanbnn_codec_t *codec, const char *path)
 {
     ARG_CHECK(codec, "pcanbnn_codec_save: codec is NULL");

@@ -214,10 +214,16 @@ static pcanbnn_status_t score_task(void *user, size_t t, size_t query, const uin
     return PCANBNN_OK;
 }
 
-/* Trained codecs shared by methods, made on first use. */
+/* Trained codecs shared by methods, made on first use. The PCA is the costly part of training (a D × D
+ * covariance and its eigenvectors), so each row set is trained once, as a base at the most dimensions any
+ * requested method needs, and every method's codec is derived from it (pcanbnn_codec_derive): the same
+ * axes training to fewer dimensions would give, with its own binariser. */
 typedef struct codecs {
-    pcanbnn_codec_t *img_pca[4]; /* 128, 256, 512, other: PCA of part-0 rows (projection only) */
-    pcanbnn_codec_t *img_bin[33]; /* by bits: PCA-128 + ITQ on part-0 rows */
+    pcanbnn_codec_t *img_base;     /* PCA of part-0 rows, img_dims dimensions */
+    pcanbnn_codec_t *part_base;    /* PCA of all parts, part_dims dimensions */
+    size_t img_dims, part_dims;
+    pcanbnn_codec_t *img_pca[4];   /* 128, 256, 512, other: projection only */
+    pcanbnn_codec_t *img_bin[33];  /* by bits: PCA-128 + ITQ on part-0 rows */
     pcanbnn_codec_t *part_bin[33]; /* by bits: PCA-128 + ITQ on all parts */
     pcanbnn_codec_t *part_pca;     /* PCA-128 on all parts (projection only) */
 } codecs_t;
@@ -230,14 +236,38 @@ static void codecs_free(codecs_t *c)
         pcanbnn_codec_destroy(c->part_bin[i]);
     }
     pcanbnn_codec_destroy(c->part_pca);
+    pcanbnn_codec_destroy(c->img_base);
+    pcanbnn_codec_destroy(c->part_base);
     memset(c, 0, sizeof *c);
 }
 
-static pcanbnn_status_t codec_get(pcanbnn_codec_t **slot, pcanbnn_context_t *ctx, const float *X, size_t n,
-                                  size_t D, size_t dims, unsigned bits, pcanbnn_binarizer_t bz, uint64_t seed)
+/* The dimensions each base needs: the largest PCA any requested method uses on that row set (at most D). */
+static void codecs_plan(codecs_t *C, const pcanbnn_eval_t *ev, size_t D)
+{
+    for (size_t i = 0; i < ev->n_methods; i++) {
+        pcanbnn_method_t k;
+        unsigned prm;
+        if (pcanbnn_method_parse(ev->methods[i].name, &k, &prm) != PCANBNN_OK) continue;
+        size_t need = k == PCANBNN_METHOD_PCA ? prm : 128;
+        if (need > D) continue; /* that method is refused on its own */
+        if ((k == PCANBNN_METHOD_PCA || k == PCANBNN_METHOD_BIN) && need > C->img_dims) C->img_dims = need;
+        if ((k == PCANBNN_METHOD_BODW || k == PCANBNN_METHOD_BODF) && need > C->part_dims) C->part_dims = need;
+    }
+}
+
+/* *slot = the codec (dims, bits, bz) of rows X, derived from the row set's base (trained here on first use). */
+static pcanbnn_status_t codec_get(pcanbnn_codec_t **slot, pcanbnn_codec_t **base, size_t base_dims,
+                                  pcanbnn_context_t *ctx, const float *X, size_t n, size_t D, size_t dims,
+                                  unsigned bits, pcanbnn_binarizer_t bz, uint64_t seed)
 {
     if (*slot) return PCANBNN_OK;
-    return pcanbnn_codec_train(slot, ctx, X, n, D, dims, bits, bz, seed, 0);
+    if (base_dims < dims) base_dims = dims;
+    if (!*base) {
+        pcanbnn_status_t st =
+            pcanbnn_codec_train(base, ctx, X, n, D, base_dims, 1, PCANBNN_BINARIZER_PCA_SIGN, seed, 0);
+        if (st) return st;
+    }
+    return pcanbnn_codec_derive(slot, *base, X, n, dims, bits, bz, seed);
 }
 
 /* Build the representation of method (kind, param) for every feature image. */
@@ -272,20 +302,24 @@ static pcanbnn_status_t rep_make(rep_t *r, codecs_t *C, pcanbnn_context_t *ctx, 
             pcanbnn_codec_destroy(C->img_pca[3]);
             C->img_pca[3] = NULL;
         }
-        st = codec_get(&C->img_pca[k], ctx, X, n, D, param, 1, PCANBNN_BINARIZER_PCA_SIGN, seed);
+        st = codec_get(&C->img_pca[k], &C->img_base, C->img_dims, ctx, X, n, D, param, 1,
+                       PCANBNN_BINARIZER_PCA_SIGN, seed);
         codec = C->img_pca[k];
         break;
     }
     case PCANBNN_METHOD_BIN:
-        st = codec_get(&C->img_bin[param], ctx, X, n, D, 128, param, PCANBNN_BINARIZER_ITQ, seed);
+        st = codec_get(&C->img_bin[param], &C->img_base, C->img_dims, ctx, X, n, D, 128, param,
+                       PCANBNN_BINARIZER_ITQ, seed);
         codec = C->img_bin[param];
         break;
     case PCANBNN_METHOD_BODW:
-        st = codec_get(&C->part_bin[param], ctx, X, np, D, 128, param, PCANBNN_BINARIZER_ITQ, seed);
+        st = codec_get(&C->part_bin[param], &C->part_base, C->part_dims, ctx, X, np, D, 128, param,
+                       PCANBNN_BINARIZER_ITQ, seed);
         codec = C->part_bin[param];
         break;
     case PCANBNN_METHOD_BODF:
-        st = codec_get(&C->part_pca, ctx, X, np, D, 128, 1, PCANBNN_BINARIZER_PCA_SIGN, seed);
+        st = codec_get(&C->part_pca, &C->part_base, C->part_dims, ctx, X, np, D, 128, 1,
+                       PCANBNN_BINARIZER_PCA_SIGN, seed);
         codec = C->part_pca;
         break;
     }
@@ -393,6 +427,7 @@ pcanbnn_status_t eval_methods_run(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, co
     if (nf) eval_note_missing(ev, "features of %zu views: not in the feature file (they score last)", nf);
 
     codecs_t C = {0};
+    codecs_plan(&C, ev, F->dim);
     size_t kept = 0;
     for (size_t i = 0; i < ev->n_methods; i++) {
         ev_method_t m = ev->methods[i];

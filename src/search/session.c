@@ -394,6 +394,39 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *s, p
 
 /* ---- real-valued maps ------------------------------------------------------------------------------------- */
 
+/* Squared L2 distances from one map vector y to the nq query vectors (rows of q), four queries per pass so each
+ * load of y serves four independent accumulators (the loop vectorises; one accumulator would wait on itself). */
+static void sqdist_queries(float *d, const float *q, uint32_t nq, const float *y, size_t dim)
+{
+    uint32_t a = 0;
+    for (; a + 4 <= nq; a += 4) {
+        const float *x0 = q + (size_t)a * dim, *x1 = x0 + dim, *x2 = x1 + dim, *x3 = x2 + dim;
+        float s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+#pragma omp simd reduction(+ : s0, s1, s2, s3)
+        for (size_t t = 0; t < dim; t++) {
+            float e0 = x0[t] - y[t], e1 = x1[t] - y[t], e2 = x2[t] - y[t], e3 = x3[t] - y[t];
+            s0 += e0 * e0;
+            s1 += e1 * e1;
+            s2 += e2 * e2;
+            s3 += e3 * e3;
+        }
+        d[a] = s0;
+        d[a + 1] = s1;
+        d[a + 2] = s2;
+        d[a + 3] = s3;
+    }
+    for (; a < nq; a++) {
+        const float *x = q + (size_t)a * dim;
+        float s0 = 0;
+#pragma omp simd reduction(+ : s0)
+        for (size_t t = 0; t < dim; t++) {
+            float e = x[t] - y[t];
+            s0 += e * e;
+        }
+        d[a] = s0;
+    }
+}
+
 static pcanbnn_status_t brute_vectors(pcanbnn_session_t *s, const float *q, uint32_t nq)
 {
     const pcanbnn_map_t *m = s->map;
@@ -404,17 +437,14 @@ static pcanbnn_status_t brute_vectors(pcanbnn_session_t *s, const float *q, uint
     long n = (long)s->n;
 #pragma omp parallel for num_threads(ctx_threads(m->ctx)) schedule(static)
     for (long j = 0; j < n; j++) {
-        double sum = 0;
-        for (uint32_t a = 0; a < nq; a++) {
-            float best = INFINITY;
-            for (uint32_t v = off[j]; v < off[j + 1]; v++) {
-                const float *x = q + (size_t)a * dim, *y = g + (size_t)v * dim;
-                float d = 0;
-                for (size_t t = 0; t < dim; t++) d += (x[t] - y[t]) * (x[t] - y[t]);
-                if (d < best) best = d;
-            }
-            sum += best;
+        float best[MAP_MAX_PER_IMAGE], d[MAP_MAX_PER_IMAGE];
+        for (uint32_t a = 0; a < nq; a++) best[a] = INFINITY;
+        for (uint32_t v = off[j]; v < off[j + 1]; v++) {
+            sqdist_queries(d, q, nq, g + (size_t)v * dim, dim);
+            for (uint32_t a = 0; a < nq; a++) best[a] = d[a] < best[a] ? d[a] : best[a];
         }
+        double sum = 0;
+        for (uint32_t a = 0; a < nq; a++) sum += best[a];
         out[j] = sum; /* eq. (2) with squared L2 */
     }
     return PCANBNN_OK;
