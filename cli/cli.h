@@ -26,6 +26,9 @@ int cli_fail(const char *cmd, const char *what, pcanbnn_status_t st);
 /* Write s as a JSON string literal (quotes, escapes for '"', '\\' and control characters). */
 void cli_json_string(FILE *f, const char *s);
 
+/* --l2 both|before|after|none → PCANBNN_PROJECT_L2_* flags; -1 (after a message naming cmd) otherwise. */
+int cli_parse_l2(const char *cmd, const char *value, unsigned *flags);
+
 /* Make a context from the global options (--backend, --device) that pcanbnn.c parsed. */
 pcanbnn_status_t cli_context(pcanbnn_context_t **out);
 

@@ -26,7 +26,9 @@ static void usage(FILE *f)
             "  --ties RULE         expected (default), optimistic or pessimistic\n"
             "  --seed N            seed of tasks, bands and codecs (default 1)\n"
             "  --montage N         sample tasks in montage.png (default 8)\n"
-            "  --proposer NAME     part proposer for bod*: edgeboxes (default), selective-search, bing\n");
+            "  --proposer NAME     part proposer for bod*: edgeboxes (default), selective-search, bing\n"
+            "  --l2 WHICH          L2-normalise descriptors before PCA and/or projections after: both\n"
+            "                      (default), before, after or none\n");
 }
 
 static int parse_size(const char *opt, const char *v, size_t *out)
@@ -107,6 +109,8 @@ static int run_eval(int argc, char **argv)
                 fprintf(stderr, "pcanbnn eval: --ties must be expected, optimistic or pessimistic, got '%s'\n", v);
                 return 2;
             }
+        } else if (!strcmp(a, "--l2")) {
+            if (cli_parse_l2("eval", v, &o.pca_l2)) return 2;
         } else if (!strcmp(a, "--proposer")) {
             if (pcanbnn_proposer_from_name(v, &o.proposer) != PCANBNN_OK) {
                 fprintf(stderr, "pcanbnn eval: unknown proposer '%s'\n", v);

@@ -86,14 +86,7 @@ static int run_train(int argc, char **argv)
         return 2;
     }
     unsigned flags;
-    if (!strcmp(l2, "both")) flags = PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER;
-    else if (!strcmp(l2, "before")) flags = PCANBNN_PROJECT_L2_BEFORE;
-    else if (!strcmp(l2, "after")) flags = PCANBNN_PROJECT_L2_AFTER;
-    else if (!strcmp(l2, "none")) flags = 0;
-    else {
-        fprintf(stderr, "pcanbnn train: --l2 must be both, before, after or none (got '%s')\n", l2);
-        return 2;
-    }
+    if (cli_parse_l2("train", l2, &flags)) return 2;
     pcanbnn_binarizer_t kind;
     pcanbnn_status_t st = pcanbnn_binarizer_from_name(binarizer, &kind);
     if (st) return cli_fail("train", "--binarizer", st);

@@ -17,6 +17,19 @@ int cli_fail(const char *cmd, const char *what, pcanbnn_status_t st)
     return 1;
 }
 
+static const char *const l2_names[4] = {"none", "before", "after", "both"}; /* by flags */
+
+int cli_parse_l2(const char *cmd, const char *value, unsigned *flags)
+{
+    for (unsigned f = 0; f < 4; f++)
+        if (value && !strcmp(value, l2_names[f])) {
+            *flags = f;
+            return 0;
+        }
+    fprintf(stderr, "pcanbnn %s: --l2 must be both, before, after or none (got '%s')\n", cmd, value ? value : "");
+    return -1;
+}
+
 void cli_json_string(FILE *f, const char *s)
 {
     fputc('"', f);

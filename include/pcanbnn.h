@@ -1032,6 +1032,8 @@ typedef struct pcanbnn_eval_options {
     pcanbnn_proposer_t proposer;  /* part proposer for the bod* methods (default EdgeBoxes) */
     pcanbnn_progress_fn progress; /* stages "overlap", "features", "method <name>"; NULL for none */
     void *progress_user;
+    unsigned pca_l2;              /* PCANBNN_PROJECT_L2_* flags of every PCA the methods train (default both:
+                                     fc6 → L2 → PCA → L2, ALGORITHMS.md §5.2; codes ignore L2_AFTER) */
 } pcanbnn_eval_options_t;
 
 /** Defaults into *opts (including opts->size). */

@@ -13,6 +13,8 @@ set +e
 [ "$rc" -eq 2 ] || { echo "eval without arguments: exit code $rc, expected 2"; exit 1; }
 "$P" eval --dataset x --out y --tasks abc > /dev/null 2> "$t/err"; rc=$?
 [ "$rc" -eq 2 ] && grep -q -- '--tasks' "$t/err" || { echo "bad --tasks: exit $rc"; cat "$t/err"; exit 1; }
+"$P" eval --dataset x --out y --l2 sideways > /dev/null 2> "$t/err"; rc=$?
+[ "$rc" -eq 2 ] && grep -q -- "--l2 must be.*sideways" "$t/err" || { echo "bad --l2: exit $rc"; cat "$t/err"; exit 1; }
 "$P" eval --dataset "$t/none" --out "$t/rep0" > /dev/null 2> "$t/err"; rc=$?
 [ "$rc" -eq 1 ] && grep -q "$t/none" "$t/err" || { echo "missing data set: exit $rc"; cat "$t/err"; exit 1; }
 set -e
@@ -23,6 +25,7 @@ cat "$t/out"
 grep -q '^band ' "$t/out"
 grep -q '^chance ' "$t/out"
 grep -q 'report: ' "$t/out"
+grep -q '^| PCA | .*before PCA, projections after' "$t/rep/report.md" || { echo "report.md: no PCA setting line"; exit 1; }
 for f in report.md curves.csv curves.json tasks.csv band_0-20.png band_NO.png overlap_vs_rank.png montage.png \
          overlap_vs_true.png; do
     [ -s "$t/rep/$f" ] || { echo "missing $f"; exit 1; }

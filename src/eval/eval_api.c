@@ -28,6 +28,7 @@ PCANBNN_API void pcanbnn_eval_options_init(pcanbnn_eval_options_t *opts)
     opts->seed = 1;
     opts->montage_tasks = 8;
     opts->proposer = PCANBNN_PROPOSER_EDGEBOXES;
+    opts->pca_l2 = PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER;
 }
 
 void eval_note_missing(pcanbnn_eval_t *ev, const char *fmt, ...)
@@ -220,6 +221,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_eval_run(pcanbnn_eval_t **out, pcanbnn_cont
     ARG_CHECK(o.ties == PCANBNN_TIES_EXPECTED || o.ties == PCANBNN_TIES_OPTIMISTIC ||
                   o.ties == PCANBNN_TIES_PESSIMISTIC,
               "pcanbnn_eval_run: unknown tie rule %d", (int)o.ties);
+    ARG_CHECK((o.pca_l2 & ~(PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER)) == 0,
+              "pcanbnn_eval_run: pca_l2 = 0x%x (flags L2_BEFORE = 1, L2_AFTER = 2)", o.pca_l2);
     ARG_CHECK(o.candidates >= 2 && o.candidates <= 100000, "pcanbnn_eval_run: N^D = %zu (need 2 .. 100000)",
               o.candidates);
 

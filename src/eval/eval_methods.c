@@ -7,6 +7,8 @@
  *   bodw12/16/20   PCA-128 of every part (trained on all database parts: image + parts, the §6.6 proposal)
  *                  → ITQ codes, up to 21 per image, ADC-NBNN summed over the query's parts
  *   bodf           the same per-part PCA-128 vectors, not binarised: NBNN with squared L2
+ * Every PCA L2-normalises the descriptors before and the projections after by default (opts.pca_l2; codes
+ * are taken before the second normalisation), as ALGORITHMS.md §5.2 proposes.
  * The database is every view of the data set (every view is a distractor or relevant image of some task); the
  * query's own image is in the map but never among its candidates. A view whose features could not be made scores
  * NaN (ranked last); a query without features scores all candidates alike (chance). */
@@ -258,13 +260,13 @@ static void codecs_plan(codecs_t *C, const pcanbnn_eval_t *ev, size_t D)
 /* *slot = the codec (dims, bits, bz) of rows X, derived from the row set's base (trained here on first use). */
 static pcanbnn_status_t codec_get(pcanbnn_codec_t **slot, pcanbnn_codec_t **base, size_t base_dims,
                                   pcanbnn_context_t *ctx, const float *X, size_t n, size_t D, size_t dims,
-                                  unsigned bits, pcanbnn_binarizer_t bz, uint64_t seed)
+                                  unsigned bits, pcanbnn_binarizer_t bz, uint64_t seed, unsigned l2)
 {
     if (*slot) return PCANBNN_OK;
     if (base_dims < dims) base_dims = dims;
     if (!*base) {
         pcanbnn_status_t st =
-            pcanbnn_codec_train(base, ctx, X, n, D, base_dims, 1, PCANBNN_BINARIZER_PCA_SIGN, seed, 0);
+            pcanbnn_codec_train(base, ctx, X, n, D, base_dims, 1, PCANBNN_BINARIZER_PCA_SIGN, seed, l2);
         if (st) return st;
     }
     return pcanbnn_codec_derive(slot, *base, X, n, dims, bits, bz, seed);
@@ -272,7 +274,8 @@ static pcanbnn_status_t codec_get(pcanbnn_codec_t **slot, pcanbnn_codec_t **base
 
 /* Build the representation of method (kind, param) for every feature image. */
 static pcanbnn_status_t rep_make(rep_t *r, codecs_t *C, pcanbnn_context_t *ctx, const feats_t *F,
-                                 pcanbnn_method_t kind, unsigned param, uint64_t seed, const char **why)
+                                 pcanbnn_method_t kind, unsigned param, uint64_t seed, unsigned l2,
+                                 const char **why)
 {
     const size_t n = F->n_img, np = F->n_parts, D = F->dim;
     int per_part = kind == PCANBNN_METHOD_BODW || kind == PCANBNN_METHOD_BODF;
@@ -303,23 +306,23 @@ static pcanbnn_status_t rep_make(rep_t *r, codecs_t *C, pcanbnn_context_t *ctx, 
             C->img_pca[3] = NULL;
         }
         st = codec_get(&C->img_pca[k], &C->img_base, C->img_dims, ctx, X, n, D, param, 1,
-                       PCANBNN_BINARIZER_PCA_SIGN, seed);
+                       PCANBNN_BINARIZER_PCA_SIGN, seed, l2);
         codec = C->img_pca[k];
         break;
     }
     case PCANBNN_METHOD_BIN:
         st = codec_get(&C->img_bin[param], &C->img_base, C->img_dims, ctx, X, n, D, 128, param,
-                       PCANBNN_BINARIZER_ITQ, seed);
+                       PCANBNN_BINARIZER_ITQ, seed, l2);
         codec = C->img_bin[param];
         break;
     case PCANBNN_METHOD_BODW:
         st = codec_get(&C->part_bin[param], &C->part_base, C->part_dims, ctx, X, np, D, 128, param,
-                       PCANBNN_BINARIZER_ITQ, seed);
+                       PCANBNN_BINARIZER_ITQ, seed, l2);
         codec = C->part_bin[param];
         break;
     case PCANBNN_METHOD_BODF:
         st = codec_get(&C->part_pca, &C->part_base, C->part_dims, ctx, X, np, D, 128, 1,
-                       PCANBNN_BINARIZER_PCA_SIGN, seed);
+                       PCANBNN_BINARIZER_PCA_SIGN, seed, l2);
         codec = C->part_pca;
         break;
     }
@@ -356,7 +359,7 @@ static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_c
     pcanbnn_map_t *map = NULL;
     pcanbnn_session_t *ses = NULL;
     double *all = NULL;
-    st = rep_make(&r, C, ctx, F, kind, param, ev->opts.seed, why);
+    st = rep_make(&r, C, ctx, F, kind, param, ev->opts.seed, ev->opts.pca_l2, why);
     if (st) goto done;
     unsigned map_param = r.binary ? param : (kind == PCANBNN_METHOD_PCA ? param : 0);
     st = pcanbnn_map_create(&map, ctx, kind, map_param);

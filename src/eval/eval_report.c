@@ -442,6 +442,10 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
               ev->opts.global_sort ? "over all tasks" : "per traversal");
     sb_printf(&b, "| bands | up to %zu tasks per band%s |\n", ev->opts.per_band,
               ev->opts.global_sort ? " × traversals" : " and traversal");
+    static const char *const l2[4] = {"none", "descriptors L2-normalised before PCA",
+                                      "projections L2-normalised after PCA",
+                                      "descriptors L2-normalised before PCA, projections after"};
+    sb_printf(&b, "| PCA | trained on the database features; %s |\n", l2[ev->opts.pca_l2 & 3]);
     sb_printf(&b, "| tie rule | %s rank (CSV/JSON hold all three rules) |\n\n", tie_name(ev->opts.ties));
 
     sb_printf(&b, "## Overlap of the task pairs\n\n");
