@@ -53,6 +53,30 @@ size_t codec_file_size(const pcanbnn_codec_t *c)
            (size_t)c->d * 8;
 }
 
+/* The binariser part of a trained codec: its rotation (rows × bits doubles) and settings. */
+static void codec_set_binarizer(pcanbnn_codec_t *c, const double *R, pcanbnn_binarizer_t binarizer, unsigned flags,
+                                uint64_t seed, uint64_t n_train, double total_var)
+{
+    for (size_t i = 0; i < (size_t)c->d_prime * c->bits; i++) c->R[i] = (float)R[i];
+    c->binarizer = binarizer;
+    c->flags = flags;
+    c->seed = seed;
+    c->itq_iters = binarizer == PCANBNN_BINARIZER_ITQ ? ENC_ITQ_ITERS : 0;
+    c->n_train = n_train;
+    c->total_var = total_var;
+}
+
+/* Hand over c (or free it on failure). */
+static pcanbnn_status_t codec_finish(pcanbnn_status_t st, pcanbnn_codec_t *c, pcanbnn_codec_t **out)
+{
+    if (st) {
+        pcanbnn_codec_destroy(c);
+        return st;
+    }
+    *out = c;
+    return PCANBNN_OK;
+}
+
 PCANBNN_API pcanbnn_status_t pcanbnn_codec_train(pcanbnn_codec_t **out, pcanbnn_context_t *ctx, const float *X,
                                                  size_t n, size_t D, size_t pca_dims, unsigned bits,
                                                  pcanbnn_binarizer_t binarizer, uint64_t seed, unsigned flags)
@@ -94,26 +118,15 @@ PCANBNN_API pcanbnn_status_t pcanbnn_codec_train(pcanbnn_codec_t **out, pcanbnn_
     }
     for (size_t i = 0; i < D; i++) c->mean[i] = (float)mean[i];
     for (size_t i = 0; i < D * d; i++) c->W[i] = (float)W[i];
-    for (size_t i = 0; i < rows * bits; i++) c->R[i] = (float)R[i];
     memcpy(c->lambda, lam, d * sizeof *lam);
-    c->binarizer = binarizer;
-    c->flags = flags;
-    c->seed = seed;
-    c->itq_iters = binarizer == PCANBNN_BINARIZER_ITQ ? ENC_ITQ_ITERS : 0;
-    c->n_train = n;
-    c->total_var = total;
+    codec_set_binarizer(c, R, binarizer, flags, seed, n, total);
 done:
     free(mean);
     free(W);
     free(lam);
     free(Z);
     free(R);
-    if (st) {
-        pcanbnn_codec_destroy(c);
-        return st;
-    }
-    *out = c;
-    return PCANBNN_OK;
+    return codec_finish(st, c, out);
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_codec_derive(pcanbnn_codec_t **out, const pcanbnn_codec_t *base, const float *X,
@@ -166,24 +179,13 @@ PCANBNN_API pcanbnn_status_t pcanbnn_codec_derive(pcanbnn_codec_t **out, const p
         st = err_set(PCANBNN_ERR_INTERNAL, "pcanbnn_codec_derive: binarizer rows %zu != %zu", dp, rows);
         goto done;
     }
-    for (size_t i = 0; i < rows * bits; i++) c->R[i] = (float)R[i];
-    c->binarizer = binarizer;
-    c->flags = base->flags;
-    c->seed = seed;
-    c->itq_iters = itq ? ENC_ITQ_ITERS : 0;
-    c->n_train = base->n_train;
-    c->total_var = base->total_var;
+    codec_set_binarizer(c, R, binarizer, base->flags, seed, base->n_train, base->total_var);
 done:
     pcanbnn_projector_destroy(proj);
     free(R);
     free(Zf);
     free(Z);
-    if (st) {
-        pcanbnn_codec_destroy(c);
-        return st;
-    }
-    *out = c;
-    return PCANBNN_OK;
+    return codec_finish(st, c, out);
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_codec_save(const pcanbnn_codec_t *codec, const char *path)
