@@ -997,6 +997,20 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features(pc
                                                                              pcanbnn_result_t *results, size_t k,
                                                                              size_t *n_results, const float *desc,
                                                                              size_t n_parts, size_t dim);
+/** Score one query against a shortlist of map images only (a prior from odometry, an evaluation's candidates):
+ *  scores[i] (caller-owned, n_images entries) is image images[i]'s score, as pcanbnn_session_scores gives after
+ *  the brute-force query with the same codes or vectors (the session's probe radius applies to binary maps).
+ *  Cost is proportional to the shortlist, not the map; nothing is ranked and the session's last query is
+ *  kept. Arguments as for query_codes / query_vectors; an index ≥ the map's image count is refused. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *session,
+                                                                          double *scores, const uint32_t *images,
+                                                                          size_t n_images,
+                                                                          const uint32_t *codes, size_t n_codes);
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_score_vectors(pcanbnn_session_t *session,
+                                                                            double *scores,
+                                                                            const uint32_t *images,
+                                                                            size_t n_images, const float *vectors,
+                                                                            size_t n_vectors, size_t dim);
 /** After a query: the score of every map image (scores: images entries, caller-owned). */
 PCANBNN_API pcanbnn_status_t pcanbnn_session_scores(const pcanbnn_session_t *session, double *scores,
                                                     size_t n_images);

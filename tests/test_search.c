@@ -145,6 +145,14 @@ static void check_query(pcanbnn_session_t *s, const pcanbnn_map_t *m, const uint
             }
         }
     }
+    /* a shortlist (any order, repeats allowed) scores as the full query, and the last query's state is kept */
+    uint32_t list[40];
+    double lsc[40];
+    for (int i = 0; i < 40; i++) list[i] = i == 0 ? n - 1 : i == 1 ? 0 : rnd() % n;
+    assert_int_equal(pcanbnn_session_score_codes(s, lsc, list, 40, q, nq), PCANBNN_OK);
+    for (int i = 0; i < 40; i++) assert_int_equal((uint32_t)lsc[i], ref[list[i]]);
+    assert_int_equal(pcanbnn_session_scores(s, sc, n), PCANBNN_OK);
+    for (uint32_t j = 0; j < n; j++) assert_int_equal((uint32_t)sc[j], ref[j]);
     free(sc);
     free(ref);
 }
@@ -328,6 +336,11 @@ static void test_poses_in_results(void **state)
     assert_int_equal(pcanbnn_session_query_codes(s, res, 3, &got, &q, 0), PCANBNN_ERR_INVALID_ARGUMENT);
     float v = 1;
     assert_int_equal(pcanbnn_session_query_vectors(s, res, 3, &got, &v, 1, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    double one;
+    uint32_t img = 0;
+    assert_int_equal(pcanbnn_session_score_vectors(s, &one, &img, 1, &v, 1, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_session_score_codes(s, &one, &img, 1, &big, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_session_score_codes(s, &one, &img, 1, &q, 0), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_KDTREE),
                      PCANBNN_ERR_INVALID_ARGUMENT);
     pcanbnn_session_destroy(s);
@@ -385,6 +398,12 @@ static void test_bodf_exact_and_kdtree(void **state)
         assert_int_equal(got, 10);
         assert_int_equal(pcanbnn_session_scores(s, sc, n), PCANBNN_OK);
         for (uint32_t j = 0; j < n; j++) assert_true(fabs(sc[j] - ref[j]) <= 1e-4 * (1 + ref[j]));
+        /* a shortlist gets the brute-force scores, bit for bit */
+        uint32_t list[50];
+        double lsc[50];
+        for (int i = 0; i < 50; i++) list[i] = (uint32_t)(i * 7 + t) % n;
+        assert_int_equal(pcanbnn_session_score_vectors(s, lsc, list, 50, q, 5, dim), PCANBNN_OK);
+        for (int i = 0; i < 50; i++) assert_true(lsc[i] == sc[list[i]]);
         for (size_t i = 1; i < got; i++) assert_true(res[i - 1].score <= res[i].score);
         /* the true best image is first (scores are continuous: no ties) */
         uint32_t best = 0;
@@ -413,6 +432,8 @@ static void test_bodf_exact_and_kdtree(void **state)
     free(off);
     free(g);
 }
+
+static const uint32_t list_zero[1] = {0};
 
 /* §3.6 oracle 5: with one feature per image, bodf's NBNN ranks like dcnn's L2 (on the same normalised vectors). */
 static void test_bodf_equals_dcnn(void **state)
@@ -446,7 +467,28 @@ static void test_bodf_equals_dcnn(void **state)
         assert_int_equal(pcanbnn_session_query_vectors(sb, rb, 20, &gb, q, 1, dim), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_query_vectors(sd, rd, 20, &gd, q, 1, dim), PCANBNN_OK);
         for (int i = 0; i < 20; i++) assert_int_equal(rb[i].image, rd[i].image);
+        /* dcnn shortlist: the query is normalised as in the full query (here scaled by 3 first) */
+        float q3[32];
+        for (uint32_t i = 0; i < dim; i++) q3[i] = 3 * q[i];
+        double full[200], part[20];
+        uint32_t list[20];
+        for (int i = 0; i < 20; i++) list[i] = rd[19 - i].image;
+        assert_int_equal(pcanbnn_session_query_vectors(sd, rd, 20, &gd, q3, 1, dim), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_scores(sd, full, n), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_score_vectors(sd, part, list, 20, q3, 1, dim), PCANBNN_OK);
+        for (int i = 0; i < 20; i++) assert_true(part[i] == full[list[i]]);
     }
+    /* refused: an index past the map, codes on a vector map, vectors on a code map, NULL scores */
+    uint32_t bad = n;
+    double one;
+    float qv[32] = {1};
+    uint32_t code = 0;
+    assert_int_equal(pcanbnn_session_score_vectors(sd, &one, &bad, 1, qv, 1, dim), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "images[0] = 200"));
+    assert_int_equal(pcanbnn_session_score_codes(sd, &one, list_zero, 1, &code, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_session_score_vectors(sd, NULL, list_zero, 1, qv, 1, dim), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_session_score_vectors(sd, &one, list_zero, 1, qv, 2, dim), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_session_score_vectors(sd, NULL, NULL, 0, qv, 1, dim), PCANBNN_OK);
     pcanbnn_session_destroy(sb);
     pcanbnn_session_destroy(sd);
     pcanbnn_map_destroy(mb);

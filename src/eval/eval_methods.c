@@ -188,9 +188,13 @@ typedef struct scorer {
     pcanbnn_session_t *session;
     const rep_t *rep;
     const feats_t *F;
-    double *all; /* n_img map scores */
+    uint32_t *list; /* the task's candidates that have features, as map images (N^D entries) */
+    size_t *slot;   /* their positions among the candidates */
+    double *got;    /* their scores */
 } scorer_t;
 
+/* Only the task's N^D candidates are ranked, so only they are scored (a shortlist query: the same scores as a
+ * full brute-force query, at N^D / images of its cost). */
 static pcanbnn_status_t score_task(void *user, size_t t, size_t query, const uint32_t *cand, size_t nd,
                                    double *scores)
 {
@@ -201,18 +205,23 @@ static pcanbnn_status_t score_task(void *user, size_t t, size_t query, const uin
         for (size_t i = 0; i < nd; i++) scores[i] = 0.0; /* nothing to compare: all tie (chance) */
         return PCANBNN_OK;
     }
-    const rep_t *r = s->rep;
-    size_t a = r->off[fq], b = r->off[fq + 1], nres = 0;
-    pcanbnn_result_t res;
-    pcanbnn_status_t st =
-        r->binary ? pcanbnn_session_query_codes(s->session, &res, 1, &nres, r->codes + a, b - a)
-                  : pcanbnn_session_query_vectors(s->session, &res, 1, &nres, r->vecs + a * r->dim, b - a, r->dim);
-    if (!st) st = pcanbnn_session_scores(s->session, s->all, s->F->n_img);
-    if (st) return st;
+    size_t nl = 0;
     for (size_t i = 0; i < nd; i++) {
         uint32_t j = s->F->feat_of_view[cand[i]];
-        scores[i] = j == NO_INDEX ? NAN : s->all[j];
+        scores[i] = NAN; /* no features: ranked last */
+        if (j != NO_INDEX) {
+            s->list[nl] = j;
+            s->slot[nl++] = i;
+        }
     }
+    const rep_t *r = s->rep;
+    size_t a = r->off[fq], b = r->off[fq + 1];
+    pcanbnn_status_t st =
+        r->binary ? pcanbnn_session_score_codes(s->session, s->got, s->list, nl, r->codes + a, b - a)
+                  : pcanbnn_session_score_vectors(s->session, s->got, s->list, nl, r->vecs + a * r->dim, b - a,
+                                                  r->dim);
+    if (st) return st;
+    for (size_t i = 0; i < nl; i++) scores[s->slot[i]] = s->got[i];
     return PCANBNN_OK;
 }
 
@@ -358,13 +367,15 @@ static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_c
     rep_t r = {0};
     pcanbnn_map_t *map = NULL;
     pcanbnn_session_t *ses = NULL;
-    double *all = NULL;
+    uint32_t *list = NULL;
+    size_t *slot = NULL;
+    double *got = NULL;
     st = rep_make(&r, C, ctx, F, kind, param, ev->opts.seed, ev->opts.pca_l2, why);
     if (st) goto done;
     unsigned map_param = r.binary ? param : (kind == PCANBNN_METHOD_PCA ? param : 0);
     st = pcanbnn_map_create(&map, ctx, kind, map_param);
-    /* exact scores: brute force over the map (the seed's scale is far below where an inverted file or kd-trees
-     * pay off, and the kd-tree path is approximate), so no inverted file either */
+    /* exact scores of each task's candidates (shortlist queries; the probe radius stays at b, no cap), so no
+     * inverted file or kd-tree is built */
     if (!st && r.binary) st = pcanbnn_map_set_option(map, PCANBNN_MAP_INVERTED, 0);
     if (!st)
         st = r.binary ? pcanbnn_map_add_codes(map, r.codes, r.off, F->n_img, NULL, NULL)
@@ -375,13 +386,16 @@ static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_c
         *why = "the map could not be built";
         goto done;
     }
-    all = malloc(F->n_img * sizeof *all);
+    size_t nd = ev->tasks.nd ? ev->tasks.nd : 1;
+    list = malloc(nd * sizeof *list);
+    slot = malloc(nd * sizeof *slot);
+    got = malloc(nd * sizeof *got);
     m->ranks = malloc(ev->tasks.n * sizeof *m->ranks);
-    if (!all || !m->ranks) {
+    if (!list || !slot || !got || !m->ranks) {
         st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "method %s", m->name);
         goto done;
     }
-    scorer_t sc = {ses, &r, F, all};
+    scorer_t sc = {ses, &r, F, list, slot, got};
     char stage[64];
     snprintf(stage, sizeof stage, "method %s", m->name);
     st = ev_rank_all(m->ranks, &ev->tasks, score_task, &sc, ev->opts.progress, ev->opts.progress_user, stage);
@@ -391,7 +405,9 @@ done:
         free(m->ranks);
         m->ranks = NULL;
     }
-    free(all);
+    free(list);
+    free(slot);
+    free(got);
     pcanbnn_session_destroy(ses);
     pcanbnn_map_destroy(map);
     rep_free(&r);

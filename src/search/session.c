@@ -360,20 +360,62 @@ static pcanbnn_status_t topk_u32(pcanbnn_session_t *s, pcanbnn_result_t *results
     return PCANBNN_OK;
 }
 
+/* The checks every binary query passes (fn names the caller in the detail). */
+static pcanbnn_status_t check_codes(const pcanbnn_session_t *s, const char *fn, const uint32_t *codes, size_t n_codes)
+{
+    pcanbnn_status_t st = check_map(s);
+    if (st) return st;
+    const pcanbnn_map_t *m = s->map;
+    ARG_CHECK(map_is_binary(m), "%s: the map holds vectors; use the vector calls", fn);
+    ARG_CHECK(n_codes >= 1 && n_codes <= MAP_MAX_PER_IMAGE, "%s: %zu codes, expected 1 to %u", fn, n_codes,
+              MAP_MAX_PER_IMAGE);
+    uint64_t mask = m->bits == 32 ? 0xFFFFFFFFull : ((1ull << m->bits) - 1);
+    for (size_t i = 0; i < n_codes; i++)
+        ARG_CHECK((codes[i] & ~mask) == 0, "%s: code %zu = 0x%x has bits above bit %u", fn, i, codes[i], m->bits - 1);
+    return PCANBNN_OK;
+}
+
+/* Shortlist indices: each below the map's image count. */
+static pcanbnn_status_t check_images(const pcanbnn_session_t *s, const char *fn, const uint32_t *images, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        ARG_CHECK(images[i] < s->n, "%s: images[%zu] = %u, the map has %u images", fn, i, images[i], s->n);
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *s, double *scores, const uint32_t *images,
+                                                         size_t n_images, const uint32_t *codes, size_t n_codes)
+{
+    static const char fn[] = "pcanbnn_session_score_codes";
+    ARG_CHECK(s && codes && ((scores && images) || n_images == 0), "%s: NULL argument", fn);
+    pcanbnn_status_t st = check_codes(s, fn, codes, n_codes);
+    if (!st) st = check_images(s, fn, images, n_images);
+    if (st) return st;
+    const pcanbnn_map_t *m = s->map;
+    const uint32_t *off = map_score_off(m), *sc = map_score_codes(m);
+    unsigned rs = map_score_radius(m), active, cap = code_cap(s, &active);
+    for (size_t i = 0; i < n_images; i++) {
+        uint32_t j = images[i], sum = 0;
+        for (size_t a = 0; a < n_codes; a++) {
+            unsigned best = m->bits;
+            for (uint32_t v = off[j]; v < off[j + 1]; v++) {
+                unsigned h = (unsigned)__builtin_popcount(codes[a] ^ sc[v]);
+                best = h < best ? h : best;
+            }
+            unsigned e = best > rs ? best - rs : 0;
+            sum += active && e > cap ? cap : e;
+        }
+        scores[i] = (double)sum;
+    }
+    return PCANBNN_OK;
+}
+
 PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k,
                                                          size_t *n_results, const uint32_t *codes, size_t n_codes)
 {
     ARG_CHECK(s && n_results && (results || k == 0) && codes, "pcanbnn_session_query_codes: NULL argument");
-    pcanbnn_status_t st = check_map(s);
+    pcanbnn_status_t st = check_codes(s, "pcanbnn_session_query_codes", codes, n_codes);
     if (st) return st;
-    const pcanbnn_map_t *m = s->map;
-    ARG_CHECK(map_is_binary(m), "pcanbnn_session_query_codes: the map holds vectors; use query_vectors");
-    ARG_CHECK(n_codes >= 1 && n_codes <= MAP_MAX_PER_IMAGE, "pcanbnn_session_query_codes: %zu codes, expected 1 to %u",
-              n_codes, MAP_MAX_PER_IMAGE);
-    uint64_t mask = m->bits == 32 ? 0xFFFFFFFFull : ((1ull << m->bits) - 1);
-    for (size_t i = 0; i < n_codes; i++)
-        ARG_CHECK((codes[i] & ~mask) == 0, "pcanbnn_session_query_codes: code %zu = 0x%x has bits above bit %u", i,
-                  codes[i], m->bits - 1);
     s->have = 0;
     *n_results = 0;
     if (s->n == 0) {
@@ -427,26 +469,27 @@ static void sqdist_queries(float *d, const float *q, uint32_t nq, const float *y
     }
 }
 
+/* Σ_a min_{g ∈ F_j} ‖q_a − g‖² of image j (eq. (2) with squared L2). */
+static double vector_score(const pcanbnn_map_t *m, uint32_t j, const float *q, uint32_t nq)
+{
+    float best[MAP_MAX_PER_IMAGE], d[MAP_MAX_PER_IMAGE];
+    for (uint32_t a = 0; a < nq; a++) best[a] = INFINITY;
+    for (uint32_t v = m->off[j]; v < m->off[j + 1]; v++) {
+        sqdist_queries(d, q, nq, m->vecs + (size_t)v * m->dim, m->dim);
+        for (uint32_t a = 0; a < nq; a++) best[a] = d[a] < best[a] ? d[a] : best[a];
+    }
+    double sum = 0;
+    for (uint32_t a = 0; a < nq; a++) sum += best[a];
+    return sum;
+}
+
 static pcanbnn_status_t brute_vectors(pcanbnn_session_t *s, const float *q, uint32_t nq)
 {
     const pcanbnn_map_t *m = s->map;
-    const uint32_t *off = m->off;
-    const float *g = m->vecs;
-    size_t dim = m->dim;
     double *out = s->fscores;
     long n = (long)s->n;
 #pragma omp parallel for num_threads(ctx_threads(m->ctx)) schedule(static)
-    for (long j = 0; j < n; j++) {
-        float best[MAP_MAX_PER_IMAGE], d[MAP_MAX_PER_IMAGE];
-        for (uint32_t a = 0; a < nq; a++) best[a] = INFINITY;
-        for (uint32_t v = off[j]; v < off[j + 1]; v++) {
-            sqdist_queries(d, q, nq, g + (size_t)v * dim, dim);
-            for (uint32_t a = 0; a < nq; a++) best[a] = d[a] < best[a] ? d[a] : best[a];
-        }
-        double sum = 0;
-        for (uint32_t a = 0; a < nq; a++) sum += best[a];
-        out[j] = sum; /* eq. (2) with squared L2 */
-    }
+    for (long j = 0; j < n; j++) out[j] = vector_score(m, (uint32_t)j, q, nq);
     return PCANBNN_OK;
 }
 
@@ -493,29 +536,21 @@ static pcanbnn_status_t kdtree_vectors(pcanbnn_session_t *s, const float *q, uin
     return PCANBNN_OK;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *s, pcanbnn_result_t *results,
-                                                           size_t k, size_t *n_results, const float *vectors,
-                                                           size_t n_vectors, size_t dim)
+/* The checks every real-valued query passes; *q = the query rows as scored (dcnn/pca: normalised into qbuf). */
+static pcanbnn_status_t prepare_vectors(pcanbnn_session_t *s, const char *fn, const float *vectors, size_t n_vectors,
+                                        size_t dim, const float **q)
 {
-    ARG_CHECK(s && n_results && (results || k == 0) && vectors, "pcanbnn_session_query_vectors: NULL argument");
     pcanbnn_status_t st = check_map(s);
     if (st) return st;
     const pcanbnn_map_t *m = s->map;
-    ARG_CHECK(!map_is_binary(m), "pcanbnn_session_query_vectors: the map holds codes; use query_codes");
+    ARG_CHECK(!map_is_binary(m), "%s: the map holds codes; use the code calls", fn);
     uint32_t hi = m->method == PCANBNN_METHOD_BODF ? MAP_MAX_PER_IMAGE : 1;
-    ARG_CHECK(n_vectors >= 1 && n_vectors <= hi, "pcanbnn_session_query_vectors: %zu vectors, expected 1 to %u",
-              n_vectors, hi);
-    ARG_CHECK(s->n == 0 || dim == m->dim, "pcanbnn_session_query_vectors: %zu dimensions, the map has %u", dim, m->dim);
+    ARG_CHECK(n_vectors >= 1 && n_vectors <= hi, "%s: %zu vectors, expected 1 to %u", fn, n_vectors, hi);
+    ARG_CHECK(s->n == 0 || dim == m->dim, "%s: %zu dimensions, the map has %u", fn, dim, m->dim);
     for (size_t i = 0; i < n_vectors * dim; i++)
-        ARG_CHECK(isfinite(vectors[i]), "pcanbnn_session_query_vectors: value %zu is not finite", i);
-    s->have = 0;
-    *n_results = 0;
-    if (s->n == 0) {
-        s->have = 1;
-        return PCANBNN_OK;
-    }
-    const float *q = vectors;
-    if (m->method == PCANBNN_METHOD_DCNN || m->method == PCANBNN_METHOD_PCA) {
+        ARG_CHECK(isfinite(vectors[i]), "%s: value %zu is not finite", fn, i);
+    *q = vectors;
+    if (s->n && (m->method == PCANBNN_METHOD_DCNN || m->method == PCANBNN_METHOD_PCA)) {
         float *b = realloc(s->qbuf, dim * sizeof *b);
         if (!b) return oom();
         s->qbuf = b;
@@ -523,7 +558,39 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *s,
         for (size_t t = 0; t < dim; t++) ss += (double)vectors[t] * vectors[t];
         float inv = ss > 0 ? (float)(1.0 / sqrt(ss)) : 1.0f;
         for (size_t t = 0; t < dim; t++) b[t] = vectors[t] * inv;
-        q = b;
+        *q = b;
+    }
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_score_vectors(pcanbnn_session_t *s, double *scores,
+                                                           const uint32_t *images, size_t n_images,
+                                                           const float *vectors, size_t n_vectors, size_t dim)
+{
+    static const char fn[] = "pcanbnn_session_score_vectors";
+    ARG_CHECK(s && vectors && ((scores && images) || n_images == 0), "%s: NULL argument", fn);
+    const float *q;
+    pcanbnn_status_t st = prepare_vectors(s, fn, vectors, n_vectors, dim, &q);
+    if (!st) st = check_images(s, fn, images, n_images);
+    if (st) return st;
+    for (size_t i = 0; i < n_images; i++) scores[i] = vector_score(s->map, images[i], q, (uint32_t)n_vectors);
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *s, pcanbnn_result_t *results,
+                                                           size_t k, size_t *n_results, const float *vectors,
+                                                           size_t n_vectors, size_t dim)
+{
+    ARG_CHECK(s && n_results && (results || k == 0) && vectors, "pcanbnn_session_query_vectors: NULL argument");
+    const float *q;
+    pcanbnn_status_t st = prepare_vectors(s, "pcanbnn_session_query_vectors", vectors, n_vectors, dim, &q);
+    if (st) return st;
+    const pcanbnn_map_t *m = s->map;
+    s->have = 0;
+    *n_results = 0;
+    if (s->n == 0) {
+        s->have = 1;
+        return PCANBNN_OK;
     }
     pcanbnn_search_t path = s->search;
     if (path == PCANBNN_SEARCH_AUTO)
