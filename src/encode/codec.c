@@ -53,6 +53,16 @@ size_t codec_file_size(const pcanbnn_codec_t *c)
            (size_t)c->d * 8;
 }
 
+/* The binariser's rotation R (rows × bits) from the training projections Z (n × d). */
+static pcanbnn_status_t train_rotation(const char *fn, pcanbnn_binarizer_t binarizer, const double *Z, size_t n,
+                                       size_t d, unsigned bits, uint64_t seed, double *R, size_t rows)
+{
+    size_t dp = 0;
+    pcanbnn_status_t st = enc_binarizer_train(binarizer, Z, n, d, bits, seed, R, &dp);
+    if (!st && dp != rows) st = err_set(PCANBNN_ERR_INTERNAL, "%s: binarizer rows %zu != %zu", fn, dp, rows);
+    return st;
+}
+
 /* The binariser part of a trained codec: its rotation (rows × bits doubles) and settings. */
 static void codec_set_binarizer(pcanbnn_codec_t *c, const double *R, pcanbnn_binarizer_t binarizer, unsigned flags,
                                 uint64_t seed, uint64_t n_train, double total_var)
@@ -109,13 +119,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_codec_train(pcanbnn_codec_t **out, pcanbnn_
     }
     st = pca_train(X, n, D, d, (flags & PCANBNN_PROJECT_L2_BEFORE) != 0, mean, W, lam, NULL, &total, Z);
     if (st) goto done;
-    size_t dp = 0;
-    st = enc_binarizer_train(binarizer, Z, n, d, bits, seed, R, &dp);
+    st = train_rotation("pcanbnn_codec_train", binarizer, Z, n, d, bits, seed, R, rows);
     if (st) goto done;
-    if (dp != rows) {
-        st = err_set(PCANBNN_ERR_INTERNAL, "pcanbnn_codec_train: binarizer rows %zu != %zu", dp, rows);
-        goto done;
-    }
     for (size_t i = 0; i < D; i++) c->mean[i] = (float)mean[i];
     for (size_t i = 0; i < D * d; i++) c->W[i] = (float)W[i];
     memcpy(c->lambda, lam, d * sizeof *lam);
@@ -172,13 +177,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_codec_derive(pcanbnn_codec_t **out, const p
         }
         for (size_t i = 0; i < n * d; i++) Z[i] = Zf[i];
     }
-    size_t dp = 0;
-    st = enc_binarizer_train(binarizer, Z, n, d, bits, seed, R, &dp);
+    st = train_rotation("pcanbnn_codec_derive", binarizer, Z, n, d, bits, seed, R, rows);
     if (st) goto done;
-    if (dp != rows) {
-        st = err_set(PCANBNN_ERR_INTERNAL, "pcanbnn_codec_derive: binarizer rows %zu != %zu", dp, rows);
-        goto done;
-    }
     codec_set_binarizer(c, R, binarizer, base->flags, seed, base->n_train, base->total_var);
 done:
     pcanbnn_projector_destroy(proj);
