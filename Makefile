@@ -11,7 +11,7 @@
 #          ONLY="src/core src/capi ..."   build the library from those folders only (module work)
 #
 # Layout: every src/**/*.c and src/**/*.cpp goes into the library; tests/test_*.c are one cmocka program each;
-# bench/bench_X.c is the benchmark $(BUILD)/bench_X, linked with its parts bench/X_*.c and bench/common.c; cli/pcanbnn.c + cli/cmd_*.c is the CLI
+# bench/bench_X.c is the benchmark $(BUILD)/bench_X, linked with its parts bench/X_*.c and bench/common*.c; cli/pcanbnn.c + cli/cmd_*.c is the CLI
 # (each cmd_NAME.c defines `const cli_command_t cli_cmd_NAME`, collected into a generated table).
 # Extra rules from other modules live in mk/*.mk.
 
@@ -104,6 +104,8 @@ TEST_SUPPORT_OBJ := $(TEST_SUPPORT:%.c=$(BUILD)/obj/%.o)
 
 BENCH_MAIN := $(sort $(wildcard bench/bench_*.c))
 BENCH_BIN := $(BENCH_MAIN:bench/%.c=$(BUILD)/%)
+# bench/common*.c: support linked into every benchmark
+BENCH_COMMON_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(sort $(wildcard bench/common*.c)))
 
 LIB_SO := $(BUILD)/libpcanbnn.so
 LIB_A := $(BUILD)/libpcanbnn.a
@@ -198,7 +200,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $(LIB_A)
 .SECONDARY:
 # (no '%' inside the $$ functions: make would substitute the stem into it)
 $(BUILD)/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix $(BUILD)/obj/,$$(wildcard bench/$$*_*.c))) \
-                        $(BUILD)/obj/bench/common.o $(LIB_A)
+                        $(BENCH_COMMON_OBJ) $(LIB_A)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(CXX) -o $@ $(filter %.o,$^) $(LIB_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL) $(BENCH_LIBS)

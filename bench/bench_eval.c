@@ -5,6 +5,8 @@
  *            1,800 queries each), one result per method and one for the whole stage;
  *   curves   band sorting/sampling and y(x) for 6 bands × 11 methods × 3 tie rules.
  * Random descriptors change the ranks, not the work. --quick: 3 × 100 poses, 512-d descriptors, 4 parts.
+ * Then the difficulty side: VFC time per pair (sparse and full) against the number of putative matches,
+ * N = 250 .. 2000 (--quick: 250 and 500).
  * usage: bench_eval [--quick] [--json] [--runs N] */
 #include <math.h>
 #include <stdint.h>
@@ -13,6 +15,7 @@
 #include <string.h>
 
 #include "common.h"
+#include "common_vfc.h"
 #include "eval/eval.h"
 #include "pcanbnn.h"
 
@@ -189,6 +192,10 @@ int main(int argc, char **argv)
     bench_kv_num("median_s", t);
     bench_kv_int("runs", o.runs);
     bench_result_end();
+
+    const size_t sizes[] = {250, 500, 1000, 2000};
+    const pcanbnn_vfc_method_t vm[] = {PCANBNN_VFC_SPARSE, PCANBNN_VFC_FULL};
+    bench_vfc_pairs(&o, sizes, o.quick ? 2 : 4, vm, 2);
     bench_end();
 
     for (size_t i = 0; i < EV_MAX_METHODS; i++) free(ev->methods[i].ranks);
