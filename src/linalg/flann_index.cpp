@@ -3,6 +3,7 @@
 #include "linalg/flann_index.h"
 
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <vector>
 
@@ -59,7 +60,9 @@ extern "C" pcanbnn_status_t kdt_knn(const map_kdtree_t *t, uint32_t *idx, float 
         flann::Matrix<float> q(const_cast<float *>(queries), nq, t->dim);
         flann::Matrix<size_t> mi(ix.data(), nq, knn);
         flann::Matrix<float> md(dist, nq, knn);
-        flann::SearchParams sp(checks > 0 ? checks : flann::FLANN_CHECKS_UNLIMITED);
+        /* unlimited checks: FLANN's own "unlimited" searches only the first tree (and says so on stderr); the
+         * best-bin-first search with no check limit prunes only by distance, so it is exact over every tree */
+        flann::SearchParams sp(checks > 0 ? checks : std::numeric_limits<int>::max());
         sp.cores = 1; /* callers parallelise over sessions; FLANN must not start its own threads */
         sp.sorted = true;
         t->index->knnSearch(q, mi, md, knn, sp);
