@@ -22,6 +22,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "capi/error.h"
 #include "cnn/cnn.h"
 #include "cnn/manifest.h"
@@ -665,9 +667,7 @@ static void test_caffe_fc_equals_opencv(void **state)
     cvdnn_blob_free(&out);
     pcanbnn_model_destroy(m);
     pcanbnn_context_destroy(ctx);
-    char cmd[160];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    assert_int_equal(system(cmd), 0);
+    assert_int_equal(test_rm_rf(dir), 0);
 }
 
 /* Model errors name the file and the layer. */

@@ -15,6 +15,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "core/fileio.h"
 #include "encode/codec.h"
 #include "features/featset.h"
@@ -120,13 +122,6 @@ static void check_against_reference(pcanbnn_codec_t *c, const float *X, size_t n
     free(margin);
 }
 
-static uint8_t *slurp(const char *path, size_t *len)
-{
-    char *buf = NULL;
-    assert_int_equal(fio_read_file(path, &buf, len), PCANBNN_OK);
-    return (uint8_t *)buf;
-}
-
 static void spit(const char *path, const uint8_t *data, size_t len)
 {
     FILE *f = fopen(path, "wb");
@@ -170,7 +165,7 @@ static void test_save_load_encode_identical(void **state)
     /* loaded-then-saved is bit-identical */
     assert_int_equal(pcanbnn_codec_save(l, q), PCANBNN_OK);
     size_t n1, n2;
-    uint8_t *b1 = slurp(p, &n1), *b2 = slurp(q, &n2);
+    uint8_t *b1 = test_slurp(p, &n1), *b2 = test_slurp(q, &n2);
     assert_int_equal(n1, n2);
     assert_int_equal(n1, codec_file_size(c));
     assert_memory_equal(b1, b2, n1);
@@ -354,7 +349,7 @@ static void test_determinism_and_balance(void **state)
         assert_int_equal(pcanbnn_codec_save(a, pa), PCANBNN_OK);
         assert_int_equal(pcanbnn_codec_save(b, pb), PCANBNN_OK);
         size_t na, nb;
-        uint8_t *fa = slurp(pa, &na), *fb = slurp(pb, &nb);
+        uint8_t *fa = test_slurp(pa, &na), *fb = test_slurp(pb, &nb);
         assert_int_equal(na, nb);
         assert_memory_equal(fa, fb, na);
         free(fa);
@@ -387,7 +382,7 @@ static void test_damaged_codec_refused(void **state)
     const char *p = tmp_path("dmg.codec"), *q = tmp_path("dmg_bad.codec");
     assert_int_equal(pcanbnn_codec_save(c, p), PCANBNN_OK);
     size_t len;
-    uint8_t *b = slurp(p, &len);
+    uint8_t *b = test_slurp(p, &len);
     uint8_t *m = malloc(len + 4);
     /* truncated anywhere */
     size_t cuts[] = {0, 7, 100, 127, 128, 200, len - 1};
@@ -427,7 +422,7 @@ static void test_damaged_codec_refused(void **state)
     /* a failed save leaves nothing behind and an existing file intact */
     assert_int_equal(pcanbnn_codec_save(c, tmp_path("no/dir/x.codec")), PCANBNN_ERR_IO);
     size_t len2;
-    uint8_t *b2 = slurp(p, &len2);
+    uint8_t *b2 = test_slurp(p, &len2);
     assert_int_equal(len, len2);
     assert_memory_equal(b, b2, len);
     free(b2);
@@ -505,7 +500,7 @@ static void test_cli_train(void **state)
     const char *lib = tmp_path("lib.codec");
     assert_int_equal(pcanbnn_codec_save(c, lib), PCANBNN_OK);
     size_t n1, n2;
-    uint8_t *b1 = slurp(out, &n1), *b2 = slurp(lib, &n2);
+    uint8_t *b1 = test_slurp(out, &n1), *b2 = test_slurp(lib, &n2);
     assert_int_equal(n1, n2);
     assert_memory_equal(b1, b2, n1);
     free(b1);
@@ -523,7 +518,7 @@ static void test_cli_train(void **state)
     snprintf(args, sizeof args, "train --features '%s/missing.feat' --out '%s'", dir, none);
     assert_int_equal(run_cli(cli, args), 1);
     size_t len;
-    uint8_t *fb = slurp(feat, &len);
+    uint8_t *fb = test_slurp(feat, &len);
     fb[len - 100] ^= 4;
     spit(feat, fb, len);
     free(fb);
@@ -551,8 +546,6 @@ int main(void)
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     pcanbnn_context_destroy(ctx);
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    if (system(cmd) != 0) return 1;
+    if (test_rm_rf(dir)) return 1;
     return rc;
 }

@@ -14,6 +14,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "capi/error.h"
 #include "core/fileio.h"
 #include "pcanbnn.h"
@@ -311,8 +313,6 @@ int main(void)
 #endif
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
-    if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", tmpdir);
+    if (test_rm_rf(tmpdir)) fprintf(stderr, "could not remove %s\n", tmpdir);
     return rc;
 }

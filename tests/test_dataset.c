@@ -13,6 +13,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "pcanbnn.h"
 
 static char tmpdir[256];
@@ -53,9 +55,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     (void)state;
-    char cmd[600];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
-    return system(cmd) == 0 ? 0 : -1;
+    return test_rm_rf(tmpdir);
 }
 
 /* Expect a failure with `status` whose detail contains every given fragment. */

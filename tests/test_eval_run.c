@@ -18,6 +18,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "cv/plot.h"
 #include "pcanbnn.h"
 
@@ -39,12 +41,7 @@ static int setup(void **state)
         fprintf(stderr, "synth: %s\n", pcanbnn_last_error());
         return -1;
     }
-    model = getenv("PCANBNN_TEST_MODEL");
-    if (!model) model = "models/efficientnet-lite0";
-    struct stat sb;
-    char man[512];
-    snprintf(man, sizeof man, "%s/manifest", model);
-    have_model = stat(man, &sb) == 0;
+    model = test_model_dir(&have_model);
     if (!have_model) fprintf(stderr, "note: no model at %s: checking the run without methods\n", model);
     return pcanbnn_context_create(&ctx, PCANBNN_BACKEND_AUTO, NULL) == PCANBNN_OK ? 0 : -1;
 }
@@ -53,27 +50,7 @@ static int teardown(void **state)
 {
     (void)state;
     pcanbnn_context_destroy(ctx);
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
-}
-
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
-        free(b);
-        b = NULL;
-    }
-    fclose(f);
-    if (b) b[n] = 0;
-    if (len) *len = (size_t)n;
-    return b;
+    return test_rm_rf(dir);
 }
 
 static size_t count_lines(const char *s)
@@ -157,7 +134,7 @@ static void test_end_to_end(void **state)
         char p[400];
         snprintf(p, sizeof p, "%s/%s", rep, files[i]);
         size_t len = 0;
-        char *b = slurp(p, &len);
+        char *b = test_slurp(p, &len);
         assert_non_null(b);
         assert_true(len > 0);
         free(b);
@@ -171,16 +148,16 @@ static void test_end_to_end(void **state)
 
     char p[400];
     snprintf(p, sizeof p, "%s/curves.csv", rep);
-    char *csv = slurp(p, NULL);
+    char *csv = test_slurp(p, NULL);
     assert_non_null(csv);
     assert_int_equal(count_lines(csv), 1 + 6 * nm * nd);
     snprintf(p, sizeof p, "%s/tasks.csv", rep);
-    char *tasks = slurp(p, NULL);
+    char *tasks = test_slurp(p, NULL);
     assert_non_null(tasks);
     assert_int_equal(count_lines(tasks), 1 + nt);
     free(tasks);
     snprintf(p, sizeof p, "%s/report.md", rep);
-    char *md = slurp(p, NULL);
+    char *md = test_slurp(p, NULL);
     assert_non_null(md);
     assert_non_null(strstr(md, "candidates N^D | 20"));
     assert_non_null(strstr(md, "| *chance* | 0.050 | 0.050 | 0.100 |"));
@@ -192,13 +169,13 @@ static void test_end_to_end(void **state)
     assert_int_equal(pcanbnn_eval_run(&ev, ctx, ds, model, rep, &o), PCANBNN_OK);
     pcanbnn_eval_destroy(ev);
     snprintf(p, sizeof p, "%s/report.md", rep);
-    md = slurp(p, NULL);
+    md = test_slurp(p, NULL);
     char want[64];
     snprintf(want, sizeof want, "%zu of %zu pairs came from the cache", nt, nt);
     assert_non_null(strstr(md, want));
     free(md);
     snprintf(p, sizeof p, "%s/curves.csv", rep);
-    char *csv2 = slurp(p, NULL);
+    char *csv2 = test_slurp(p, NULL);
     assert_non_null(csv2);
     assert_string_equal(csv, csv2);
     free(csv);
@@ -214,7 +191,7 @@ static void test_end_to_end(void **state)
     assert_int_equal(pcanbnn_eval_run(&ev, ctx, ds, model, rep, &o), PCANBNN_OK);
     pcanbnn_eval_destroy(ev);
     snprintf(p, sizeof p, "%s/report.md", rep);
-    md = slurp(p, NULL);
+    md = test_slurp(p, NULL);
     snprintf(want, sizeof want, "0 of %zu pairs came from the cache", nt);
     assert_non_null(strstr(md, want));
     free(md);

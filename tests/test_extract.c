@@ -16,6 +16,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "capi/error.h"
 #include "cv/dnn.h"
 #include "features/extract.h"
@@ -99,9 +101,7 @@ static int teardown(void **state)
     pcanbnn_set_log(NULL, NULL, PCANBNN_LOG_WARN);
     pcanbnn_model_destroy(model);
     pcanbnn_context_destroy(ctx);
-    char cmd[400];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return test_rm_rf(dir);
 }
 
 /* Three boxes per image: whole, left half, a centred square. */

@@ -12,6 +12,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "capi/error.h"
 #include "features/featset.h"
 #include "pcanbnn.h"
@@ -62,13 +64,6 @@ static void make_set(feat_set_t *fs, uint32_t n_images, uint32_t dim)
     free(cnt);
 }
 
-static uint8_t *slurp(const char *path, size_t *len)
-{
-    char *buf = NULL;
-    assert_int_equal(fio_read_file(path, &buf, len), PCANBNN_OK);
-    return (uint8_t *)buf;
-}
-
 static void spit(const char *path, const uint8_t *data, size_t len)
 {
     FILE *f = fopen(path, "wb");
@@ -107,7 +102,7 @@ static void test_round_trip_bit_identical(void **state)
     /* loaded-then-saved is bit-identical (ALGORITHMS.md §5.3) */
     assert_int_equal(featfile_write(p2, &rd), PCANBNN_OK);
     size_t n1, n2;
-    uint8_t *b1 = slurp(p1, &n1), *b2 = slurp(p2, &n2);
+    uint8_t *b1 = test_slurp(p1, &n1), *b2 = test_slurp(p2, &n2);
     assert_int_equal(n1, n2);
     assert_memory_equal(b1, b2, n1);
     assert_int_equal(featfile_open(p2, &rd2), PCANBNN_OK);
@@ -153,7 +148,7 @@ static void test_truncated_refused(void **state)
     const char *p = tmp_path("t.feat"), *q = tmp_path("t_cut.feat");
     assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
     size_t n;
-    uint8_t *b = slurp(p, &n);
+    uint8_t *b = test_slurp(p, &n);
     size_t cuts[] = {0, 5, 11, 100, 191, 192, 300, n / 2, n - 4, n - 1};
     for (size_t c = 0; c < sizeof cuts / sizeof cuts[0]; c++) {
         spit(q, b, cuts[c]);
@@ -183,7 +178,7 @@ static void test_bit_flips_refused(void **state)
     const char *p = tmp_path("f.feat"), *q = tmp_path("f_bad.feat");
     assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
     size_t n;
-    uint8_t *b = slurp(p, &n);
+    uint8_t *b = test_slurp(p, &n);
     uint8_t *c = malloc(n);
     /* one bit in every header byte and in every 5th byte after it: all refused, none crash */
     for (size_t i = 0; i < n; i += i < 192 ? 1 : 5) {
@@ -213,7 +208,7 @@ static void test_wrong_version_refused(void **state)
     const char *p = tmp_path("v.feat");
     assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
     size_t n;
-    uint8_t *b = slurp(p, &n);
+    uint8_t *b = test_slurp(p, &n);
     b[8] = 2; /* version 2, with a correct header checksum */
     uint32_t crc = fio_crc32c(0, b, 188);
     for (int i = 0; i < 4; i++) b[188 + i] = (uint8_t)(crc >> (8 * i));
@@ -237,14 +232,14 @@ static void test_failed_write_keeps_old_file(void **state)
     const char *p = tmp_path("keep.feat");
     assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
     size_t n0;
-    uint8_t *b0 = slurp(p, &n0);
+    uint8_t *b0 = test_slurp(p, &n0);
     make_set(&bad, 4, 8);
     bad.off[2] = bad.off[3] + 1; /* non-monotone offsets */
     assert_int_equal(featfile_write(p, &bad), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_non_null(strstr(pcanbnn_last_error(), "off["));
     assert_int_equal(featfile_write(tmp_path("no/such/dir/x.feat"), &fs), PCANBNN_ERR_IO);
     size_t n1;
-    uint8_t *b1 = slurp(p, &n1);
+    uint8_t *b1 = test_slurp(p, &n1);
     assert_int_equal(n0, n1);
     assert_memory_equal(b0, b1, n0);
     assert_int_equal(featfile_open(p, &rd), PCANBNN_OK);
@@ -302,8 +297,6 @@ int main(void)
         cmocka_unit_test(test_public_accessors),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    if (system(cmd) != 0) return 1;
+    if (test_rm_rf(dir)) return 1;
     return rc;
 }

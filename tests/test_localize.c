@@ -16,6 +16,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "pcanbnn.h"
 
 static pcanbnn_context_t *ctx;
@@ -27,12 +29,7 @@ static int setup(void **state)
 {
     (void)state;
     snprintf(dir, sizeof dir, "/tmp/test_localize.%ld", (long)getpid());
-    model = getenv("PCANBNN_TEST_MODEL");
-    if (!model) model = "models/efficientnet-lite0";
-    char man[512];
-    struct stat sb;
-    snprintf(man, sizeof man, "%s/manifest", model);
-    have_model = stat(man, &sb) == 0;
+    model = test_model_dir(&have_model);
     return pcanbnn_context_create(&ctx, PCANBNN_BACKEND_AUTO, NULL) == PCANBNN_OK ? 0 : -1;
 }
 
@@ -40,9 +37,7 @@ static int teardown(void **state)
 {
     (void)state;
     pcanbnn_context_destroy(ctx);
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return test_rm_rf(dir);
 }
 
 /* Index of the map image nearest to pose q (heading within 90°), as cmd_localize does. */

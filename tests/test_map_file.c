@@ -15,6 +15,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "core/fileio.h"
 #include "index/map.h"
 #include "pcanbnn.h"
@@ -63,13 +65,6 @@ static char *path_of(const char *name)
     i = (i + 1) % 8;
     snprintf(p[i], sizeof p[i], "%s/%s", dir, name);
     return p[i];
-}
-
-static uint8_t *slurp(const char *path, size_t *n)
-{
-    char *b;
-    assert_int_equal(fio_read_file(path, &b, n), PCANBNN_OK);
-    return (uint8_t *)b;
 }
 
 enum { K_BODW20, K_BIN12_LIB, K_BODW12_PARTIAL, K_BODF, K_PCA, K_EMPTY_LIB, K_COUNT };
@@ -205,7 +200,7 @@ static void test_round_trip(void **state)
         assert_memory_equal(&ia, &ib, sizeof ia);
         assert_int_equal(pcanbnn_map_save(l, p2), PCANBNN_OK);
         size_t n1, n2;
-        uint8_t *b1 = slurp(p1, &n1), *b2 = slurp(p2, &n2);
+        uint8_t *b1 = test_slurp(p1, &n1), *b2 = test_slurp(p2, &n2);
         assert_int_equal(n1, n2);
         assert_memory_equal(b1, b2, n1);
         free(b1);
@@ -259,7 +254,7 @@ static void test_change_loaded(void **state)
         add_images(f, kind, 131, 160);
         assert_int_equal(pcanbnn_map_save(f, p3), PCANBNN_OK);
         size_t n2, n3;
-        uint8_t *b2 = slurp(p2, &n2), *b3 = slurp(p3, &n3);
+        uint8_t *b2 = test_slurp(p2, &n2), *b3 = test_slurp(p3, &n3);
         assert_int_equal(n2, n3);
         assert_memory_equal(b2, b3, n2);
         free(b2);
@@ -290,7 +285,7 @@ static void test_damaged(void **state)
     assert_int_equal(pcanbnn_map_save(m, p), PCANBNN_OK);
     pcanbnn_map_destroy(m);
     size_t n;
-    uint8_t *b = slurp(p, &n);
+    uint8_t *b = test_slurp(p, &n);
     uint8_t *c = malloc(n);
     assert_int_equal(load_bytes(b, n), PCANBNN_OK);
     /* truncated anywhere */
@@ -339,7 +334,7 @@ static void test_atomic_save(void **state)
     char *p = path_of("atomic.map");
     assert_int_equal(pcanbnn_map_save(m, p), PCANBNN_OK);
     size_t n0;
-    uint8_t *before = slurp(p, &n0);
+    uint8_t *before = test_slurp(p, &n0);
     /* a save that cannot complete (the target is a folder's entry that cannot be replaced: a folder) leaves the
      * old contents intact; here: saving into a folder that does not exist fails and creates nothing */
     assert_int_equal(pcanbnn_map_save(m, "/nonexistent-folder/x.map"), PCANBNN_ERR_IO);
@@ -353,7 +348,7 @@ static void test_atomic_save(void **state)
     while ((e = readdir(dd))) assert_null(strstr(e->d_name, ".tmp."));
     closedir(dd);
     size_t n1;
-    uint8_t *after = slurp(p, &n1);
+    uint8_t *after = test_slurp(p, &n1);
     assert_int_equal(n0, n1);
     assert_memory_equal(before, after, n0);
     free(before);

@@ -16,6 +16,8 @@
 
 #include <cmocka.h>
 
+#include "support.h"
+
 #include "cv/image_io.h"
 #include "pcanbnn.h"
 #include "synth/raycast.h"
@@ -47,27 +49,8 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     (void)state;
-    char cmd[600];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s' '%s'", dir_a, dir_b);
-    return system(cmd) == 0 ? 0 : -1;
-}
-
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
-        free(b);
-        b = NULL;
-    }
-    fclose(f);
-    if (b) b[n] = '\0';
-    *len = (size_t)n;
-    return b;
+    int ra = test_rm_rf(dir_a), rb = test_rm_rf(dir_b);
+    return ra || rb ? -1 : 0;
 }
 
 static void same_file(const char *name)
@@ -76,7 +59,7 @@ static void same_file(const char *name)
     snprintf(pa, sizeof pa, "%s/%s", dir_a, name);
     snprintf(pb, sizeof pb, "%s/%s", dir_b, name);
     size_t la, lb;
-    char *a = slurp(pa, &la), *b = slurp(pb, &lb);
+    char *a = test_slurp(pa, &la), *b = test_slurp(pb, &lb);
     if (!a || !b) fail_msg("cannot read %s or %s", pa, pb);
     if (la != lb || memcmp(a, b, la) != 0) fail_msg("%s differs between runs", name);
     free(a);
@@ -183,7 +166,7 @@ static void test_overlap_csv(void **state)
     char p[512];
     snprintf(p, sizeof p, "%s/overlap.csv", dir_a);
     size_t len;
-    char *text = slurp(p, &len);
+    char *text = test_slurp(p, &len);
     assert_non_null(text);
     assert_true(!strncmp(text, "image,traversal,other_image,other_traversal,rank,distance_m,heading_diff_deg,overlap\n",
                          85));
@@ -267,7 +250,7 @@ static void test_world_file_checks(void **state)
     char p[512], q[600];
     snprintf(p, sizeof p, "%s/world.json", dir_b);
     size_t len;
-    char *text = slurp(p, &len);
+    char *text = test_slurp(p, &len);
     assert_non_null(text);
     char *seed = strstr(text, "\"seed\": 7");
     assert_non_null(seed);
@@ -380,9 +363,9 @@ static void test_options(void **state)
     char q[512];
     size_t l0, l1, i0, i1;
     snprintf(q, sizeof q, "%s/poses.csv", dir_b);
-    char *before = slurp(q, &l0);
+    char *before = test_slurp(q, &l0);
     snprintf(q, sizeof q, "%s/images/t0_00000.png", dir_b);
-    char *img_before = slurp(q, &i0);
+    char *img_before = test_slurp(q, &i0);
     assert_non_null(before);
     assert_non_null(img_before);
     pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
@@ -394,9 +377,9 @@ static void test_options(void **state)
     assert_int_equal(pcanbnn_synth(dir_b, &o), PCANBNN_ERR_CANCELLED);
     assert_true(calls >= 3);
     snprintf(q, sizeof q, "%s/poses.csv", dir_b);
-    char *after = slurp(q, &l1);
+    char *after = test_slurp(q, &l1);
     snprintf(q, sizeof q, "%s/images/t0_00000.png", dir_b);
-    char *img_after = slurp(q, &i1);
+    char *img_after = test_slurp(q, &i1);
     assert_true(after && img_after && l0 == l1 && i0 == i1);
     assert_memory_equal(before, after, l0);
     assert_memory_equal(img_before, img_after, i0);

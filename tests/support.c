@@ -1,0 +1,39 @@
+/* support.c — see support.h. */
+#include "support.h"
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <sys/stat.h>
+
+#include <cmocka.h>
+
+#include "core/fileio.h"
+#include "pcanbnn.h"
+
+void *test_slurp(const char *path, size_t *len)
+{
+    char *buf = NULL;
+    if (fio_read_file(path, &buf, len) != PCANBNN_OK) fail_msg("cannot read %s: %s", path, pcanbnn_last_error());
+    return buf;
+}
+
+int test_rm_rf(const char *dir)
+{
+    char cmd[1100];
+    if (snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir) >= (int)sizeof cmd) return -1;
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+const char *test_model_dir(int *have)
+{
+    const char *model = getenv("PCANBNN_TEST_MODEL");
+    if (!model) model = "models/efficientnet-lite0";
+    char man[1100];
+    struct stat sb;
+    snprintf(man, sizeof man, "%s/manifest", model);
+    *have = stat(man, &sb) == 0;
+    return model;
+}

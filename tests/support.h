@@ -1,0 +1,18 @@
+/* support.h — helpers shared by the cmocka test programs (tests/support.c is linked into each of them). */
+#ifndef PCANBNN_TEST_SUPPORT_H
+#define PCANBNN_TEST_SUPPORT_H
+
+#include <stddef.h>
+
+/* The whole file at path, NUL-terminated, malloc'ed (caller frees); *len its size (len may be NULL). A file
+ * that cannot be read fails the running test with the path and the reason. */
+void *test_slurp(const char *path, size_t *len);
+
+/* Remove dir and everything below it (teardown of a test's scratch folder); 0 on success. */
+int test_rm_rf(const char *dir);
+
+/* The model folder the end-to-end tests use: $PCANBNN_TEST_MODEL, else models/efficientnet-lite0 (made by
+ * `make model`); *have = 1 when its manifest exists. */
+const char *test_model_dir(int *have);
+
+#endif
