@@ -26,6 +26,10 @@ int cli_fail(const char *cmd, const char *what, pcanbnn_status_t st);
 /* Write s as a JSON string literal (quotes, escapes for '"', '\\' and control characters). */
 void cli_json_string(FILE *f, const char *s);
 
+/* In a "--name value" loop at argv[*i]: the value after it (advancing *i), or NULL after printing
+ * "pcanbnn CMD: 'NAME' needs a value (or is unknown)" when none follows. */
+const char *cli_value(const char *cmd, int argc, char **argv, int *i);
+
 /* --l2 both|before|after|none → PCANBNN_PROJECT_L2_* flags; -1 (after a message naming cmd) otherwise. */
 int cli_parse_l2(const char *cmd, const char *value, unsigned *flags);
 

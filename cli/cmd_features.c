@@ -32,15 +32,13 @@ static int run_features(int argc, char **argv)
             usage(stdout);
             return 0;
         }
-        if (i + 1 >= argc) {
-            fprintf(stderr, "pcanbnn features: '%s' needs a value (or is unknown)\n", a);
-            return 2;
-        }
-        if (!strcmp(a, "--dataset")) dataset = argv[++i];
-        else if (!strcmp(a, "--model")) model_arg = argv[++i];
-        else if (!strcmp(a, "--out")) out = argv[++i];
-        else if (!strcmp(a, "--proposer")) proposer = argv[++i];
-        else if (!strcmp(a, "--bing-model")) bing = argv[++i];
+        const char *v = cli_value("features", argc, argv, &i);
+        if (!v) return 2;
+        if (!strcmp(a, "--dataset")) dataset = v;
+        else if (!strcmp(a, "--model")) model_arg = v;
+        else if (!strcmp(a, "--out")) out = v;
+        else if (!strcmp(a, "--proposer")) proposer = v;
+        else if (!strcmp(a, "--bing-model")) bing = v;
         else {
             fprintf(stderr, "pcanbnn features: unknown argument '%s'\n", a);
             return 2;

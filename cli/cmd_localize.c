@@ -172,11 +172,8 @@ static int run_localize(int argc, char **argv)
             usage(stdout);
             return 0;
         }
-        if (i + 1 >= argc) {
-            fprintf(stderr, "pcanbnn localize: '%s' needs a value (or is unknown)\n", a);
-            return 2;
-        }
-        const char *v = argv[++i];
+        const char *v = cli_value("localize", argc, argv, &i);
+        if (!v) return 2;
         char *end = NULL;
         if (!strcmp(a, "--map")) map_path = v;
         else if (!strcmp(a, "--features")) feats_path = v;

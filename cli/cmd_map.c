@@ -166,11 +166,8 @@ static int parse(args_t *a, int argc, char **argv)
             a->json = 1;
             continue;
         }
-        if (i + 1 >= argc) {
-            fprintf(stderr, "pcanbnn map: '%s' needs a value (or is unknown)\n", s);
-            return 2;
-        }
-        const char *v = argv[++i];
+        const char *v = cli_value("map", argc, argv, &i);
+        if (!v) return 2;
         char *end = NULL;
         if (!strcmp(s, "--features")) a->features = v;
         else if (!strcmp(s, "--method")) a->method = v;

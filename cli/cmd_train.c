@@ -52,11 +52,8 @@ static int run_train(int argc, char **argv)
             usage(stdout);
             return 0;
         }
-        if (i + 1 >= argc) {
-            fprintf(stderr, "pcanbnn train: '%s' needs a value (or is unknown)\n", a);
-            return 2;
-        }
-        const char *v = argv[++i];
+        const char *v = cli_value("train", argc, argv, &i);
+        if (!v) return 2;
         if (!strcmp(a, "--features")) feats_path = v;
         else if (!strcmp(a, "--out")) out = v;
         else if (!strcmp(a, "--binarizer")) binarizer = v;

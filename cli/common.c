@@ -17,6 +17,15 @@ int cli_fail(const char *cmd, const char *what, pcanbnn_status_t st)
     return 1;
 }
 
+const char *cli_value(const char *cmd, int argc, char **argv, int *i)
+{
+    if (*i + 1 >= argc) {
+        fprintf(stderr, "pcanbnn %s: '%s' needs a value (or is unknown)\n", cmd, argv[*i]);
+        return NULL;
+    }
+    return argv[++*i];
+}
+
 static const char *const l2_names[4] = {"none", "before", "after", "both"}; /* by flags */
 
 int cli_parse_l2(const char *cmd, const char *value, unsigned *flags)
