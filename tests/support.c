@@ -6,6 +6,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <sys/stat.h>
 
 #include <cmocka.h>
@@ -18,6 +19,16 @@ void *test_slurp(const char *path, size_t *len)
     char *buf = NULL;
     if (fio_read_file(path, &buf, len) != PCANBNN_OK) fail_msg("cannot read %s: %s", path, pcanbnn_last_error());
     return buf;
+}
+
+void test_files_equal(const char *a, const char *b)
+{
+    size_t na, nb;
+    char *x = test_slurp(a, &na), *y = test_slurp(b, &nb);
+    int same = na == nb && memcmp(x, y, na) == 0;
+    free(x);
+    free(y);
+    if (!same) fail_msg("%s (%zu bytes) and %s (%zu bytes) differ", a, na, b, nb);
 }
 
 int test_rm_rf(const char *dir)

@@ -8,6 +8,9 @@
  * that cannot be read fails the running test with the path and the reason. */
 void *test_slurp(const char *path, size_t *len);
 
+/* Fail the running test unless the files at a and b have the same bytes. */
+void test_files_equal(const char *a, const char *b);
+
 /* Remove dir and everything below it (teardown of a test's scratch folder); 0 on success. */
 int test_rm_rf(const char *dir);
 

@@ -348,12 +348,7 @@ static void test_determinism_and_balance(void **state)
         const char *pa = tmp_path("da.codec"), *pb = tmp_path("db.codec");
         assert_int_equal(pcanbnn_codec_save(a, pa), PCANBNN_OK);
         assert_int_equal(pcanbnn_codec_save(b, pb), PCANBNN_OK);
-        size_t na, nb;
-        uint8_t *fa = test_slurp(pa, &na), *fb = test_slurp(pb, &nb);
-        assert_int_equal(na, nb);
-        assert_memory_equal(fa, fb, na);
-        free(fa);
-        free(fb);
+        test_files_equal(pa, pb);
         if (kinds[t] != PCANBNN_BINARIZER_SRP)
             for (unsigned j = 0; j < 16; j++) {
                 size_t ones = 0;
@@ -499,12 +494,7 @@ static void test_cli_train(void **state)
                      PCANBNN_OK);
     const char *lib = tmp_path("lib.codec");
     assert_int_equal(pcanbnn_codec_save(c, lib), PCANBNN_OK);
-    size_t n1, n2;
-    uint8_t *b1 = test_slurp(out, &n1), *b2 = test_slurp(lib, &n2);
-    assert_int_equal(n1, n2);
-    assert_memory_equal(b1, b2, n1);
-    free(b1);
-    free(b2);
+    test_files_equal(out, lib);
     pcanbnn_codec_destroy(c);
 
     /* usage errors → 2; unreadable or damaged features → 1; no codec written */

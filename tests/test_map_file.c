@@ -199,12 +199,7 @@ static void test_round_trip(void **state)
         ib.mapped = 0;
         assert_memory_equal(&ia, &ib, sizeof ia);
         assert_int_equal(pcanbnn_map_save(l, p2), PCANBNN_OK);
-        size_t n1, n2;
-        uint8_t *b1 = test_slurp(p1, &n1), *b2 = test_slurp(p2, &n2);
-        assert_int_equal(n1, n2);
-        assert_memory_equal(b1, b2, n1);
-        free(b1);
-        free(b2);
+        test_files_equal(p1, p2);
         assert_same_answers(m, l, kind);
         for (uint32_t j = 0; j < pcanbnn_map_images(m); j += 17) {
             const char *na, *nb;
@@ -253,12 +248,7 @@ static void test_change_loaded(void **state)
         add_images(f, kind, 6, 130);
         add_images(f, kind, 131, 160);
         assert_int_equal(pcanbnn_map_save(f, p3), PCANBNN_OK);
-        size_t n2, n3;
-        uint8_t *b2 = test_slurp(p2, &n2), *b3 = test_slurp(p3, &n3);
-        assert_int_equal(n2, n3);
-        assert_memory_equal(b2, b3, n2);
-        free(b2);
-        free(b3);
+        test_files_equal(p2, p3);
         assert_same_answers(l, f, kind);
         pcanbnn_map_destroy(f);
         pcanbnn_map_destroy(l);

@@ -58,12 +58,7 @@ static void same_file(const char *name)
     char pa[512], pb[512];
     snprintf(pa, sizeof pa, "%s/%s", dir_a, name);
     snprintf(pb, sizeof pb, "%s/%s", dir_b, name);
-    size_t la, lb;
-    char *a = test_slurp(pa, &la), *b = test_slurp(pb, &lb);
-    if (!a || !b) fail_msg("cannot read %s or %s", pa, pb);
-    if (la != lb || memcmp(a, b, la) != 0) fail_msg("%s differs between runs", name);
-    free(a);
-    free(b);
+    test_files_equal(pa, pb); /* the same between runs */
 }
 
 static void test_deterministic(void **state)
