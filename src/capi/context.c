@@ -1,10 +1,9 @@
 /* context.c — context create/destroy, backend choice (auto → OpenCL if a device builds our programs, else host
  * with one warning line), options by key, device description. */
-#include <omp.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/context.h"
 #ifndef PCANBNN_NO_OPENCL
 #include "cl/cl_runtime.h"
@@ -20,13 +19,6 @@ PCANBNN_API const char *pcanbnn_backend_name(pcanbnn_backend_t backend)
     case PCANBNN_BACKEND_HOST: return "host";
     }
     return "unknown";
-}
-
-int ctx_threads(const pcanbnn_context_t *ctx)
-{
-    if (ctx && ctx->threads > 0) return ctx->threads;
-    int n = omp_get_num_procs();
-    return n > 0 ? n : 1;
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_context_create(pcanbnn_context_t **out, pcanbnn_backend_t backend,

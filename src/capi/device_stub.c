@@ -1,5 +1,5 @@
 /* device_stub.c — device listing and cache folder for builds without OpenCL (NO_OPENCL=1). */
-#include "capi/error.h"
+#include "core/error.h"
 
 #ifdef PCANBNN_NO_OPENCL
 PCANBNN_API pcanbnn_status_t pcanbnn_device_list(pcanbnn_device_info_t *out, size_t capacity, size_t *count)

@@ -6,7 +6,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/context.h"
 #include "host/hamming.h"
 #ifndef PCANBNN_NO_OPENCL

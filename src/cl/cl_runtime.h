@@ -6,7 +6,7 @@
 #define CL_TARGET_OPENCL_VERSION 120
 #include <CL/cl.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 
 #ifdef __cplusplus
 extern "C" {

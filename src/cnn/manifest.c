@@ -9,7 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/fileio.h"
 
 enum {

@@ -1,7 +1,7 @@
 /* preprocess.c — crop → warp → channel order → (x − mean) · scale → CHW floats (see cnn.h). */
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "cnn/cnn.h"
 
 void cnn_preprocess(const cnn_manifest_t *m, const uint8_t *bgr, float *out)

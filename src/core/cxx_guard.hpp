@@ -8,7 +8,7 @@
 #include <new>
 #include <utility>
 
-#include "capi/error.h"
+#include "core/error.h"
 
 template <typename F> pcanbnn_status_t cxx_guard(const char *library, const char *what, F &&body)
 {

@@ -17,7 +17,7 @@
 #include <nmmintrin.h>
 #endif
 
-#include "capi/error.h"
+#include "core/error.h"
 
 static uint32_t crc_table[8][256];
 static pthread_once_t crc_once = PTHREAD_ONCE_INIT;

@@ -17,7 +17,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "capi/error.h"
+#include "core/error.h"
 
 struct cvdnn_net {
     cv::dnn::Net net;

@@ -10,7 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/fileio.h"
 
 extern "C" pcanbnn_status_t cvio_write_png(const char *path, const uint8_t *pix, int width, int height,

@@ -26,7 +26,7 @@
 #include <opencv2/ximgproc/edgeboxes.hpp>
 #include <opencv2/ximgproc/segmentation.hpp>
 
-#include "capi/error.h"
+#include "core/error.h"
 
 #define CVP_SS_SEED 1u /* libc's default seed: the order a fresh process gets */
 

@@ -9,7 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 
 PCANBNN_API pcanbnn_status_t pcanbnn_dataset_create(pcanbnn_dataset_t **out)
 {

@@ -4,7 +4,7 @@
  * separated, so two cameras back to back at one point do not overlap (§6.8 oracle 4). */
 #include <math.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "dataset/dataset.h"
 
 #define DEG2RAD (3.14159265358979323846 / 180.0)

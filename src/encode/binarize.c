@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "linalg/pca.h"
 
 pcanbnn_status_t enc_random_orthogonal(enc_rng_t *rng, size_t b, double *Q)

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/bytes.h"
 #include "core/fileio.h"
 #include "encode/binarize.h"

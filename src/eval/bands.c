@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "eval/protocol.h"
 
 enum { EV_PURPOSE_BANDS = 3 };

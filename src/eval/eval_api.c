@@ -8,7 +8,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "eval/eval.h"
 
 const char *const ev_all_methods[11] = {"dcnn",   "pca128", "pca256", "pca512", "bin12", "bin16",

@@ -20,7 +20,7 @@
 #include <sys/stat.h>
 #include <time.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "eval/eval.h"
 
 #define FEAT_NAME "features.pcf"

@@ -12,7 +12,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/context.h"
 #include "core/fileio.h"
 #include "cv/sift.h"

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/fileio.h"
 #include "cv/plot.h"
 #include "eval/eval.h"

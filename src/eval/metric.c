@@ -3,7 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "eval/protocol.h"
 
 /* NaN sorts after every number and equals other NaNs: -1 if a better than b, 0 equal, 1 worse. */

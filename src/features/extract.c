@@ -7,7 +7,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "cnn/cnn.h"
 #include "core/context.h"
 #include "cv/dnn.h"

@@ -30,7 +30,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/bytes.h"
 
 #define FEAT_MAGIC "PCNBFEAT"

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 
 #define MR HOST_DENSE_MR
 #define NR HOST_DENSE_NR

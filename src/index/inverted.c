@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "index/inverted.h"
 
 static int cmp_u32(const void *a, const void *b)

@@ -8,9 +8,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "index/map.h"
-#include "search/session.h"
+#include "index/map_features.h"
 
 #define BATCH_IMAGES 512u
 
@@ -22,7 +22,7 @@ typedef struct {
     float *rows;    /* gathered descriptors */
 } prep_t;
 
-static pcanbnn_status_t check_codec(const pcanbnn_map_t *m, const pcanbnn_codec_t *codec, size_t D, unsigned *d_out)
+pcanbnn_status_t mapf_check_codec(const pcanbnn_map_t *m, const pcanbnn_codec_t *codec, size_t D, unsigned *d_out)
 {
     size_t cD = 0, pca = 0;
     unsigned bits = 0;
@@ -41,17 +41,15 @@ static pcanbnn_status_t check_codec(const pcanbnn_map_t *m, const pcanbnn_codec_
     return PCANBNN_OK;
 }
 
-/* Rows used for an image with `parts` parts. */
-static uint32_t rows_of(const pcanbnn_map_t *m, uint32_t parts)
+uint32_t mapf_rows_of(const pcanbnn_map_t *m, uint32_t parts)
 {
     if (m->method == PCANBNN_METHOD_BODW || m->method == PCANBNN_METHOD_BODF)
         return parts < MAP_MAX_PER_IMAGE ? parts : MAP_MAX_PER_IMAGE;
     return parts ? 1 : 0;
 }
 
-/* Turn `total` gathered descriptor rows (D floats each) into codes or d-dimensional vectors. */
-static pcanbnn_status_t prepare_rows(const pcanbnn_map_t *m, pcanbnn_codec_t *codec, const float *rows, size_t total,
-                                     size_t D, unsigned d, uint32_t *codes, float *vecs, float *scratch)
+pcanbnn_status_t mapf_prepare_rows(const pcanbnn_map_t *m, pcanbnn_codec_t *codec, const float *rows, size_t total,
+                                   size_t D, unsigned d, uint32_t *codes, float *vecs, float *scratch)
 {
     if (map_is_binary(m)) return pcanbnn_codec_encode(codec, codes, rows, total);
     if (m->method == PCANBNN_METHOD_DCNN) {
@@ -78,7 +76,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, pcanbn
         ARG_CHECK(images[i] < n_img, "pcanbnn_map_add_features: image %u out of range (%zu in the file)", images[i],
                   n_img);
     unsigned d;
-    pcanbnn_status_t st = check_codec(map, codec, D, &d);
+    pcanbnn_status_t st = mapf_check_codec(map, codec, D, &d);
     if (st) return st;
     size_t pca = 0;
     if (codec) pcanbnn_codec_info(codec, NULL, &pca, NULL, NULL, NULL);
@@ -103,7 +101,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, pcanbn
         p.off[0] = 0;
         for (size_t i = 0; i < cnt; i++) {
             size_t img = images ? images[first + i] : first + i;
-            uint32_t r = rows_of(map, off[img + 1] - off[img]);
+            uint32_t r = mapf_rows_of(map, off[img + 1] - off[img]);
             if (r == 0) {
                 st = err_set(PCANBNN_ERR_FORMAT, "map features: image %zu (%s) has no parts", img,
                              pcanbnn_features_image_name(feats, img));
@@ -113,7 +111,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, pcanbn
             p.off[i + 1] = p.off[i] + r;
             names[i] = pcanbnn_features_image_name(feats, img);
         }
-        if (!st) st = prepare_rows(map, codec, p.rows, p.off[cnt], D, d, p.codes, p.vecs, scratch);
+        if (!st) st = mapf_prepare_rows(map, codec, p.rows, p.off[cnt], D, d, p.codes, p.vecs, scratch);
         if (!st)
             st = map_is_binary(map)
                      ? pcanbnn_map_add_codes(map, p.codes, p.off, cnt, names, poses ? poses + first : NULL)
@@ -137,7 +135,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map
     size_t n_img = 0, n_parts = 0, D = 0;
     pcanbnn_features_info(feats, &n_img, &n_parts, &D);
     unsigned d;
-    pcanbnn_status_t st = check_codec(map, codec, D, &d);
+    pcanbnn_status_t st = mapf_check_codec(map, codec, D, &d);
     if (st) return st;
     /* the library's codes come from the same parts the map's images use: part 0 for bin, all parts for bodw */
     const uint32_t *off = pcanbnn_features_offsets(feats);
@@ -160,35 +158,5 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map
     }
     if (!st) st = pcanbnn_map_set_library(map, codes, total);
     free(codes);
-    return st;
-}
-
-PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session, pcanbnn_codec_t *codec,
-                                                            pcanbnn_result_t *results, size_t k, size_t *n_results,
-                                                            const float *desc, size_t n_parts, size_t dim)
-{
-    ARG_CHECK(session && desc && n_results, "pcanbnn_session_query_features: NULL argument");
-    const pcanbnn_map_t *m = session_map(session);
-    ARG_CHECK(n_parts >= 1, "pcanbnn_session_query_features: no parts");
-    unsigned d;
-    pcanbnn_status_t st = check_codec(m, codec, dim, &d);
-    if (st) return st;
-    size_t pca = 0;
-    if (codec) pcanbnn_codec_info(codec, NULL, &pca, NULL, NULL, NULL);
-    uint32_t r = rows_of(m, (uint32_t)(n_parts > UINT32_MAX ? UINT32_MAX : n_parts));
-    size_t vd = m->method == PCANBNN_METHOD_DCNN ? dim : d;
-    uint32_t codes[MAP_MAX_PER_IMAGE];
-    float *vecs = map_is_binary(m) ? NULL : malloc((size_t)r * vd * sizeof *vecs);
-    float *scratch = pca && !map_is_binary(m) ? malloc((size_t)r * pca * sizeof *scratch) : NULL;
-    if ((!map_is_binary(m) && !vecs) || (pca && !map_is_binary(m) && !scratch)) {
-        free(vecs);
-        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "query features: out of memory");
-    }
-    st = prepare_rows(m, codec, desc, r, dim, d, codes, vecs, scratch);
-    if (!st)
-        st = map_is_binary(m) ? pcanbnn_session_query_codes(session, results, k, n_results, codes, r)
-                              : pcanbnn_session_query_vectors(session, results, k, n_results, vecs, r, vd);
-    free(vecs);
-    free(scratch);
     return st;
 }

@@ -9,7 +9,7 @@
 
 #include <flann/flann.hpp>
 
-#include "capi/error.h"
+#include "core/error.h"
 
 struct map_kdtree {
     flann::Matrix<float> data;

@@ -18,7 +18,7 @@
 #include <Eigen/SVD>
 #pragma GCC diagnostic pop
 
-#include "capi/error.h"
+#include "core/error.h"
 
 namespace {
 

@@ -19,7 +19,7 @@
 #include <Eigen/QR>
 #pragma GCC diagnostic pop
 
-#include "capi/error.h"
+#include "core/error.h"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "cv/proposals.h"
 
 void parts_options_default(parts_options_t *opt)

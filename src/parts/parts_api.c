@@ -3,7 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "cv/proposals.h"
 #include "parts/parts.h"
 #include "pcanbnn.h"

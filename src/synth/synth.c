@@ -16,7 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/fileio.h"
 #include "cv/image_io.h"
 #include "dataset/dataset.h"

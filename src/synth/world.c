@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "synth/noise.h"
 
 #define PI_F 3.14159265358979323846

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "linalg/vfc_linalg.h"
 
 #define VFC_SIGMA2_MIN 1e-8 /* loop condition σ² > 1e-8 */

@@ -4,7 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "vfc/vfc_result.h"
 
 void vfc_params_default(vfc_params_t *p)

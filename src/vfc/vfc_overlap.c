@@ -3,7 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "cv/sift.h"
 #include "vfc/vfc_cache.h"
 #include "vfc/vfc_result.h"

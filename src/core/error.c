@@ -1,5 +1,5 @@
 /* error.c — status strings, per-thread error detail, and the process-wide log sink. */
-#include "capi/error.h"
+#include "core/error.h"
 
 #include <pthread.h>
 #include <stdarg.h>

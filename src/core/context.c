@@ -1,0 +1,12 @@
+/* context.c — context internals every module below the ABI surface uses. The public context calls (create,
+ * options, devices) are in capi/context.c, above this layer. */
+#include <omp.h>
+
+#include "core/context.h"
+
+int ctx_threads(const pcanbnn_context_t *ctx)
+{
+    if (ctx && ctx->threads > 0) return ctx->threads;
+    int n = omp_get_num_procs();
+    return n > 0 ? n : 1;
+}
