@@ -2,22 +2,27 @@
  *
  *   score[i][j] = Σ_a min_g max(0, popcount(q_a XOR g) − r)      (g over the codes of image j)
  *
- * Layout: images in blocks of HOST_HAM_LANES consecutive images, slot-major inside a block — slot k holds code k
- * of each of the block's images contiguously (an image with fewer codes repeats its first one, which never changes
- * a minimum), so one vector load gives one code of 32 images and the minimum over an image's codes is a
- * lane-wise vector min with no horizontal reduction. Codes are stored in the narrowest lane that holds them:
- * 16-bit when bits ≤ 16 and the target has AVX512-BITALG (vpopcntw: 32 pairs per instruction), 32-bit when
- * bits ≤ 32 (vpopcntd), else 64-bit (vpopcntq). Builds without AVX512-VPOPCNTDQ run a portable loop over the
- * same layout. For 1 .. 14 and 17 .. 26 bits on AVX-512 the kernel's bit-sliced scheme is faster (20 bits: ~50
- * vpternlogd per 512 pairs against 3 instructions per 16 for vpopcntd), so the host runs it too, with intrinsics,
- * on the same ham_slices_t layout (see HAM_SLICED in hamming.c). The result is exact, so it equals the OpenCL kernel bit for bit. */
+ * Two layouts, chosen per database from the instruction-set level in use when it is built (host/cpu.h):
+ *
+ * Slot-major (AVX-512 for 15, 16 and 27 .. 64 bits; the portable popcount loop on non-x86 CPUs): images in blocks
+ * of HOST_HAM_LANES consecutive images, slot k holds code k of each of the block's images contiguously (an image
+ * with fewer codes repeats its first one, which never changes a minimum), so one vector load gives one code of 32
+ * images and the minimum over an image's codes is a lane-wise vector min with no horizontal reduction. Codes are
+ * stored in the narrowest lane that holds them (16-bit up to 16 bits: vpopcntw, 32-bit: vpopcntd, else vpopcntq).
+ *
+ * Bit-sliced (ham_slices_t below, the layout of the OpenCL kernel): on AVX-512 for 1 .. 14 and 17 .. 26 bits
+ * (20 bits: ~50 vpternlogd per 512 pairs against 3 instructions per 16 for vpopcntd), written with intrinsics in
+ * hamming_avx512.c; on every level without a vector popcount (x86-64's SSE2 baseline, AVX2, NEON) for all code
+ * lengths, from one generic source (ham_sliced.h) with 128- or 256-lane vectors.
+ *
+ * Every path counts exactly, so all levels, and the OpenCL kernel, give the same scores bit for bit. */
 #ifndef PCANBNN_HOST_HAMMING_H
 #define PCANBNN_HOST_HAMMING_H
 
 #include <stddef.h>
 #include <stdint.h>
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -25,7 +30,7 @@ extern "C" {
 
 #define HOST_HAM_LANES 32 /* images per block */
 
-/* Bit-sliced layout (kernels/hamming.cl reads it, and so does the host's AVX-512 path): blocks of
+/* Bit-sliced layout (kernels/hamming.cl reads it, and so do the host's sliced paths): blocks of
  * 32·vw images, lane l of a block is bit l % 32 of word l / 32 of a vw-word vector; slot k of a block holds code k
  * of each image (an image with fewer codes repeats its first code); planes[((slot · bits) + t) · npl + n] is bit t
  * of the slot's codes (n = 0) or its complement (n = 1, only with npl = 2); empty[b] marks images with no codes. */
@@ -48,8 +53,10 @@ typedef struct host_hamming {
     uint32_t *slot_off;     /* [n_blocks + 1]: block b owns slots slot_off[b] .. slot_off[b+1] */
     void *codes;            /* [n_slots][HOST_HAM_LANES] codes of `width` bytes, 64-byte aligned */
     uint32_t *empty;        /* [n_blocks]: bit l set when image 32·b + l has no codes */
-    int sliced;             /* 1: the bit-sliced path below is used instead (AVX-512, 1 .. 14 and 17 .. 26 bits) */
-    ham_slices_t sl;        /* vw = 16; npl = 2 up to 16 MB of planes, else 1 (XOR with the query instead) */
+    int level;              /* host_isa_t the database was laid out for (the scores use the same level's loops) */
+    int sliced;             /* 1: the bit-sliced layout `sl` is used instead of `codes` */
+    ham_slices_t sl;        /* vw = 16 (AVX-512), 8 (AVX2) or 4 (SSE2, NEON); npl = 2 up to 16 MB of planes,
+                             * else 1 (XOR with the query instead) */
 } host_hamming_t;
 
 /* Copy a CSR database (codes: uint32_t words for bits ≤ 32 else uint64_t; off: n_images + 1 entries) into *h.
@@ -64,7 +71,7 @@ void host_hamming_scores(const host_hamming_t *h, uint32_t *scores, uint8_t *min
                          const uint32_t *q_off, size_t nq, unsigned radius, int threads);
 
 /* Name of the inner loop in use ("avx512-bitsliced", "avx512-vpopcntw", "avx512-vpopcntd", "avx512-vpopcntq",
- * "portable"). */
+ * "avx2-bitsliced", "sse2-bitsliced", "neon-bitsliced", "portable"). */
 const char *host_hamming_variant(const host_hamming_t *h);
 
 #ifdef __cplusplus
