@@ -1,16 +1,20 @@
 # pcanbnn — top-level Makefile.
 #
-# Targets: all (library, CLI, tests, benchmarks), test, bench, demo, model, deps, install, clean.
+# Targets: all (both libraries, CLI, tests, benchmarks, examples), test, bench, demo, model, deps, install, clean;
+#          core (only libpcanbnn_core, its tests and the examples: needs nothing but a C toolchain),
+#          test-core (run those), test-aarch64 (cross-build the core for aarch64, run its tests under qemu).
 # Knobs:   DEBUG=1                     -O0 -g
 #          SANITIZE=address,undefined  sanitizer build (its own folder, build-address-undefined/)
 #          SANITIZE=thread             idem (build-thread/)
 #          NO_OPENCL=1                 host backend only (no OpenCL headers or loader needed)
+#          CROSS=aarch64-linux-gnu-    cross-build (core only, host backend; folder build-aarch64/)
 #          V=1                         show full commands
-#          ARCH=-march=native          target CPU flags (set ARCH= for a portable build)
+#          ARCH=                       target CPU flags; default none (runs on any x86-64 / aarch64, the host
+#                                      twins pick AVX2 / AVX-512 / NEON at run time); ARCH=-march=native opts in
 #          PREFIX=/usr/local           for install
-#          ONLY="src/core src/capi ..."   build the library from those folders only (module work)
 #
-# Layout: every src/**/*.c and src/**/*.cpp goes into the library; tests/test_*.c are one cmocka program each;
+# Layout: src/{core,capi,host,cl,encode,index,search,dataset,features} are libpcanbnn_core (C11 only); every other
+# src/**/*.c and src/**/*.cpp is libpcanbnn, linked against the core; tests/test_*.c are one cmocka program each;
 # bench/bench_X.c is the benchmark $(BUILD)/bench_X, linked with its parts bench/X_*.c and bench/common*.c; cli/pcanbnn.c + cli/cmd_*.c is the CLI
 # (each cmd_NAME.c defines `const cli_command_t cli_cmd_NAME`, collected into a generated table).
 # Extra rules from other modules live in mk/*.mk.
@@ -23,7 +27,13 @@ endif
 SONAME_MAJOR := 0
 VERSION := 0.1.0
 
-ifneq ($(SANITIZE),)
+CROSS ?=
+ifneq ($(CROSS),)
+# cross builds: the core only, host backend (no arm64 OpenCL loader installs beside the x86 one)
+CROSS_ARCH := $(firstword $(subst -, ,$(CROSS)))
+BUILD ?= build-$(CROSS_ARCH)
+override NO_OPENCL := 1
+else ifneq ($(SANITIZE),)
 BUILD ?= build-$(subst $(comma),-,$(SANITIZE))
 else
 BUILD ?= build
@@ -33,12 +43,14 @@ PREFIX ?= /usr/local
 CC ?= gcc
 CXX ?= g++
 ifeq ($(origin CC),default)
-CC := gcc
+CC := $(CROSS)gcc
 endif
 ifeq ($(origin CXX),default)
-CXX := g++
+CXX := $(CROSS)g++
 endif
-ARCH ?= -march=native
+AR := $(CROSS)ar
+# Portable by default: the host twins choose their SIMD level at run time (src/host/cpu.h).
+ARCH ?=
 
 ifeq ($(V),1)
 Q :=
@@ -53,7 +65,8 @@ OPT := -O3 -g1
 endif
 
 WARN := -Wall -Wextra -Wno-unused-parameter
-COMMON := $(OPT) $(ARCH) -fPIC -fopenmp -fvisibility=hidden -DPCANBNN_BUILDING -Iinclude -Isrc -I$(BUILD)/gen \
+# -ffp-contract=off: no FMA contraction, so that projections (and so code bits) are the same on every machine.
+COMMON := $(OPT) $(ARCH) -fPIC -fopenmp -ffp-contract=off -DPCANBNN_BUILDING -Iinclude -Isrc -I$(BUILD)/gen \
           $(WARN) -MMD -MP
 ifneq ($(SANITIZE),)
 COMMON += -fsanitize=$(SANITIZE) -fno-omit-frame-pointer
@@ -63,81 +76,134 @@ ifeq ($(NO_OPENCL),1)
 COMMON += -DPCANBNN_NO_OPENCL
 endif
 
-# Package flags come from $(BUILD)/config.mk, written after `make deps` (so a fresh machine installs first).
+# Goals that need only the core (a C toolchain): they never read the full library's package flags, so `make core`
+# does not install or look for OpenCV, Eigen, FLANN or BLAS.
+CORE_GOALS := core test-core core-lib core-tests core-static examples
 NODEPS_GOALS := clean deps help distclean
-ifeq ($(filter-out $(NODEPS_GOALS),$(or $(MAKECMDGOALS),all)),)
-else
+GOALS := $(or $(MAKECMDGOALS),all)
+ifneq ($(CROSS),)
+CORE_ONLY := 1
+else ifeq ($(filter-out $(CORE_GOALS) $(NODEPS_GOALS),$(GOALS)),)
+CORE_ONLY := 1
+endif
+
+# Package flags: $(BUILD)/config-core.mk (OpenCL, cmocka: whatever the machine has) and, for the full library,
+# $(BUILD)/config.mk, written after `make deps` (so a fresh machine installs first).
+ifneq ($(filter-out $(NODEPS_GOALS),$(GOALS)),)
+-include $(BUILD)/config-core.mk
+ifneq ($(CORE_ONLY),1)
 -include $(BUILD)/config.mk
 endif
+endif
+ifeq ($(CORE_NO_OPENCL),1)
+override NO_OPENCL := 1
+COMMON += -DPCANBNN_NO_OPENCL
+endif
 
-CFLAGS_ALL := -std=c11 $(COMMON) $(PKG_CFLAGS) $(CFLAGS)
-CXXFLAGS_ALL := -std=c++17 $(COMMON) $(PKG_CXXFLAGS) $(CXXFLAGS)
-LDLIBS_ALL := $(PKG_LIBS) -lgomp -lpthread -lm -ldl $(LDLIBS)
+# core objects keep default visibility: the version script (not -fvisibility) decides what libpcanbnn_core.so
+# exports, because the full library calls some of its internals (PCANBNN_PRIVATE node, computed below).
+CORE_FLAGS := -fno-semantic-interposition
+FULL_FLAGS := -fvisibility=hidden
+CFLAGS_CORE := -std=c11 $(COMMON) $(CORE_FLAGS) $(CORE_CFLAGS) $(CFLAGS)
+CFLAGS_ALL := -std=c11 $(COMMON) $(FULL_FLAGS) $(CORE_CFLAGS) $(PKG_CFLAGS) $(CFLAGS)
+CXXFLAGS_ALL := -std=c++17 $(COMMON) $(FULL_FLAGS) $(CORE_CFLAGS) $(PKG_CXXFLAGS) $(CXXFLAGS)
+CORE_LDLIBS := $(CORE_LIBS) -lgomp -lpthread -lm $(LDLIBS)
+LDLIBS_ALL := $(PKG_LIBS) $(CORE_LDLIBS)
+# static links pull in the FLANN kd-tree provider, which registers itself from a constructor
+FULL_STATIC_LD := -Wl,-u,pcanbnn_flann_anchor
 
-LIB_C := $(sort $(shell find src -name '*.c'))
+CORE_DIRS := src/core src/capi src/host src/cl src/encode src/index src/search src/dataset src/features
+ALL_C := $(sort $(shell find src -name '*.c'))
 LIB_CXX := $(sort $(shell find src -name '*.cpp'))
+CORE_C := $(filter $(addsuffix /%,$(CORE_DIRS)),$(ALL_C))
 ifeq ($(NO_OPENCL),1)
-LIB_C := $(filter-out src/cl/%,$(LIB_C))
+CORE_C := $(filter-out src/cl/%,$(CORE_C))
 endif
-# ONLY="src/core src/capi src/dataset" limits the library to those folders (for working on one module while
-# others are in progress); src/core and src/capi/error.c are always needed.
-ifneq ($(ONLY),)
-LIB_C := $(filter $(addsuffix /%,$(ONLY)),$(LIB_C))
-LIB_CXX := $(filter $(addsuffix /%,$(ONLY)),$(LIB_CXX))
-endif
+FULL_C := $(filter-out $(addsuffix /%,$(CORE_DIRS)),$(ALL_C))
 KERNELS := $(sort $(wildcard kernels/*.cl))
 GEN_KERNELS := $(BUILD)/gen/kernels_embedded.c
 
-LIB_OBJ := $(LIB_C:%.c=$(BUILD)/obj/%.o) $(LIB_CXX:%.cpp=$(BUILD)/obj/%.o)
+CORE_OBJ := $(CORE_C:%.c=$(BUILD)/obj/%.o)
 ifneq ($(NO_OPENCL),1)
-LIB_OBJ += $(BUILD)/obj/gen/kernels_embedded.o
+CORE_OBJ += $(BUILD)/obj/gen/kernels_embedded.o
 endif
+FULL_C_OBJ := $(FULL_C:%.c=$(BUILD)/obj/%.o)
+FULL_CXX_OBJ := $(LIB_CXX:%.cpp=$(BUILD)/obj/%.o)
+FULL_OBJ := $(FULL_C_OBJ) $(FULL_CXX_OBJ)
 
 CLI_SRC := cli/pcanbnn.c $(sort $(wildcard cli/cmd_*.c)) $(filter-out cli/pcanbnn.c cli/cmd_%,$(wildcard cli/*.c))
 CLI_CMDS := $(patsubst cli/cmd_%.c,%,$(sort $(wildcard cli/cmd_*.c)))
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/obj/%.o)
 
+# Tests of the core: they link only libpcanbnn_core.a, so they also run on the aarch64 build.
+CORE_TEST_NAMES := test_core test_dense test_project test_hamming test_host_dispatch test_featfile test_dataset \
+                   test_geometry test_map test_map_file test_map_threads test_search
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
-TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+CORE_TEST_SRC := $(filter $(addprefix tests/,$(addsuffix .c,$(CORE_TEST_NAMES))),$(TEST_SRC))
+FULL_TEST_SRC := $(filter-out $(CORE_TEST_SRC),$(TEST_SRC))
+CORE_TEST_BIN := $(CORE_TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+FULL_TEST_BIN := $(FULL_TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+TEST_BIN := $(CORE_TEST_BIN) $(FULL_TEST_BIN)
 TEST_SUPPORT := $(filter-out $(TEST_SRC),$(wildcard tests/*.c))
 TEST_SUPPORT_OBJ := $(TEST_SUPPORT:%.c=$(BUILD)/obj/%.o)
+# tests/portable/: the cross-machine check (make_fixture: x86, full library; check_fixture: core only)
+PORTABLE_FULL := $(BUILD)/tests/portable/make_fixture
+PORTABLE_CORE := $(patsubst tests/portable/%.c,$(BUILD)/tests/portable/%,$(filter-out tests/portable/make_fixture.c,$(wildcard tests/portable/*.c)))
+
+EXAMPLE_SRC := $(sort $(wildcard examples/*.c))
+EXAMPLE_BIN := $(EXAMPLE_SRC:examples/%.c=$(BUILD)/examples/%) $(EXAMPLE_SRC:examples/%.c=$(BUILD)/examples/%-static)
 
 BENCH_MAIN := $(sort $(wildcard bench/bench_*.c))
 BENCH_BIN := $(BENCH_MAIN:bench/%.c=$(BUILD)/%)
 # bench/common*.c: support linked into every benchmark
 BENCH_COMMON_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(sort $(wildcard bench/common*.c)))
 
+CORE_SO := $(BUILD)/libpcanbnn_core.so
+CORE_A := $(BUILD)/libpcanbnn_core.a
 LIB_SO := $(BUILD)/libpcanbnn.so
 LIB_A := $(BUILD)/libpcanbnn.a
 CLI := $(BUILD)/pcanbnn
 
 DEPS_STAMP := $(BUILD)/.deps-ok
+CORE_DEPS_STAMP := $(BUILD)/.deps-core-ok
 
-.PHONY: all lib cli tests benches test bench demo deps install clean help
+.PHONY: all lib cli tests benches examples core core-lib core-tests test test-core test-aarch64 bench demo deps \
+        install clean help
 .DEFAULT_GOAL := all
 
-all: lib cli tests benches
-lib: $(LIB_SO) $(LIB_A)
+all: lib cli tests benches examples
+lib: $(CORE_SO) $(CORE_A) $(LIB_SO) $(LIB_A)
 cli: $(CLI)
-tests: $(TEST_BIN)
+tests: $(TEST_BIN) $(PORTABLE_FULL) $(PORTABLE_CORE)
 benches: $(BENCH_BIN)
+examples: $(EXAMPLE_BIN)
+core: core-lib core-tests examples
+core-lib: $(CORE_SO) $(CORE_A)
+core-tests: $(CORE_TEST_BIN) $(PORTABLE_CORE)
 
 help:
-	@sed -n '2,15p' Makefile
+	@sed -n '2,21p' Makefile
 
 # ---- dependencies -------------------------------------------------------------------------------------
 deps:
-	$(Q)NO_OPENCL=$(NO_OPENCL) sh tools/deps.sh
+	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) sh tools/deps.sh $(if $(CORE_ONLY),core,full)
 	$(Q)mkdir -p $(BUILD) && touch $(DEPS_STAMP)
 
 $(DEPS_STAMP): tools/deps.sh
-	$(Q)NO_OPENCL=$(NO_OPENCL) sh tools/deps.sh
+	$(Q)NO_OPENCL=$(NO_OPENCL) sh tools/deps.sh full
 	$(Q)mkdir -p $(BUILD) && touch $@
 
-$(BUILD)/config.mk: $(DEPS_STAMP) tools/config.sh
-	$(Q)NO_OPENCL=$(NO_OPENCL) sh tools/config.sh > $@.tmp && mv $@.tmp $@
+$(CORE_DEPS_STAMP): tools/deps.sh
+	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) sh tools/deps.sh core
+	$(Q)mkdir -p $(BUILD) && touch $@
 
-# ---- library ------------------------------------------------------------------------------------------
+$(BUILD)/config-core.mk: $(CORE_DEPS_STAMP) tools/config.sh
+	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) CC="$(CC)" sh tools/config.sh core > $@.tmp && mv $@.tmp $@
+
+$(BUILD)/config.mk: $(DEPS_STAMP) tools/config.sh
+	$(Q)NO_OPENCL=$(NO_OPENCL) sh tools/config.sh full > $@.tmp && mv $@.tmp $@
+
+# ---- libraries ----------------------------------------------------------------------------------------
 $(GEN_KERNELS): $(KERNELS) tools/embed_kernels.sh
 	@mkdir -p $(dir $@)
 	$(Q)sh tools/embed_kernels.sh $(KERNELS) > $@.tmp && mv $@.tmp $@
@@ -147,6 +213,26 @@ $(BUILD)/gen/cli_commands.h: Makefile $(wildcard cli/cmd_*.c)
 	$(Q){ for c in $(CLI_CMDS); do echo "extern const cli_command_t cli_cmd_$$c;"; done; \
 	  echo "#define CLI_COMMAND_TABLE \\"; \
 	  for c in $(CLI_CMDS); do echo "    &cli_cmd_$$c, \\"; done; echo ""; } > $@
+
+$(CORE_C:%.c=$(BUILD)/obj/%.o): $(BUILD)/obj/%.o: %.c $(BUILD)/config-core.mk
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(CFLAGS_CORE) -c $< -o $@
+
+$(BUILD)/obj/gen/kernels_embedded.o: $(GEN_KERNELS) $(BUILD)/config-core.mk
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(CFLAGS_CORE) -c $< -o $@
+
+# tests, examples and the portable fixture checker are core code too (no package flags beyond the core's)
+$(BUILD)/obj/tests/%.o $(BUILD)/obj/examples/%.o: CFLAGS_ALL = $(CFLAGS_CORE) $(CORE_TEST_CFLAGS)
+$(BUILD)/obj/tests/%.o: tests/%.c $(BUILD)/config-core.mk
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(CFLAGS_ALL) -c $< -o $@
+$(BUILD)/obj/examples/%.o: examples/%.c $(BUILD)/config-core.mk
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(CFLAGS_ALL) -c $< -o $@
 
 $(BUILD)/obj/%.o: %.c $(BUILD)/config.mk
 	@mkdir -p $(dir $@)
@@ -161,53 +247,123 @@ $(BUILD)/obj/%.o: %.cpp $(BUILD)/config.mk
 # benches include <cblas.h> (OpenBLAS is their reference, never the library's)
 $(BUILD)/obj/bench/%.o: CFLAGS_ALL += $(BENCH_CFLAGS)
 
-$(BUILD)/obj/gen/kernels_embedded.o: $(GEN_KERNELS) $(BUILD)/config.mk
-	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(CFLAGS_ALL) -c $< -o $@
-
 $(BUILD)/obj/cli/pcanbnn.o: $(BUILD)/gen/cli_commands.h
 
-# Exports: exactly the names in tests/exports/*.txt (C++ template instances and OpenMP's named critical sections
-# would otherwise leak out of the C++ adapters as weak/common symbols).
-$(BUILD)/exports.map: $(wildcard tests/exports/*.txt)
+# Exports: the public names in tests/exports/{core,full}/*.txt. The core also exports, under the version node
+# PCANBNN_PRIVATE, the internals that the full library's objects call (computed from their undefined symbols;
+# empty in a core-only build). C++ template instances and OpenMP's named critical sections stay local.
+$(BUILD)/exports-core.map: $(wildcard tests/exports/core/*.txt) $(BUILD)/core-private.txt
 	@mkdir -p $(dir $@)
-	$(Q){ echo "{ global:"; cat tests/exports/*.txt | sed 's/#.*//; s/[[:space:]]//g' | grep -v '^$$' | \
-	  sed 's/$$/;/'; echo "local: *; };"; } > $@
+	$(Q){ echo "PCANBNN_0 { global:"; cat tests/exports/core/*.txt | sed 's/#.*//; s/[[:space:]]//g' | \
+	  grep -v '^$$' | sed 's/$$/;/'; echo "local: *; };"; \
+	  if [ -s $(BUILD)/core-private.txt ]; then echo "PCANBNN_PRIVATE { global:"; \
+	  sed 's/$$/;/' $(BUILD)/core-private.txt; echo "} PCANBNN_0;"; fi; } > $@
 
-$(LIB_SO): $(LIB_OBJ) $(BUILD)/exports.map
+$(BUILD)/exports-full.map: $(wildcard tests/exports/full/*.txt)
+	@mkdir -p $(dir $@)
+	$(Q){ echo "PCANBNN_0 { global:"; cat tests/exports/full/*.txt | sed 's/#.*//; s/[[:space:]]//g' | \
+	  grep -v '^$$' | sed 's/$$/;/'; echo "local: *; };"; } > $@
+
+$(BUILD)/core-private.txt: $(CORE_OBJ) $(if $(CORE_ONLY),,$(FULL_OBJ))
+	$(Q)full="$(wildcard $(FULL_OBJ))"; \
+	  if [ -n "$$full" ]; then nm -u $$full | awk '{print $$NF}' | sort -u > $@.undef; else : > $@.undef; fi; \
+	  nm -g --defined-only $(CORE_OBJ) | awk 'NF == 3 && $$2 ~ /^[TDBRV]$$/ {print $$3}' | sort -u > $@.def; \
+	  cat tests/exports/core/*.txt | sed 's/#.*//; s/[[:space:]]//g' | grep -v '^$$' | sort -u > $@.pub; \
+	  comm -12 $@.undef $@.def | comm -23 - $@.pub > $@.new; rm -f $@.undef $@.def $@.pub; \
+	  if cmp -s $@.new $@; then rm -f $@.new; touch $@; else mv $@.new $@; fi
+
+$(CORE_SO): $(CORE_OBJ) $(BUILD)/exports-core.map
 	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CXX) -shared -Wl,-soname,libpcanbnn.so.$(SONAME_MAJOR) -Wl,--version-script,$(BUILD)/exports.map \
-	    -o $@.$(VERSION) $(LIB_OBJ) $(SAN_LD) -fopenmp $(LDLIBS_ALL)
+	$(Q)$(CC) -shared -Wl,-soname,libpcanbnn_core.so.$(SONAME_MAJOR) -Wl,--version-script,$(BUILD)/exports-core.map \
+	    -Wl,-Bsymbolic-functions -Wl,--as-needed -o $@.$(VERSION) $(CORE_OBJ) $(SAN_LD) -fopenmp $(CORE_LDLIBS)
+	$(Q)ln -sf libpcanbnn_core.so.$(VERSION) $@.$(SONAME_MAJOR)
+	$(Q)ln -sf libpcanbnn_core.so.$(VERSION) $@
+
+$(CORE_A): $(CORE_OBJ)
+	@$(if $(Q),echo "  AR      $@")
+	$(Q)rm -f $@ && $(AR) rcs $@ $(CORE_OBJ)
+
+$(LIB_SO): $(FULL_OBJ) $(BUILD)/exports-full.map $(CORE_SO)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) -shared -Wl,-soname,libpcanbnn.so.$(SONAME_MAJOR) -Wl,--version-script,$(BUILD)/exports-full.map \
+	    -o $@.$(VERSION) $(FULL_OBJ) -L$(BUILD) -lpcanbnn_core $(SAN_LD) -fopenmp $(LDLIBS_ALL)
 	$(Q)ln -sf libpcanbnn.so.$(VERSION) $@.$(SONAME_MAJOR)
 	$(Q)ln -sf libpcanbnn.so.$(VERSION) $@
 
-$(LIB_A): $(LIB_OBJ)
+$(LIB_A): $(FULL_OBJ)
 	@$(if $(Q),echo "  AR      $@")
-	$(Q)rm -f $@ && ar rcs $@ $(LIB_OBJ)
+	$(Q)rm -f $@ && $(AR) rcs $@ $(FULL_OBJ)
 
-$(CLI): $(CLI_OBJ) $(LIB_A)
+$(CLI): $(CLI_OBJ) $(LIB_A) $(CORE_A)
 	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CXX) -o $@ $(CLI_OBJ) $(LIB_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL)
+	$(Q)$(CXX) -o $@ $(CLI_OBJ) $(FULL_STATIC_LD) $(LIB_A) $(CORE_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL)
 
-# ---- tests and benchmarks (linked statically, so they can reach internal functions) ---------------------
-$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $(LIB_A)
+# ---- tests, examples and benchmarks (linked statically, so they can reach internal functions) -----------
+$(CORE_TEST_BIN): $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $(CORE_A)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CXX) -o $@ $< $(TEST_SUPPORT_OBJ) $(LIB_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL) $(TEST_LIBS)
+	$(Q)$(CC) -o $@ $< $(TEST_SUPPORT_OBJ) $(CORE_A) $(SAN_LD) -fopenmp $(CORE_LDLIBS) $(CORE_TEST_LIBS)
+
+$(FULL_TEST_BIN): $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $(LIB_A) $(CORE_A)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) -o $@ $< $(TEST_SUPPORT_OBJ) $(FULL_STATIC_LD) $(LIB_A) $(CORE_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL) \
+	    $(CORE_TEST_LIBS)
+
+$(PORTABLE_CORE): $(BUILD)/tests/portable/%: $(BUILD)/obj/tests/portable/%.o $(CORE_A)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) -o $@ $< $(CORE_A) $(SAN_LD) -fopenmp $(CORE_LDLIBS)
+
+$(PORTABLE_FULL): $(BUILD)/tests/portable/%: $(BUILD)/obj/tests/portable/%.o $(LIB_A) $(CORE_A)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) -o $@ $< $(FULL_STATIC_LD) $(LIB_A) $(CORE_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL)
+
+# examples: one linked against the shared core (what an integrator does), one static (what a board carries)
+$(BUILD)/examples/%: $(BUILD)/obj/examples/%.o $(CORE_SO)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) -o $@ $< -L$(BUILD) -lpcanbnn_core -Wl,-rpath,'$$ORIGIN/..' $(SAN_LD) -fopenmp -lm
+
+# A static binary cannot load OpenCL drivers (ICDs are shared objects), so it links a host-only core: this
+# build's own archive when it has no OpenCL, else one built alongside in $(BUILD)/hostonly.
+ifeq ($(NO_OPENCL),1)
+STATIC_CORE_A := $(CORE_A)
+else
+STATIC_CORE_A := $(BUILD)/hostonly/libpcanbnn_core.a
+$(STATIC_CORE_A): $(CORE_C) $(wildcard src/*/*.h) FORCE
+	+$(Q)$(MAKE) --no-print-directory BUILD=$(BUILD)/hostonly NO_OPENCL=1 SANITIZE= ARCH="$(ARCH)" core-static
+endif
+core-static: $(CORE_A)
+.PHONY: FORCE core-static
+FORCE:
+
+$(BUILD)/examples/%-static: $(BUILD)/obj/examples/%.o $(STATIC_CORE_A)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) $(if $(SAN_LD),,-static) -o $@ $< $(STATIC_CORE_A) $(SAN_LD) -fopenmp -lpthread -lm
 
 .SECONDEXPANSION:
 # keep object files of tests and benches (make would delete them as intermediates)
 .SECONDARY:
 # (no '%' inside the $$ functions: make would substitute the stem into it)
 $(BUILD)/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix $(BUILD)/obj/,$$(wildcard bench/$$*_*.c))) \
-                        $(BENCH_COMMON_OBJ) $(LIB_A)
+                        $(BENCH_COMMON_OBJ) $(LIB_A) $(CORE_A)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CXX) -o $@ $(filter %.o,$^) $(LIB_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL) $(BENCH_LIBS)
+	$(Q)$(CXX) -o $@ $(filter %.o,$^) $(FULL_STATIC_LD) $(LIB_A) $(CORE_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL) \
+	    $(BENCH_LIBS)
 
 # ---- running ------------------------------------------------------------------------------------------
 test: all
 	$(Q)BUILD=$(BUILD) SAN_LD="$(SAN_LD)" sh tests/run_tests.sh $(TEST_BIN)
+
+test-core: core
+	$(Q)BUILD=$(BUILD) SAN_LD="$(SAN_LD)" CORE_ONLY=1 sh tests/run_tests.sh $(CORE_TEST_BIN)
+
+# aarch64: cross-build the core, its tests and the example, run them under qemu on two CPUs, and check that files
+# made by this machine's build give the same answers there (mk/aarch64.mk)
 
 # every benchmark, quick by default: `make bench BENCH_ARGS=` for the full runs, BENCH_ARGS=--json for JSON
 BENCH_ARGS ?= --quick
@@ -215,16 +371,20 @@ bench: all
 	$(Q)for b in $(BENCH_BIN); do echo "== $$b $(BENCH_ARGS)"; $$b $(BENCH_ARGS) || exit 1; done
 
 install: lib cli
-	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/bin \
+	install -d $(DESTDIR)$(PREFIX)/include/pcanbnn $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/bin \
 	    $(DESTDIR)$(PREFIX)/lib/pkgconfig
 	install -m 644 include/pcanbnn.h $(DESTDIR)$(PREFIX)/include/
-	install -m 755 $(LIB_SO).$(VERSION) $(DESTDIR)$(PREFIX)/lib/
-	ln -sf libpcanbnn.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/libpcanbnn.so.$(SONAME_MAJOR)
-	ln -sf libpcanbnn.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/libpcanbnn.so
-	install -m 644 $(LIB_A) $(DESTDIR)$(PREFIX)/lib/
+	install -m 644 include/pcanbnn/core.h $(DESTDIR)$(PREFIX)/include/pcanbnn/
+	for l in libpcanbnn_core libpcanbnn; do \
+	    install -m 755 $(BUILD)/$$l.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/ && \
+	    ln -sf $$l.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/$$l.so.$(SONAME_MAJOR) && \
+	    ln -sf $$l.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/$$l.so && \
+	    install -m 644 $(BUILD)/$$l.a $(DESTDIR)$(PREFIX)/lib/ || exit 1; done
 	install -m 755 $(CLI) $(DESTDIR)$(PREFIX)/bin/
 	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' -e 's|@LIBS@|$(PKG_LIBS)|g' \
 	    pcanbnn.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/pcanbnn.pc
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' -e 's|@LIBS@|$(CORE_LIBS)|g' \
+	    pcanbnn_core.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/pcanbnn_core.pc
 
 clean:
 	rm -rf build build-*

@@ -12,7 +12,7 @@
 #include <string.h>
 
 #include "common.h"
-#include "encode/binarize.h"
+#include "train/binarize_train.h"
 #include "linalg/pca.h"
 #include "pcanbnn.h"
 

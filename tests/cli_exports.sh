@@ -1,26 +1,51 @@
 #!/bin/sh
-# Exports: every function the public header declares is exported and listed in tests/exports/*.txt, the shared
-# library exports exactly the listed names (nothing else leaks), and the SONAME moves with the major version.
+# Exports of both libraries: every function a public header declares is exported by the library that owns it and
+# listed in tests/exports/{core,full}/*.txt; each library exports exactly its listed names (nothing else leaks),
+# apart from the core's internals that the full library calls, which carry the version PCANBNN_PRIVATE; the
+# SONAMEs move with the major version; the full library needs the core (DT_NEEDED), the core none of the vision
+# stack.
 set -e
 BUILD=${BUILD:-build}
-so="$BUILD/libpcanbnn.so"
 t=$(mktemp -d)
 trap 'rm -rf "$t"' EXIT
-nm -D --defined-only "$so" | awk '$2 ~ /^[TDBRVWGSiu]$/ {print $3}' | sed 's/@.*//' | sort -u > "$t/actual"
-cat tests/exports/*.txt | sed 's/#.*//; s/[[:space:]]//g' | grep -v '^$' | sort -u > "$t/expected"
-# declared functions: "pcanbnn_name(" outside comments
-sed 's|/\*.*\*/||g' include/pcanbnn.h | grep -v '^ *\*' | grep -v '^ */\*' | \
-    grep -oE '\bpcanbnn_[a-z0-9_]+[[:space:]]*\(' | sed 's/[[:space:]]*(//' | sort -u > "$t/declared"
 fail=0
-if ! diff -u "$t/expected" "$t/actual"; then
-    echo "exported symbols differ from tests/exports/*.txt (- listed, + exported)" >&2
-    fail=1
-fi
-missing=$(comm -23 "$t/declared" "$t/expected")
-if [ -n "$missing" ]; then
-    echo "declared in include/pcanbnn.h but not in tests/exports/*.txt:" $missing >&2
-    fail=1
-fi
-objdump -p "$so" | grep -q 'SONAME *libpcanbnn.so.0$' || { echo "SONAME is not libpcanbnn.so.0" >&2; fail=1; }
+listed() { cat tests/exports/"$1"/*.txt | sed 's/#.*//; s/[[:space:]]//g' | grep -v '^$' | sort -u; }
+# declared functions: "pcanbnn_name(" outside comments
+declared() {
+    sed 's|/\*.*\*/||g' "$1" | grep -v '^ *\*' | grep -v '^ */\*' | \
+        grep -oE '\bpcanbnn_[a-z0-9_]+[[:space:]]*\(' | sed 's/[[:space:]]*(//' | sort -u
+}
+# exported: name and version ("name@@VERSION" in nm -D)
+nm -D --defined-only "$BUILD/libpcanbnn_core.so" | awk '$2 ~ /^[TDBRVWGSiu]$/ {print $3}' | sort -u > "$t/core-all"
+grep -v '@@PCANBNN_PRIVATE$' "$t/core-all" | sed 's/@.*//' | sort -u > "$t/core-actual"
+nm -D --defined-only "$BUILD/libpcanbnn.so" | awk '$2 ~ /^[TDBRVWGSiu]$/ {print $3}' | sed 's/@.*//' | sort -u \
+    > "$t/full-actual"
+listed core > "$t/core-expected"
+listed full > "$t/full-expected"
+for lib in core full; do
+    if ! diff -u "$t/$lib-expected" "$t/$lib-actual"; then
+        echo "$lib: exported symbols differ from tests/exports/$lib/*.txt (- listed, + exported)" >&2
+        fail=1
+    fi
+done
+declared include/pcanbnn/core.h > "$t/core-declared"
+declared include/pcanbnn.h > "$t/full-declared"
+missing=$(comm -23 "$t/core-declared" "$t/core-expected")
+[ -z "$missing" ] || { echo "declared in include/pcanbnn/core.h, not in tests/exports/core/:" $missing >&2; fail=1; }
+missing=$(comm -23 "$t/full-declared" "$t/full-expected")
+[ -z "$missing" ] || { echo "declared in include/pcanbnn.h, not in tests/exports/full/:" $missing >&2; fail=1; }
+# the private node holds only internals (never a public name)
+private=$(grep '@@PCANBNN_PRIVATE$' "$t/core-all" | sed 's/@.*//' | grep '^pcanbnn_' || true)
+[ -z "$private" ] || { echo "public-looking names in PCANBNN_PRIVATE:" $private >&2; fail=1; }
+objdump -p "$BUILD/libpcanbnn.so" | grep -q 'SONAME *libpcanbnn.so.0$' || { echo "SONAME is not libpcanbnn.so.0" >&2; fail=1; }
+objdump -p "$BUILD/libpcanbnn_core.so" | grep -q 'SONAME *libpcanbnn_core.so.0$' || \
+    { echo "SONAME is not libpcanbnn_core.so.0" >&2; fail=1; }
+objdump -p "$BUILD/libpcanbnn.so" | grep -q 'NEEDED *libpcanbnn_core.so.0$' || \
+    { echo "libpcanbnn.so does not link libpcanbnn_core.so.0" >&2; fail=1; }
+# the core's dependencies: at most libc, libm, libgomp and the OpenCL loader (and the dynamic loader itself, for TLS)
+objdump -p "$BUILD/libpcanbnn_core.so" | awk '$1 == "NEEDED" {print $2}' > "$t/needed"
+extra=$(grep -vE '^(lib(c|m|gomp|OpenCL)\.so\.[0-9]+|ld-linux[-a-z0-9_]*\.so\.[0-9]+)$' "$t/needed" || true)
+[ -z "$extra" ] || { echo "libpcanbnn_core.so needs more than libc, libm, libgomp, libOpenCL:" $extra >&2; fail=1; }
 [ "$fail" -eq 0 ]
-echo "$(wc -l < "$t/actual") exported symbols match the allow-list and the header"
+echo "$(wc -l < "$t/core-actual") core and $(wc -l < "$t/full-actual") full exported symbols match the allow-lists" \
+     "and the headers; $(grep -c '@@PCANBNN_PRIVATE$' "$t/core-all" || true) private; core needs: $(tr '\n' ' ' < "$t/needed")"

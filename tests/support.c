@@ -12,7 +12,7 @@
 #include <cmocka.h>
 
 #include "core/fileio.h"
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 void *test_slurp(const char *path, size_t *len)
 {

@@ -24,7 +24,7 @@
 
 #include "support.h"
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "cnn/cnn.h"
 #include "cnn/manifest.h"
 #include "cv/dnn.h"

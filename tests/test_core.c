@@ -16,7 +16,7 @@
 
 #include "support.h"
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "core/fileio.h"
 #include "pcanbnn.h"
 #ifndef PCANBNN_NO_OPENCL

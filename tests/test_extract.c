@@ -18,9 +18,9 @@
 
 #include "support.h"
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "cv/dnn.h"
-#include "features/extract.h"
+#include "extract/extract.h"
 #include "features/featset.h"
 #include "pcanbnn.h"
 

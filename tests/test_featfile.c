@@ -14,7 +14,7 @@
 
 #include "support.h"
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "features/featset.h"
 #include "pcanbnn.h"
 

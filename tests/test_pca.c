@@ -14,7 +14,7 @@
 
 #include <cmocka.h>
 
-#include "encode/binarize.h"
+#include "train/binarize_train.h"
 #include "encode/rng.h"
 #include "linalg/pca.h"
 #include "pcanbnn.h"

@@ -15,7 +15,7 @@
 
 #include <cmocka.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "cv/sift.h"
 
 #define W 640

@@ -12,7 +12,7 @@
 
 #include <cmocka.h>
 
-#include "capi/error.h"
+#include "core/error.h"
 #include "linalg/vfc_linalg.h"
 #include "vfc/vfc.h"
 

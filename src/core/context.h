@@ -4,7 +4,7 @@
 
 #include <pthread.h>
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -3,7 +3,7 @@
 #ifndef PCANBNN_ERROR_H
 #define PCANBNN_ERROR_H
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -6,7 +6,7 @@
 
 #include <stddef.h>
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -17,7 +17,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -38,6 +38,10 @@ struct pcanbnn_codec {
     double *lambda;             /* d */
     pcanbnn_projector_t *proj;  /* made on first encode/project */
 };
+
+/* A codec of that shape with its arrays allocated (contents unset; binarizer settings zero), or NULL when out of
+ * memory. Free with pcanbnn_codec_destroy. */
+pcanbnn_codec_t *codec_new(pcanbnn_context_t *ctx, uint32_t D, uint32_t d, uint32_t bits, uint32_t d_prime);
 
 /* Bytes of the codec file of `c` (header + payload). */
 size_t codec_file_size(const pcanbnn_codec_t *c);

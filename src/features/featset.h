@@ -9,7 +9,7 @@
 #include <stdint.h>
 
 #include "core/fileio.h"
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -12,7 +12,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 #ifdef __cplusplus
 extern "C" {

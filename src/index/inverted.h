@@ -4,7 +4,7 @@
 
 #include <stdint.h>
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 #define INV_DEAD UINT32_MAX
 

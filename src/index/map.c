@@ -10,7 +10,7 @@
 #include "core/context.h"
 #include "index/inverted.h"
 #include "index/map.h"
-#include "linalg/flann_index.h"
+#include "index/kdtree.h"
 
 #define OOM(what) err_set(PCANBNN_ERR_OUT_OF_MEMORY, "map: out of memory (%s)", what)
 
@@ -67,7 +67,7 @@ static void free_derived(pcanbnn_map_t *m)
 {
     pcanbnn_hamdb_destroy(m->db);
     m->db = NULL;
-    kdt_destroy(m->kdtree);
+    if (m->kdtree) map_kdtree_provider()->destroy(m->kdtree);
     m->kdtree = NULL;
     free(m->vec_image);
     m->vec_image = NULL;
@@ -177,7 +177,7 @@ pcanbnn_status_t map_get_db(const pcanbnn_map_t *cm, pcanbnn_hamdb_t **out)
 static pcanbnn_status_t refresh_rest(pcanbnn_map_t *m)
 {
     m->generation++;
-    kdt_destroy(m->kdtree);
+    if (m->kdtree) map_kdtree_provider()->destroy(m->kdtree);
     m->kdtree = NULL;
     free(m->vec_image);
     m->vec_image = NULL;

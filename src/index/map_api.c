@@ -5,7 +5,6 @@
 
 #include "core/error.h"
 #include "index/map.h"
-#include "linalg/flann_index.h"
 
 PCANBNN_API pcanbnn_status_t pcanbnn_method_parse(const char *name, pcanbnn_method_t *method, unsigned *param)
 {
@@ -137,7 +136,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_option_bounds(const pcanbnn_map_t *map,
 
 PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, int64_t value)
 {
-    int64_t lo, hi;
+    int64_t lo = 0, hi = 0;
     pcanbnn_status_t st = pcanbnn_map_option_bounds(map, key, &lo, &hi);
     if (st) return st;
     ARG_CHECK(value >= lo && value <= hi, "map option %d: value %lld out of range [%lld, %lld]", (int)key,

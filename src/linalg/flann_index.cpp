@@ -1,5 +1,7 @@
-/* flann_index.cpp — FLANN randomised kd-trees behind the C interface of flann_index.h. Every body catches all
- * exceptions and maps them to PCANBNN_ERR_BACKEND (or _OUT_OF_MEMORY). */
+/* flann_index.cpp — FLANN randomised kd-trees as the core's kd-tree provider (index/kdtree.h), registered when
+ * the full library is loaded (a static constructor; static links pull this object in through
+ * pcanbnn_flann_anchor, see the Makefile and pcanbnn.pc). Every body catches all exceptions and maps them to
+ * PCANBNN_ERR_BACKEND (or _OUT_OF_MEMORY). */
 #include "linalg/flann_index.h"
 
 #include <cstdlib>
@@ -17,7 +19,7 @@ struct map_kdtree {
     size_t dim = 0;
 };
 
-extern "C" pcanbnn_status_t kdt_build(map_kdtree_t **out, const float *data, size_t n, size_t dim, int trees,
+static pcanbnn_status_t kdt_build(map_kdtree_t **out, const float *data, size_t n, size_t dim, int trees,
                                       unsigned seed)
 {
     if (!out || !data || n == 0 || dim == 0 || trees < 1)
@@ -49,7 +51,7 @@ extern "C" pcanbnn_status_t kdt_build(map_kdtree_t **out, const float *data, siz
     }
 }
 
-extern "C" pcanbnn_status_t kdt_knn(const map_kdtree_t *t, uint32_t *idx, float *dist, const float *queries,
+static pcanbnn_status_t kdt_knn(const map_kdtree_t *t, uint32_t *idx, float *dist, const float *queries,
                                     size_t nq, size_t knn, int checks)
 {
     if (!t || !idx || !dist || !queries || knn == 0 || knn > t->data.rows)
@@ -77,7 +79,7 @@ extern "C" pcanbnn_status_t kdt_knn(const map_kdtree_t *t, uint32_t *idx, float 
     }
 }
 
-extern "C" void kdt_destroy(map_kdtree_t *t)
+static void kdt_destroy(map_kdtree_t *t)
 {
     if (!t) return;
     try {
@@ -86,3 +88,10 @@ extern "C" void kdt_destroy(map_kdtree_t *t)
     }
     delete t;
 }
+
+static const map_kdtree_ops_t flann_ops = {"flann", kdt_build, kdt_knn, kdt_destroy};
+
+/* Referenced by static links (-Wl,-u,pcanbnn_flann_anchor) so that this object, and its constructor, are linked. */
+extern "C" const int pcanbnn_flann_anchor = 1;
+
+__attribute__((constructor)) static void flann_register(void) { map_kdtree_provide(&flann_ops); }

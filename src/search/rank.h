@@ -7,7 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 /* Largest integer score: 32 query codes × 32 bits. */
 #define RANK_MAX_SCORE 1024u

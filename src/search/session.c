@@ -15,7 +15,7 @@
 #include "core/error.h"
 #include "core/context.h"
 #include "index/map.h"
-#include "linalg/flann_index.h"
+#include "index/kdtree.h"
 #include "search/rank.h"
 #include "search/session.h"
 
@@ -141,7 +141,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session
 PCANBNN_API pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *s, pcanbnn_session_option_t key,
                                                         int64_t value)
 {
-    int64_t lo, hi;
+    int64_t lo = 0, hi = 0;
     pcanbnn_status_t st = pcanbnn_session_option_bounds(s, key, &lo, &hi);
     if (st) return st;
     ARG_CHECK(key != PCANBNN_SESSION_LAST_PATH, "session option: LAST_PATH is read only");
@@ -153,8 +153,12 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *s, pc
         if (value == PCANBNN_SEARCH_INVERTED)
             ARG_CHECK(binary && s->map->if_off != NULL && s->stamp,
                       "session option: the inverted search needs a binary map with an inverted file");
-        if (value == PCANBNN_SEARCH_KDTREE)
+        if (value == PCANBNN_SEARCH_KDTREE) {
             ARG_CHECK(!binary, "session option: the kd-tree search is for real-valued maps");
+            if (!map_kdtree_provider())
+                return err_set(PCANBNN_ERR_UNSUPPORTED,
+                               "session option: the kd-tree search needs the full library (libpcanbnn, FLANN)");
+        }
         s->search = (pcanbnn_search_t)value;
         break;
     case PCANBNN_SESSION_PROBE_RADIUS: s->probe_radius = (unsigned)value; break;
@@ -498,8 +502,13 @@ static pcanbnn_status_t kdtree_vectors(pcanbnn_session_t *s, const float *q, uin
     pcanbnn_map_t *m = (pcanbnn_map_t *)s->map; /* only the lazily built kd-tree is written, under its lock */
     uint32_t n_vec = m->off[m->n_images];
     pthread_mutex_lock(&m->lazy_lock);
+    const map_kdtree_ops_t *ops = map_kdtree_provider();
+    if (!ops) {
+        pthread_mutex_unlock(&m->lazy_lock);
+        return err_set(PCANBNN_ERR_UNSUPPORTED, "session: kd-tree search needs the full library (libpcanbnn, FLANN)");
+    }
     pcanbnn_status_t st = PCANBNN_OK;
-    if (!m->kdtree) st = kdt_build(&m->kdtree, m->vecs, n_vec, m->dim, 4, 1u);
+    if (!m->kdtree) st = ops->build(&m->kdtree, m->vecs, n_vec, m->dim, 4, 1u);
     map_kdtree_t *tree = m->kdtree;
     pthread_mutex_unlock(&m->lazy_lock);
     if (st) return err_prefix(st, "session: kd-tree");
@@ -512,7 +521,7 @@ static pcanbnn_status_t kdtree_vectors(pcanbnn_session_t *s, const float *q, uin
         if (!a || !b) return oom();
         s->kcap = k * nq;
     }
-    st = kdt_knn(tree, s->kidx, s->kdist, q, nq, k, s->checks);
+    st = ops->knn(tree, s->kidx, s->kdist, q, nq, k, s->checks);
     if (st) return err_prefix(st, "session: kd-tree search");
     double dflt = 0;
     for (uint32_t a = 0; a < nq; a++) dflt += s->kdist[(size_t)a * k + k - 1];
@@ -594,7 +603,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *s,
     }
     pcanbnn_search_t path = s->search;
     if (path == PCANBNN_SEARCH_AUTO)
-        path = m->off[m->n_images] >= KDTREE_MIN_VECTORS ? PCANBNN_SEARCH_KDTREE : PCANBNN_SEARCH_BRUTE;
+        path = m->off[m->n_images] >= KDTREE_MIN_VECTORS && map_kdtree_provider() ? PCANBNN_SEARCH_KDTREE
+                                                                                     : PCANBNN_SEARCH_BRUTE;
     ARG_CHECK(path == PCANBNN_SEARCH_BRUTE || path == PCANBNN_SEARCH_KDTREE,
               "pcanbnn_session_query_vectors: search path %d does not apply to real-valued maps", (int)path);
     st = path == PCANBNN_SEARCH_KDTREE ? kdtree_vectors(s, q, (uint32_t)n_vectors)

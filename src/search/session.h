@@ -2,7 +2,7 @@
 #ifndef PCANBNN_SEARCH_SESSION_H
 #define PCANBNN_SEARCH_SESSION_H
 
-#include "pcanbnn.h"
+#include "pcanbnn/core.h"
 
 /* The map a session queries. */
 const pcanbnn_map_t *session_map(const pcanbnn_session_t *s);

@@ -1,6 +1,6 @@
 /* extract.c — the feature extraction pipeline (see extract.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "features/extract.h"
+#include "extract/extract.h"
 
 #include <stdio.h>
 #include <stdlib.h>

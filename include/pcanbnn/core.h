@@ -1,0 +1,671 @@
+/*
+ * pcanbnn/core.h — the public C ABI of the pcanbnn core library (pure C99; link -lpcanbnn_core).
+ *
+ * The core is what a robot links to localize from part descriptors: statuses and errors, contexts (OpenCL or
+ * host backend), the three kernels (dense layer, PCA projection + codes, Hamming minima), codec load and encode,
+ * maps (load, save, add, remove), query sessions, feature files and the posed-dataset readers. It needs only a C
+ * toolchain (libm, optionally libgomp and an OpenCL loader). The vision front end (parts, CNN), codec training,
+ * view overlap (SIFT + VFC), the synthetic campus and the evaluation are in the full library: include
+ * <pcanbnn.h>, which includes this header, and link -lpcanbnn -lpcanbnn_core.
+ *
+ * Conventions (both headers follow them):
+ *  - Every call that can fail returns pcanbnn_status_t (0 = OK, negative = error). On failure the outputs and
+ *    any files are left as they were, and pcanbnn_last_error() gives a per-thread detail line.
+ *  - Objects are opaque: pcanbnn_X_create(&out, ...) / pcanbnn_X_destroy(x); destroy(NULL) is a no-op.
+ *  - Arrays are row-major with their shapes stated; "borrowed" pointers stay owned by the caller and are only
+ *    read during the call unless the declaration says otherwise; "copied" data may be freed right after.
+ *  - Threading: a context and the objects made from it may be used from several threads; calls on one context
+ *    are serialised internally. Read-only objects (a built map) are shareable; scratch objects (sessions) are
+ *    per thread. The library never changes OpenMP's global state.
+ *
+ * Sections below are owned by modules; each is delimited by "section:" / "end:" comments.
+ */
+#ifndef PCANBNN_CORE_H
+#define PCANBNN_CORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ==== section: core ==== */
+
+#if defined(PCANBNN_BUILDING) && defined(__GNUC__)
+#define PCANBNN_API __attribute__((visibility("default")))
+#else
+#define PCANBNN_API
+#endif
+
+#if defined(__GNUC__)
+#define PCANBNN_NODISCARD __attribute__((warn_unused_result))
+#else
+#define PCANBNN_NODISCARD
+#endif
+
+/** Version of this header. The library's run-time version is pcanbnn_version_number(). */
+#define PCANBNN_VERSION_MAJOR 0
+#define PCANBNN_VERSION_MINOR 1
+#define PCANBNN_VERSION_PATCH 0
+#define PCANBNN_VERSION_NUMBER \
+    (PCANBNN_VERSION_MAJOR * 10000 + PCANBNN_VERSION_MINOR * 100 + PCANBNN_VERSION_PATCH)
+#define PCANBNN_VERSION_STRING "0.1.0"
+
+/** Run-time library version, same encoding as PCANBNN_VERSION_NUMBER. */
+PCANBNN_API unsigned pcanbnn_version_number(void);
+/** Run-time library version as "MAJOR.MINOR.PATCH"; static storage. */
+PCANBNN_API const char *pcanbnn_version_string(void);
+
+/** Status codes. Values are pinned: new codes are only ever appended. */
+typedef enum pcanbnn_status {
+    PCANBNN_OK = 0,
+    PCANBNN_ERR_INVALID_ARGUMENT = -1, /* NULL pointer, zero or mismatched size, value out of range */
+    PCANBNN_ERR_OUT_OF_MEMORY = -2,
+    PCANBNN_ERR_IO = -3,             /* a file could not be opened, read, written or renamed */
+    PCANBNN_ERR_FORMAT = -4,         /* malformed input: a file, a line or a field is not what was expected */
+    PCANBNN_ERR_CHECKSUM = -5,       /* a file's checksum does not match its contents */
+    PCANBNN_ERR_VERSION = -6,        /* a file or object has an unsupported format version */
+    PCANBNN_ERR_NOT_FOUND = -7,      /* a named thing (file, device, layer, image) does not exist */
+    PCANBNN_ERR_UNSUPPORTED = -8,    /* valid request this build or device cannot serve */
+    PCANBNN_ERR_OPENCL = -9,         /* an OpenCL call failed; the detail names the call */
+    PCANBNN_ERR_NO_DEVICE = -10,     /* no OpenCL device builds our programs */
+    PCANBNN_ERR_BUILD = -11,         /* an OpenCL program failed to build; the detail has the log */
+    PCANBNN_ERR_CANCELLED = -12,     /* a progress callback asked to stop */
+    PCANBNN_ERR_INTERNAL = -13,      /* a bug: please report the detail */
+    PCANBNN_ERR_BACKEND = -14        /* an external library (OpenCV, Eigen, FLANN) failed */
+} pcanbnn_status_t;
+
+/** Static English text for a status ("invalid argument"); never NULL, also for unknown codes. */
+PCANBNN_API const char *pcanbnn_status_string(pcanbnn_status_t status);
+/** Detail of the last failure on the calling thread ("map.pcanbnn: checksum mismatch in section 3"), or "" if
+ *  none. Thread-local storage owned by the library, valid until the next pcanbnn call on this thread. */
+PCANBNN_API const char *pcanbnn_last_error(void);
+/** Forget the calling thread's last error detail. */
+PCANBNN_API void pcanbnn_clear_error(void);
+
+/** Log levels for the log sink. */
+typedef enum pcanbnn_log_level {
+    PCANBNN_LOG_ERROR = 0,
+    PCANBNN_LOG_WARN = 1,
+    PCANBNN_LOG_INFO = 2,
+    PCANBNN_LOG_DEBUG = 3
+} pcanbnn_log_level_t;
+
+/** Log sink: receives one line (no trailing newline). The library never prints by itself; without a sink,
+ *  warnings and errors go to stderr. `user` is passed through untouched. */
+typedef void (*pcanbnn_log_fn)(void *user, pcanbnn_log_level_t level, const char *line);
+/** Install a process-wide log sink (NULL restores the stderr default) and the most verbose level passed on. */
+PCANBNN_API void pcanbnn_set_log(pcanbnn_log_fn fn, void *user, pcanbnn_log_level_t max_level);
+
+/** Progress callback for long work: `stage` names the stage ("features", "render"), done/total count units.
+ *  Return 0 to continue, non-zero to cancel (the call then fails with PCANBNN_ERR_CANCELLED). */
+typedef int (*pcanbnn_progress_fn)(void *user, const char *stage, uint64_t done, uint64_t total);
+
+/* ---- context and backends ---- */
+
+typedef enum pcanbnn_backend {
+    PCANBNN_BACKEND_AUTO = 0,   /* OpenCL when a device builds our programs, else host (one warning line) */
+    PCANBNN_BACKEND_OPENCL = 1, /* OpenCL only: fails with PCANBNN_ERR_NO_DEVICE when none works */
+    PCANBNN_BACKEND_HOST = 2    /* C + OpenMP host implementations */
+} pcanbnn_backend_t;
+
+/** Static name of a backend: "auto", "opencl", "host". */
+PCANBNN_API const char *pcanbnn_backend_name(pcanbnn_backend_t backend);
+
+typedef struct pcanbnn_context pcanbnn_context_t;
+
+/** Create a context.
+ *  `device` chooses the OpenCL device: NULL uses the environment variable PCANBNN_DEVICE, and if that is unset
+ *  the first GPU, else the first device. A spec is "P:D" (platform and device index, as pcanbnn_device_list
+ *  numbers them), or a case-insensitive substring of "platform name / device name". The string is copied.
+ *  In AUTO the context falls back to the host backend (with one warning line) when no device works.
+ *  The caller owns *out and frees it with pcanbnn_context_destroy. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_context_create(pcanbnn_context_t **out,
+                                                                     pcanbnn_backend_t backend,
+                                                                     const char *device);
+/** Destroy a context; NULL is a no-op. Objects made from it must be destroyed first. */
+PCANBNN_API void pcanbnn_context_destroy(pcanbnn_context_t *ctx);
+/** The backend the context actually uses (OPENCL or HOST, never AUTO). */
+PCANBNN_API pcanbnn_backend_t pcanbnn_context_backend(const pcanbnn_context_t *ctx);
+
+/** Context options, set by key. Keys are pinned; pcanbnn_context_option_bounds gives the valid range. */
+typedef enum pcanbnn_option {
+    PCANBNN_OPT_THREADS = 1 /* host threads for this context's work; 0 = all cores (default) */
+} pcanbnn_option_t;
+PCANBNN_API pcanbnn_status_t pcanbnn_context_set_option(pcanbnn_context_t *ctx, pcanbnn_option_t key,
+                                                        int64_t value);
+PCANBNN_API pcanbnn_status_t pcanbnn_context_get_option(const pcanbnn_context_t *ctx, pcanbnn_option_t key,
+                                                        int64_t *value);
+PCANBNN_API pcanbnn_status_t pcanbnn_context_option_bounds(pcanbnn_option_t key, int64_t *min_value,
+                                                           int64_t *max_value);
+
+/** One OpenCL device as seen by pcanbnn. Plain data, filled by the library. */
+typedef struct pcanbnn_device_info {
+    int platform_index;
+    int device_index;
+    int is_gpu;                 /* 1 for CL_DEVICE_TYPE_GPU, 0 otherwise */
+    int compute_units;
+    uint64_t global_mem_bytes;
+    char platform_name[128];
+    char device_name[128];
+    char device_version[128];   /* CL_DEVICE_VERSION */
+    char c_version[64];         /* CL_DEVICE_OPENCL_C_VERSION */
+    char driver_version[64];
+} pcanbnn_device_info_t;
+
+/** List OpenCL devices into out[0 .. capacity-1] (out may be NULL when capacity is 0); *count receives the
+ *  total number found (possibly > capacity). No platform at all is not an error: *count = 0. */
+PCANBNN_API pcanbnn_status_t pcanbnn_device_list(pcanbnn_device_info_t *out, size_t capacity, size_t *count);
+/** Describe the device a context uses (PCANBNN_ERR_UNSUPPORTED for a host context). */
+PCANBNN_API pcanbnn_status_t pcanbnn_context_device(const pcanbnn_context_t *ctx, pcanbnn_device_info_t *info);
+/** Folder of the compiled-kernel cache: $XDG_CACHE_HOME/pcanbnn or ~/.cache/pcanbnn. Static storage. */
+PCANBNN_API const char *pcanbnn_kernel_cache_dir(void);
+/** Build options (the -D knobs) of the named program ("dense", "project", "hamming") as built by this context;
+ *  copied into buf (NUL-terminated, truncated to size). PCANBNN_ERR_NOT_FOUND if not built yet. */
+PCANBNN_API pcanbnn_status_t pcanbnn_context_program_options(pcanbnn_context_t *ctx, const char *program,
+                                                             char *buf, size_t size);
+/** Build all of the context's OpenCL programs now (normally built on first use). No-op for host. */
+PCANBNN_API pcanbnn_status_t pcanbnn_context_warmup(pcanbnn_context_t *ctx);
+
+/* ==== end: core ==== */
+
+/* ==== section: kernels ==== */
+
+/** Activation applied by the dense layer. */
+typedef enum pcanbnn_activation {
+    PCANBNN_ACT_NONE = 0,
+    PCANBNN_ACT_RELU = 1,
+    PCANBNN_ACT_RELU6 = 2
+} pcanbnn_activation_t;
+
+typedef struct pcanbnn_dense pcanbnn_dense_t;
+
+/** A dense (fully connected) layer with weights uploaded once: Y = act(X · Wᵀ + b).
+ *  W: N × K row-major (the layout of Caffe InnerProduct / ONNX Gemm with transB, and of a 1×1 conv's
+ *  out_channels × in_channels), copied; bias: N floats or NULL (zero), copied. K, N ≥ 1.
+ *  The object keeps a reference to ctx, which must outlive it. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dense_create(pcanbnn_dense_t **out,
+                                                                   pcanbnn_context_t *ctx, const float *W,
+                                                                   const float *bias, size_t N, size_t K,
+                                                                   pcanbnn_activation_t act);
+PCANBNN_API void pcanbnn_dense_destroy(pcanbnn_dense_t *dense);
+/** Forward B rows: X is B × K (borrowed). With pool = 1, Y is B × N. With pool = P > 1, B must be a multiple of P
+ *  and Y is (B/P) × N, the mean of each group of P consecutive activated rows (1×1-conv head + global average
+ *  pool). Y is caller-owned. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dense_forward(pcanbnn_dense_t *dense, float *Y,
+                                                                    const float *X, size_t B, size_t pool);
+
+/** Flags of a projector. */
+#define PCANBNN_PROJECT_L2_BEFORE 1u /* L2-normalise each input row before subtracting the mean */
+#define PCANBNN_PROJECT_L2_AFTER 2u  /* L2-normalise each projected row */
+
+typedef struct pcanbnn_projector pcanbnn_projector_t;
+
+/** A linear projection Z = (X − μ) · P, optionally followed by binary codes.
+ *  mean: D floats (NULL = zero), P: D × d row-major, copied; d ≥ 1 (128/256/512 are the tuned sizes).
+ *  R: d' × bits row-major (copied) with 1 ≤ d' ≤ d and 1 ≤ bits ≤ 64, or NULL with bits = 0 when no codes
+ *  are wanted. Codes are the sign bits (x ≥ 0 → 1) of Z[:, :d'] · R. The object keeps a reference to ctx. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_projector_create(pcanbnn_projector_t **out,
+                                                                       pcanbnn_context_t *ctx,
+                                                                       const float *mean, const float *P,
+                                                                       size_t D, size_t d, const float *R,
+                                                                       size_t d_prime, unsigned bits,
+                                                                       unsigned flags);
+PCANBNN_API void pcanbnn_projector_destroy(pcanbnn_projector_t *proj);
+/** Z (n × d, caller-owned) = projection of X (n × D, borrowed). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_projector_project(pcanbnn_projector_t *proj, float *Z,
+                                                                        const float *X, size_t n);
+/** codes (n words, caller-owned): uint32_t words when bits ≤ 32, else uint64_t; bit i (LSB first) is the sign
+ *  of column i of Z[:, :d'] · R. X is n × D (borrowed). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_projector_encode(pcanbnn_projector_t *proj, void *codes,
+                                                                       const float *X, size_t n);
+
+typedef struct pcanbnn_hamdb pcanbnn_hamdb_t;
+
+/** A database of binary codes in CSR layout for ADC minima: image j owns codes[off[j] .. off[j+1]).
+ *  codes: off[n_images] words, uint32_t when bits ≤ 32 else uint64_t; off: n_images + 1 entries, off[0] = 0,
+ *  non-decreasing. Both copied. 1 ≤ bits ≤ 64; bits above `bits` must be zero. Keeps a reference to ctx. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_hamdb_create(pcanbnn_hamdb_t **out,
+                                                                   pcanbnn_context_t *ctx, const void *codes,
+                                                                   const uint32_t *off, size_t n_images,
+                                                                   unsigned bits);
+PCANBNN_API void pcanbnn_hamdb_destroy(pcanbnn_hamdb_t *db);
+/** Number of images and codes in the database. */
+PCANBNN_API size_t pcanbnn_hamdb_images(const pcanbnn_hamdb_t *db);
+PCANBNN_API size_t pcanbnn_hamdb_codes(const pcanbnn_hamdb_t *db);
+
+/** Sentinel score of an image without codes, and sentinel minimum of a query code against it. */
+#define PCANBNN_SCORE_EMPTY UINT32_MAX
+#define PCANBNN_MIN_EMPTY 255u
+
+/** ADC minima for nq queries in one launch. Query i owns q_codes[q_off[i] .. q_off[i+1]) (at most 32 codes,
+ *  same word type as the database), q_off has nq + 1 entries. For every (query i, image j):
+ *     scores[i * n_images + j] = Σ_a min_g max(0, popcount(q_a XOR g) − radius)
+ *  (eq. (2) with full-library place classes of radius r; PCANBNN_SCORE_EMPTY when image j has no codes, even for
+ *  a query with no codes; otherwise 0 for a query with no codes). Large batches run in chunks: on a failure
+ *  after the first chunk, the outputs of earlier chunks are already written. If minima is not NULL, minima[(q_off[i] + a) * n_images + j] receives the per-query-code
+ *  minimum (PCANBNN_MIN_EMPTY for an empty image). Outputs are caller-owned; inputs borrowed. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_hamdb_scores(pcanbnn_hamdb_t *db, uint32_t *scores,
+                                                                   uint8_t *minima, const void *q_codes,
+                                                                   const uint32_t *q_off, size_t nq,
+                                                                   unsigned radius);
+
+/* ==== end: kernels ==== */
+
+/* ==== section: dataset ==== */
+
+/* ---- posed image datasets ----
+ * A dataset is an ordered list of views: an image file, a 2-D viewpoint on the ground plane (x, y in metres;
+ * heading in degrees, 0 = +x, counter-clockwise) and a traversal id (the paper's viewpoint paths #1..#3 are
+ * traversals 0..2 here). */
+
+typedef struct pcanbnn_dataset pcanbnn_dataset_t;
+
+/** One view: plain data filled by pcanbnn_dataset_view. `image` is borrowed from the dataset and stays valid
+ *  until the dataset is destroyed or grows (pcanbnn_dataset_add may move it). For readers, `image` is the path
+ *  as found on disk (CSV-relative names joined to the CSV's folder). Where a call takes a view only as a pose
+ *  (the geometry and overlap calls), `image` may be NULL. */
+typedef struct pcanbnn_view {
+    const char *image;
+    double x, y;        /* metres */
+    double heading_deg; /* 0 = +x, counter-clockwise; any real value (not wrapped) */
+    int traversal;      /* path id, ≥ 0 */
+} pcanbnn_view_t;
+
+/** Reader flag: do not check that each image file exists (by default a missing image fails the read with
+ *  PCANBNN_ERR_NOT_FOUND naming its path). */
+#define PCANBNN_DATASET_NO_IMAGE_CHECK 1u
+
+/** An empty dataset. The caller owns *out (pcanbnn_dataset_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_create(pcanbnn_dataset_t **out);
+/** Destroy a dataset; NULL is a no-op. */
+PCANBNN_API void pcanbnn_dataset_destroy(pcanbnn_dataset_t *ds);
+/** Append a view; `image` (non-empty) is copied. heading_deg and x, y must be finite, traversal ≥ 0. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_add(pcanbnn_dataset_t *ds, const char *image,
+                                                                  double x, double y, double heading_deg,
+                                                                  int traversal);
+/** Number of views (0 for NULL). */
+PCANBNN_API size_t pcanbnn_dataset_size(const pcanbnn_dataset_t *ds);
+/** Copy view i (0 ≤ i < size) into *view; view->image is borrowed from ds (see pcanbnn_view_t). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_view(const pcanbnn_dataset_t *ds, size_t i,
+                                                                   pcanbnn_view_t *view);
+
+/** Read a CSV file with the header `image,x,y,heading_deg[,traversal]` (columns in any order, named exactly so;
+ *  extra columns are ignored; traversal defaults to 0). Image paths are relative to the CSV's folder unless
+ *  absolute. Fields may be double-quoted ("" inside quotes is a quote). Blank lines and lines starting with '#'
+ *  are skipped. Errors name the file, line and field (PCANBNN_ERR_FORMAT); an empty file or one without data
+ *  rows is PCANBNN_ERR_FORMAT. On success the caller owns *out; on failure *out is untouched. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_csv(pcanbnn_dataset_t **out,
+                                                                       const char *path, unsigned flags);
+/** Read a KITTI odometry sequence: `root/poses/NN.txt` (one 3×4 row-major camera-to-world matrix [R|t] per line)
+ *  and `root/sequences/NN/image_0/%06d.png` (NN = sequence as two digits). The camera looks along +z with x to the
+ *  right and y down, so the ground plane is (x, z): a view's (x, y) = (t_x, t_z) and its heading is the direction
+ *  of the optical axis (R_02, R_22). traversal = sequence. Caller owns *out on success. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_kitti(pcanbnn_dataset_t **out,
+                                                                         const char *root, int sequence,
+                                                                         unsigned flags);
+/** Read a TUM RGB-D sequence folder: `rgb.txt` ("timestamp filename" lines) and `groundtruth.txt`
+ *  ("timestamp tx ty tz qx qy qz qw"), '#' comments skipped. Each image takes the ground-truth pose with the
+ *  nearest timestamp if it is within max_dt_s seconds (> 0; 0.02 is TUM's usual choice), else it is skipped.
+ *  The world frame is taken as z-up: (x, y) = (tx, ty), heading = direction of the optical axis (camera +z)
+ *  projected on the x-y plane. traversal = 0. Fails with PCANBNN_ERR_FORMAT when no image gets a pose.
+ *  Caller owns *out on success. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_tum(pcanbnn_dataset_t **out,
+                                                                       const char *folder, double max_dt_s,
+                                                                       unsigned flags);
+/** Write ds as CSV (header `image,x,y,heading_deg,traversal`), atomically. Image paths inside the CSV's folder
+ *  are written relative to it, others as given. Numbers are written so that they read back bit-identical. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_write_csv(const pcanbnn_dataset_t *ds,
+                                                                        const char *path);
+
+/* ---- viewing-area geometry (ALGORITHMS.md §6.2) ----
+ * The viewing area of a pose p with heading φ is the isosceles triangle p, p + L·(cos(φ ± A/2), sin(φ ± A/2))
+ * with apex angle A (default 40°) and legs L (default 50 m). */
+
+#define PCANBNN_VIEW_APEX_DEG 40.0
+#define PCANBNN_VIEW_LEG_M 50.0
+
+/** tri (6 doubles: apex x, y, then the two far corners, counter-clockwise) = viewing area of a pose.
+ *  0 < apex_deg < 180, leg_m > 0. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_view_t *pose,
+                                                                   double apex_deg, double leg_m);
+/** *overlap = 1 when the viewing areas of a and b share interior points (separating-axis test), else 0;
+ *  triangles that only touch (at the apex, along an edge) do not overlap. Poses are borrowed. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_viewing_area_overlap(int *overlap,
+                                                                           const pcanbnn_view_t *a,
+                                                                           const pcanbnn_view_t *b,
+                                                                           double apex_deg, double leg_m);
+/** |a − b| wrapped to [0, 180] degrees (NaN if either is not finite). */
+PCANBNN_API double pcanbnn_heading_diff(double a_deg, double b_deg);
+
+/* ==== end: dataset ==== */
+
+/* ==== section: features ==== */
+
+/* ---- feature files: per image, its part boxes and one descriptor per part ---- */
+
+typedef struct pcanbnn_features pcanbnn_features_t;
+
+/** Open and validate a feature file (magic, version, shape, checksums); arrays are memory-mapped, read-only.
+ *  A truncated or damaged file fails (PCANBNN_ERR_FORMAT / _CHECKSUM / _VERSION) with a detail naming the file
+ *  and the damaged part. The caller owns *out (pcanbnn_features_destroy). Read-only: shareable across threads. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_features_open(pcanbnn_features_t **out, const char *path);
+PCANBNN_API void pcanbnn_features_destroy(pcanbnn_features_t *feats);
+/** Shape: number of images, of parts over all images, and descriptor length. Any pointer may be NULL. */
+PCANBNN_API void pcanbnn_features_info(const pcanbnn_features_t *feats, size_t *n_images, size_t *n_parts,
+                                       size_t *dim);
+/** n_images + 1 part offsets: image i owns parts off[i] .. off[i+1]), its part 0 (the whole image) first.
+ *  Borrowed from the object, valid until pcanbnn_features_destroy. */
+PCANBNN_API const uint32_t *pcanbnn_features_offsets(const pcanbnn_features_t *feats);
+/** n_parts × 4 boxes (x, y, w, h) in pixels of the original image; borrowed as above. */
+PCANBNN_API const int32_t *pcanbnn_features_boxes(const pcanbnn_features_t *feats);
+/** n_parts × dim descriptors, row-major, 64-byte aligned; borrowed as above. */
+PCANBNN_API const float *pcanbnn_features_descriptors(const pcanbnn_features_t *feats);
+/** Copy `count` descriptor rows starting at part `first` into out (count × dim floats, caller-owned). */
+PCANBNN_API pcanbnn_status_t pcanbnn_features_read(const pcanbnn_features_t *feats, float *out, size_t first,
+                                                   size_t count);
+/** Path of image i as given to the extractor; NULL when i is out of range. Borrowed as above. */
+PCANBNN_API const char *pcanbnn_features_image_name(const pcanbnn_features_t *feats, size_t i);
+/** Name of the model that made the descriptors, and of the proposer of the boxes; borrowed as above. */
+PCANBNN_API const char *pcanbnn_features_model(const pcanbnn_features_t *feats);
+PCANBNN_API const char *pcanbnn_features_proposer(const pcanbnn_features_t *feats);
+
+/* ---- codecs: PCA + binary codes (ALGORITHMS.md §2) ---- */
+
+/** Binarisers of the first PCA coordinates z (bit i = 1 when column i of z · R is ≥ 0). */
+typedef enum pcanbnn_binarizer {
+    PCANBNN_BINARIZER_ITQ = 0,     /* iterative quantisation (Gong & Lazebnik), b ≤ PCA dims (default) */
+    PCANBNN_BINARIZER_SRP = 1,     /* sign random projection of all PCA dims, R i.i.d. N(0,1); any b */
+    PCANBNN_BINARIZER_PCA_RR = 2,  /* PCA + Haar-random rotation of the first b coords, b ≤ PCA dims */
+    PCANBNN_BINARIZER_PCA_SIGN = 3 /* signs of the first b PCA coords, b ≤ PCA dims */
+} pcanbnn_binarizer_t;
+
+/** Static name ("itq", "srp", "pcarr", "pcasign"); NULL for an unknown value. */
+PCANBNN_API const char *pcanbnn_binarizer_name(pcanbnn_binarizer_t binarizer);
+/** Binariser from its name (as above). */
+PCANBNN_API pcanbnn_status_t pcanbnn_binarizer_from_name(const char *name, pcanbnn_binarizer_t *out);
+
+typedef struct pcanbnn_codec pcanbnn_codec_t;
+
+/** Save atomically to a codec file (mean, projection, rotation, settings; magic, version, checksum). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_save(const pcanbnn_codec_t *codec, const char *path);
+/** Load a codec file; a damaged file is refused with a detail naming it. Encoding runs on ctx's project kernel;
+ *  ctx must outlive the codec. Caller owns *out. (Training a codec needs the full library: pcanbnn.h.) */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_load(pcanbnn_codec_t **out, pcanbnn_context_t *ctx,
+                                                                 const char *path);
+/** Load a codec from the bytes of a codec file (data: `size` bytes, borrowed, only read during the call; e.g. the
+ *  codec embedded in a map, pcanbnn_map_codec). Checked as pcanbnn_codec_load. Caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_load_memory(pcanbnn_codec_t **out,
+                                                                        pcanbnn_context_t *ctx, const void *data,
+                                                                        size_t size);
+PCANBNN_API void pcanbnn_codec_destroy(pcanbnn_codec_t *codec);
+/** Settings of a codec; any pointer may be NULL. */
+PCANBNN_API void pcanbnn_codec_info(const pcanbnn_codec_t *codec, size_t *D, size_t *pca_dims, unsigned *bits,
+                                    pcanbnn_binarizer_t *binarizer, unsigned *flags);
+/** The first min(count, pca_dims) PCA eigenvalues (training-set variances along the axes), into out. */
+PCANBNN_API pcanbnn_status_t pcanbnn_codec_eigenvalues(const pcanbnn_codec_t *codec, double *out, size_t count);
+/** Share of the training set's total variance kept by the PCA axes (Σ kept λ / trace Σ), in [0, 1]; and the
+ *  number of training rows. Either pointer may be NULL. */
+PCANBNN_API void pcanbnn_codec_training(const pcanbnn_codec_t *codec, double *variance_kept, uint64_t *n_train);
+/** codes (n words, caller-owned; uint32_t when bits ≤ 32, else uint64_t, bit i LSB first) of X (n × D,
+ *  borrowed). Not thread-safe on one codec (it owns a projector); use one codec per thread. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_encode(pcanbnn_codec_t *codec, void *codes,
+                                                                   const float *X, size_t n);
+/** Z (n × pca_dims, caller-owned) = PCA projection of X (n × D, borrowed), with the codec's L2 flags. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_project(pcanbnn_codec_t *codec, float *Z,
+                                                                    const float *X, size_t n);
+
+/* ==== end: features ==== */
+
+/* ==== section: map ==== */
+
+/* Maps and localization (ALGORITHMS.md §3). A map holds, per database image, its name, its pose, its codes (or
+ * real-valued vectors) and its place class; a session scores a query against every image of one map and returns
+ * a ranked top-k. For binary methods score_j = Σ_q min_{c ∈ C_j} max(0, H(q, c) − r_c) (eq. (2), ADC: query codes
+ * are never quantised to library ids); rank ascending by score.
+ * Threads: a map is read-only while sessions query it and may be shared by any number of threads; each thread
+ * uses its own session. Adding or removing images needs exclusive access to the map (no session may be querying
+ * it at the time); sessions made before a change must be destroyed and made again. */
+
+typedef struct pcanbnn_map pcanbnn_map_t;
+typedef struct pcanbnn_session pcanbnn_session_t;
+
+/** Retrieval methods (ALGORITHMS.md §6.6). The parameter that goes with each is given in brackets. */
+typedef enum pcanbnn_method {
+    PCANBNN_METHOD_BIN = 1,  /* [bits 1..32] one code per image (the whole-image part), ADC-NBNN */
+    PCANBNN_METHOD_BODW = 2, /* [bits 1..32] up to 32 codes per image (image + parts), ADC-NBNN */
+    PCANBNN_METHOD_DCNN = 3, /* [dim] one raw DCNN vector per image, L2 on L2-normalised vectors */
+    PCANBNN_METHOD_PCA = 4,  /* [dim 128/256/512] one PCA vector per image, L2 on L2-normalised vectors */
+    PCANBNN_METHOD_BODF = 5  /* [dim] up to 32 PCA vectors per image, NBNN with squared L2 */
+} pcanbnn_method_t;
+
+/** Parse a method name: "bin12", "bodw20", "pca256", "dcnn" (param 0: dimension from the data), "bodf" (param 0)
+ *  or "bodf128". */
+PCANBNN_API pcanbnn_status_t pcanbnn_method_parse(const char *name, pcanbnn_method_t *method, unsigned *param);
+/** Write the name of (method, param) into buf (NUL-terminated, truncated to size). */
+PCANBNN_API pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsigned param, char *buf,
+                                                   size_t size);
+
+/** Pose of a map image: position in metres, heading in degrees (as pcanbnn_view_t), traversal id. Plain data. */
+typedef struct pcanbnn_map_pose {
+    double x;
+    double y;
+    double heading;
+    int32_t traversal;
+    int32_t reserved; /* 0 */
+} pcanbnn_map_pose_t;
+
+/** Create an empty map for `method` with `param` bits (binary methods) or dimensions (real-valued methods;
+ *  0 = fixed by the first vectors added). The map keeps a reference to ctx, which must outlive it.
+ *  The caller owns *out and frees it with pcanbnn_map_destroy. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_create(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
+                                                                 pcanbnn_method_t method, unsigned param);
+PCANBNN_API void pcanbnn_map_destroy(pcanbnn_map_t *map);
+
+/** Map options, set by key while the map is still empty (PCANBNN_MAP_INVERTED may be changed at any time). */
+typedef enum pcanbnn_map_option {
+    PCANBNN_MAP_RADIUS = 1,     /* full-library place classes: Hamming-ball radius r, 0..bits (default 0) */
+    PCANBNN_MAP_CLASS_SIZE = 2, /* N^p library codes per database code (partial balls, §3.3); 0 = ball of r */
+    PCANBNN_MAP_LIBRARY_K = 3,  /* experience library: k nearest library codes per database code (default 1) */
+    PCANBNN_MAP_INVERTED = 4    /* 1: keep an inverted file over the class codes (bits ≤ 24), 0: none.
+                                   Default 1 for bits ≤ 24 */
+} pcanbnn_map_option_t;
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, int64_t value);
+PCANBNN_API pcanbnn_status_t pcanbnn_map_get_option(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
+                                                    int64_t *value);
+/** Valid range of an option for this map (e.g. the radius is bounded by its bits). */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_option_bounds(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
+                                                       int64_t *min_value, int64_t *max_value);
+
+/** Use an experience library instead of the full library of all 2^b codes: each database code's place class is
+ *  then its k (PCANBNN_MAP_LIBRARY_K) nearest library codes by exact Hamming distance (ties: lower library
+ *  index first), and C_j is the union over the image's codes. codes: n_codes codes (copied, same bits as the map).
+ *  Only on an empty binary map. */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const uint32_t *codes, size_t n_codes);
+
+/** Append n_images images with their codes (binary maps): image i owns codes[off[i] .. off[i+1]), 1 to 32 codes,
+ *  off has n_images + 1 entries with off[0] = 0. names: n_images NUL-terminated strings, unique in the map
+ *  (NULL: "#<index>"); poses: n_images poses or NULL (zeros). Everything copied. The result equals a map built
+ *  with all images at once. On failure the map is unchanged. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_codes(pcanbnn_map_t *map, const uint32_t *codes,
+                                                                    const uint32_t *off, size_t n_images,
+                                                                    const char *const *names,
+                                                                    const pcanbnn_map_pose_t *poses);
+/** Same for real-valued maps: image i owns rows off[i] .. off[i+1]) of vectors (row-major, dim floats per row;
+ *  exactly 1 row per image for dcnn/pca, 1 to 32 for bodf). dcnn and pca vectors are L2-normalised on the way in. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_vectors(pcanbnn_map_t *map, const float *vectors,
+                                                                      const uint32_t *off, size_t n_images,
+                                                                      size_t dim, const char *const *names,
+                                                                      const pcanbnn_map_pose_t *poses);
+/** Remove the images with the given indices (n distinct indices < pcanbnn_map_images, any order); the remaining
+ *  images keep their order and are renumbered 0 .. n_images − n − 1. On failure the map is unchanged. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_remove(pcanbnn_map_t *map, const uint32_t *images,
+                                                                 size_t n);
+
+/** Number of images in the map. */
+PCANBNN_API size_t pcanbnn_map_images(const pcanbnn_map_t *map);
+/** Name and pose of image i; *name (may be NULL if not wanted) points into the map and lives as long as the map
+ *  is unchanged. */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_image(const pcanbnn_map_t *map, size_t i, const char **name,
+                                               pcanbnn_map_pose_t *pose);
+/** Index of the image called `name`, or PCANBNN_ERR_NOT_FOUND. */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_find(const pcanbnn_map_t *map, const char *name, size_t *index);
+
+/** What a map holds. Plain data, filled by pcanbnn_map_info. */
+typedef struct pcanbnn_map_info {
+    pcanbnn_method_t method;
+    unsigned param;          /* bits or dimensions */
+    unsigned radius;         /* r of the full-library balls (0 for explicit classes) */
+    unsigned class_size;     /* N^p, 0 when classes are full balls */
+    unsigned library_k;      /* k of the experience library, 0 without one */
+    unsigned inverted;       /* 1 when an inverted file is kept */
+    uint64_t images;
+    uint64_t codes;          /* database codes (or vectors) */
+    uint64_t class_codes;    /* codes of all place classes stored explicitly (0 for full balls) */
+    uint64_t library_codes;  /* experience-library size */
+    uint64_t postings;       /* inverted-file postings */
+    uint64_t bytes;          /* memory held by the map's arrays (mapped or owned) */
+    uint64_t codec_bytes;    /* size of the embedded codec, 0 if none */
+    int mapped;              /* 1 when the arrays are memory-mapped from a file */
+} pcanbnn_map_info_t;
+PCANBNN_API pcanbnn_status_t pcanbnn_map_info(const pcanbnn_map_t *map, pcanbnn_map_info_t *info);
+
+/** Embed an opaque codec (the bytes of a codec file, used to encode query features) in the map; copied. NULL/0
+ *  removes it. pcanbnn_map_codec gives it back (*data points into the map; NULL and 0 when none). */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_codec(pcanbnn_map_t *map, const void *data, size_t size);
+PCANBNN_API pcanbnn_status_t pcanbnn_map_codec(const pcanbnn_map_t *map, const void **data, size_t *size);
+
+/** Save atomically (temporary file, fsync, rename: a failed save leaves an existing file intact). The format is
+ *  versioned and checksummed (CRC-32C per section and over the header) and laid out so that load can map it. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_save(const pcanbnn_map_t *map, const char *path);
+/** Load a map: the file is memory-mapped and its arrays are used in place (a later add/remove copies them);
+ *  every checksum is verified and the contents validated. The kernel database for brute-force search and the
+ *  kd-tree are made on first use (by the first query that needs them, thread-safe).
+ *  Truncated, damaged or wrong-version files fail with PCANBNN_ERR_FORMAT / _CHECKSUM / _VERSION and a detail.
+ *  Keeps a reference to ctx. The caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
+                                                               const char *path);
+
+/* ---- maps from feature files (see the features section) ---- */
+
+/** Append images of a feature file, prepared for the map's method: bin → part 0 (the whole image) encoded with
+ *  codec; bodw → every part (at most 32) encoded; dcnn → part 0's descriptor; pca<d> → part 0 projected by the
+ *  codec's PCA, first d coordinates; bodf<d> → every part projected, first d coordinates (d = 0: all the codec's
+ *  PCA dimensions). images: n indices into the file (NULL: every image, n ignored); names come from the file;
+ *  poses: one per added image, or NULL. codec (borrowed; may be NULL for dcnn) must take the file's descriptor
+ *  length and, for binary maps, make the map's bits. Images are added in batches of 512; a failure keeps the
+ *  batches already added. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, pcanbnn_codec_t *codec,
+                                                                       const pcanbnn_features_t *feats,
+                                                                       const uint32_t *images, size_t n,
+                                                                       const pcanbnn_map_pose_t *poses);
+/** Experience library from a feature file (a second data set or a held-out traversal): the codes of part 0 of
+ *  each image (bin) or of every part (bodw), encoded with codec; then as pcanbnn_map_set_library. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map,
+                                                                               pcanbnn_codec_t *codec,
+                                                                               const pcanbnn_features_t *feats);
+
+/* ---- query sessions ---- */
+
+/** Search paths. */
+typedef enum pcanbnn_search {
+    PCANBNN_SEARCH_AUTO = 0,     /* default. Binary maps: the path a cost model expects to be faster (both
+                                    give the same scores). Real-valued maps: the kd-tree from 50,000 vectors
+                                    up (approximate) when the full library is linked, else brute force */
+    PCANBNN_SEARCH_BRUTE = 1,    /* every image: the hamming kernel (binary) or an exact float loop (real) */
+    PCANBNN_SEARCH_INVERTED = 2, /* binary maps with an inverted file: multi-probe up to the probe radius */
+    PCANBNN_SEARCH_KDTREE = 3    /* real-valued maps: FLANN kd-trees, approximate; needs the full library
+                                    (libpcanbnn), else PCANBNN_ERR_UNSUPPORTED */
+} pcanbnn_search_t;
+
+/** Tie rules for ranks (ALGORITHMS.md §6.5). */
+typedef enum pcanbnn_ties {
+    PCANBNN_TIES_EXPECTED = 0,   /* 1 + #better + #equal(excluding self)/2: expected rank, random tie breaking */
+    PCANBNN_TIES_OPTIMISTIC = 1, /* 1 + #better */
+    PCANBNN_TIES_PESSIMISTIC = 2 /* #better + #equal (including self) */
+} pcanbnn_ties_t;
+
+/** Session options, set by key; pcanbnn_session_option_bounds gives the valid range. */
+typedef enum pcanbnn_session_option {
+    PCANBNN_SESSION_SEARCH = 1,       /* pcanbnn_search_t */
+    PCANBNN_SESSION_PROBE_RADIUS = 2, /* R: per-code minima are exact up to R and capped at R + 1 above (on every
+                                         path, so that all paths agree); default = bits (exact) */
+    PCANBNN_SESSION_TIES = 3,         /* pcanbnn_ties_t */
+    PCANBNN_SESSION_KNN = 4,          /* kd-tree path: neighbours per query vector (default 64); images not among
+                                         them get the k-th distance (a lower bound) */
+    PCANBNN_SESSION_CHECKS = 5,       /* kd-tree path: leaves checked per search (default 256; 0: all, exact) */
+    PCANBNN_SESSION_LAST_PATH = 6     /* read only: the pcanbnn_search_t the last query used */
+} pcanbnn_session_option_t;
+
+/** A session holds one thread's scratch for querying one map (read only, shared). The map must outlive the
+ *  session and stay unchanged while it exists. The caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_create(pcanbnn_session_t **out,
+                                                                     const pcanbnn_map_t *map);
+PCANBNN_API void pcanbnn_session_destroy(pcanbnn_session_t *session);
+PCANBNN_API pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *session, pcanbnn_session_option_t key,
+                                                        int64_t value);
+PCANBNN_API pcanbnn_status_t pcanbnn_session_get_option(const pcanbnn_session_t *session,
+                                                        pcanbnn_session_option_t key, int64_t *value);
+PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session_t *session,
+                                                           pcanbnn_session_option_t key, int64_t *min_value,
+                                                           int64_t *max_value);
+
+/** One ranked result. Plain data. */
+typedef struct pcanbnn_result {
+    uint32_t image;           /* map image index */
+    uint32_t reserved;        /* 0 */
+    double score;             /* image-to-class distance (lower is better) */
+    double rank;              /* rank under the session's tie rule (1 = best; fractional for EXPECTED) */
+    pcanbnn_map_pose_t pose;  /* the image's pose */
+} pcanbnn_result_t;
+
+/** Score one query against every map image and return the best k: results[0 .. *n_results) (caller-owned, k
+ *  entries; *n_results = min(k, images)), ascending by (score, image index). codes: n_codes query codes (1..32,
+ *  borrowed) of a binary map. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *session,
+                                                                          pcanbnn_result_t *results, size_t k,
+                                                                          size_t *n_results,
+                                                                          const uint32_t *codes, size_t n_codes);
+/** Same for a real-valued map: vectors is n_vectors × dim row-major (borrowed); 1 row for dcnn/pca (normalised
+ *  here), 1..32 rows for bodf. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *session,
+                                                                            pcanbnn_result_t *results, size_t k,
+                                                                            size_t *n_results,
+                                                                            const float *vectors,
+                                                                            size_t n_vectors, size_t dim);
+/** Localize from precomputed features: desc is one image's n_parts × dim descriptors (part 0 the whole image;
+ *  borrowed), prepared as pcanbnn_map_add_features prepares an image, then queried as by query_codes or
+ *  query_vectors. The codec is not thread-safe: use one per thread. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session,
+                                                                             pcanbnn_codec_t *codec,
+                                                                             pcanbnn_result_t *results, size_t k,
+                                                                             size_t *n_results, const float *desc,
+                                                                             size_t n_parts, size_t dim);
+/** Score one query against a shortlist of map images only (a prior from odometry, an evaluation's candidates):
+ *  scores[i] (caller-owned, n_images entries) is image images[i]'s score, as pcanbnn_session_scores gives after
+ *  the brute-force query with the same codes or vectors (the session's probe radius applies to binary maps).
+ *  Cost is proportional to the shortlist, not the map; nothing is ranked and the session's last query is
+ *  kept. Arguments as for query_codes / query_vectors; an index ≥ the map's image count is refused. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *session,
+                                                                          double *scores, const uint32_t *images,
+                                                                          size_t n_images,
+                                                                          const uint32_t *codes, size_t n_codes);
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_score_vectors(pcanbnn_session_t *session,
+                                                                            double *scores,
+                                                                            const uint32_t *images,
+                                                                            size_t n_images, const float *vectors,
+                                                                            size_t n_vectors, size_t dim);
+/** After a query: the score of every map image (scores: images entries, caller-owned). */
+PCANBNN_API pcanbnn_status_t pcanbnn_session_scores(const pcanbnn_session_t *session, double *scores,
+                                                    size_t n_images);
+/** After a query: the rank of map image i under the session's tie rule. */
+PCANBNN_API pcanbnn_status_t pcanbnn_session_rank(const pcanbnn_session_t *session, size_t i, double *rank);
+
+/* ==== end: map ==== */
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* PCANBNN_CORE_H */
