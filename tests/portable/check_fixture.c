@@ -24,7 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <pcanbnn.h>
+#include <pcanbnn/core.h>
 
 #define MAX_PARTS 32 /* codes per image a bodw map keeps */
 #define MAX_QUERIES 64
