@@ -245,7 +245,7 @@ int main(int argc, char **argv)
 
     size_t n_images = o.quick ? 10000 : 100000;
     int n_queries = o.quick ? 100 : 200;
-    char map_path[PATH_MAX];
+    char map_path[PATH_MAX + 16];
     snprintf(map_path, sizeof map_path, "%s/bench.map", tmpdir);
     pcanbnn_context_t *ctx;
     pcanbnn_status_t st;
