@@ -1,4 +1,6 @@
-/* dense.c — host twin of kernels/dense.cl (see dense.h for the scheme). */
+/* dense.c — host twin of kernels/dense.cl (see dense.h for the scheme): packing, blocking and the per-call driver
+ * shared by every level, and the portable register tile (SSE2 on x86-64, NEON with FMA on aarch64). The level's
+ * tile (dense_avx2.c, dense_avx512.c) is chosen when the layer is made (host/cpu.h). */
 #include "host/dense.h"
 
 #include <stdint.h>
@@ -6,11 +8,12 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "host/cpu.h"
+#include "host/dense_impl.h"
 
-#define MR HOST_DENSE_MR
 #define NR HOST_DENSE_NR
 #define KC HOST_DENSE_KC
-#define NV (NR / 16)
+#define MR_MAX 12 /* the largest tile height of any level */
 
 /* Rows of X sharing one K block: their MR × KC slices (336 × 384 × 4 B ≈ 0.5 MiB) stay in L2 while a panel's
  * KC × NR slice of W stays in L1. */
@@ -21,17 +24,6 @@
 /* Column panels per work item, visited in turn for each K block so that the block's X slice serves them all from
  * L2 (as in the OpenCL path, see cl_dense.c). */
 #define HOST_PPI_MAX 8
-
-typedef float v16f __attribute__((vector_size(64)));
-typedef int32_t v16i __attribute__((vector_size(64)));
-
-/* -std=c11 turns floating-point contraction off in GCC; the register tile wants a*b+c fused (twice the
- * throughput, and the same rounding as the kernel's fma()). */
-#if defined(__GNUC__) && !defined(__clang__)
-#define FUSED __attribute__((optimize("fp-contract=fast")))
-#else
-#define FUSED
-#endif
 
 static void *alloc_aligned(size_t n_floats)
 {
@@ -86,6 +78,7 @@ pcanbnn_status_t host_dense_init(host_dense_t *h, const float *W, const float *b
     h->K = K;
     h->Npad = np * NR;
     h->act = act;
+    h->level = (int)host_cpu_level();
     h->wp = alloc_aligned(h->Npad * K);
     h->bias = alloc_aligned(h->Npad);
     if (!h->wp || !h->bias) {
@@ -123,8 +116,8 @@ static int grow(float **buf, size_t *cap, size_t n)
     return 1;
 }
 
-/* Xp[t][k][r] = X[t·MR + r][k], zero rows beyond B. */
-static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles)
+/* Xp[t][k][r] = X[t·mr + r][k], zero rows beyond B. */
+static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles, size_t MR)
 {
     /* Orphaned work-sharing loop: called inside host_dense_forward's parallel region; ends with a barrier. */
 #pragma omp for schedule(dynamic, 1)
@@ -142,73 +135,36 @@ static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles)
     }
 }
 
-/* One MR × NR register tile over one K block: c (row stride ldc) = (bias ? bias : c) + x · w, then the
- * activation if this is the last block. Element (r, k) of x is xr[r][k · ks]; w: NR-interleaved columns at the
- * block. Inlined into the two variants below with a constant ks, so each gets its own tight loop. */
-FUSED static inline __attribute__((always_inline)) void tile(float *c, size_t ldc, const float *const *xr,
-                                                             size_t ks, const float *w, size_t kn,
-                                                             const float *bias, int last, pcanbnn_activation_t act)
-{
-    v16f acc[MR][NV];
-    if (bias) {
-        for (int v = 0; v < NV; v++) {
-            v16f b;
-            memcpy(&b, bias + 16 * v, sizeof b);
-            for (int r = 0; r < MR; r++) acc[r][v] = b;
-        }
-    } else {
-        for (int r = 0; r < MR; r++)
-            for (int v = 0; v < NV; v++) memcpy(&acc[r][v], c + r * ldc + 16 * v, sizeof(v16f));
-    }
-    for (size_t k = 0; k < kn; k++) {
-        v16f wv[NV];
-        for (int v = 0; v < NV; v++) memcpy(&wv[v], w + k * NR + 16 * v, sizeof(v16f));
-        for (int r = 0; r < MR; r++) {
-            const float xv = xr[r][k * ks];
-            for (int v = 0; v < NV; v++) acc[r][v] += wv[v] * xv;
-        }
-    }
-    if (last && act != PCANBNN_ACT_NONE) {
-        const v16f zero = {0};
-        const v16f six = zero + 6.0f;
-        for (int r = 0; r < MR; r++)
-            for (int v = 0; v < NV; v++) {
-                /* Select with lane masks (C has no vector ?:); NaN compares false, so it maps to 0 as the
-                 * kernel's fmax does. */
-                v16i a = (v16i)acc[r][v] & (acc[r][v] > zero);
-                if (act == PCANBNN_ACT_RELU6) {
-                    const v16i lt = (v16f)a < six;
-                    a = (a & lt) | ((v16i)six & ~lt);
-                }
-                acc[r][v] = (v16f)a;
-            }
-    }
-    for (int r = 0; r < MR; r++)
-        for (int v = 0; v < NV; v++) memcpy(c + r * ldc + 16 * v, &acc[r][v], sizeof(v16f));
-}
+/* The portable tile. x86-64's baseline (SSE2, 16 registers, no FMA): one row × 8 vectors, the product and the sum
+ * rounded separately. aarch64 (32 NEON registers, FMA in the base ISA): two rows, fused. */
+#define DT_VB 16
+#if defined(__aarch64__)
+#define DT_MR 2
+#else
+#define DT_MR 1
+#endif
+#define DT_KERN host_dense_kern_portable
+#include "host/dense_tile.h"
 
-/* Packed X tile (MR consecutive floats per k). */
-FUSED static void tile_packed(float *c, size_t ldc, const float *x, const float *w, size_t kn, const float *bias,
-                              int last, pcanbnn_activation_t act)
+static const host_dense_kern_t *kern_of(int level)
 {
-    const float *xr[MR];
-    for (int r = 0; r < MR; r++) xr[r] = x + r;
-    tile(c, ldc, xr, MR, w, kn, bias, last, act);
-}
-
-/* The caller's rows, MR streams (rows past B repeat the last row: their outputs are padding). */
-FUSED static void tile_rows(float *c, size_t ldc, const float *const *xr, const float *w, size_t kn,
-                            const float *bias, int last, pcanbnn_activation_t act)
-{
-    tile(c, ldc, xr, 1, w, kn, bias, last, act);
+#if defined(__x86_64__)
+    if (level == HOST_ISA_AVX512) return &host_dense_kern_avx512;
+    if (level == HOST_ISA_AVX2) return &host_dense_kern_avx2;
+#endif
+    (void)level;
+    return &host_dense_kern_portable;
 }
 
 pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, size_t B, size_t pool, int threads)
 {
+    const host_dense_kern_t *kern = kern_of(h->level);
+    const size_t MR = kern->mr;
     const size_t K = h->K, N = h->N, Npad = h->Npad;
     const size_t tiles = (B + MR - 1) / MR;
     const size_t np = Npad / NR;
-    const int packed = np >= HOST_PACK_MIN_PANELS;
+    /* one-row tiles read the rows in place anyway */
+    const int packed = np >= HOST_PACK_MIN_PANELS && MR > 1;
     pthread_mutex_lock(&h->lock);
     if ((packed && !grow(&h->xp, &h->xp_cap, tiles * MR * K)) || !grow(&h->cbuf, &h->cbuf_cap, tiles * MR * Npad)) {
         pthread_mutex_unlock(&h->lock);
@@ -224,7 +180,7 @@ pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, s
     /* One parallel region per call (fewer fork/joins and barriers to wait for on a loaded machine). */
 #pragma omp parallel num_threads(threads)
     {
-        if (packed) pack_x(xp, X, B, K, tiles);
+        if (packed) pack_x(xp, X, B, K, tiles, MR);
 #pragma omp for schedule(dynamic, 1)
         for (size_t item = 0; item < items; item++) {
             const size_t jp0 = item % groups_n * ppi, ib = item / groups_n;
@@ -239,12 +195,12 @@ pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, s
                         float *c = cbuf + t * MR * Npad + jp * NR;
                         const float *b = k0 == 0 ? h->bias + jp * NR : NULL;
                         if (packed) {
-                            tile_packed(c, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn, b, last, h->act);
+                            kern->packed(c, Npad, xp + (t * K + k0) * MR, panel + k0 * NR, kn, b, last, h->act);
                         } else {
-                            const float *xr[MR];
+                            const float *xr[MR_MAX];
                             for (size_t r = 0; r < MR; r++)
                                 xr[r] = X + (t * MR + r < B ? t * MR + r : B - 1) * K + k0;
-                            tile_rows(c, Npad, xr, panel + k0 * NR, kn, b, last, h->act);
+                            kern->rows(c, Npad, xr, panel + k0 * NR, kn, b, last, h->act);
                         }
                         /* Without pooling, the finished tile goes straight to Y while it is in L1 (no second pass,
                          * no second parallel region to wait for). */

@@ -2,11 +2,12 @@
  * in C + OpenMP (internal).
  *
  * Same scheme as the kernel: W repacked once into column panels of HOST_DENSE_NR contiguous along K, X repacked
- * per call into row tiles of HOST_DENSE_MR (read in place when N has few panels), a K loop blocked by
- * HOST_DENSE_KC with each work item visiting up to 8 panels per K block, register tiles of MR × NR written
- * with GCC vector extensions (the compiler picks the widest vectors of the target: zmm with -march=native on an
- * AVX-512 machine, plain SSE otherwise). Summation order per output is bias, then k = 0 .. K-1 with fused
- * multiply-add where the target has it: the same order as the kernel, so the two agree to a few ulps. */
+ * per call into row tiles of MR rows (read in place when N has few panels), a K loop blocked by HOST_DENSE_KC with
+ * each work item visiting up to 8 panels per K block, register tiles of MR × NR written once with GCC vector
+ * extensions (dense_tile.h) and compiled per instruction-set level, chosen at run time (host/cpu.h): 12 × 32 on
+ * zmm (AVX-512), 3 × 32 on ymm (AVX2 + FMA), 1 × 32 on xmm (the SSE2 baseline), 2 × 32 on NEON. Summation order
+ * per output is bias, then k = 0 .. K-1 with fused multiply-add where the level has it: the same order as the
+ * kernel, so the two agree to a few ulps. */
 #ifndef PCANBNN_HOST_DENSE_H
 #define PCANBNN_HOST_DENSE_H
 
@@ -19,12 +20,6 @@
 extern "C" {
 #endif
 
-/* Rows per register tile: MR × NR/16 accumulators (+ NR/16 for W) must fit the vector registers. */
-#if defined(__AVX512F__)
-#define HOST_DENSE_MR 12  /* 24 + 2 of 32 zmm */
-#else
-#define HOST_DENSE_MR 3   /* AVX2: 12 + 4 of 16 ymm (SSE and others spill somewhat; still correct) */
-#endif
 #define HOST_DENSE_NR 32  /* columns per register tile and W panel (two 16-float vectors) */
 #define HOST_DENSE_KC 384 /* K block */
 
@@ -32,6 +27,7 @@ typedef struct host_dense {
     size_t N, K;
     size_t Npad;                /* panels · HOST_DENSE_NR */
     pcanbnn_activation_t act;
+    int level;                  /* host_isa_t whose register tile the calls use (chosen at init) */
     float *wp;                  /* [Npad / NR][K][NR], 64-byte aligned, owned */
     float *bias;                /* [Npad], zero-padded, owned */
     /* Per-call scratch (packed X, padded output), kept between calls: fresh pages cost more than the GEMM for

@@ -1,4 +1,17 @@
-/* project.c — host twin of kernels/project.cl (the scheme is described in project.h). */
+/* project.c — host twin of kernels/project.cl (the scheme is described in project.h): packing, centring, the
+ * per-call driver shared by every level, and the portable loops; the level's register tile (project_avx2.c,
+ * project_avx512.c) is chosen when the projector is made (host/cpu.h).
+ *
+ * Floating-point rule, the same on every level (portable SSE2 or NEON, AVX2, AVX-512) and on aarch64, so that
+ * the floats Z and the codes are bit-identical whichever level runs:
+ *   - centring and the L2 norms are shared code (one compilation, whatever the level);
+ *   - Z[i][c] = Σ_k xc[i][k] · P[k][c] summed in the order k = 0 .. D−1 from +0, each product rounded to float
+ *     and then added (no fused multiply-add, no reassociation: the loops are vectorised across output columns
+ *     only, never across k);
+ *   - code bits: y_b = fmaf(z_c, R[c][b], y_b) for c = 0 .. d'−1 (fmaf is exactly rounded everywhere), bit set
+ *     when y_b ≥ 0.
+ * The OpenCL kernel fuses the projection's multiply-adds, so host and kernel agree to a few ulps (the tests'
+ * tolerance), as before. tests/test_host_dispatch.c checks the bit-identity across the levels. */
 #include "host/project.h"
 
 #include <math.h>
@@ -6,18 +19,10 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "host/cpu.h"
+#include "host/project_impl.h"
 
-#define MR HOST_PROJ_MR
 #define NR HOST_PROJ_NR
-
-typedef float v16f __attribute__((vector_size(64)));
-
-/* -std=c11 turns floating-point contraction off in GCC; the tile wants a*b+c fused (the kernel's fma()). */
-#if defined(__GNUC__) && !defined(__clang__)
-#define FUSED __attribute__((optimize("fp-contract=fast")))
-#else
-#define FUSED
-#endif
 
 void host_project_pack(float *pp, const float *P, size_t D, size_t d, size_t nr, int threads)
 {
@@ -76,6 +81,7 @@ pcanbnn_status_t host_project_init(host_project_t *h, const float *mean, const f
     h->bits = bits;
     h->flags = flags;
     h->panels = (d + NR - 1) / NR;
+    h->level = (int)host_cpu_level();
     pthread_mutex_init(&h->lock, NULL);
     h->mean = calloc(D, sizeof *h->mean);
     size_t pbytes = (h->panels * D * NR * sizeof(float) + 63) / 64 * 64;
@@ -91,34 +97,25 @@ pcanbnn_status_t host_project_init(host_project_t *h, const float *mean, const f
     return PCANBNN_OK;
 }
 
-/* One register tile: rows r0 .. r0+MR−1 (clamped to n) of panel j. */
-FUSED static void tile(const float *Xc, size_t n, size_t D, size_t r0, const float *pp, float *Z, size_t d,
-                       size_t c0)
+/* The portable loops: one row × 8 SSE2 vectors on x86-64 (16 registers), two rows on aarch64's 32 NEON
+ * registers. */
+#define PT_VB 16
+#if defined(__aarch64__)
+#define PT_MR 2
+#else
+#define PT_MR 1
+#endif
+#define PT_KERN host_project_kern_portable
+#include "host/project_tile.h"
+
+static const host_project_kern_t *kern_of(int level)
 {
-    const float *xr[MR];
-    for (int r = 0; r < MR; r++) xr[r] = Xc + (r0 + r < n ? r0 + r : n - 1) * D;
-    v16f acc0[MR], acc1[MR];
-    for (int r = 0; r < MR; r++) {
-        acc0[r] = (v16f){0};
-        acc1[r] = (v16f){0};
-    }
-    for (size_t k = 0; k < D; k++) {
-        const v16f b0 = *(const v16f *)(pp + k * NR);
-        const v16f b1 = *(const v16f *)(pp + k * NR + 16);
-        for (int r = 0; r < MR; r++) {
-            const float a = xr[r][k];
-            acc0[r] = a * b0 + acc0[r];
-            acc1[r] = a * b1 + acc1[r];
-        }
-    }
-    for (int r = 0; r < MR && r0 + r < n; r++) {
-        float *zr = Z + (r0 + r) * d;
-        float tmp[NR];
-        memcpy(tmp, &acc0[r], sizeof acc0[r]);
-        memcpy(tmp + 16, &acc1[r], sizeof acc1[r]);
-        size_t w = c0 + NR <= d ? NR : d - c0;
-        memcpy(zr + c0, tmp, w * sizeof(float));
-    }
+#if defined(__x86_64__)
+    if (level == HOST_ISA_AVX512) return &host_project_kern_avx512;
+    if (level == HOST_ISA_AVX2) return &host_project_kern_avx2;
+#endif
+    (void)level;
+    return &host_project_kern_portable;
 }
 
 static void l2_rows(float *Z, size_t n, size_t d, int threads)
@@ -155,13 +152,15 @@ pcanbnn_status_t host_project_run(host_project_t *h, float *Z, const float *X, s
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "projector: out of memory for %zu rows of %zu", n, h->D);
     }
     host_project_center(xc, X, n, h->D, h->mean, (h->flags & PCANBNN_PROJECT_L2_BEFORE) != 0, threads);
+    const host_project_kern_t *kern = kern_of(h->level);
+    const size_t MR = kern->mr;
     const size_t tiles = (n + MR - 1) / MR, np = h->panels, D = h->D, d = h->d;
     const float *pp = h->pp;
     /* panel-major order: consecutive work shares one panel of P (D · NR floats) in cache */
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (size_t t = 0; t < tiles * np; t++) {
         const size_t j = t / tiles, tl = t % tiles;
-        tile(xc, n, D, tl * MR, pp + j * D * NR, Z, d, j * NR);
+        kern->tile(xc, n, D, tl * MR, pp + j * D * NR, Z, d, j * NR);
     }
     if (own) free(xc);
     if (locked) pthread_mutex_unlock(&h->lock);
@@ -169,23 +168,10 @@ pcanbnn_status_t host_project_run(host_project_t *h, float *Z, const float *X, s
     return PCANBNN_OK;
 }
 
-FUSED void host_project_codes(const host_project_t *h, void *codes, const float *Z, size_t n, int threads)
+void host_project_codes(const host_project_t *h, void *codes, const float *Z, size_t n, int threads)
 {
-    const size_t d = h->d, dp = h->dp;
-    const unsigned bits = h->bits;
+    const host_project_kern_t *kern = kern_of(h->level);
+    const size_t chunk = 64, chunks = (n + chunk - 1) / chunk;
 #pragma omp parallel for schedule(static) num_threads(threads)
-    for (size_t i = 0; i < n; i++) {
-        const float *z = Z + i * d;
-        float y[64] = {0};
-        for (size_t c = 0; c < dp; c++) {
-            const float zc = z[c];
-            const float *rr = h->R + c * bits;
-            for (unsigned b = 0; b < bits; b++) y[b] = fmaf(zc, rr[b], y[b]);
-        }
-        uint64_t w = 0;
-        for (unsigned b = 0; b < bits; b++)
-            if (y[b] >= 0.0f) w |= UINT64_C(1) << b;
-        if (bits <= 32) ((uint32_t *)codes)[i] = (uint32_t)w;
-        else ((uint64_t *)codes)[i] = w;
-    }
+    for (size_t t = 0; t < chunks; t++) kern->codes(h, codes, Z, t * chunk, (t + 1) * chunk < n ? (t + 1) * chunk : n);
 }

@@ -2,9 +2,10 @@
  * binary codes sign(Z[:, :d'] · R) packed LSB-first (ALGORITHMS.md §2.2–2.3), in C + OpenMP (internal).
  *
  * Same scheme as the kernel: rows centred first (s_i · x_i − μ, s_i = 1/‖x_i‖ under L2-before), P packed once in
- * column panels of HOST_PROJ_NR contiguous along k, register tiles of HOST_PROJ_MR × HOST_PROJ_NR written with GCC
- * vector extensions (zmm with -march=native on AVX-512, narrower vectors elsewhere), each output summed over
- * k = 0 .. D−1 in order with fused multiply-add: the same order as the kernel, so both agree to a few ulps. */
+ * column panels of HOST_PROJ_NR contiguous along k, register tiles of MR × HOST_PROJ_NR per instruction-set level
+ * (8 rows on AVX-512, 3 on AVX2, 1 on SSE2, 2 on NEON; host/cpu.h picks the level), each output summed over
+ * k = 0 .. D−1 in order. Products and sums are rounded separately on every level (the kernel fuses them), so all
+ * levels give identical floats and codes and agree with the kernel to a few ulps: the rule is in project.c. */
 #ifndef PCANBNN_HOST_PROJECT_H
 #define PCANBNN_HOST_PROJECT_H
 
@@ -18,12 +19,12 @@
 extern "C" {
 #endif
 
-#define HOST_PROJ_MR 8  /* rows per register tile */
 #define HOST_PROJ_NR 32 /* columns per register tile and P panel */
 
 typedef struct host_project {
     size_t D, d, dp;
     unsigned bits, flags;
+    int level;          /* host_isa_t whose loops the calls use (chosen at init) */
     size_t panels;      /* ceil(d / NR) */
     float *mean;        /* [D], zeros when none was given */
     float *pp;          /* [panels][D][NR], 64-byte aligned */
