@@ -143,6 +143,9 @@ CORE_TEST_SRC := $(filter $(addprefix tests/,$(addsuffix .c,$(CORE_TEST_NAMES)))
 FULL_TEST_SRC := $(filter-out $(CORE_TEST_SRC),$(TEST_SRC))
 CORE_TEST_BIN := $(CORE_TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 FULL_TEST_BIN := $(FULL_TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+# these also run linked with the full library (NAME_full: its FLANN kd-tree provider registered)
+DUAL_TEST_NAMES := test_search test_map_threads
+FULL_TEST_BIN += $(DUAL_TEST_NAMES:%=$(BUILD)/tests/%_full)
 TEST_BIN := $(CORE_TEST_BIN) $(FULL_TEST_BIN)
 TEST_SUPPORT := $(filter-out $(TEST_SRC),$(wildcard tests/*.c))
 TEST_SUPPORT_OBJ := $(TEST_SUPPORT:%.c=$(BUILD)/obj/%.o)
@@ -304,6 +307,8 @@ $(CORE_TEST_BIN): $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(CC) -o $@ $< $(TEST_SUPPORT_OBJ) $(CORE_A) $(SAN_LD) -fopenmp $(CORE_LDLIBS) $(CORE_TEST_LIBS)
 
+$(DUAL_TEST_NAMES:%=$(BUILD)/obj/tests/%_full.o): $(BUILD)/obj/tests/%_full.o: $(BUILD)/obj/tests/%.o
+	$(Q)cp $< $@
 $(FULL_TEST_BIN): $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJ) $(LIB_A) $(CORE_A)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  LD      $@")

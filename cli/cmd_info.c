@@ -49,6 +49,7 @@ static int run_info(int argc, char **argv)
     else
         pcanbnn_clear_error();
     printf("\n");
+    printf("host kernels: %s (PCANBNN_HOST_ISA to force a lower level)\n", pcanbnn_host_isa());
     if (b == PCANBNN_BACKEND_OPENCL) {
         /* run each kernel once on tiny inputs so that each program is built with the knobs it really uses */
         /* failures show up below as "not built" with their detail */

@@ -13,6 +13,7 @@
 
 #include <cmocka.h>
 
+#include "index/kdtree.h"
 #include "pcanbnn.h"
 
 #define THREADS 8
@@ -173,6 +174,7 @@ static void *race_kdtree(void *arg)
 static void test_real_concurrent(void **state)
 {
     (void)state;
+    if (!map_kdtree_provider()) skip(); /* core only: no kd-tree to race for (test_map_threads_full has FLANN's) */
     uint32_t n = 2000, *off = malloc((n + 1) * 4);
     float *v = malloc((size_t)n * 8 * 16 * sizeof *v);
     off[0] = 0;

@@ -12,6 +12,7 @@
 
 #include <cmocka.h>
 
+#include "index/kdtree.h"
 #include "index/map.h"
 #include "pcanbnn.h"
 
@@ -411,6 +412,12 @@ static void test_bodf_exact_and_kdtree(void **state)
             if (ref[j] < ref[best]) best = j;
         assert_int_equal(res[0].image, best);
         assert_true(res[0].rank == 1.0);
+        if (!map_kdtree_provider()) {
+            /* core only (no FLANN): the kd-tree is refused, and AUTO searches exactly */
+            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_KDTREE),
+                             PCANBNN_ERR_UNSUPPORTED);
+            continue;
+        }
         /* kd-tree with every vector as a neighbour and unlimited checks: exact */
         assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_KDTREE), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_KNN, off[n]), PCANBNN_OK);
@@ -530,8 +537,17 @@ static void test_nbnn_toy(void **state)
     pcanbnn_map_destroy(m);
 }
 
-int main(void)
+/* Built twice: test_search links only the core (no kd-tree provider: the kd-tree path must be refused) and
+ * test_search_full links the full library too, whose FLANN provider must have registered itself. */
+int main(int argc, char **argv)
 {
+    (void)argc;
+    int full = strstr(argv[0], "test_search_full") != NULL;
+    if (full != (map_kdtree_provider() != NULL)) {
+        fprintf(stderr, "%s: kd-tree provider %s, expected %s\n", argv[0], map_kdtree_provider() ? "present" : "absent",
+                full ? "FLANN (full library linked)" : "none (core only)");
+        return 1;
+    }
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_scores_full_library),
         cmocka_unit_test(test_scores_explicit),

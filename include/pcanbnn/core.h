@@ -110,6 +110,10 @@ typedef enum pcanbnn_backend {
     PCANBNN_BACKEND_HOST = 2    /* C + OpenMP host implementations */
 } pcanbnn_backend_t;
 
+/** Static name of the instruction-set level the host backend's kernels run at on this CPU: "portable", "avx2",
+ *  "avx512" (x86-64) or "neon" (aarch64), chosen at run time; PCANBNN_HOST_ISA=portable|avx2|avx512|neon asks for
+ *  a lower one (a level the CPU lacks falls back to the best supported, with a warning). */
+PCANBNN_API const char *pcanbnn_host_isa(void);
 /** Static name of a backend: "auto", "opencl", "host". */
 PCANBNN_API const char *pcanbnn_backend_name(pcanbnn_backend_t backend);
 

@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/context.h"
+#include "host/cpu.h"
 #ifndef PCANBNN_NO_OPENCL
 #include "cl/cl_runtime.h"
 #endif
@@ -20,6 +21,8 @@ PCANBNN_API const char *pcanbnn_backend_name(pcanbnn_backend_t backend)
     }
     return "unknown";
 }
+
+PCANBNN_API const char *pcanbnn_host_isa(void) { return host_cpu_level_name(); }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_context_create(pcanbnn_context_t **out, pcanbnn_backend_t backend,
                                                     const char *device)

@@ -1,0 +1,21 @@
+# aarch64.mk — `make test-aarch64`: the core, its tests and the embedded example cross-built for aarch64
+# (make CROSS=aarch64-linux-gnu- core, into build-aarch64/; host backend only), run under qemu-user on two CPUs
+# (Cortex-A53: the small boards; max: every optional extension qemu knows), and the cross-machine check: codec,
+# feature file and map made by this machine's build load there and give the same answers (tests/aarch64/run.sh).
+#
+# Knobs: AARCH64_CPUS="cortex-a53 max", QEMU_AARCH64=qemu-aarch64.
+
+AARCH64_CROSS ?= aarch64-linux-gnu-
+AARCH64_BUILD ?= build-aarch64
+AARCH64_CPUS ?= cortex-a53 max
+QEMU_AARCH64 ?= qemu-aarch64
+
+.PHONY: test-aarch64 core-aarch64
+
+core-aarch64:
+	+$(Q)$(MAKE) --no-print-directory CROSS=$(AARCH64_CROSS) BUILD=$(AARCH64_BUILD) SANITIZE= core
+
+test-aarch64: core-aarch64 $(PORTABLE_FULL) $(PORTABLE_CORE) $(BUILD)/examples/localize
+	$(Q)BUILD=$(BUILD) XBUILD=$(AARCH64_BUILD) CPUS="$(AARCH64_CPUS)" QEMU="$(QEMU_AARCH64)" \
+	    SYSROOT=/usr/$(AARCH64_CROSS:%-=%) LIBDIR=/usr/lib/$(AARCH64_CROSS:%-=%) \
+	    TESTS="$(CORE_TEST_NAMES)" sh tests/aarch64/run.sh
