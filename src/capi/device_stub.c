@@ -5,8 +5,7 @@
 PCANBNN_API pcanbnn_status_t pcanbnn_device_list(pcanbnn_device_info_t *out, size_t capacity, size_t *count)
 {
     ARG_CHECK(count, "pcanbnn_device_list: count is NULL");
-    (void)out;
-    (void)capacity;
+    ARG_CHECK(out || capacity == 0, "pcanbnn_device_list: out is NULL with capacity %zu", capacity);
     *count = 0;
     return PCANBNN_OK;
 }

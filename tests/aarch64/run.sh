@@ -12,8 +12,13 @@ SYSROOT=${SYSROOT:-/usr/aarch64-linux-gnu}
 LIBDIR=${LIBDIR:-/usr/lib/aarch64-linux-gnu}
 TIMEOUT=${TEST_TIMEOUT:-900}
 pass=0; fail=0; failed=""
-# the guest finds the cross libc in the sysroot and the multiarch arm64 libraries (cmocka) in LIBDIR
-qrun() { cpu=$1; shift; timeout "$TIMEOUT" "$QEMU" -L "$SYSROOT" -cpu "$cpu" -E LD_LIBRARY_PATH="$LIBDIR" \
+# The guest must take libc from the sysroot, the same build as the sysroot's dynamic loader: Debian's multiarch
+# libc6:arm64 (pulled in by libcmocka0:arm64) is a different build, and mixing the two hangs threaded programs.
+# So the sysroot's lib comes first, and the one multiarch library the tests need (cmocka) is copied beside them.
+mkdir -p "$XBUILD/lib"
+cp -L "$LIBDIR/libcmocka.so.0" "$XBUILD/lib/" 2>/dev/null || true
+GUEST_LIBS="$SYSROOT/lib:$(cd "$XBUILD/lib" && pwd)"
+qrun() { cpu=$1; shift; timeout "$TIMEOUT" "$QEMU" -L "$SYSROOT" -cpu "$cpu" -E LD_LIBRARY_PATH="$GUEST_LIBS" \
     -E OMP_NUM_THREADS=2 "$@"; }
 record() { # name status start
     if [ "$2" = ok ]; then pass=$((pass + 1)); else fail=$((fail + 1)); failed="$failed $1"; fi
