@@ -21,7 +21,8 @@
 
 comma := ,
 # Build in parallel on all cores unless the caller chose -j.
-ifeq ($(findstring j,$(firstword -$(MAKEFLAGS)))$(filter -j%,$(MAKEFLAGS)),)
+# (a sub-make sees the parent's jobserver instead of -j)
+ifeq ($(findstring j,$(firstword -$(MAKEFLAGS)))$(filter -j%,$(MAKEFLAGS))$(findstring jobserver,$(MAKEFLAGS)),)
 MAKEFLAGS += -j$(shell nproc 2>/dev/null || echo 2)
 endif
 SONAME_MAJOR := 0
@@ -180,7 +181,7 @@ cli: $(CLI)
 tests: $(TEST_BIN) $(PORTABLE_FULL) $(PORTABLE_CORE)
 benches: $(BENCH_BIN)
 examples: $(EXAMPLE_BIN)
-core: core-lib core-tests examples
+core: core-lib examples $(PORTABLE_CORE) $(if $(filter 1,$(CORE_HAVE_CMOCKA)),core-tests)
 core-lib: $(CORE_SO) $(CORE_A)
 core-tests: $(CORE_TEST_BIN) $(PORTABLE_CORE)
 
@@ -364,7 +365,7 @@ $(BUILD)/bench_%: $(BUILD)/obj/bench/bench_%.o $$(subst .c,.o,$$(addprefix $(BUI
 test: all
 	$(Q)BUILD=$(BUILD) SAN_LD="$(SAN_LD)" sh tests/run_tests.sh $(TEST_BIN)
 
-test-core: core
+test-core: core core-tests
 	$(Q)BUILD=$(BUILD) SAN_LD="$(SAN_LD)" CORE_ONLY=1 sh tests/run_tests.sh $(CORE_TEST_BIN)
 
 # aarch64: cross-build the core, its tests and the example, run them under qemu on two CPUs, and check that files

@@ -34,6 +34,13 @@ if [ "$mode" = core ]; then
         echo "CORE_TEST_CFLAGS := $(pkg-config --cflags cmocka 2>/dev/null || true)"
         echo "CORE_TEST_LIBS := $(pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)"
     fi
+    # the core's tests need cmocka; without it `make core` builds the libraries and examples only
+    printf '#include <stdarg.h>\n#include <stddef.h>\n#include <setjmp.h>\n#include <stdint.h>\n#include <cmocka.h>\nint main(void){return 0;}\n' \
+        > /tmp/pcanbnn-cmocka-$$.c
+    if $cc -c /tmp/pcanbnn-cmocka-$$.c -o /tmp/pcanbnn-cmocka-$$.o >/dev/null 2>&1; then have=1; else have=0
+        echo "config: cmocka not found: the core's tests are not built (Debian: libcmocka-dev)" >&2; fi
+    rm -f /tmp/pcanbnn-cmocka-$$.c /tmp/pcanbnn-cmocka-$$.o
+    echo "CORE_HAVE_CMOCKA := $have"
     exit 0
 fi
 cv_c=$(pkg-config --cflags opencv4)
