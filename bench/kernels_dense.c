@@ -1,5 +1,7 @@
 /* kernels_dense.c — dense layer: OpenCL vs host vs OpenBLAS cblas_sgemm (2 threads), side by side in one run.
  *
+ * The host side runs once per instruction-set level (backend "host-LEVEL", field "level"; see bench_kernels.c).
+ *
  * Shapes: fc6 B ∈ {21, 210, 672} × 9216 → 4096 and the PCA projection 672 × 4096 → 128 (--quick: B ∈ {21, 210}
  * for fc6, and the PCA shape). Each side is its own result {"bench": "dense", "backend", "B", "K", "N",
  * "median_s", "runs", "gflops", "max_err"}; gflops counts 2·B·K·N. Our sides time the whole call (pack X, GEMM
@@ -14,7 +16,10 @@
 #include <time.h>
 
 #include "common.h"
+#include "host/cpu.h"
 #include "pcanbnn.h"
+
+int bench_kernels_levels(host_isa_t *out);
 
 typedef struct dense_case {
     size_t B, K, N;
@@ -41,9 +46,10 @@ static void run_sgemm(void *p)
                 a->W, (int)a->K, 0.0f, a->Y, (int)a->N);
 }
 
-static void report(const char *backend, const dense_case_t *c, double t, int runs, double err)
+static void report(const char *backend, const char *level, const dense_case_t *c, double t, int runs, double err)
 {
     bench_result_begin("dense", backend);
+    if (level) bench_kv_str("level", level);
     bench_kv_int("B", (long long)c->B);
     bench_kv_int("K", (long long)c->K);
     bench_kv_int("N", (long long)c->N);
@@ -92,58 +98,85 @@ static double max_err(const float *Y, const float *ref, const float *bias, size_
     return e;
 }
 
-/* One layer (K → N, weights uploaded once per backend) at each batch size in Bs. */
+/* Sides of one layer: OpenCL, the host at each level, OpenBLAS. */
+#define MAX_SIDES (2 + HOST_ISA_COUNT)
+
+/* One layer (K → N, weights uploaded once per backend and level) at each batch size in Bs. */
 static void bench_layer(const bench_opts_t *o, pcanbnn_context_t *const ctx[2], size_t K, size_t N, const size_t *Bs,
                         size_t n_b, unsigned seed)
 {
-    static const char *const names[3] = {"opencl", "host", "openblas"};
+    host_isa_t lv[HOST_ISA_COUNT];
+    const int nl = bench_kernels_levels(lv);
+    const int ns = 2 + nl, blas = ns - 1; /* side 0: OpenCL, 1 .. nl: host levels, last: OpenBLAS */
+    char names[MAX_SIDES][32];
+    const char *levels[MAX_SIDES] = {NULL};
+    snprintf(names[0], sizeof names[0], "opencl");
+    for (int i = 0; i < nl; i++) {
+        snprintf(names[1 + i], sizeof names[1 + i], "host-%s", host_cpu_isa_name(lv[i]));
+        levels[1 + i] = host_cpu_isa_name(lv[i]);
+    }
+    snprintf(names[blas], sizeof names[blas], "openblas");
     size_t B_max = 0;
     for (size_t i = 0; i < n_b; i++) B_max = Bs[i] > B_max ? Bs[i] : B_max;
     float *X = malloc(B_max * K * sizeof(float));
     float *W = malloc(N * K * sizeof(float));
     float *bias = malloc(N * sizeof(float));
-    float *out[3] = {malloc(B_max * N * sizeof(float)), malloc(B_max * N * sizeof(float)),
-                     malloc(B_max * N * sizeof(float))};
-    pcanbnn_dense_t *dense[2] = {NULL, NULL};
-    if (!X || !W || !bias || !out[0] || !out[1] || !out[2]) {
+    float *out[MAX_SIDES] = {NULL};
+    pcanbnn_dense_t *dense[MAX_SIDES] = {NULL};
+    int ok = X && W && bias;
+    for (int s = 0; s < ns; s++) ok = ok && (out[s] = malloc(B_max * N * sizeof(float))) != NULL;
+    if (!ok) {
         fprintf(stderr, "bench dense: out of memory for %zu × %zu → %zu\n", B_max, K, N);
         goto done;
     }
     bench_fill_uniform(X, B_max * K, seed, -1.0f, 1.0f);
     bench_fill_uniform(W, N * K, seed + 1, -0.05f, 0.05f);
     bench_fill_uniform(bias, N, seed + 2, -0.5f, 0.5f);
-    for (int s = 0; s < 2; s++)
-        if (ctx[s] && pcanbnn_dense_create(&dense[s], ctx[s], W, bias, N, K, PCANBNN_ACT_RELU) != PCANBNN_OK) {
+    for (int s = 0; s < blas; s++) {
+        pcanbnn_context_t *c = ctx[s == 0 ? 0 : 1];
+        if (!c) continue;
+        /* the host layer takes the level in use when it is made */
+        const host_isa_t was = s ? host_cpu_force(lv[s - 1]) : host_cpu_level();
+        if (pcanbnn_dense_create(&dense[s], c, W, bias, N, K, PCANBNN_ACT_RELU) != PCANBNN_OK) {
             fprintf(stderr, "bench dense: %s create failed: %s\n", names[s], pcanbnn_last_error());
             dense[s] = NULL;
         }
+        host_cpu_force(was);
+    }
 
     for (size_t bi = 0; bi < n_b; bi++) {
         const dense_case_t c = {Bs[bi], K, N};
-        fwd_arg_t arg[3];
-        void (*fn[3])(void *) = {run_forward, run_forward, run_sgemm};
-        for (int s = 0; s < 3; s++) arg[s] = (fwd_arg_t){s < 2 ? dense[s] : NULL, out[s], X, W, c.B, K, N, 0};
-        const int on[3] = {dense[0] != NULL, dense[1] != NULL, 1};
-        double t[3][BENCH_MAX_RUNS];
+        fwd_arg_t arg[MAX_SIDES];
+        int on[MAX_SIDES];
+        for (int s = 0; s < ns; s++) {
+            arg[s] = (fwd_arg_t){s < blas ? dense[s] : NULL, out[s], X, W, c.B, K, N, 0};
+            on[s] = s == blas || dense[s] != NULL;
+        }
+        static double t[MAX_SIDES][BENCH_MAX_RUNS];
         const int runs = o->runs < BENCH_MAX_RUNS ? o->runs : BENCH_MAX_RUNS;
         for (int r = -1; r < runs; r++) /* r = -1: warm-up */
-            for (int s = 0; s < 3; s++) {
+            for (int s = 0; s < ns; s++) {
                 if (!on[s]) continue;
                 pause_ms(SIDE_PAUSE_MS);
                 const double t0 = bench_now();
-                fn[s](&arg[s]);
+                if (s == blas) run_sgemm(&arg[s]);
+                else run_forward(&arg[s]);
                 if (r >= 0) t[s][r] = bench_now() - t0;
             }
-        for (int s = 0; s < 3; s++) {
+        for (int s = 0; s < ns; s++) {
             if (!on[s]) continue;
             if (arg[s].failed) fprintf(stderr, "bench dense: %s forward failed: %s\n", names[s], pcanbnn_last_error());
-            else report(names[s], &c, median(t[s], runs), runs, s < 2 ? max_err(out[s], out[2], bias, c.B, N) : -1);
+            else
+                report(names[s], levels[s], &c, median(t[s], runs), runs,
+                       s < blas ? max_err(out[s], out[blas], bias, c.B, N) : -1);
         }
     }
 done:
-    pcanbnn_dense_destroy(dense[0]);
-    pcanbnn_dense_destroy(dense[1]);
-    free(X), free(W), free(bias), free(out[0]), free(out[1]), free(out[2]);
+    for (int s = 0; s < MAX_SIDES; s++) {
+        pcanbnn_dense_destroy(dense[s]);
+        free(out[s]);
+    }
+    free(X), free(W), free(bias);
 }
 
 void bench_kernels_dense(const bench_opts_t *o)

@@ -1,14 +1,17 @@
 /* kernels_hamming.c — ADC minima (pcanbnn_hamdb_scores) side by side in one run:
  *   "opencl"  the library on its OpenCL backend (kernels/hamming.cl, bit-sliced),
- *   "host"    the library on its host backend (src/host/hamming.c: at 20 bits a bit-sliced AVX-512 loop, the
- *             fastest hand-vectorised loop found for this CPU),
+ *   "host-LEVEL"  the library on its host backend at each instruction-set level the CPU supports (field "level";
+ *             src/host/hamming*.c: at 20 bits a bit-sliced loop on every level — 512 lanes with vpternlogd on
+ *             AVX-512, 256 on AVX2, 128 on SSE2 or NEON),
  *   "avx512"  the straightforward hand-vectorised popcount loop, written here independently of the library: 16
  *             images per zmm, slot-major, vpxord + vpopcntd + vpminud, two query codes per database load,
- *   "scalar"  a plain scalar triple loop over the CSR arrays (OpenMP over images, auto-vectorisation off).
+ *   "scalar"  a plain scalar triple loop over the CSR arrays (OpenMP over images, auto-vectorisation off), with the
+ *             POPCNT instruction where the CPU has it (a portable build would otherwise call libgcc's popcount;
+ *             field "popcnt").
  * Case: 20-bit codes, 21 codes per image and per query, databases of 10^4, 10^5, 10^6 images (--quick: no 10^6),
  * batches of 1 and 64 queries, radius 1. A pair is one query code against one database code, so a call makes
  * nq · 21 · images · 21 pairs; "pairs_per_cpu_s" divides by the process CPU seconds instead of the wall time (see
- * bench_median_cpu()). Every side is checked against the library's host result (field "ok"). Sides that
+ * bench_median_cpu()). Every side is checked against the library's host result at the first level (field "ok"). Sides that
  * would take longer than a few seconds per run (the scalar loop on large cases) are left out. */
 #include <omp.h>
 #include <stdint.h>
@@ -24,7 +27,10 @@
 #include <time.h>
 
 #include "common.h"
+#include "host/cpu.h"
 #include "pcanbnn.h"
+
+int bench_kernels_levels(host_isa_t *out);
 
 #define BITS 20
 #define PER 21
@@ -51,25 +57,47 @@ typedef struct scalar_arg {
     uint32_t *scores;
 } scalar_arg_t;
 
-__attribute__((optimize("no-tree-vectorize"))) static void scalar_scores(void *p)
-{
-    scalar_arg_t *s = p;
-    const ham_case_t *c = s->c;
-    const long n = (long)c->n_images;
-#pragma omp parallel for schedule(static) num_threads(threads_for(c, 2e5))
-    for (long j = 0; j < n; j++)
-        for (size_t i = 0; i < c->nq; i++) {
-            uint32_t sum = 0;
-            for (uint32_t a = c->q_off[i]; a < c->q_off[i + 1]; a++) {
-                unsigned m = 255;
-                for (uint32_t g = c->off[j]; g < c->off[j + 1]; g++) {
-                    unsigned h = (unsigned)__builtin_popcount(c->q[a] ^ c->codes[g]);
-                    if (h < m) m = h;
-                }
-                sum += m > RADIUS ? m - RADIUS : 0;
-            }
-            s->scores[i * c->n_images + (size_t)j] = c->off[j] == c->off[j + 1] ? PCANBNN_SCORE_EMPTY : sum;
+#define SCALAR_BODY                                                                                            \
+    scalar_arg_t *s = p;                                                                                       \
+    const ham_case_t *c = s->c;                                                                                \
+    const long n = (long)c->n_images;                                                                          \
+    _Pragma("omp parallel for schedule(static) num_threads(threads_for(c, 2e5))")                            \
+    for (long j = 0; j < n; j++)                                                                               \
+        for (size_t i = 0; i < c->nq; i++) {                                                                   \
+            uint32_t sum = 0;                                                                                  \
+            for (uint32_t a = c->q_off[i]; a < c->q_off[i + 1]; a++) {                                         \
+                unsigned m = 255;                                                                              \
+                for (uint32_t g = c->off[j]; g < c->off[j + 1]; g++) {                                         \
+                    unsigned h = (unsigned)__builtin_popcount(c->q[a] ^ c->codes[g]);                          \
+                    if (h < m) m = h;                                                                          \
+                }                                                                                              \
+                sum += m > RADIUS ? m - RADIUS : 0;                                                            \
+            }                                                                                                  \
+            s->scores[i * c->n_images + (size_t)j] = c->off[j] == c->off[j + 1] ? PCANBNN_SCORE_EMPTY : sum;   \
         }
+
+__attribute__((optimize("no-tree-vectorize"))) static void scalar_scores(void *p) { SCALAR_BODY }
+#if defined(__x86_64__)
+__attribute__((optimize("no-tree-vectorize"), target("popcnt"))) static void scalar_scores_popcnt(void *p)
+{
+    SCALAR_BODY
+}
+#endif
+
+/* The scalar loop with the CPU's popcount instruction where there is one; *popcnt = 1 then. */
+static void (*scalar_fn(int *popcnt))(void *)
+{
+#if defined(__x86_64__)
+    if (__builtin_cpu_supports("popcnt")) {
+        *popcnt = 1;
+        return scalar_scores_popcnt;
+    }
+#elif defined(__aarch64__)
+    *popcnt = 1; /* cnt is part of the base ISA */
+    return scalar_scores;
+#endif
+    *popcnt = 0;
+    return scalar_scores;
 }
 
 /* ---- the hand-vectorised loop ---- */
@@ -170,9 +198,8 @@ static void lib_scores(void *p)
         a->failed = 1;
 }
 
-static void report(const char *backend, const ham_case_t *c, double t, double cpu, int runs, int ok)
+static void report_fields(const ham_case_t *c, double t, double cpu, int runs, int ok)
 {
-    bench_result_begin("hamming", backend);
     bench_kv_int("images", (long long)c->n_images);
     bench_kv_int("queries", (long long)c->nq);
     bench_kv_int("bits", BITS);
@@ -184,6 +211,13 @@ static void report(const char *backend, const ham_case_t *c, double t, double cp
     bench_kv_num("cpu_s", cpu);
     bench_kv_num("pairs_per_cpu_s", (double)c->nq * PER * (double)c->n_images * PER / cpu);
     bench_kv_int("ok", ok);
+}
+
+static void report(const char *backend, const char *level, const ham_case_t *c, double t, double cpu, int runs, int ok)
+{
+    bench_result_begin("hamming", backend);
+    if (level) bench_kv_str("level", level);
+    report_fields(c, t, cpu, runs, ok);
     bench_result_end();
 }
 
@@ -207,6 +241,8 @@ void bench_kernels_hamming(const bench_opts_t *o)
         pcanbnn_context_destroy(cl);
         return;
     }
+    host_isa_t lv[HOST_ISA_COUNT];
+    const int nl = bench_kernels_levels(lv);
     unsigned long long rs = 20;
     for (size_t si = 0; si < n_sizes; si++) {
         const size_t n = sizes[si];
@@ -227,11 +263,17 @@ void bench_kernels_hamming(const bench_opts_t *o)
         for (size_t i = 0; i <= 64; i++) c.q_off[i] = (uint32_t)(i * PER);
         for (size_t a = 0; a < 64 * PER; a++) c.q[a] = (uint32_t)bench_rand64(&rs) & ((1u << BITS) - 1);
 
-        pcanbnn_hamdb_t *dbh = NULL, *dbc = NULL;
-        if (pcanbnn_hamdb_create(&dbh, host, c.codes, c.off, n, BITS) != PCANBNN_OK) {
-            fprintf(stderr, "bench hamming: host database: %s\n", pcanbnn_last_error());
-            dbh = NULL;
+        pcanbnn_hamdb_t *dbl[HOST_ISA_COUNT] = {NULL}, *dbc = NULL;
+        for (int li = 0; li < nl; li++) {
+            /* the host database takes the level in use when it is made */
+            const host_isa_t was = host_cpu_force(lv[li]);
+            if (pcanbnn_hamdb_create(&dbl[li], host, c.codes, c.off, n, BITS) != PCANBNN_OK) {
+                fprintf(stderr, "bench hamming: host-%s database: %s\n", host_cpu_isa_name(lv[li]), pcanbnn_last_error());
+                dbl[li] = NULL;
+            }
+            host_cpu_force(was);
         }
+        pcanbnn_hamdb_t *const dbh = dbl[0];
         if (cl && pcanbnn_hamdb_create(&dbc, cl, c.codes, c.off, n, BITS) != PCANBNN_OK) {
             fprintf(stderr, "bench hamming: OpenCL database: %s\n", pcanbnn_last_error());
             dbc = NULL;
@@ -254,31 +296,39 @@ void bench_kernels_hamming(const bench_opts_t *o)
                 lib_arg_t a = {dbc, &c, scores, 0};
                 double cpu, t = bench_median_cpu(lib_scores, &a, o->runs, &cpu);
                 if (a.failed) fprintf(stderr, "bench hamming: OpenCL scores: %s\n", pcanbnn_last_error());
-                else report("opencl", &c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
+                else report("opencl", NULL, &c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
             }
-            {
-                lib_arg_t a = {dbh, &c, scores, 0};
+            for (int li = 0; li < nl; li++) {
+                if (!dbl[li]) continue;
+                char name[32];
+                snprintf(name, sizeof name, "host-%s", host_cpu_isa_name(lv[li]));
+                lib_arg_t a = {dbl[li], &c, scores, 0};
                 double cpu, t = bench_median_cpu(lib_scores, &a, o->runs, &cpu);
-                report("host", &c, t, cpu, o->runs, !a.failed && same(scores, c.want, c.nq * n));
+                report(name, host_cpu_isa_name(lv[li]), &c, t, cpu, o->runs, !a.failed && same(scores, c.want, c.nq * n));
             }
 #ifdef BENCH_AVX512
             if (have_avx) {
                 avx_arg_t a = {&ad, &c, scores};
                 double cpu, t = bench_median_cpu(avx512_scores, &a, o->runs, &cpu);
-                report("avx512", &c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
+                report("avx512", NULL, &c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
             }
 #endif
             if (pairs <= scalar_max_pairs) {
                 scalar_arg_t a = {&c, scores};
-                double cpu, t = bench_median_cpu(scalar_scores, &a, o->runs, &cpu);
-                report("scalar", &c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
+                int popcnt;
+                void (*fn)(void *) = scalar_fn(&popcnt);
+                double cpu, t = bench_median_cpu(fn, &a, o->runs, &cpu);
+                bench_result_begin("hamming", "scalar");
+                report_fields(&c, t, cpu, o->runs, same(scores, c.want, c.nq * n));
+                bench_kv_int("popcnt", popcnt);
+                bench_result_end();
             }
         }
 #ifdef BENCH_AVX512
         free(ad.slot_off);
         free(ad.g);
 #endif
-        pcanbnn_hamdb_destroy(dbh);
+        for (int li = 0; li < nl; li++) pcanbnn_hamdb_destroy(dbl[li]);
         pcanbnn_hamdb_destroy(dbc);
         free(c.codes), free(c.off), free(c.q), free(c.q_off), free(scores), free(c.want);
     }

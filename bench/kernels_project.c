@@ -4,7 +4,8 @@
  * the same followed by 20-bit codes from all 128 columns (field "codes": 1). Each side is its own result
  * {"bench": "project", "backend", "B", "K", "N", "bits", "codes", "median_s", "runs", "gflops", "max_err"}; gflops
  * counts 2·B·K·N, "gflops_per_cpu_s" the same per process CPU second (see bench_median_cpu() in common.h). Our sides time the whole call (centre the rows, GEMM, copy back; codes add Z·R and packing);
- * OpenBLAS times the bare sgemm of the already centred rows. max_err is the largest |Z − Z_openblas|. */
+ * OpenBLAS times the bare sgemm of the already centred rows. max_err is the largest |Z − Z_openblas|. The host side
+ * runs once per instruction-set level (backend "host-LEVEL", field "level"; see bench_kernels.c). */
 #include <cblas.h>
 #include <math.h>
 #include <stdio.h>
@@ -13,7 +14,10 @@
 #include <time.h>
 
 #include "common.h"
+#include "host/cpu.h"
 #include "pcanbnn.h"
+
+int bench_kernels_levels(host_isa_t *out);
 
 #define B_ROWS 672
 #define K_IN 4096
@@ -47,9 +51,10 @@ static void run_sgemm(void *v)
                 a->Z, N_OUT);
 }
 
-static void report(const char *backend, int codes, double t, double cpu, int runs, double err)
+static void report(const char *backend, const char *level, int codes, double t, double cpu, int runs, double err)
 {
     bench_result_begin("project", backend);
+    if (level) bench_kv_str("level", level);
     bench_kv_int("B", B_ROWS);
     bench_kv_int("K", K_IN);
     bench_kv_int("N", N_OUT);
@@ -94,18 +99,29 @@ void bench_kernels_project(const bench_opts_t *o)
     double cpu_blas;
     const double t_blas = bench_median_cpu(run_sgemm, &b, o->runs, &cpu_blas);
 
-    const pcanbnn_backend_t backends[2] = {PCANBNN_BACKEND_OPENCL, PCANBNN_BACKEND_HOST};
-    const char *names[2] = {"opencl", "host"};
-    for (int s = 0; s < 2; s++) {
+    host_isa_t lv[HOST_ISA_COUNT];
+    const int nl = bench_kernels_levels(lv);
+    /* side 0: OpenCL; 1 .. nl: the host at each level */
+    for (int s = 0; s < 1 + nl; s++) {
+        char name[32];
+        const char *level = s ? host_cpu_isa_name(lv[s - 1]) : NULL;
+        if (s) snprintf(name, sizeof name, "host-%s", level);
+        else snprintf(name, sizeof name, "opencl");
+        const char *names[1] = {name};
+        const pcanbnn_backend_t backend = s ? PCANBNN_BACKEND_HOST : PCANBNN_BACKEND_OPENCL;
         pcanbnn_context_t *ctx = NULL;
-        if (pcanbnn_context_create(&ctx, backends[s], NULL) != PCANBNN_OK) {
-            fprintf(stderr, "bench project: no %s backend (%s); skipped\n", names[s], pcanbnn_last_error());
+        if (pcanbnn_context_create(&ctx, backend, NULL) != PCANBNN_OK) {
+            fprintf(stderr, "bench project: no %s backend (%s); skipped\n", names[0], pcanbnn_last_error());
             continue;
         }
         pcanbnn_projector_t *p = NULL;
-        if (pcanbnn_projector_create(&p, ctx, mean, P, K_IN, N_OUT, R, N_OUT, CODE_BITS, PCANBNN_PROJECT_L2_BEFORE) !=
-            PCANBNN_OK) {
-            fprintf(stderr, "bench project: %s create failed: %s\n", names[s], pcanbnn_last_error());
+        /* the host projector takes the level in use when it is made */
+        const host_isa_t was = s ? host_cpu_force(lv[s - 1]) : host_cpu_level();
+        const pcanbnn_status_t st =
+            pcanbnn_projector_create(&p, ctx, mean, P, K_IN, N_OUT, R, N_OUT, CODE_BITS, PCANBNN_PROJECT_L2_BEFORE);
+        host_cpu_force(was);
+        if (st != PCANBNN_OK) {
+            fprintf(stderr, "bench project: %s create failed: %s\n", names[0], pcanbnn_last_error());
             pcanbnn_context_destroy(ctx);
             continue;
         }
@@ -116,16 +132,16 @@ void bench_kernels_project(const bench_opts_t *o)
             double e = fabs((double)Z[i] - Zref[i]);
             if (!(e <= err)) err = e;
         }
-        if (a.failed) fprintf(stderr, "bench project: %s project failed: %s\n", names[s], pcanbnn_last_error());
-        else report(names[s], 0, t, cpu, o->runs, err);
+        if (a.failed) fprintf(stderr, "bench project: %s project failed: %s\n", names[0], pcanbnn_last_error());
+        else report(names[0], level, 0, t, cpu, o->runs, err);
         a.failed = 0;
         t = bench_median_cpu(run_encode, &a, o->runs, &cpu);
-        if (a.failed) fprintf(stderr, "bench project: %s encode failed: %s\n", names[s], pcanbnn_last_error());
-        else report(names[s], 1, t, cpu, o->runs, -1);
+        if (a.failed) fprintf(stderr, "bench project: %s encode failed: %s\n", names[0], pcanbnn_last_error());
+        else report(names[0], level, 1, t, cpu, o->runs, -1);
         pcanbnn_projector_destroy(p);
         pcanbnn_context_destroy(ctx);
     }
-    report("openblas", 0, t_blas, cpu_blas, o->runs, -1);
+    report("openblas", NULL, 0, t_blas, cpu_blas, o->runs, -1);
 done:
     free(X), free(Xc), free(P), free(mean), free(R), free(Zref), free(Z), free(codes);
 }
