@@ -295,8 +295,9 @@ static void check_on(pcanbnn_context_t *ctx, const char *dir, const expected_t *
                 s += best;
             }
             CHECK(scores[j] == (double)s,
-                  "map image %zu's re-encoded codes score %.0f against map image %zu in the map, %u from the "
-                  "re-encoded feature file (the map's codes differ)", i, scores[j], j, s);
+                  "querying with map image %zu's re-encoded codes, map image %zu scores %.0f in the map but %u from "
+                  "the re-encoded feature file: the codes the map holds for image %zu (or %zu) are not its features'",
+                  i, j, scores[j], s, j, i);
         }
         CHECK(got >= 1 && res[0].score == 0, "map image %zu: best score %.0f, expected 0 for its own codes", i,
               got ? res[0].score : -1.0);
