@@ -190,7 +190,7 @@ help:
 
 # ---- dependencies -------------------------------------------------------------------------------------
 deps:
-	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) sh tools/deps.sh $(if $(CORE_ONLY),core,full)
+	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) EXT_DIR=$(BUILD)/ext sh tools/deps.sh $(if $(CORE_ONLY),core,full)
 	$(Q)mkdir -p $(BUILD) && touch $(DEPS_STAMP)
 
 $(DEPS_STAMP): tools/deps.sh
@@ -198,11 +198,12 @@ $(DEPS_STAMP): tools/deps.sh
 	$(Q)mkdir -p $(BUILD) && touch $@
 
 $(CORE_DEPS_STAMP): tools/deps.sh
-	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) sh tools/deps.sh core
+	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) EXT_DIR=$(BUILD)/ext sh tools/deps.sh core
 	$(Q)mkdir -p $(BUILD) && touch $@
 
 $(BUILD)/config-core.mk: $(CORE_DEPS_STAMP) tools/config.sh
-	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) CC="$(CC)" sh tools/config.sh core > $@.tmp && mv $@.tmp $@
+	$(Q)NO_OPENCL=$(NO_OPENCL) CROSS=$(CROSS) CC="$(CC)" EXT_DIR=$(BUILD)/ext sh tools/config.sh core > $@.tmp && \
+	    mv $@.tmp $@
 
 $(BUILD)/config.mk: $(DEPS_STAMP) tools/config.sh
 	$(Q)NO_OPENCL=$(NO_OPENCL) sh tools/config.sh full > $@.tmp && mv $@.tmp $@

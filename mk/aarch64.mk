@@ -17,5 +17,5 @@ core-aarch64:
 
 test-aarch64: core-aarch64 $(PORTABLE_FULL) $(PORTABLE_CORE) $(BUILD)/examples/localize
 	$(Q)BUILD=$(BUILD) XBUILD=$(AARCH64_BUILD) CPUS="$(AARCH64_CPUS)" QEMU="$(QEMU_AARCH64)" \
-	    SYSROOT=/usr/$(AARCH64_CROSS:%-=%) LIBDIR=/usr/lib/$(AARCH64_CROSS:%-=%) \
+	    SYSROOT=/usr/$(AARCH64_CROSS:%-=%) LIBDIR=$(AARCH64_BUILD)/ext/usr/lib/$(AARCH64_CROSS:%-=%) \
 	    TESTS="$(CORE_TEST_NAMES)" sh tests/aarch64/run.sh

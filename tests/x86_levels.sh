@@ -14,7 +14,7 @@ record() { if [ "$2" = ok ]; then pass=$((pass + 1)); else fail=$((fail + 1)); f
            echo "  [$2] $1 ($(( $(date +%s) - $3 )) s)"; }
 levels="portable"
 grep -qw avx2 /proc/cpuinfo && levels="$levels avx2"
-grep -qw avx512vpopcntdq /proc/cpuinfo && grep -qw avx512_bitalg /proc/cpuinfo && levels="$levels avx512"
+grep -qw avx512_vpopcntdq /proc/cpuinfo && grep -qw avx512_bitalg /proc/cpuinfo && levels="$levels avx512"
 mkdir -p "$BUILD/logs"
 for lv in $levels; do
     for t in test_host_dispatch test_dense test_project test_hamming test_search test_map; do

@@ -26,10 +26,10 @@ if [ "$mode" = core ]; then
     echo "CORE_CFLAGS := $ocl_c"
     echo "CORE_LIBS := $ocl_l"
     if [ -n "${CROSS:-}" ]; then
-        # Debian multiarch: libcmocka-dev:arm64 lives in /usr/lib/<triplet>, beside the cross toolchain's sysroot
+        # the target's cmocka, unpacked by deps.sh into EXT_DIR (the header is the native one)
         triplet=$(echo "$CROSS" | sed 's/-$//')
         echo "CORE_TEST_CFLAGS :="
-        echo "CORE_TEST_LIBS := -L/usr/lib/$triplet -Wl,-rpath-link,/usr/lib/$triplet -lcmocka"
+        echo "CORE_TEST_LIBS := -L${EXT_DIR:?}/usr/lib/$triplet -l:libcmocka.so.0"
     else
         echo "CORE_TEST_CFLAGS := $(pkg-config --cflags cmocka 2>/dev/null || true)"
         echo "CORE_TEST_LIBS := $(pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)"

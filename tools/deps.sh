@@ -3,11 +3,11 @@
 # target that builds (through build/.deps-ok or build/.deps-core-ok). Needs root or sudo when something is missing.
 #   deps.sh full   the full library, its tests, benchmarks and the demo (OpenCV, Eigen, FLANN, OpenBLAS, ...)
 #   deps.sh core   the core: nothing beyond a C toolchain natively (OpenCL and cmocka are used when present);
-#                  with CROSS=aarch64-linux-gnu- the cross compiler, its OpenMP runtime, qemu-user and the arm64
-#                  cmocka (Debian multiarch) for the emulated tests.
+#                  with CROSS=aarch64-linux-gnu- the cross compiler, its OpenMP runtime, qemu-user, and the arm64
+#                  cmocka library unpacked into EXT_DIR for the emulated tests.
 set -e
 mode=${1:-full}
-arch_add=""
+fetch_cmocka=""
 if [ "$mode" = core ]; then
     PKGS=""
     if [ -n "${CROSS:-}" ]; then
@@ -16,8 +16,12 @@ if [ "$mode" = core ]; then
         aarch64-linux-gnu) darch=arm64 ;;
         *) echo "deps: no package list for CROSS=$CROSS (known: aarch64-linux-gnu-)" >&2; exit 1 ;;
         esac
-        PKGS="gcc-$triplet libgomp1-$darch-cross libc6-dev-$darch-cross qemu-user libcmocka-dev:$darch"
-        arch_add=$darch
+        # cmocka's header is the same on every architecture (the native libcmocka-dev); its arm64 library is
+        # unpacked into the build folder below, not installed: installing libcmocka0:arm64 would pull in Debian's
+        # multiarch libc6:arm64, a different build from the cross toolchain's sysroot libc, and qemu -L
+        # <sysroot> then mixes the two (threaded programs hang).
+        PKGS="gcc-$triplet libgomp1-$darch-cross libc6-dev-$darch-cross qemu-user libcmocka-dev"
+        fetch_cmocka=$darch
     fi
 else
     PKGS="pkg-config xxd libopencv-dev libopencv-contrib-dev libeigen3-dev libflann-dev liblz4-dev libopenblas-dev
@@ -32,20 +36,38 @@ for p in $PKGS; do
         missing="$missing $p"
     fi
 done
-if [ -z "$missing" ]; then
-    exit 0
-fi
-echo "deps: installing:$missing"
 SUDO=""
-if [ "$(id -u)" != "0" ]; then
+if [ -n "$missing" ] && [ "$(id -u)" != "0" ]; then
     if command -v sudo >/dev/null 2>&1; then SUDO="sudo"; else
         echo "deps: need root (or sudo) to install:$missing" >&2; exit 1
     fi
 fi
 export DEBIAN_FRONTEND=noninteractive
-if [ -n "$arch_add" ] && ! dpkg --print-foreign-architectures | grep -qx "$arch_add"; then
-    $SUDO dpkg --add-architecture "$arch_add"
+if [ -n "$missing" ]; then
+    echo "deps: installing:$missing"
+    $SUDO apt-get update -q >/dev/null || $SUDO apt-get update
+    # shellcheck disable=SC2086
+    $SUDO apt-get install -y -q --no-install-recommends $missing
 fi
-$SUDO apt-get update -q >/dev/null || $SUDO apt-get update
-# shellcheck disable=SC2086
-$SUDO apt-get install -y -q --no-install-recommends $missing
+# the target's cmocka library, unpacked into $EXT_DIR (the cross build folder's ext/)
+if [ -n "$fetch_cmocka" ]; then
+    ext=${EXT_DIR:?EXT_DIR must name the folder for the target libraries}
+    if ! ls "$ext"/usr/lib/*/libcmocka.so.0 >/dev/null 2>&1; then
+        [ "$(id -u)" = "0" ] || SUDO=${SUDO:-sudo}
+        mkdir -p "$ext"
+        added=""
+        if ! dpkg --print-architecture | grep -qx "$fetch_cmocka" &&
+           ! dpkg --print-foreign-architectures | grep -qx "$fetch_cmocka"; then
+            $SUDO dpkg --add-architecture "$fetch_cmocka"; added=1
+        fi
+        echo "deps: fetching libcmocka0:$fetch_cmocka into $ext"
+        $SUDO apt-get update -q >/dev/null || $SUDO apt-get update
+        (cd "$ext" && apt-get download -q "libcmocka0:$fetch_cmocka" 2>&1 | grep -v 'unsandboxed' || true)
+        # leave the machine as it was: no foreign architecture (nothing of it is installed)
+        if [ -n "$added" ]; then $SUDO dpkg --remove-architecture "$fetch_cmocka" || true; fi
+        deb=$(ls "$ext"/libcmocka0_*_"$fetch_cmocka".deb 2>/dev/null | head -n 1)
+        [ -n "$deb" ] || { echo "deps: could not download libcmocka0:$fetch_cmocka" >&2; exit 1; }
+        dpkg-deb -x "$deb" "$ext"
+        ls "$ext"/usr/lib/*/libcmocka.so.0 >/dev/null
+    fi
+fi

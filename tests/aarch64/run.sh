@@ -3,21 +3,19 @@
 # qemu on each CPU of $CPUS, then the cross-machine check. Prints "aarch64 tests: N passed, N failed" and exits
 # non-zero on any failure.
 #   BUILD   this machine's build (x86-64): tests/portable/make_fixture, check_fixture, examples/localize
-#   XBUILD  the aarch64 build: tests/*, tests/portable/check_fixture, examples/localize(-static)
+#   XBUILD  the aarch64 build: tests/*, tests/portable/check_fixture, examples/localize(-static); ext/ holds the
+#           arm64 cmocka library (tools/deps.sh)
 BUILD=${BUILD:-build}
 XBUILD=${XBUILD:-build-aarch64}
 CPUS=${CPUS:-cortex-a53 max}
 QEMU=${QEMU:-qemu-aarch64}
 SYSROOT=${SYSROOT:-/usr/aarch64-linux-gnu}
-LIBDIR=${LIBDIR:-/usr/lib/aarch64-linux-gnu}
+LIBDIR=${LIBDIR:-$XBUILD/ext/usr/lib/aarch64-linux-gnu}
 TIMEOUT=${TEST_TIMEOUT:-900}
 pass=0; fail=0; failed=""
-# The guest must take libc from the sysroot, the same build as the sysroot's dynamic loader: Debian's multiarch
-# libc6:arm64 (pulled in by libcmocka0:arm64) is a different build, and mixing the two hangs threaded programs.
-# So the sysroot's lib comes first, and the one multiarch library the tests need (cmocka) is copied beside them.
-mkdir -p "$XBUILD/lib"
-cp -L "$LIBDIR/libcmocka.so.0" "$XBUILD/lib/" 2>/dev/null || true
-GUEST_LIBS="$SYSROOT/lib:$(cd "$XBUILD/lib" && pwd)"
+# The guest takes libc from the sysroot (the same build as the sysroot's dynamic loader) and cmocka from the
+# arm64 package that deps.sh unpacked into LIBDIR.
+GUEST_LIBS="$SYSROOT/lib:$(cd "$LIBDIR" && pwd)"
 qrun() { cpu=$1; shift; timeout "$TIMEOUT" "$QEMU" -L "$SYSROOT" -cpu "$cpu" -E LD_LIBRARY_PATH="$GUEST_LIBS" \
     -E OMP_NUM_THREADS=2 "$@"; }
 record() { # name status start
