@@ -128,7 +128,7 @@ static float *read_query(const char *path, size_t *n_parts, size_t *dim)
 
 typedef struct {
     char file[256];
-    size_t parts, n_top;
+    size_t parts, n_codes, n_top;
     uint32_t codes[MAX_PARTS];
     uint32_t top_image[MAX_K];
     unsigned top_score[MAX_K];
@@ -173,6 +173,7 @@ static void read_expected(const char *path, expected_t *e)
                 e->q[q].codes[p] = (uint32_t)strtoul(s, &end, 16);
                 CHECK(end != s, "%s:%zu: part %zu: expected a hex code", path, line_no, p);
             }
+            e->q[q].n_codes = e->q[q].parts; /* 0 when no query line came first: reported below */
         } else if (sscanf(line, "top %u%n", &q, &used) == 1 && q < e->queries) {
             s = line + used;
             for (unsigned r = 0; r < e->k; r++) {
@@ -192,7 +193,8 @@ static void read_expected(const char *path, expected_t *e)
     fclose(f);
     CHECK(have_header, "%s: no 'fixture 1 ...' header", path);
     for (unsigned q = 0; q < e->queries; q++)
-        CHECK(e->q[q].parts && e->q[q].n_top == e->k, "%s: query %u is incomplete", path, q);
+        CHECK(e->q[q].parts && e->q[q].n_codes == e->q[q].parts && e->q[q].n_top == e->k,
+              "%s: query %u is incomplete (needs its query, codes and top lines, in that order)", path, q);
 }
 
 /* ---- the checks, on one context ---- */
