@@ -28,12 +28,15 @@ done
 if command -v "$QEMU" >/dev/null 2>&1; then
     fx=$(mktemp -d)
     trap 'rm -rf "$fx"' EXIT
+    mkdir -p "$fx/no-icds"
     "$BUILD/tests/portable/make_fixture" "$fx/fx" > "$BUILD/logs/fixture-old-cpu.log" 2>&1 || echo "make_fixture failed" >&2
     for t in tests/test_host_dispatch tests/portable/check_fixture; do
         [ -x "$BUILD/$t" ] || continue
         arg=""; [ "$t" = tests/portable/check_fixture ] && arg="$fx/fx"
         start=$(date +%s)
-        if timeout 1200 "$QEMU" -cpu "$OLD_CPU" "$BUILD/$t" $arg > "$BUILD/logs/$(basename "$t")-$OLD_CPU.log" 2>&1
+        # no OpenCL platform under emulation (OCL_ICD_VENDORS: an empty vendor folder): the host paths are the point,
+        # and PoCL compiling kernels under qemu only costs minutes
+        if OCL_ICD_VENDORS="$fx/no-icds" timeout 1200 "$QEMU" -cpu "$OLD_CPU" "$BUILD/$t" $arg > "$BUILD/logs/$(basename "$t")-$OLD_CPU.log" 2>&1
         then st=ok; else st=FAIL; fi
         record "$(basename "$t") under qemu -cpu $OLD_CPU" $st "$start"
         [ "$st" = ok ] || tail -n 30 "$BUILD/logs/$(basename "$t")-$OLD_CPU.log"
