@@ -12,7 +12,6 @@
 #include "host/dense_impl.h"
 
 #define NR HOST_DENSE_NR
-#define KC HOST_DENSE_KC
 #define MR_MAX 12 /* the largest tile height of any level */
 
 /* Rows of X sharing one K block: their MR × KC slices (336 × 384 × 4 B ≈ 0.5 MiB) stay in L2 while a panel's
@@ -143,6 +142,7 @@ static void pack_x(float *xp, const float *X, size_t B, size_t K, size_t tiles, 
 #else
 #define DT_MR 1
 #endif
+#define DT_KC HOST_DENSE_KC
 #define DT_KERN host_dense_kern_portable
 #include "host/dense_tile.h"
 
@@ -159,7 +159,7 @@ static const host_dense_kern_t *kern_of(int level)
 pcanbnn_status_t host_dense_forward(host_dense_t *h, float *Y, const float *X, size_t B, size_t pool, int threads)
 {
     const host_dense_kern_t *kern = kern_of(h->level);
-    const size_t MR = kern->mr;
+    const size_t MR = kern->mr, KC = kern->kc;
     const size_t K = h->K, N = h->N, Npad = h->Npad;
     const size_t tiles = (B + MR - 1) / MR;
     const size_t np = Npad / NR;

@@ -100,7 +100,8 @@ static void tile_rows(float *c, size_t ldc, const float *const *xr, const float 
     tile3(c, ldc, xr[0], xr[1], xr[2], 1, w, kn, bias, last, act);
 }
 
-const host_dense_kern_t host_dense_kern_avx2 = {3, tile_packed, tile_rows};
+/* K blocks of HOST_DENSE_KC as on AVX-512 (192 and 128 measured 10 and 16 % slower on Zen 3 at 210 × 9216) */
+const host_dense_kern_t host_dense_kern_avx2 = {3, HOST_DENSE_KC, tile_packed, tile_rows};
 
 #pragma GCC pop_options
 #endif

@@ -13,6 +13,7 @@
 #pragma GCC target("avx512f,avx512bw,avx512vl,avx512vpopcntdq,avx512bitalg,avx2,fma,popcnt,bmi2")
 #define DT_VB 64
 #define DT_MR 12
+#define DT_KC HOST_DENSE_KC
 #define DT_KERN host_dense_kern_avx512
 #include "host/dense_tile.h"
 #pragma GCC pop_options

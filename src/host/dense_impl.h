@@ -12,6 +12,7 @@
  * c) + x · w, then the activation if `last`; w: the panel at the block's first k. */
 typedef struct host_dense_kern {
     unsigned mr;
+    unsigned kc; /* K block: the panel's kc × NR slice of W should stay in L1 while the row tiles pass over it */
     void (*packed)(float *c, size_t ldc, const float *x, const float *w, size_t kn, const float *bias, int last,
                    pcanbnn_activation_t act);
     void (*rows)(float *c, size_t ldc, const float *const *xr, const float *w, size_t kn, const float *bias,

@@ -2,7 +2,8 @@
  * instruction-set level (dense.c: portable, dense_avx2.c, dense_avx512.c under their target pragmas). Internal.
  *
  * Before including, define DT_VB (bytes per vector: 16, 32, 64), DT_MR (rows per tile; MR × NR / (DT_VB / 4)
- * accumulators plus one panel row must fit the register file) and DT_KERN (the host_dense_kern_t to define).
+ * accumulators plus one panel row must fit the register file), DT_KC (the K block) and DT_KERN (the
+ * host_dense_kern_t to define).
  *
  * Summation order per output: bias, then k = 0 .. K−1, the kernel's order. Where the target has FMA (AVX2,
  * AVX-512, aarch64) a·b + c is fused (twice the throughput, and the kernel's fma() rounding); the SSE2 baseline
@@ -88,4 +89,4 @@ DT_FUSED static void dt_tile_rows(float *c, size_t ldc, const float *const *xr, 
     dt_tile(c, ldc, xr, 1, w, kn, bias, last, act);
 }
 
-const host_dense_kern_t DT_KERN = {DT_MR, dt_tile_packed, dt_tile_rows};
+const host_dense_kern_t DT_KERN = {DT_MR, DT_KC, dt_tile_packed, dt_tile_rows};
