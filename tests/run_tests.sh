@@ -1,7 +1,7 @@
 #!/bin/sh
 # run_tests.sh — run every test program given, each under a time limit; print a summary line
 # "tests: N passed, N failed" and exit non-zero if any failed. Shell tests (tests/*.sh other than this one)
-# run too, with BUILD pointing at the build folder.
+# run too, with BUILD pointing at the build folder (with CORE_ONLY=1 only those that need no full library).
 BUILD=${BUILD:-build}
 TIMEOUT=${TEST_TIMEOUT:-900}
 pass=0; fail=0; failed=""
@@ -19,6 +19,8 @@ done
 for s in tests/cli_*.sh; do
     [ -f "$s" ] || continue
     name=$(basename "$s" .sh)
+    # CORE_ONLY=1 (make test-core): the shell tests that need no full library
+    if [ "${CORE_ONLY:-}" = 1 ]; then case "$name" in cli_layers) ;; *) continue ;; esac; fi
     start=$(date +%s)
     if BUILD="$BUILD" timeout "$TIMEOUT" sh "$s" > "$BUILD/tests/$name.log" 2>&1; then
         pass=$((pass + 1)); status=ok
