@@ -19,7 +19,7 @@ static _Atomic int current = HOST_ISA_PORTABLE;
 static void detect(void)
 {
     supported[HOST_ISA_PORTABLE] = 1;
-#if defined(__x86_64__) || defined(__i386__)
+#if defined(__x86_64__) /* the AVX files are built for x86-64 only */
     /* __builtin_cpu_supports also checks that the OS saves the AVX / AVX-512 registers (XGETBV), so a level
      * reported here cannot fault. */
     __builtin_cpu_init();

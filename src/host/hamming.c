@@ -136,7 +136,7 @@ pcanbnn_status_t host_hamming_init(host_hamming_t *h, const void *codes, const u
     h->width = bits <= 16 ? 2 : bits <= 32 ? 4 : 8;
     h->n_images = n_images;
     h->n_codes = off[n_images];
-    /* lanes per sliced vector: 512 (AVX-512), 256 (AVX2), 128 (SSE2, NEON); 0 = slot-major layout */
+    /* 32-bit words per sliced vector: 16 (512 lanes, AVX-512), 8 (AVX2), 4 (SSE2, NEON); 0: slot-major layout */
     unsigned vw = 0;
     if (lv == HOST_ISA_AVX512) vw = HAM_SLICED(bits) ? 16 : 0;
     else if (lv == HOST_ISA_AVX2) vw = 8;
