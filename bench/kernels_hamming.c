@@ -57,46 +57,60 @@ typedef struct scalar_arg {
     uint32_t *scores;
 } scalar_arg_t;
 
-#define SCALAR_BODY                                                                                            \
-    scalar_arg_t *s = p;                                                                                       \
-    const ham_case_t *c = s->c;                                                                                \
-    const long n = (long)c->n_images;                                                                          \
-    _Pragma("omp parallel for schedule(static) num_threads(threads_for(c, 2e5))")                            \
-    for (long j = 0; j < n; j++)                                                                               \
-        for (size_t i = 0; i < c->nq; i++) {                                                                   \
-            uint32_t sum = 0;                                                                                  \
-            for (uint32_t a = c->q_off[i]; a < c->q_off[i + 1]; a++) {                                         \
-                unsigned m = 255;                                                                              \
-                for (uint32_t g = c->off[j]; g < c->off[j + 1]; g++) {                                         \
-                    unsigned h = (unsigned)__builtin_popcount(c->q[a] ^ c->codes[g]);                          \
-                    if (h < m) m = h;                                                                          \
-                }                                                                                              \
-                sum += m > RADIUS ? m - RADIUS : 0;                                                            \
-            }                                                                                                  \
-            s->scores[i * c->n_images + (size_t)j] = c->off[j] == c->off[j + 1] ? PCANBNN_SCORE_EMPTY : sum;   \
-        }
+/* One (query, image) score; the OpenMP loop below calls it through a pointer, so that the POPCNT build of it is
+ * a function of its own (GCC does not pass a function's target attribute on to the OpenMP region it outlines). */
+#define SCALAR_PAIR                                                                                            \
+    uint32_t sum = 0;                                                                                          \
+    for (uint32_t a = c->q_off[i]; a < c->q_off[i + 1]; a++) {                                                 \
+        unsigned m = 255;                                                                                      \
+        for (uint32_t g = c->off[j]; g < c->off[j + 1]; g++) {                                                 \
+            unsigned h = (unsigned)__builtin_popcount(c->q[a] ^ c->codes[g]);                                  \
+            if (h < m) m = h;                                                                                  \
+        }                                                                                                      \
+        sum += m > RADIUS ? m - RADIUS : 0;                                                                    \
+    }                                                                                                          \
+    return c->off[j] == c->off[j + 1] ? PCANBNN_SCORE_EMPTY : sum;
 
-__attribute__((optimize("no-tree-vectorize"))) static void scalar_scores(void *p) { SCALAR_BODY }
-#if defined(__x86_64__)
-__attribute__((optimize("no-tree-vectorize"), target("popcnt"))) static void scalar_scores_popcnt(void *p)
+typedef uint32_t (*scalar_pair_fn)(const ham_case_t *c, size_t i, size_t j);
+
+__attribute__((optimize("no-tree-vectorize"))) static uint32_t scalar_pair(const ham_case_t *c, size_t i, size_t j)
 {
-    SCALAR_BODY
+    SCALAR_PAIR
+}
+#if defined(__x86_64__)
+__attribute__((optimize("no-tree-vectorize"), target("popcnt"))) static uint32_t
+scalar_pair_popcnt(const ham_case_t *c, size_t i, size_t j)
+{
+    SCALAR_PAIR
 }
 #endif
+
+static scalar_pair_fn scalar_pair_use = scalar_pair;
+
+static void scalar_scores(void *p)
+{
+    scalar_arg_t *s = p;
+    const ham_case_t *c = s->c;
+    const long n = (long)c->n_images;
+    const scalar_pair_fn fn = scalar_pair_use;
+#pragma omp parallel for schedule(static) num_threads(threads_for(c, 2e5))
+    for (long j = 0; j < n; j++)
+        for (size_t i = 0; i < c->nq; i++) s->scores[i * c->n_images + (size_t)j] = fn(c, i, (size_t)j);
+}
 
 /* The scalar loop with the CPU's popcount instruction where there is one; *popcnt = 1 then. */
 static void (*scalar_fn(int *popcnt))(void *)
 {
+    *popcnt = 0;
+    scalar_pair_use = scalar_pair;
 #if defined(__x86_64__)
     if (__builtin_cpu_supports("popcnt")) {
         *popcnt = 1;
-        return scalar_scores_popcnt;
+        scalar_pair_use = scalar_pair_popcnt;
     }
 #elif defined(__aarch64__)
     *popcnt = 1; /* cnt is part of the base ISA */
-    return scalar_scores;
 #endif
-    *popcnt = 0;
     return scalar_scores;
 }
 
