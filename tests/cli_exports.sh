@@ -44,7 +44,10 @@ objdump -p "$BUILD/libpcanbnn.so" | grep -q 'NEEDED *libpcanbnn_core.so.0$' || \
     { echo "libpcanbnn.so does not link libpcanbnn_core.so.0" >&2; fail=1; }
 # the core's dependencies: at most libc, libm, libgomp and the OpenCL loader (and the dynamic loader itself, for TLS)
 objdump -p "$BUILD/libpcanbnn_core.so" | awk '$1 == "NEEDED" {print $2}' > "$t/needed"
-extra=$(grep -vE '^(lib(c|m|gomp|OpenCL)\.so\.[0-9]+|ld-linux[-a-z0-9_]*\.so\.[0-9]+)$' "$t/needed" || true)
+# (a sanitizer build also links the sanitizers' runtimes)
+allow='lib(c|m|gomp|OpenCL)\.so\.[0-9]+|ld-linux[-a-z0-9_]*\.so\.[0-9]+'
+[ -z "${SAN_LD:-}" ] || allow="$allow|lib(asan|ubsan|tsan|lsan)\.so\.[0-9]+"
+extra=$(grep -vE "^($allow)\$" "$t/needed" || true)
 [ -z "$extra" ] || { echo "libpcanbnn_core.so needs more than libc, libm, libgomp, libOpenCL:" $extra >&2; fail=1; }
 [ "$fail" -eq 0 ]
 echo "$(wc -l < "$t/core-actual") core and $(wc -l < "$t/full-actual") full exported symbols match the allow-lists" \
