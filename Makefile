@@ -219,30 +219,30 @@ $(BUILD)/gen/cli_commands.h: Makefile $(wildcard cli/cmd_*.c)
 	  echo "#define CLI_COMMAND_TABLE \\"; \
 	  for c in $(CLI_CMDS); do echo "    &cli_cmd_$$c, \\"; done; echo ""; } > $@
 
-$(CORE_C:%.c=$(BUILD)/obj/%.o): $(BUILD)/obj/%.o: %.c $(BUILD)/config-core.mk
+# one C compile: CFLAGS_ALL, which core objects, tests and examples set to the core's flags
+define compile_c
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(CFLAGS_CORE) -c $< -o $@
+	$(Q)$(CC) $(CFLAGS_ALL) -c $< -o $@
+endef
 
+$(CORE_C:%.c=$(BUILD)/obj/%.o): CFLAGS_ALL = $(CFLAGS_CORE)
+$(CORE_C:%.c=$(BUILD)/obj/%.o): $(BUILD)/obj/%.o: %.c $(BUILD)/config-core.mk
+	$(compile_c)
+
+$(BUILD)/obj/gen/kernels_embedded.o: CFLAGS_ALL = $(CFLAGS_CORE)
 $(BUILD)/obj/gen/kernels_embedded.o: $(GEN_KERNELS) $(BUILD)/config-core.mk
-	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(CFLAGS_CORE) -c $< -o $@
+	$(compile_c)
 
 # tests, examples and the portable fixture checker are core code too (no package flags beyond the core's)
 $(BUILD)/obj/tests/%.o $(BUILD)/obj/examples/%.o: CFLAGS_ALL = $(CFLAGS_CORE) $(CORE_TEST_CFLAGS)
 $(BUILD)/obj/tests/%.o: tests/%.c $(BUILD)/config-core.mk
-	@mkdir -p $(dir $@)
-	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(CFLAGS_ALL) -c $< -o $@
+	$(compile_c)
 $(BUILD)/obj/examples/%.o: examples/%.c $(BUILD)/config-core.mk
-	@mkdir -p $(dir $@)
-	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(CFLAGS_ALL) -c $< -o $@
+	$(compile_c)
 
 $(BUILD)/obj/%.o: %.c $(BUILD)/config.mk
-	@mkdir -p $(dir $@)
-	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(CFLAGS_ALL) -c $< -o $@
+	$(compile_c)
 
 $(BUILD)/obj/%.o: %.cpp $(BUILD)/config.mk
 	@mkdir -p $(dir $@)
@@ -339,8 +339,9 @@ ifeq ($(NO_OPENCL),1)
 STATIC_CORE_A := $(CORE_A)
 else
 STATIC_CORE_A := $(BUILD)/hostonly/libpcanbnn_core.a
-$(STATIC_CORE_A): $(CORE_C) $(wildcard src/*/*.h) FORCE
-	+$(Q)$(MAKE) --no-print-directory BUILD=$(BUILD)/hostonly NO_OPENCL=1 SANITIZE= ARCH="$(ARCH)" core-static
+# (the sub-make decides what is out of date; the archive keeps its time when nothing is, so nothing relinks)
+$(STATIC_CORE_A): FORCE
+	+$(Q)$(MAKE) -s --no-print-directory BUILD=$(BUILD)/hostonly NO_OPENCL=1 SANITIZE= ARCH="$(ARCH)" core-static
 endif
 core-static: $(CORE_A)
 .PHONY: FORCE core-static

@@ -42,13 +42,8 @@ objdump -p "$BUILD/libpcanbnn_core.so" | grep -q 'SONAME *libpcanbnn_core.so.0$'
     { echo "SONAME is not libpcanbnn_core.so.0" >&2; fail=1; }
 objdump -p "$BUILD/libpcanbnn.so" | grep -q 'NEEDED *libpcanbnn_core.so.0$' || \
     { echo "libpcanbnn.so does not link libpcanbnn_core.so.0" >&2; fail=1; }
-# the core's dependencies: at most libc, libm, libgomp and the OpenCL loader (and the dynamic loader itself, for TLS)
-objdump -p "$BUILD/libpcanbnn_core.so" | awk '$1 == "NEEDED" {print $2}' > "$t/needed"
-# (a sanitizer build also links the sanitizers' runtimes)
-allow='lib(c|m|gomp|OpenCL)\.so\.[0-9]+|ld-linux[-a-z0-9_]*\.so\.[0-9]+'
-[ -z "${SAN_LD:-}" ] || allow="$allow|lib(asan|ubsan|tsan|lsan)\.so\.[0-9]+"
-extra=$(grep -vE "^($allow)\$" "$t/needed" || true)
-[ -z "$extra" ] || { echo "libpcanbnn_core.so needs more than libc, libm, libgomp, libOpenCL:" $extra >&2; fail=1; }
+# the core's dependencies: at most libc, libm, libgomp and the OpenCL loader
+needed=$(sh tests/core_needed.sh "$BUILD/libpcanbnn_core.so") || fail=1
 [ "$fail" -eq 0 ]
 echo "$(wc -l < "$t/core-actual") core and $(wc -l < "$t/full-actual") full exported symbols match the allow-lists" \
-     "and the headers; $(grep -c '@@PCANBNN_PRIVATE$' "$t/core-all" || true) private; core needs: $(tr '\n' ' ' < "$t/needed")"
+     "and the headers; $(grep -c '@@PCANBNN_PRIVATE$' "$t/core-all" || true) private; core needs: $needed"

@@ -3,7 +3,7 @@
 # without the full library's package flags (no config.mk is written, so deps.sh never installs the vision
 # stack), no compiled file of the core, its tests or its examples includes a header of OpenCV, Eigen, FLANN or a
 # BLAS (the compiler's own dependency lists, .d files, name every header it read), nothing links them, and
-# libpcanbnn_core.so needs at most libc, libm, libgomp and libOpenCL.
+# libpcanbnn_core.so needs at most libc, libm, libgomp and libOpenCL (tests/core_needed.sh).
 set -eu
 B=${CORE_BUILD:-build-coreonly}
 rm -rf "$B"
@@ -15,9 +15,7 @@ bad=$(find "$B/obj" -name '*.d' -exec cat {} + | tr ' \\' '\n\n' | grep -E '(ope
 [ -z "$bad" ] || { echo "core_only: the core read headers of the vision stack:" $bad >&2; fail=1; }
 find src/core src/capi src/host src/cl src/encode src/index src/search src/dataset src/features -name '*.cpp' | grep . &&
     { echo "core_only: C++ sources in the core's folders" >&2; fail=1; }
-needed=$(objdump -p "$B/libpcanbnn_core.so" | awk '$1 == "NEEDED" {print $2}' | tr '\n' ' ')
-extra=$(echo "$needed" | tr ' ' '\n' | grep -v '^$' | grep -vE '^(lib(c|m|gomp|OpenCL)\.so\.[0-9]+|ld-linux[-a-z0-9_]*\.so\.[0-9]+)$' || true)
-[ -z "$extra" ] || { echo "core_only: libpcanbnn_core.so needs" $extra >&2; fail=1; }
+needed=$(sh tests/core_needed.sh "$B/libpcanbnn_core.so") || fail=1
 for x in "$B"/examples/*-static; do
     file "$x" | grep -q 'statically linked' || { echo "core_only: $x is not statically linked" >&2; fail=1; }
 done

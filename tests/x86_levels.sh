@@ -12,9 +12,12 @@ OLD_CPU=${OLD_CPU:-Nehalem}
 pass=0; fail=0; failed=""
 record() { if [ "$2" = ok ]; then pass=$((pass + 1)); else fail=$((fail + 1)); failed="$failed $1"; fi
            echo "  [$2] $1 ($(( $(date +%s) - $3 )) s)"; }
-levels="portable"
-grep -qw avx2 /proc/cpuinfo && levels="$levels avx2"
-grep -qw avx512_vpopcntdq /proc/cpuinfo && grep -qw avx512_bitalg /proc/cpuinfo && levels="$levels avx512"
+# the levels up to the best one the library itself chose for this CPU (its own checks, not a second copy here)
+best=$("$BUILD/pcanbnn" info | sed -n 's/^host kernels: \([a-z0-9]*\).*/\1/p')
+case "$best" in
+avx512) levels="portable avx2 avx512" ;; avx2) levels="portable avx2" ;; portable) levels="portable" ;;
+*) echo "x86_levels: '$BUILD/pcanbnn info' names no x86 host level (got '$best')" >&2; exit 1 ;;
+esac
 mkdir -p "$BUILD/logs"
 for lv in $levels; do
     for t in test_host_dispatch test_dense test_project test_hamming test_search test_map; do
