@@ -28,7 +28,11 @@ static void usage(FILE *f)
             "  --montage N         sample tasks in montage.png (default 8)\n"
             "  --proposer NAME     part proposer for bod*: edgeboxes (default), selective-search, bing\n"
             "  --l2 WHICH          L2-normalise descriptors before PCA and/or projections after: both\n"
-            "                      (default), before, after or none\n");
+            "                      (default), before, after or none\n"
+            "  --part-features M   crop (default: each part through the network) or roi (the trunk once per\n"
+            "                      frame, parts pooled from its feature map)\n"
+            "  --roi-side N        roi: the frame's longer side fed to the trunk (default 320)\n"
+            "  --proposal-side N   proposals on a copy of longer side N (default 320; 0 = full resolution)\n");
 }
 
 static int parse_size(const char *opt, const char *v, size_t *out)
@@ -111,6 +115,20 @@ static int run_eval(int argc, char **argv)
             }
         } else if (!strcmp(a, "--l2")) {
             if (cli_parse_l2("eval", v, &o.pca_l2)) return 2;
+        } else if (!strcmp(a, "--part-features")) {
+            if (pcanbnn_part_features_from_name(v, &o.part_features) != PCANBNN_OK) {
+                fprintf(stderr, "pcanbnn eval: --part-features must be crop or roi, got '%s'\n", v);
+                return 2;
+            }
+        } else if (!strcmp(a, "--roi-side") || !strcmp(a, "--proposal-side")) {
+            char *e;
+            long x = strtol(v, &e, 10);
+            if (*e || !*v || x < 0 || x > 65536) {
+                fprintf(stderr, "pcanbnn eval: %s needs a number of pixels, got '%s'\n", a, v);
+                return 2;
+            }
+            if (!strcmp(a, "--roi-side")) o.roi_side = (int)x;
+            else o.proposal_side = x == 0 ? -1 : (int)x;
         } else if (!strcmp(a, "--proposer")) {
             if (pcanbnn_proposer_from_name(v, &o.proposer) != PCANBNN_OK) {
                 fprintf(stderr, "pcanbnn eval: unknown proposer '%s'\n", v);

@@ -11,6 +11,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: pcanbnn features --dataset DIR|CSV --model NAME|MANIFEST --out FEATS\n"
             "                        [--proposer edgeboxes|selective-search|bing|none] [--bing-model DIR]\n"
+            "                        [--part-features crop|roi] [--roi-side N] [--proposal-side N]\n"
             "  Per image: the parts (the whole image + the top proposals re-ranked by area, 21 by default), each\n"
             "  crop warped to the model's input, the CNN trunk (OpenCV dnn) and the dense stage (our kernel);\n"
             "  one descriptor per part, written as one feature file.\n"
@@ -19,6 +20,12 @@ static void usage(FILE *f)
             "              makes efficientnet-lite0), a model folder or a manifest file\n"
             "  --proposer  part proposer (default edgeboxes); none = the whole image only\n"
             "  --bing-model  BING's trained model folder (with --proposer bing)\n"
+            "  --part-features  crop (default: each part cropped and run through the network, the paper's\n"
+            "              definition) or roi (the trunk once per frame, each part pooled from its feature map;\n"
+            "              several times faster; the file records NAME+roiSIDE as its model)\n"
+            "  --roi-side  roi: the frame's longer side fed to the trunk, pixels (default 320)\n"
+            "  --proposal-side  proposals on a copy whose longer side is N pixels, boxes scaled back (default\n"
+            "              320; 0 = full resolution)\n"
             "  An image that cannot be read is reported with its path and skipped.\n"
             "  Exit status: 0 all images done, 3 some images skipped (the summary says how many), 1 error.\n");
 }
@@ -26,6 +33,8 @@ static void usage(FILE *f)
 static int run_features(int argc, char **argv)
 {
     const char *dataset = NULL, *model_arg = NULL, *out = NULL, *proposer = "edgeboxes", *bing = NULL;
+    const char *part_features = "crop";
+    long roi_side = -1, proposal_side = -1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -39,7 +48,17 @@ static int run_features(int argc, char **argv)
         else if (!strcmp(a, "--out")) out = v;
         else if (!strcmp(a, "--proposer")) proposer = v;
         else if (!strcmp(a, "--bing-model")) bing = v;
-        else {
+        else if (!strcmp(a, "--part-features")) part_features = v;
+        else if (!strcmp(a, "--roi-side") || !strcmp(a, "--proposal-side")) {
+            char *end = NULL;
+            long x = strtol(v, &end, 10);
+            if (!*v || *end) {
+                fprintf(stderr, "pcanbnn features: %s: '%s' is not a number\n", a, v);
+                return 2;
+            }
+            if (!strcmp(a, "--roi-side")) roi_side = x;
+            else proposal_side = x;
+        } else {
             fprintf(stderr, "pcanbnn features: unknown argument '%s'\n", a);
             return 2;
         }
@@ -54,6 +73,8 @@ static int run_features(int argc, char **argv)
     pcanbnn_status_t st;
     if (use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind)))
         return cli_fail("features", "--proposer", st);
+    pcanbnn_part_features_t pf;
+    if ((st = pcanbnn_part_features_from_name(part_features, &pf))) return cli_fail("features", "--part-features", st);
 
     /* the data set: a CSV, or a folder with poses.csv; images are checked by the pipeline, which skips and
      * reports a bad one instead of refusing the whole list */
@@ -83,8 +104,15 @@ static int run_features(int argc, char **argv)
     if (st) rc = cli_fail("features", "data set", st);
     if (!rc && (st = cli_context(&ctx))) rc = cli_fail("features", "context", st);
     if (!rc && (st = pcanbnn_model_open(&model, ctx, model_arg))) rc = cli_fail("features", "model", st);
+    if (!rc && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, pf)))
+        rc = cli_fail("features", "--part-features", st);
+    if (!rc && roi_side >= 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_ROI_SIDE, roi_side)))
+        rc = cli_fail("features", "--roi-side", st);
     if (!rc && use_parts && (st = pcanbnn_parts_create(&parts, kind, bing)))
         rc = cli_fail("features", "proposer", st);
+    if (!rc && parts && proposal_side >= 0 &&
+        (st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_PROPOSAL_SIDE, proposal_side)))
+        rc = cli_fail("features", "--proposal-side", st);
     pcanbnn_extract_summary_t sum;
     memset(&sum, 0, sizeof sum);
     if (!rc) {
@@ -96,10 +124,11 @@ static int run_features(int argc, char **argv)
         } else {
             printf("features: %llu of %llu images, %llu parts × %zu (%s, %s) written to %s\n",
                    (unsigned long long)sum.written, (unsigned long long)sum.images,
-                   (unsigned long long)sum.parts, pcanbnn_model_dim(model), pcanbnn_model_name(model),
+                   (unsigned long long)sum.parts, pcanbnn_model_dim(model), pcanbnn_model_feature_id(model),
                    use_parts ? pcanbnn_proposer_name(kind) : "whole-image", out);
-            printf("time: %.2f s (parts %.2f s, trunk %.2f s, dense %.2f s)\n", sum.seconds_total,
-                   sum.seconds_parts, sum.seconds_trunk, sum.seconds_dense);
+            printf("time: %.2f s (parts %.2f s, trunk %.2f s, roi pooling %.2f s, dense %.2f s); %.3f s per image\n",
+                   sum.seconds_total, sum.seconds_parts, sum.seconds_trunk, sum.seconds_pool, sum.seconds_dense,
+                   sum.written ? sum.seconds_total / (double)sum.written : 0.0);
         }
     }
     if (sum.failed) {

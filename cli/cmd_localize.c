@@ -14,6 +14,8 @@
 #include "cli.h"
 
 /* from cmd_map.c */
+pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *names, size_t n, int traversal,
+                                     uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
 pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
                                uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
 pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pcanbnn_map_t *map,
@@ -27,15 +29,21 @@ static void usage(FILE *f)
             "                        [--codec CODEC] [--proposer edgeboxes|selective-search|none]\n"
             "                        [--search auto|brute|inverted|kdtree] [--probe R]\n"
             "                        [--ties expected|optimistic|pessimistic]\n"
+            "                        [--part-features crop|roi] [--roi-side N] [--proposal-side N]\n"
             "  Queries are the images of a feature file (--features), or image files run through the whole\n"
-            "  pipeline (--images: a folder, a text file with one path per line, or a poses CSV; needs --model, the\n"
-            "  model the map's features were made with). One CSV line (query,image_1,score_1,rank_1,x_1,y_1,\n"
+            "  pipeline frame by frame (--images: a folder, a text file with one path per line, or a poses CSV;\n"
+            "  needs --model and --part-features as the map's features were made; each query's latency then\n"
+            "  includes its features). One CSV line (query,image_1,score_1,rank_1,x_1,y_1,\n"
             "  heading_1,...) or JSON record per query. With --poses (the queries' poses) the summary also gives\n"
             "  the rank of each query's nearest-viewpoint map image against chance.\n"
             "  --top K        results per query (default 10)\n"
             "  --traversal T  only the queries of traversal T (needs --poses)\n"
             "  --codec        encode with this codec instead of the one embedded in the map\n"
             "  --search, --probe  search path and probe radius R (per-code minima exact up to R, capped above)\n"
+            "  --part-features  crop (default: each part through the network) or roi (the trunk once per frame,\n"
+            "                 parts pooled from its map); --roi-side N: the frame's longer side for the trunk\n"
+            "                 (default 320); --proposal-side N: proposals on a copy of longer side N (default 320,\n"
+            "                 0 = full resolution)\n"
             "  Exit status: 0 all queries answered, 3 some queries skipped (reported), 1 error, 2 usage.\n");
 }
 
@@ -164,8 +172,9 @@ static int run_localize(int argc, char **argv)
     const char *map_path = NULL, *feats_path = NULL, *images_arg = NULL, *model_arg = NULL, *poses_arg = NULL;
     const char *format = "csv", *out_path = NULL, *codec_path = NULL, *proposer = "edgeboxes", *search = "auto";
     const char *ties = "expected";
+    const char *part_features = "crop";
     int traversal = -1, probe = -1;
-    long top = 10;
+    long top = 10, roi_side = -1, proposal_side = -1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -189,6 +198,9 @@ static int run_localize(int argc, char **argv)
         else if (!strcmp(a, "--traversal")) traversal = (int)strtol(v, &end, 10);
         else if (!strcmp(a, "--probe")) probe = (int)strtol(v, &end, 10);
         else if (!strcmp(a, "--top")) top = strtol(v, &end, 10);
+        else if (!strcmp(a, "--part-features")) part_features = v;
+        else if (!strcmp(a, "--roi-side")) roi_side = strtol(v, &end, 10);
+        else if (!strcmp(a, "--proposal-side")) proposal_side = strtol(v, &end, 10);
         else {
             fprintf(stderr, "pcanbnn localize: unknown argument '%s'\n", a);
             return 2;
@@ -225,10 +237,13 @@ static int run_localize(int argc, char **argv)
     uint32_t *sel = NULL;
     pcanbnn_map_pose_t *qposes = NULL;
     size_t n_sel = 0;
-    char tmp_feats[4096] = "";
     FILE *out = stdout;
     int rc = 0;
     pcanbnn_status_t st;
+    if (strcmp(part_features, "crop") && !images_arg) {
+        fprintf(stderr, "pcanbnn localize: --part-features applies to --images (a feature file's mode is fixed)\n");
+        return 2;
+    }
     if ((st = cli_context(&ctx))) return cli_fail("localize", "context", st);
     if ((st = pcanbnn_map_load(&map, ctx, map_path))) rc = cli_fail("localize", "--map", st);
     pcanbnn_map_info_t info;
@@ -238,46 +253,48 @@ static int run_localize(int argc, char **argv)
         fprintf(stderr, "pcanbnn localize: the map has no embedded codec: give --codec\n");
         rc = 1;
     }
+    /* the queries: a feature file, or image files run through the whole pipeline frame by frame (in memory;
+     * each query's latency then includes its features) */
+    char **images = NULL;
+    size_t n_images = 0, part_cap = 1;
+    pcanbnn_model_t *model = NULL;
+    pcanbnn_parts_t *parts = NULL;
+    float *qdesc = NULL;
+    int32_t *qboxes = NULL;
     if (!rc && images_arg) {
-        /* the whole pipeline: the query images' features into a private temporary feature file */
-        char **images = NULL;
-        size_t n_images = 0;
         rc = list_images(images_arg, &images, &n_images);
-        pcanbnn_model_t *model = NULL;
-        pcanbnn_parts_t *parts = NULL;
         int use_parts = (info.method == PCANBNN_METHOD_BODW || info.method == PCANBNN_METHOD_BODF) &&
                         strcmp(proposer, "none") != 0;
         pcanbnn_proposer_t kind = PCANBNN_PROPOSER_EDGEBOXES;
+        pcanbnn_part_features_t pf = PCANBNN_PART_FEATURES_CROP;
+        if (!rc && (st = pcanbnn_part_features_from_name(part_features, &pf)))
+            rc = cli_fail("localize", "--part-features", st);
         if (!rc && use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind)))
             rc = cli_fail("localize", "--proposer", st);
         if (!rc && (st = pcanbnn_model_open(&model, ctx, model_arg))) rc = cli_fail("localize", "--model", st);
+        if (!rc && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, pf)))
+            rc = cli_fail("localize", "--part-features", st);
+        if (!rc && roi_side >= 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_ROI_SIDE, roi_side)))
+            rc = cli_fail("localize", "--roi-side", st);
         if (!rc && use_parts && (st = pcanbnn_parts_create(&parts, kind, NULL)))
             rc = cli_fail("localize", "proposer", st);
+        if (!rc && parts && proposal_side >= 0 &&
+            (st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_PROPOSAL_SIDE, proposal_side)))
+            rc = cli_fail("localize", "--proposal-side", st);
         if (!rc) {
-            const char *tmpdir = getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
-            snprintf(tmp_feats, sizeof tmp_feats, "%s/pcanbnn-localize-%ld.feat", tmpdir, (long)getpid());
-            pcanbnn_extract_summary_t sum;
-            st = pcanbnn_extract_features(model, parts, use_parts ? pcanbnn_proposer_name(kind) : NULL,
-                                          (const char *const *)images, n_images, tmp_feats, cli_progress, NULL,
-                                          &sum);
-            cli_progress_done();
-            if (st) rc = cli_fail("localize", "query features", st);
-            else if (sum.failed)
-                fprintf(stderr, "pcanbnn localize: %llu of %llu query images could not be read (skipped)\n",
-                        (unsigned long long)sum.failed, (unsigned long long)sum.images);
-            if (!rc && sum.failed) rc = -3; /* remembered: exit 3 at the end */
+            part_cap = parts ? pcanbnn_parts_max(parts) : 1;
+            qdesc = malloc(part_cap * pcanbnn_model_dim(model) * sizeof *qdesc);
+            qboxes = malloc(part_cap * 4 * sizeof *qboxes);
+            if (!qdesc || !qboxes) rc = cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
         }
-        pcanbnn_parts_destroy(parts);
-        pcanbnn_model_destroy(model);
-        for (size_t i = 0; i < n_images; i++) free(images[i]);
-        free(images);
-        feats_path = tmp_feats;
+        if (!rc && (st = mapcli_select_names(poses_arg, (const char *const *)images, n_images, traversal, &sel,
+                                             &n_sel, &qposes)))
+            rc = cli_fail("localize", "--poses", st);
+    } else if (!rc) {
+        if ((st = pcanbnn_features_open(&feats, feats_path))) rc = cli_fail("localize", "query features", st);
+        if (!rc && (st = mapcli_select(poses_arg, feats, traversal, &sel, &n_sel, &qposes)))
+            rc = cli_fail("localize", "--poses", st);
     }
-    int skipped_images = rc == -3;
-    if (rc == -3) rc = 0;
-    if (!rc && (st = pcanbnn_features_open(&feats, feats_path))) rc = cli_fail("localize", "query features", st);
-    if (!rc && (st = mapcli_select(poses_arg, feats, traversal, &sel, &n_sel, &qposes)))
-        rc = cli_fail("localize", "--poses", st);
     if (!rc && (st = pcanbnn_session_create(&ses, map))) rc = cli_fail("localize", "session", st);
     if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, search_i)))
         rc = cli_fail("localize", "--search", st);
@@ -292,13 +309,20 @@ static int run_localize(int argc, char **argv)
     size_t dim = 0, n_map = pcanbnn_map_images(map ? map : NULL);
     pcanbnn_result_t *res = rc ? NULL : malloc((size_t)top * sizeof *res);
     double *lat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *lat);
-    if (!rc && (!res || !lat)) rc = cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
+    double *flat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *flat);
+    if (!rc && (!res || !lat || !flat)) rc = cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
     size_t answered = 0, failed = 0, gt_n = 0, gt_top = 0;
     double gt_rank_sum = 0;
     if (!rc) {
-        pcanbnn_features_info(feats, NULL, NULL, &dim);
-        const uint32_t *off = pcanbnn_features_offsets(feats);
-        const float *desc = pcanbnn_features_descriptors(feats);
+        const uint32_t *off = NULL;
+        const float *desc = NULL;
+        if (feats) {
+            pcanbnn_features_info(feats, NULL, NULL, &dim);
+            off = pcanbnn_features_offsets(feats);
+            desc = pcanbnn_features_descriptors(feats);
+        } else {
+            dim = pcanbnn_model_dim(model);
+        }
         if (!strcmp(format, "csv")) {
             fprintf(out, "query");
             if (qposes) fprintf(out, ",query_x,query_y,query_heading");
@@ -308,21 +332,35 @@ static int run_localize(int argc, char **argv)
         }
         for (size_t q = 0; q < n_sel; q++) {
             uint32_t i = sel[q];
-            const char *qname = pcanbnn_features_image_name(feats, i);
-            size_t got = 0;
-            double t0 = now_s();
-            st = off[i + 1] > off[i] ? pcanbnn_session_query_features(ses, codec, res, (size_t)top, &got,
-                                                                       desc + (size_t)off[i] * dim,
-                                                                       off[i + 1] - off[i], dim)
-                                     : PCANBNN_ERR_FORMAT;
+            const char *qname = feats ? pcanbnn_features_image_name(feats, i) : images[i];
+            size_t got = 0, n_parts = 0;
+            const float *qd = NULL;
+            double t0 = now_s(), tf = 0;
+            if (feats) {
+                n_parts = off[i + 1] - off[i];
+                qd = desc + (size_t)off[i] * dim;
+                if (!n_parts) {
+                    fprintf(stderr, "pcanbnn localize: query '%s' skipped: no parts\n", qname);
+                    failed++;
+                    continue;
+                }
+                st = PCANBNN_OK;
+            } else {
+                st = pcanbnn_extract_image(model, parts, qname, qdesc, qboxes, part_cap, &n_parts, NULL);
+                qd = qdesc;
+                tf = now_s() - t0;
+            }
+            if (st == PCANBNN_OK)
+                st = pcanbnn_session_query_features(ses, codec, res, (size_t)top, &got, qd, n_parts, dim);
             double t = now_s() - t0;
             cli_progress(NULL, "localize", q + 1, n_sel);
             if (st) {
                 fprintf(stderr, "pcanbnn localize: query '%s' skipped: %s: %s\n", qname, pcanbnn_status_string(st),
-                        off[i + 1] > off[i] ? pcanbnn_last_error() : "no parts");
+                        pcanbnn_last_error());
                 failed++;
                 continue;
             }
+            flat[answered] = tf;
             lat[answered++] = t;
             if (!strcmp(format, "csv")) {
                 csv_str(out, qname);
@@ -346,7 +384,9 @@ static int run_localize(int argc, char **argv)
                 if (qposes)
                     fprintf(out, ", \"pose\": {\"x\": %.3f, \"y\": %.3f, \"heading\": %.2f}", qposes[q].x, qposes[q].y,
                             qposes[q].heading);
-                fprintf(out, ", \"latency_ms\": %.3f, \"results\": [", 1e3 * t);
+                fprintf(out, ", \"latency_ms\": %.3f, ", 1e3 * t);
+                if (!feats) fprintf(out, "\"features_ms\": %.3f, ", 1e3 * tf);
+                fprintf(out, "\"results\": [");
                 for (size_t r = 0; r < got; r++) {
                     const char *name;
                     pcanbnn_map_image(map, res[r].image, &name, NULL);
@@ -374,7 +414,9 @@ static int run_localize(int argc, char **argv)
     }
     if (!rc && answered) {
         qsort(lat, answered, sizeof *lat, cmp_double);
+        qsort(flat, answered, sizeof *flat, cmp_double);
         double med = answered % 2 ? lat[answered / 2] : 0.5 * (lat[answered / 2 - 1] + lat[answered / 2]);
+        double fmed = answered % 2 ? flat[answered / 2] : 0.5 * (flat[answered / 2 - 1] + flat[answered / 2]);
         size_t i90 = (size_t)(0.90 * (answered - 1) + 0.5), i99 = (size_t)(0.99 * (answered - 1) + 0.5);
         int64_t path = 0;
         pcanbnn_session_get_option(ses, PCANBNN_SESSION_LAST_PATH, &path);
@@ -383,6 +425,12 @@ static int run_localize(int argc, char **argv)
                 "median %.3f ms, p90 %.3f ms, p99 %.3f ms, max %.3f ms\n",
                 answered, failed, n_map, searches[path >= 0 && path < 4 ? path : 0], 1e3 * med, 1e3 * lat[i90],
                 1e3 * lat[i99], 1e3 * lat[answered - 1]);
+        if (!feats)
+            fprintf(stderr,
+                    "localize: the latency includes each query's features (%s part features, %s): median %.1f ms, "
+                    "%.2f frames/s end to end\n",
+                    part_features,
+                    pcanbnn_model_feature_id(model), 1e3 * fmed, med > 0 ? 1.0 / med : 0.0);
         if (gt_n)
             fprintf(stderr,
                     "localize: nearest-viewpoint map image: mean rank %.1f of %zu; in the top %ld for %.1f%% of "
@@ -392,7 +440,13 @@ static int run_localize(int argc, char **argv)
     }
     if (!rc && failed) fprintf(stderr, "pcanbnn localize: %zu of %zu queries skipped (see above)\n", failed, n_sel);
     if (out && out != stdout) fclose(out);
-    if (tmp_feats[0]) unlink(tmp_feats);
+    pcanbnn_parts_destroy(parts);
+    pcanbnn_model_destroy(model);
+    for (size_t i = 0; i < n_images; i++) free(images[i]);
+    free(images);
+    free(qdesc);
+    free(qboxes);
+    free(flat);
     free(res);
     free(lat);
     free(sel);
@@ -402,7 +456,7 @@ static int run_localize(int argc, char **argv)
     pcanbnn_codec_destroy(codec);
     pcanbnn_map_destroy(map);
     pcanbnn_context_destroy(ctx);
-    if (!rc && (failed || skipped_images)) rc = 3;
+    if (!rc && failed) rc = 3;
     return rc;
 }
 

@@ -47,11 +47,9 @@ static int cmp_ref(const void *a, const void *b)
 /* Images of `feats` to use and their poses: with poses_arg (a CSV or a folder with poses.csv), every image must
  * have a pose, matched by its path; traversal ≥ 0 keeps that traversal only. Without poses_arg every image is
  * used and *poses is NULL. Caller frees *sel and *poses. */
-pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
-                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses)
+pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *names, size_t n, int traversal,
+                                     uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses)
 {
-    size_t n = 0;
-    pcanbnn_features_info(feats, &n, NULL, NULL);
     *sel = malloc((n ? n : 1) * sizeof **sel);
     *poses = NULL;
     *n_sel = 0;
@@ -88,10 +86,10 @@ pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *
     }
     qsort(refs, nv, sizeof *refs, cmp_ref);
     for (size_t i = 0; i < n && !st; i++) {
-        name_ref_t key = {pcanbnn_features_image_name(feats, i), 0};
+        name_ref_t key = {names[i], 0};
         name_ref_t *hit = bsearch(&key, refs, nv, sizeof *refs, cmp_ref);
         if (!hit) {
-            fprintf(stderr, "pcanbnn: image '%s' of the feature file has no pose in %s\n", key.image, csv);
+            fprintf(stderr, "pcanbnn: image '%s' has no pose in %s\n", key.image, csv);
             st = PCANBNN_ERR_NOT_FOUND;
             break;
         }
@@ -104,6 +102,19 @@ pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *
     }
     free(refs);
     pcanbnn_dataset_destroy(ds);
+    return st;
+}
+
+pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
+                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses)
+{
+    size_t n = 0;
+    pcanbnn_features_info(feats, &n, NULL, NULL);
+    const char **names = malloc((n ? n : 1) * sizeof *names);
+    if (!names) return PCANBNN_ERR_OUT_OF_MEMORY;
+    for (size_t i = 0; i < n; i++) names[i] = pcanbnn_features_image_name(feats, i);
+    pcanbnn_status_t st = mapcli_select_names(poses_arg, names, n, traversal, sel, n_sel, poses);
+    free(names);
     return st;
 }
 

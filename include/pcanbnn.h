@@ -258,7 +258,9 @@ typedef enum pcanbnn_parts_option {
     PCANBNN_PARTS_ORDER = 3,           /* re-rank: 0 area descending (default), 1 area ascending, 2 score only */
     PCANBNN_PARTS_WHOLE_IMAGE = 4,     /* 1 (default): part 0 is the whole image; 0: proposals only */
     PCANBNN_PARTS_MIN_BOX_AREA = 5,    /* smallest window area in pixels (default 1000) */
-    PCANBNN_PARTS_MAX_ASPECT_X100 = 6  /* largest max(w/h, h/w), times 100 (default 300) */
+    PCANBNN_PARTS_MAX_ASPECT_X100 = 6, /* largest max(w/h, h/w), times 100 (default 300) */
+    PCANBNN_PARTS_PROPOSAL_SIDE = 7    /* the proposer runs on a copy whose longer side is at most this many pixels,
+                                          boxes scaled back (default 320); 0: on the full image; else 32..65536 */
 } pcanbnn_parts_option_t;
 
 typedef struct pcanbnn_parts pcanbnn_parts_t;
@@ -313,6 +315,24 @@ PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbn
 
 typedef struct pcanbnn_model pcanbnn_model_t;
 
+/** How the descriptors of an image's parts are computed. */
+typedef enum pcanbnn_part_features {
+    PCANBNN_PART_FEATURES_CROP = 0, /* each part cropped, warped to the network input and run through the trunk
+                                       (the paper's definition; default) */
+    PCANBNN_PART_FEATURES_ROI = 1   /* the trunk once per frame on the whole image (longer side ROI_SIDE pixels);
+                                       each part's rows pooled from the trunk's feature map over its box (ROI-align
+                                       on the trunk's own grid: 7 × 7 for EfficientNet-Lite0), then the dense stage */
+} pcanbnn_part_features_t;
+
+/** Options of a model, set by key (pcanbnn_model_option_bounds gives the valid range). */
+typedef enum pcanbnn_model_option {
+    PCANBNN_MODEL_PART_FEATURES = 1, /* a pcanbnn_part_features_t (default crop). ROI is refused with
+                                        PCANBNN_ERR_UNSUPPORTED, naming the layer, for a model whose trunk output is
+                                        not a spatial map that grows with the input */
+    PCANBNN_MODEL_ROI_SIDE = 2       /* roi mode: longer side in pixels of the frame given to the trunk, rounded to
+                                        a multiple of 32 (default 320; 32..4096) */
+} pcanbnn_model_option_t;
+
 /** Open a model. `model` is a manifest file, a folder holding a file "manifest", or a model name resolved to
  *  $PCANBNN_MODELS/NAME/manifest (default folder "models"), e.g. "efficientnet-lite0". Errors name the file and,
  *  for manifest errors, the line and key (PCANBNN_ERR_FORMAT); a missing file or layer is PCANBNN_ERR_NOT_FOUND.
@@ -329,9 +349,24 @@ PCANBNN_API size_t pcanbnn_model_dim(const pcanbnn_model_t *model);
 /** Network input size in pixels; either pointer may be NULL. */
 PCANBNN_API void pcanbnn_model_input_size(const pcanbnn_model_t *model, int *width, int *height);
 
+PCANBNN_API pcanbnn_status_t pcanbnn_model_set_option(pcanbnn_model_t *model, pcanbnn_model_option_t key,
+                                                      int64_t value);
+PCANBNN_API pcanbnn_status_t pcanbnn_model_get_option(const pcanbnn_model_t *model, pcanbnn_model_option_t key,
+                                                      int64_t *value);
+PCANBNN_API pcanbnn_status_t pcanbnn_model_option_bounds(pcanbnn_model_option_t key, int64_t *min_value,
+                                                         int64_t *max_value);
+/** The name feature files record for this model and part mode: the model name in crop mode, NAME+roiSIDE in roi
+ *  mode (e.g. "efficientnet-lite0+roi320"), so that features of different modes are never mixed. Borrowed from
+ *  the model, valid until its next set_option. */
+PCANBNN_API const char *pcanbnn_model_feature_id(const pcanbnn_model_t *model);
+/** Static name of a part mode ("crop", "roi"); NULL for an unknown value. */
+PCANBNN_API const char *pcanbnn_part_features_name(pcanbnn_part_features_t mode);
+/** Part mode from its name ("crop", "roi"); PCANBNN_ERR_INVALID_ARGUMENT for others. */
+PCANBNN_API pcanbnn_status_t pcanbnn_part_features_from_name(const char *name, pcanbnn_part_features_t *out);
+
 /** Descriptors of n_boxes parts of one 8-bit BGR image (width × height, rows `stride` ≥ 3·width bytes apart;
  *  borrowed): boxes is n_boxes × 4 (x, y, w, h) pixels (clipped to the image; each must keep ≥ 1 pixel),
- *  desc receives n_boxes × pcanbnn_model_dim floats (caller-owned). */
+ *  desc receives n_boxes × pcanbnn_model_dim floats (caller-owned). In the model's part mode (crop or roi). */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_model_features(pcanbnn_model_t *model, float *desc,
                                                                      const uint8_t *bgr, int width, int height,
                                                                      size_t stride, const int32_t *boxes,
@@ -347,6 +382,7 @@ typedef struct pcanbnn_extract_summary {
     double seconds_parts;   /* decoding, proposals and crops (summed over the batches) */
     double seconds_trunk;   /* OpenCV trunk forwards */
     double seconds_dense;   /* dense stage */
+    double seconds_pool;    /* roi mode: ROI-align of the parts on the trunk's maps (0 in crop mode) */
 } pcanbnn_extract_summary_t;
 
 /** The extraction pipeline: for each image file, its parts (from `parts`, borrowed; NULL = the whole image
@@ -366,6 +402,17 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_extract_features(pcanbnn_
                                                                        pcanbnn_progress_fn progress,
                                                                        void *progress_user,
                                                                        pcanbnn_extract_summary_t *summary);
+
+/** One image file through the pipeline, in memory (the online path: one camera frame): decode, parts (from
+ *  `parts`, borrowed; NULL = the whole image only), descriptors in the model's part mode. boxes (caller-owned,
+ *  `capacity` ≥ pcanbnn_parts_max rows, 1 without parts) receives *count rows (x, y, w, h); desc (caller-owned,
+ *  capacity × pcanbnn_model_dim floats) the descriptors. timing (may be NULL): seconds_parts = decode + parts,
+ *  seconds_total = the whole call. An unreadable image fails with PCANBNN_ERR_NOT_FOUND / _FORMAT naming it. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_extract_image(pcanbnn_model_t *model,
+                                                                    const pcanbnn_parts_t *parts, const char *path,
+                                                                    float *desc, int32_t *boxes, size_t capacity,
+                                                                    size_t *count,
+                                                                    pcanbnn_extract_summary_t *timing);
 
 /* ==== end: cnn ==== */
 
@@ -425,6 +472,9 @@ typedef struct pcanbnn_eval_options {
     void *progress_user;
     unsigned pca_l2;              /* PCANBNN_PROJECT_L2_* flags of every PCA the methods train (default both:
                                      fc6 → L2 → PCA → L2, ALGORITHMS.md §5.2; codes ignore L2_AFTER) */
+    pcanbnn_part_features_t part_features; /* crop (default) or roi (PCANBNN_MODEL_PART_FEATURES) */
+    int roi_side;                 /* roi mode: the frame's longer side for the trunk; 0 = default (320) */
+    int proposal_side;            /* proposals on a copy of this longer side; 0 = default (320), -1 = full size */
 } pcanbnn_eval_options_t;
 
 /** Defaults into *opts (including opts->size). */

@@ -699,6 +699,103 @@ static void test_model_errors(void **state)
     pcanbnn_context_destroy(ctx);
 }
 
+/* ---- roi mode ---- */
+
+/* ROI-align on a map linear in x, y (per channel): bilinear sampling is exact there, so each bin's value is the map
+ * at the mean of its samples, i.e. at the bin's centre (for boxes inside the map); both output layouts. */
+static void test_roi_align_linear(void **state)
+{
+    (void)state;
+    enum { C = 3, HF = 8, WF = 10, GH = 7, GW = 7 };
+    float hwc[HF * WF * C];
+    for (int y = 0; y < HF; y++)
+        for (int x = 0; x < WF; x++)
+            for (int c = 0; c < C; c++) hwc[(y * WF + x) * C + c] = (float)(c + 1) * (0.5f * x - 0.25f * y) + (float)c;
+    const int img_w = 320, img_h = 256; /* 32 pixels per cell */
+    const int32_t boxes[3][4] = {{32, 32, 224, 160}, {40, 50, 100, 60}, {16, 16, 288, 224}};
+    float pos[GH * GW * C], chw[C * GH * GW], tmp[C];
+    for (int k = 0; k < 3; k++) {
+        const int32_t *b = boxes[k];
+        cnn_roi_align(hwc, C, HF, WF, img_w, img_h, b, GH, GW, 0, pos, tmp);
+        cnn_roi_align(hwc, C, HF, WF, img_w, img_h, b, GH, GW, 1, chw, tmp);
+        for (int i = 0; i < GH; i++)
+            for (int j = 0; j < GW; j++) {
+                const double cx = ((double)b[0] + (j + 0.5) * b[2] / GW) / 32.0 - 0.5;
+                const double cy = ((double)b[1] + (i + 0.5) * b[3] / GH) / 32.0 - 0.5;
+                for (int c = 0; c < C; c++) {
+                    const double want = (c + 1) * (0.5 * cx - 0.25 * cy) + c;
+                    assert_true(fabs(pos[(i * GW + j) * C + c] - want) < 1e-4);
+                    assert_true(fabs(chw[(c * GH + i) * GW + j] - want) < 1e-4);
+                }
+            }
+    }
+}
+
+/* The oracle of the roi mode: a 224 × 224 frame at ROI_SIDE 224 is the network input itself, its map is the 7 × 7
+ * grid, and the whole-image box samples each cell at its centre: the descriptor equals crop mode's whole-image
+ * descriptor. Other boxes give finite, different descriptors; ROI_SIDE and the feature id follow the options. */
+static void test_effnet_roi_whole_equals_crop(void **state)
+{
+    (void)state;
+    need_model(EFFNET);
+    pcanbnn_context_t *ctx = host_ctx();
+    pcanbnn_model_t *m = NULL;
+    assert_int_equal(pcanbnn_model_open(&m, ctx, EFFNET), PCANBNN_OK);
+    uint8_t *img = make_image(224, 224, 3);
+    const int32_t boxes[3 * 4] = {0, 0, 224, 224, 10, 20, 100, 120, 120, 100, 90, 110};
+    float *crop = malloc(3 * 1280 * sizeof(float)), *roi = malloc(3 * 1280 * sizeof(float));
+    assert_int_equal(pcanbnn_model_features(m, crop, img, 224, 224, 224 * 3, boxes, 3), PCANBNN_OK);
+    int64_t v = -1, lo, hi;
+    assert_int_equal(pcanbnn_model_option_bounds(PCANBNN_MODEL_ROI_SIDE, &lo, &hi), PCANBNN_OK);
+    assert_true(lo == 32 && hi == 4096);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_ROI_SIDE, 20), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_PART_FEATURES, 2), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_ROI), PCANBNN_OK);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_ROI_SIDE, 230), PCANBNN_OK); /* rounded to 224 */
+    assert_int_equal(pcanbnn_model_get_option(m, PCANBNN_MODEL_ROI_SIDE, &v), PCANBNN_OK);
+    assert_int_equal(v, 224);
+    assert_string_equal(pcanbnn_model_feature_id(m), "efficientnet-lite0+roi224");
+    assert_int_equal(pcanbnn_model_features(m, roi, img, 224, 224, 224 * 3, boxes, 3), PCANBNN_OK);
+    assert_close(roi, crop, 1280, "roi whole image vs crop whole image, 224 × 224");
+    double d = 0;
+    for (int i = 0; i < 1280; i++) {
+        assert_true(isfinite(roi[1280 + i]) && isfinite(roi[2560 + i]));
+        d += fabs(roi[1280 + i] - roi[2560 + i]);
+    }
+    assert_true(d > 0.1);
+    pcanbnn_part_features_t pf;
+    assert_int_equal(pcanbnn_part_features_from_name("roi", &pf), PCANBNN_OK);
+    assert_int_equal(pf, PCANBNN_PART_FEATURES_ROI);
+    assert_int_equal(pcanbnn_part_features_from_name("pool", &pf), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_string_equal(pcanbnn_part_features_name(PCANBNN_PART_FEATURES_CROP), "crop");
+    free(img);
+    free(crop);
+    free(roi);
+    pcanbnn_model_destroy(m);
+    pcanbnn_context_destroy(ctx);
+}
+
+/* A network with a layer that fixes the input size (AlexNet's Reshape before fc6) is refused, naming the layer;
+ * the model keeps working in crop mode. */
+static void test_roi_refused(void **state)
+{
+    (void)state;
+    need_model(ALEXNET);
+    pcanbnn_context_t *ctx = host_ctx();
+    pcanbnn_model_t *m = NULL;
+    assert_int_equal(pcanbnn_model_open(&m, ctx, ALEXNET), PCANBNN_OK);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_ROI),
+                     PCANBNN_ERR_UNSUPPORTED);
+    print_message("  %s\n", pcanbnn_last_error());
+    assert_non_null(strstr(pcanbnn_last_error(), "layer 'n15' (Reshape)"));
+    int64_t v = -1;
+    assert_int_equal(pcanbnn_model_get_option(m, PCANBNN_MODEL_PART_FEATURES, &v), PCANBNN_OK);
+    assert_int_equal(v, PCANBNN_PART_FEATURES_CROP);
+    assert_string_equal(pcanbnn_model_feature_id(m), "alexnet-test");
+    pcanbnn_model_destroy(m);
+    pcanbnn_context_destroy(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -712,6 +809,9 @@ int main(void)
         cmocka_unit_test(test_alexnet_fc6_equals_opencv),
         cmocka_unit_test(test_caffe_fc_equals_opencv),
         cmocka_unit_test(test_effnet_head_equals_opencv),
+        cmocka_unit_test(test_roi_align_linear),
+        cmocka_unit_test(test_effnet_roi_whole_equals_crop),
+        cmocka_unit_test(test_roi_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

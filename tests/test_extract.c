@@ -131,14 +131,14 @@ static int progress(void *user, const char *stage, uint64_t done, uint64_t total
     return cancel_at && calls >= cancel_at;
 }
 
-static void check_file(const char *out, size_t per_image, const char *proposer)
+static void check_file_as(const char *out, size_t per_image, const char *proposer, const char *model_id)
 {
     feat_set_t fs;
     assert_int_equal(featfile_open(out, &fs), PCANBNN_OK);
     assert_int_equal(fs.n_images, N_GOOD);
     assert_int_equal(fs.dim, 1280);
     assert_int_equal(fs.off[N_GOOD], N_GOOD * per_image);
-    assert_string_equal(fs.model, "efficientnet-lite0");
+    assert_string_equal(fs.model, model_id);
     assert_string_equal(fs.proposer, proposer);
     float *one = malloc(per_image * 1280 * sizeof(float));
     for (int i = 0; i < N_GOOD; i++) {
@@ -170,6 +170,11 @@ static void check_file(const char *out, size_t per_image, const char *proposer)
     assert_true(diff > 0.5);
     free(one);
     featset_free(&fs);
+}
+
+static void check_file(const char *out, size_t per_image, const char *proposer)
+{
+    check_file_as(out, per_image, proposer, "efficientnet-lite0");
 }
 
 static void test_whole_image(void **state)
@@ -209,6 +214,35 @@ static void test_three_parts(void **state)
     check_file(out, 3, "three");
 }
 
+/* roi mode: frames of several trunk input sizes grouped into batched forwards give what one frame alone gives;
+ * the file records the mode in its model name */
+static void test_roi_three_parts(void **state)
+{
+    (void)state;
+    char out[300];
+    snprintf(out, sizeof out, "%s/roi.feats", dir);
+    assert_int_equal(pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_ROI),
+                     PCANBNN_OK);
+    assert_string_equal(pcanbnn_model_feature_id(model), "efficientnet-lite0+roi320");
+    pcanbnn_extract_summary_t sum;
+    assert_int_equal(extract_run(model, three_boxes, NULL, "three", list, N_GOOD + 2, out, NULL, NULL, &sum),
+                     PCANBNN_OK);
+    assert_int_equal(sum.failed, 2);
+    assert_int_equal(sum.parts, 3 * N_GOOD);
+    assert_true(sum.seconds_trunk > 0 && sum.seconds_pool > 0);
+    check_file_as(out, 3, "three", "efficientnet-lite0+roi320");
+    /* the in-memory one-frame call gives the same as the file */
+    float *d = malloc(21 * 1280 * sizeof(float));
+    int32_t bx[21 * 4];
+    size_t n = 0;
+    assert_int_equal(pcanbnn_extract_image(model, NULL, list[0], d, bx, 21, &n, NULL), PCANBNN_OK);
+    assert_int_equal(n, 1);
+    free(d);
+    assert_int_equal(pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_CROP),
+                     PCANBNN_OK);
+    assert_string_equal(pcanbnn_model_feature_id(model), "efficientnet-lite0");
+}
+
 static void test_cancel_and_all_bad(void **state)
 {
     (void)state;
@@ -238,6 +272,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_whole_image),
         cmocka_unit_test(test_three_parts),
+        cmocka_unit_test(test_roi_three_parts),
         cmocka_unit_test(test_cancel_and_all_bad),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -379,6 +379,69 @@ static void write_ppm(const char *path, const uint8_t *bgr, int w, int h)
     fclose(f);
 }
 
+/* Proposals on the downscaled copy (the default, longer side 320) against full resolution on 640 × 480 scenes of
+ * rectangles on a textured ground: part 0 is the same whole image, the boxes are scaled back into the image, and
+ * each chosen box has a close counterpart in the full-resolution set (mean best IoU over the 20 windows, both
+ * ways). */
+static void test_proposal_scale(void **state)
+{
+    (void)state;
+    enum { BW = 640, BH = 480 };
+    pcanbnn_parts_t *small = NULL, *full = NULL;
+    assert_int_equal(pcanbnn_parts_create(&small, PCANBNN_PROPOSER_EDGEBOXES, NULL), PCANBNN_OK);
+    assert_int_equal(pcanbnn_parts_create(&full, PCANBNN_PROPOSER_EDGEBOXES, NULL), PCANBNN_OK);
+    int64_t v;
+    assert_int_equal(pcanbnn_parts_get_option(small, PCANBNN_PARTS_PROPOSAL_SIDE, &v), PCANBNN_OK);
+    assert_int_equal(v, 320);
+    assert_int_equal(pcanbnn_parts_set_option(full, PCANBNN_PARTS_PROPOSAL_SIDE, 0), PCANBNN_OK);
+    assert_int_equal(pcanbnn_parts_set_option(full, PCANBNN_PARTS_PROPOSAL_SIDE, 16), PCANBNN_ERR_INVALID_ARGUMENT);
+    uint8_t *img = malloc((size_t)BW * BH * 3);
+    double total = 0;
+    int scenes = 0;
+    for (unsigned seed = 1; seed <= 3; seed++) {
+        unsigned long long r = 0x9E3779B97F4A7C15ull * seed;
+        for (size_t i = 0; i < (size_t)BW * BH * 3; i++) {
+            r ^= r << 13, r ^= r >> 7, r ^= r << 17;
+            img[i] = (uint8_t)(100 + (r % 24));
+        }
+        for (int k = 0; k < 14; k++) {
+            r ^= r << 13, r ^= r >> 7, r ^= r << 17;
+            int w = 40 + (int)(r % 200), h = 30 + (int)((r >> 8) % 160);
+            int x = (int)((r >> 16) % (unsigned)(BW - w)), y = (int)((r >> 24) % (unsigned)(BH - h));
+            uint8_t c[3] = {(uint8_t)(r >> 32), (uint8_t)(r >> 40), (uint8_t)(r >> 48)};
+            for (int yy = y; yy < y + h; yy++)
+                for (int xx = x; xx < x + w; xx++) memcpy(img + 3 * ((size_t)yy * BW + xx), c, 3);
+        }
+        int32_t a[21 * 4], b[21 * 4];
+        size_t na = 0, nb = 0;
+        assert_int_equal(pcanbnn_parts_propose(small, a, NULL, 21, &na, img, BW, BH, 3 * BW), PCANBNN_OK);
+        assert_int_equal(pcanbnn_parts_propose(full, b, NULL, 21, &nb, img, BW, BH, 3 * BW), PCANBNN_OK);
+        assert_true(na >= 11 && nb >= 11);
+        assert_true(a[0] == 0 && a[1] == 0 && a[2] == BW && a[3] == BH);
+        double sum = 0;
+        for (int dir = 0; dir < 2; dir++) {
+            const int32_t *p = dir ? b : a, *q = dir ? a : b;
+            size_t np = dir ? nb : na, nq = dir ? na : nb;
+            for (size_t i = 1; i < np; i++) {
+                const int32_t *x = p + 4 * i;
+                assert_true(x[0] >= 0 && x[1] >= 0 && x[0] + x[2] <= BW && x[1] + x[3] <= BH && x[2] > 0 && x[3] > 0);
+                assert_true((int64_t)x[2] * x[3] >= 1000); /* the full-scale area filter */
+                double best = 0;
+                for (size_t j = 1; j < nq; j++) best = fmax(best, iou(x, q + 4 * j));
+                sum += best / (double)(np - 1);
+            }
+        }
+        print_message("  scene %u: %zu / %zu windows, mean best IoU (both ways) %.3f\n", seed, na - 1, nb - 1,
+                      sum / 2);
+        total += sum / 2;
+        scenes++;
+    }
+    assert_true(total / scenes >= 0.6);
+    free(img);
+    pcanbnn_parts_destroy(small);
+    pcanbnn_parts_destroy(full);
+}
+
 static void test_public_api(void **state)
 {
     (void)state;
@@ -449,6 +512,7 @@ int main(void)
         cmocka_unit_test(test_small_and_flat_images),
         cmocka_unit_test(test_selective_search_deterministic), cmocka_unit_test(test_bing_model_folder),
         cmocka_unit_test(test_public_api),
+        cmocka_unit_test(test_proposal_scale),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -10,6 +10,15 @@
  * W and b are the model's own (Net::getParam of the dense layer), so the descriptor equals OpenCV's forward of the
  * same layer (test_cnn checks it).
  *
+ * Part modes (pcanbnn_part_features_t): "crop" (the paper's definition, above) runs the trunk once per part on
+ * the part's warped crop; "roi" runs the trunk once per frame on the whole image, resized so that its longer
+ * side is roi_side pixels (both sides rounded to multiples of CNN_ROI_ALIGN), and pools each part's dense rows
+ * from the trunk's feature map with ROI-align (cnn_roi_align): the box is divided into the trunk's nominal grid
+ * (grid_h × grid_w: 7 × 7 for EfficientNet-Lite0, 6 × 6 for AlexNet pool5), each bin the mean of bilinear samples
+ * on a regular ceil(bin size in cells)² lattice. The rows then go through the same dense stage. A model whose
+ * trunk output is not a spatial map, or does not grow with the input, cannot run in roi mode (roi_refusal says
+ * why, naming the layer).
+ *
  * Threading: a model serialises its own calls (OpenCV's Net is not reentrant); cnn_crops is reentrant. */
 #ifndef PCANBNN_CNN_H
 #define PCANBNN_CNN_H
@@ -28,6 +37,12 @@ extern "C" {
 
 /* Crops per OpenCV forward: bounds the input blob (32 × 3 × 224 × 224 floats = 19 MB). */
 #define CNN_TRUNK_CHUNK 32
+/* roi mode: default longer side of the frame fed to the trunk (measured: bench_features, README), and the
+ * multiple both sides are rounded to (the trunk's stride for EfficientNet-Lite0 and AlexNet) */
+#define CNN_ROI_DEFAULT_SIDE 320
+#define CNN_ROI_ALIGN 32
+/* roi mode: frames per OpenCV forward */
+#define CNN_ROI_CHUNK 8
 
 struct pcanbnn_model {
     pcanbnn_context_t *ctx; /* borrowed */
@@ -38,12 +53,21 @@ struct pcanbnn_model {
     size_t K;               /* dense row length */
     size_t rows;            /* dense rows per part (H·W for conv1x1, 1 for fc) */
     int trunk_c, trunk_h, trunk_w; /* trunk output per part (fc: trunk_c = K, h = w = 1 when flat) */
+    /* roi mode */
+    pcanbnn_part_features_t part_mode; /* PCANBNN_PART_FEATURES_CROP (default) or _ROI */
+    int roi_side;                      /* longer side of the trunk's frame input, pixels */
+    int map_c, grid_h, grid_w;         /* trunk map channels and the nominal grid per part (4-D trunks) */
+    char roi_refusal[CNN_PATH_MAX + 2048];            /* "" when roi mode is possible, else why not (names the layer) */
+    char feature_id[CNN_NAME_MAX + 32]; /* name stored in feature files: NAME (crop) or NAME+roiSIDE */
     pthread_mutex_t lock;
 };
 
 /* Preprocess one warped crop: bgr is m->input_height × input_width × 3 bytes (BGR); out receives 3 planes of
  * input_height × input_width floats in the network's channel order, (x − mean[c]) · scale[c]. */
 void cnn_preprocess(const cnn_manifest_t *m, const uint8_t *bgr, float *out);
+
+/* Preprocess a w × h BGR image (as cnn_preprocess, any size) into 3 planes of w × h floats. */
+void cnn_preprocess_size(const cnn_manifest_t *m, const uint8_t *bgr, int w, int h, float *out);
 
 /* Crops of n boxes (n × 4: x, y, w, h) of one BGR image into out (n × 3 × H × W floats, caller-owned).
  * scratch: H × W × 3 bytes, caller-owned. Reentrant. */
@@ -56,6 +80,29 @@ pcanbnn_status_t cnn_trunk(pcanbnn_model_t *model, const float *input, size_t n,
 
 /* Dense stage on the rows of n parts (n × rows × K, borrowed): desc receives n × dim (caller-owned). */
 pcanbnn_status_t cnn_dense(pcanbnn_model_t *model, const float *rows, size_t n, float *desc);
+
+/* ---- roi mode (roi.c) ---- */
+
+/* Trunk input size for a frame of img_w × img_h in roi mode (see above). */
+void cnn_roi_input_size(const pcanbnn_model_t *m, int img_w, int img_h, int *rw, int *rh);
+/* Fill map_c, grid_h, grid_w and roi_refusal by shape inference (called by cnn_model_create). */
+pcanbnn_status_t cnn_roi_probe(pcanbnn_model_t *m);
+/* The whole frame resized (bilinear) to rw × rh and preprocessed: out is 3 × rh × rw floats; scratch rw·rh·3 bytes. */
+pcanbnn_status_t cnn_frame_input(const cnn_manifest_t *man, const uint8_t *bgr, int width, int height, size_t stride,
+                                 int rw, int rh, float *out, uint8_t *scratch);
+/* Trunk on n preprocessed frames of rw × rh (n × 3 × rh × rw, borrowed): *maps receives n maps of hf × wf × C
+ * floats (HWC, malloc'ed, the caller frees). */
+pcanbnn_status_t cnn_trunk_maps(pcanbnn_model_t *model, const float *input, size_t n, int rw, int rh, float **maps,
+                                int *hf, int *wf);
+/* ROI-align of one box (x, y, w, h in pixels of the img_w × img_h frame, inside it) on an hf × wf × C map (HWC):
+ * gh × gw bins; out receives gh·gw rows of C floats (position-major, chw_out = 0) or C × gh × gw floats
+ * (chw_out = 1, the flattening an fc layer expects; tmp: C floats of scratch). */
+void cnn_roi_align(const float *hwc, int C, int hf, int wf, int img_w, int img_h, const int32_t box[4], int gh, int gw,
+                   int chw_out, float *out, float *tmp);
+/* The dense rows of n boxes (clipped to the frame) from one frame's map: rows receives n × model->rows × model->K
+ * floats, laid out as cnn_trunk lays out the crops' rows. */
+pcanbnn_status_t cnn_roi_rows(const pcanbnn_model_t *model, const float *hwc, int hf, int wf, int img_w, int img_h,
+                              const int32_t *boxes, size_t n, float *rows);
 
 /* Build the model from a parsed manifest (no name lookup). */
 pcanbnn_status_t cnn_model_create(pcanbnn_model_t **out, pcanbnn_context_t *ctx, const cnn_manifest_t *man);

@@ -1,5 +1,6 @@
 /* model.c — pcanbnn_model_t: manifest → OpenCV network → trunk shape → dense stage with the model's weights
  * (see cnn.h). */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -109,6 +110,13 @@ pcanbnn_status_t cnn_model_create(pcanbnn_model_t **out, pcanbnn_context_t *ctx,
         m->rows = 1;
     }
     if ((st = load_dense(m))) goto fail;
+    m->part_mode = PCANBNN_PART_FEATURES_CROP;
+    m->roi_side = CNN_ROI_DEFAULT_SIDE;
+    snprintf(m->feature_id, sizeof m->feature_id, "%s", man->name);
+    if ((st = cnn_roi_probe(m))) {
+        err_prefix(st, "%s: trunk_layer '%s' shape", man->path, man->trunk_layer);
+        goto fail;
+    }
     *out = m;
     return PCANBNN_OK;
 fail:
@@ -220,12 +228,123 @@ PCANBNN_API void pcanbnn_model_input_size(const pcanbnn_model_t *model, int *wid
     if (height) *height = model ? model->man.input_height : 0;
 }
 
+PCANBNN_API pcanbnn_status_t pcanbnn_model_option_bounds(pcanbnn_model_option_t key, int64_t *min_value,
+                                                         int64_t *max_value)
+{
+    int64_t lo, hi;
+    switch (key) {
+    case PCANBNN_MODEL_PART_FEATURES: lo = PCANBNN_PART_FEATURES_CROP; hi = PCANBNN_PART_FEATURES_ROI; break;
+    case PCANBNN_MODEL_ROI_SIDE: lo = 32; hi = 4096; break;
+    default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "model option key %d is unknown", (int)key);
+    }
+    if (min_value) *min_value = lo;
+    if (max_value) *max_value = hi;
+    return PCANBNN_OK;
+}
+
+static void update_feature_id(pcanbnn_model_t *m)
+{
+    if (m->part_mode == PCANBNN_PART_FEATURES_ROI)
+        snprintf(m->feature_id, sizeof m->feature_id, "%s+roi%d", m->man.name, m->roi_side);
+    else
+        snprintf(m->feature_id, sizeof m->feature_id, "%s", m->man.name);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_model_set_option(pcanbnn_model_t *model, pcanbnn_model_option_t key,
+                                                      int64_t value)
+{
+    ARG_CHECK(model, "pcanbnn_model_set_option: model is NULL");
+    int64_t lo, hi;
+    pcanbnn_status_t st = pcanbnn_model_option_bounds(key, &lo, &hi);
+    if (st) return st;
+    ARG_CHECK(value >= lo && value <= hi, "model option %d: value %lld outside %lld..%lld", (int)key,
+              (long long)value, (long long)lo, (long long)hi);
+    pthread_mutex_lock(&model->lock);
+    switch (key) {
+    case PCANBNN_MODEL_PART_FEATURES:
+        if (value == PCANBNN_PART_FEATURES_ROI && model->roi_refusal[0]) {
+            st = err_set(PCANBNN_ERR_UNSUPPORTED, "model '%s' cannot compute roi part features: %s", model->man.name,
+                         model->roi_refusal);
+            break;
+        }
+        model->part_mode = (pcanbnn_part_features_t)value;
+        break;
+    case PCANBNN_MODEL_ROI_SIDE:
+        model->roi_side = (int)((value + CNN_ROI_ALIGN / 2) / CNN_ROI_ALIGN * CNN_ROI_ALIGN);
+        break;
+    }
+    update_feature_id(model);
+    pthread_mutex_unlock(&model->lock);
+    return st;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_model_get_option(const pcanbnn_model_t *model, pcanbnn_model_option_t key,
+                                                      int64_t *value)
+{
+    ARG_CHECK(model && value, "pcanbnn_model_get_option: model or value is NULL");
+    switch (key) {
+    case PCANBNN_MODEL_PART_FEATURES: *value = model->part_mode; return PCANBNN_OK;
+    case PCANBNN_MODEL_ROI_SIDE: *value = model->roi_side; return PCANBNN_OK;
+    }
+    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "model option key %d is unknown", (int)key);
+}
+
+PCANBNN_API const char *pcanbnn_model_feature_id(const pcanbnn_model_t *model)
+{
+    return model ? model->feature_id : "";
+}
+
+PCANBNN_API const char *pcanbnn_part_features_name(pcanbnn_part_features_t mode)
+{
+    switch (mode) {
+    case PCANBNN_PART_FEATURES_CROP: return "crop";
+    case PCANBNN_PART_FEATURES_ROI: return "roi";
+    }
+    return NULL;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_part_features_from_name(const char *name, pcanbnn_part_features_t *out)
+{
+    ARG_CHECK(name && out, "pcanbnn_part_features_from_name: NULL argument");
+    if (!strcmp(name, "crop")) *out = PCANBNN_PART_FEATURES_CROP;
+    else if (!strcmp(name, "roi")) *out = PCANBNN_PART_FEATURES_ROI;
+    else return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown part features '%s' (expected crop or roi)", name);
+    return PCANBNN_OK;
+}
+
+/* roi mode for one frame: frame input → trunk map → ROI-align rows → dense */
+static pcanbnn_status_t roi_features(pcanbnn_model_t *model, float *desc, const uint8_t *bgr, int width, int height,
+                                     size_t stride, const int32_t *boxes, size_t n_boxes)
+{
+    int rw, rh, hf = 0, wf = 0;
+    cnn_roi_input_size(model, width, height, &rw, &rh);
+    float *input = malloc((size_t)3 * rw * rh * sizeof(float));
+    uint8_t *scratch = malloc((size_t)3 * rw * rh);
+    float *rows = malloc(n_boxes * model->rows * model->K * sizeof(float));
+    float *maps = NULL;
+    pcanbnn_status_t st = input && scratch && rows ? PCANBNN_OK
+                                                   : err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_model_features: roi");
+    if (st == PCANBNN_OK) st = cnn_frame_input(&model->man, bgr, width, height, stride, rw, rh, input, scratch);
+    if (st == PCANBNN_OK) st = cnn_trunk_maps(model, input, 1, rw, rh, &maps, &hf, &wf);
+    if (st == PCANBNN_OK) st = cnn_roi_rows(model, maps, hf, wf, width, height, boxes, n_boxes, rows);
+    if (st == PCANBNN_OK) st = cnn_dense(model, rows, n_boxes, desc);
+    free(maps);
+    free(input);
+    free(scratch);
+    free(rows);
+    return st;
+}
+
 PCANBNN_API pcanbnn_status_t pcanbnn_model_features(pcanbnn_model_t *model, float *desc, const uint8_t *bgr,
                                                     int width, int height, size_t stride, const int32_t *boxes,
                                                     size_t n_boxes)
 {
     ARG_CHECK(model && desc && bgr && boxes, "pcanbnn_model_features: NULL argument");
     ARG_CHECK(n_boxes >= 1, "pcanbnn_model_features: no boxes");
+    ARG_CHECK(width >= 1 && height >= 1 && stride >= (size_t)width * 3,
+              "pcanbnn_model_features: image %d x %d with stride %zu", width, height, stride);
+    if (model->part_mode == PCANBNN_PART_FEATURES_ROI)
+        return roi_features(model, desc, bgr, width, height, stride, boxes, n_boxes);
     const cnn_manifest_t *man = &model->man;
     size_t in_sz = (size_t)3 * man->input_height * man->input_width;
     float *input = malloc(n_boxes * in_sz * sizeof(float));

@@ -6,7 +6,12 @@
 
 void cnn_preprocess(const cnn_manifest_t *m, const uint8_t *bgr, float *out)
 {
-    const size_t plane = (size_t)m->input_width * m->input_height;
+    cnn_preprocess_size(m, bgr, m->input_width, m->input_height, out);
+}
+
+void cnn_preprocess_size(const cnn_manifest_t *m, const uint8_t *bgr, int w, int h, float *out)
+{
+    const size_t plane = (size_t)w * h;
     /* source channel of output plane c: BGR input, so RGB networks read channel 2 - c */
     for (int c = 0; c < 3; c++) {
         const int src = m->rgb ? 2 - c : c;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -274,6 +275,88 @@ pcanbnn_status_t cv_crop_warp(const uint8_t *bgr, int width, int height, size_t 
         cv::Mat dst(out_h, out_w, CV_8UC3, out);
         cv::resize(roi, dst, cv::Size(out_w, out_h), 0, 0, cv::INTER_LINEAR);
         if (dst.data != out) return err_set(PCANBNN_ERR_INTERNAL, "cv_crop_warp: resize reallocated");
+        return PCANBNN_OK;
+    });
+}
+
+pcanbnn_status_t cvdnn_head_create(cvdnn_net_t **out, int conv1x1, const float *weights, const float *bias, int n_out,
+                                   int k_in, int activation)
+{
+    ARG_CHECK(out && weights && n_out >= 1 && k_in >= 1, "cvdnn_head_create: bad argument");
+    *out = nullptr;
+    return dnn_guard("cvdnn_head_create", [&]() -> pcanbnn_status_t {
+        cvdnn_net_t *n = new cvdnn_net_t();
+        n->path = "(head-only network)";
+        cv::dnn::LayerParams lp;
+        lp.name = "head";
+        if (conv1x1) {
+            lp.type = "Convolution";
+            lp.set("kernel_size", 1);
+            lp.set("num_output", n_out);
+            lp.set("bias_term", bias != nullptr);
+            int wd[4] = {n_out, k_in, 1, 1};
+            lp.blobs.push_back(cv::Mat(4, wd, CV_32F, const_cast<float *>(weights)).clone());
+        } else {
+            lp.type = "InnerProduct";
+            lp.set("num_output", n_out);
+            lp.set("bias_term", bias != nullptr);
+            lp.set("axis", 1);
+            lp.blobs.push_back(cv::Mat(n_out, k_in, CV_32F, const_cast<float *>(weights)).clone());
+        }
+        if (bias) lp.blobs.push_back(cv::Mat(1, n_out, CV_32F, const_cast<float *>(bias)).clone());
+        n->net.addLayerToPrev(lp.name, lp.type, lp);
+        if (activation != 0) {
+            cv::dnn::LayerParams ap;
+            ap.name = "act";
+            if (activation == 2) {
+                ap.type = "ReLU6";
+                ap.set("min_value", 0.0f);
+                ap.set("max_value", 6.0f);
+            } else {
+                ap.type = "ReLU";
+            }
+            n->net.addLayerToPrev(ap.name, ap.type, ap);
+        }
+        if (conv1x1) {
+            cv::dnn::LayerParams pp;
+            pp.name = "pool";
+            pp.type = "Pooling";
+            pp.set("pool", "ave");
+            pp.set("global_pooling", true);
+            n->net.addLayerToPrev(pp.name, pp.type, pp);
+        }
+        n->net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+        n->net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+        *out = n;
+        return PCANBNN_OK;
+    });
+}
+
+pcanbnn_status_t cvdnn_first_bad_layer(const cvdnn_net_t *net, int n, int c, int h, int w, char *name,
+                                       size_t name_size, char *type, size_t type_size)
+{
+    ARG_CHECK(net && name && type && name_size && type_size, "cvdnn_first_bad_layer: NULL argument");
+    name[0] = type[0] = '\0';
+    return dnn_guard("cvdnn_first_bad_layer", [&]() -> pcanbnn_status_t {
+        /* OpenCV logs every failed shape inference on stderr; the library never prints */
+        const cv::utils::logging::LogLevel old =
+            cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+        const cv::dnn::MatShape shape = {n, c, h, w};
+        std::vector<cv::String> names = net->net.getLayerNames();
+        for (const cv::String &ln : names) {
+            const int id = net->net.getLayerId(ln);
+            std::vector<cv::dnn::MatShape> in, outs;
+            try {
+                net->net.getLayerShapes(shape, id, in, outs);
+            } catch (...) {
+                std::string shown = ln.rfind("onnx_node!", 0) == 0 ? ln.substr(10) : std::string(ln);
+                std::snprintf(name, name_size, "%s", shown.c_str());
+                cv::Ptr<cv::dnn::Layer> layer = net->net.getLayer(id);
+                std::snprintf(type, type_size, "%s", layer ? layer->type.c_str() : "?");
+                break;
+            }
+        }
+        cv::utils::logging::setLogLevel(old);
         return PCANBNN_OK;
     });
 }

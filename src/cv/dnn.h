@@ -54,6 +54,20 @@ pcanbnn_status_t cvdnn_check_layer(const cvdnn_net_t *net, const char *name);
 pcanbnn_status_t cvdnn_layer_shape(const cvdnn_net_t *net, const char *layer, int n, int c, int h, int w,
                                    int *dims, int *ndims);
 
+/* A head-only network built in OpenCV (for benchmarks: OpenCV's own cost of the dense stage, fed the trunk's
+ * output blob): conv1x1 = 1 → Convolution 1×1 (weights n_out × k_in) + activation + global average pooling, input
+ * n × k_in × H × W; conv1x1 = 0 → InnerProduct (n_out × k_in) + activation on n × k_in. activation: 0 none,
+ * 1 ReLU, 2 ReLU6 (pcanbnn_activation_t's values). bias may be NULL. The output layer is the last one: "pool",
+ * "act" or "head". Weights are copied. */
+pcanbnn_status_t cvdnn_head_create(cvdnn_net_t **out, int conv1x1, const float *weights, const float *bias, int n_out,
+                                   int k_in, int activation);
+
+/* The first layer (in the network's order) whose output shape cannot be inferred for an n × c × h × w input:
+ * its name (without OpenCV's "onnx_node!" prefix) and type into name/type; both "" when every layer works.
+ * OpenCV's log is silenced while it tries. */
+pcanbnn_status_t cvdnn_first_bad_layer(const cvdnn_net_t *net, int n, int c, int h, int w, char *name,
+                                       size_t name_size, char *type, size_t type_size);
+
 /* Forward n images (input: n × c × h × w floats, NCHW, borrowed) and collect the outputs of the layers named in
  * layers[0 .. n_layers) into outs[0 .. n_layers) (each a new blob, dims[0] = n; the caller frees them).
  * On failure no blob is left allocated. */

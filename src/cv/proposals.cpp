@@ -203,6 +203,19 @@ extern "C" void cvp_boxes_free(cvp_boxes_t *b)
     b->n = 0;
 }
 
+extern "C" pcanbnn_status_t cvp_downscale(const uint8_t *bgr, int w, int h, size_t stride, uint8_t *out, int out_w,
+                                          int out_h)
+{
+    pcanbnn_status_t st = check_image("downscale", bgr, w, h, stride);
+    if (st) return st;
+    ARG_CHECK(out && out_w >= 1 && out_h >= 1, "downscale: NULL output or size %d x %d", out_w, out_h);
+    return cvp_guard("downscale", [&]() -> pcanbnn_status_t {
+        cv::Mat dst(out_h, out_w, CV_8UC3, out, (size_t)out_w * 3);
+        cv::resize(view_bgr(bgr, w, h, stride), dst, dst.size(), 0, 0, cv::INTER_AREA);
+        return PCANBNN_OK;
+    });
+}
+
 extern "C" pcanbnn_status_t cvp_sobel_edges(const uint8_t *bgr, int w, int h, size_t stride, float *E)
 {
     pcanbnn_status_t st = check_image("cvp_sobel_edges", bgr, w, h, stride);

@@ -64,6 +64,10 @@ pcanbnn_status_t cvp_bing_check(const char *dir);
 pcanbnn_status_t cvp_bing(const uint8_t *bgr, int w, int h, size_t stride, const char *dir, int max_boxes,
                           cvp_boxes_t *out);
 
+/* Area-averaged downscale (cv::resize INTER_AREA) of a BGR image to out_w × out_h (out: out_w · 3 bytes per row,
+ * caller-owned). */
+pcanbnn_status_t cvp_downscale(const uint8_t *bgr, int w, int h, size_t stride, uint8_t *out, int out_w, int out_h);
+
 /* Read an image file as 8-bit BGR: *bgr (malloc'ed, stride 3 · w, caller frees). NOT_FOUND for a missing
  * file, FORMAT for one OpenCV cannot decode. */
 pcanbnn_status_t cvp_read_bgr(const char *path, uint8_t **bgr, int *w, int *h);

@@ -223,6 +223,12 @@ PCANBNN_API pcanbnn_status_t pcanbnn_eval_run(pcanbnn_eval_t **out, pcanbnn_cont
               "pcanbnn_eval_run: unknown tie rule %d", (int)o.ties);
     ARG_CHECK((o.pca_l2 & ~(PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER)) == 0,
               "pcanbnn_eval_run: pca_l2 = 0x%x (flags L2_BEFORE = 1, L2_AFTER = 2)", o.pca_l2);
+    ARG_CHECK(o.part_features == PCANBNN_PART_FEATURES_CROP || o.part_features == PCANBNN_PART_FEATURES_ROI,
+              "pcanbnn_eval_run: part_features = %d (crop 0 or roi 1)", (int)o.part_features);
+    ARG_CHECK(o.roi_side == 0 || (o.roi_side >= 32 && o.roi_side <= 4096),
+              "pcanbnn_eval_run: roi_side = %d (0 = default, else 32..4096)", o.roi_side);
+    ARG_CHECK(o.proposal_side >= -1 && (o.proposal_side <= 0 || (o.proposal_side >= 32 && o.proposal_side <= 65536)),
+              "pcanbnn_eval_run: proposal_side = %d (0 = default, -1 = full size, else 32..65536)", o.proposal_side);
     ARG_CHECK(o.candidates >= 2 && o.candidates <= 100000, "pcanbnn_eval_run: N^D = %zu (need 2 .. 100000)",
               o.candidates);
 

@@ -22,6 +22,7 @@
 
 #include "core/error.h"
 #include "eval/eval.h"
+#include "parts/parts.h"
 
 #define FEAT_NAME "features.pcf"
 #define NO_INDEX EV_NO_FEATURES
@@ -55,8 +56,8 @@ static int cmp_name(const void *a, const void *b)
 
 /* Index the feature file's images by name; *complete = 1 when every view has features from `model_name` (NULL:
  * any) and, when need_parts, the options' proposer. */
-static pcanbnn_status_t feats_index(feats_t *F, const pcanbnn_eval_t *ev, const char *model_name, int need_parts,
-                                    int *complete)
+static pcanbnn_status_t feats_index(feats_t *F, const pcanbnn_eval_t *ev, const char *model_name,
+                                    const pcanbnn_parts_t *parts, int *complete)
 {
     pcanbnn_features_info(F->f, &F->n_img, &F->n_parts, &F->dim);
     F->off = pcanbnn_features_offsets(F->f);
@@ -80,7 +81,9 @@ static pcanbnn_status_t feats_index(feats_t *F, const pcanbnn_eval_t *ev, const 
     free(ni);
     /* a file with parts also serves methods that need only part 0 */
     const char *prop = pcanbnn_proposer_name(ev->opts.proposer), *have = pcanbnn_features_proposer(F->f);
-    int parts_ok = need_parts ? prop && !strcmp(have, prop) : 1;
+    char want[128] = "";
+    if (parts && prop) parts_id(parts, prop, want, sizeof want);
+    int parts_ok = parts ? prop && !strcmp(have, want) : 1;
     *complete = found == ev->n_views && (!model_name || !strcmp(pcanbnn_features_model(F->f), model_name)) && parts_ok;
     return PCANBNN_OK;
 }
@@ -113,11 +116,27 @@ static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_contex
         *why = "the feature model could not be opened";
         return st;
     }
+    if ((st = pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, ev->opts.part_features)) ||
+        (ev->opts.roi_side > 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_ROI_SIDE, ev->opts.roi_side)))) {
+        *why = "the feature model cannot compute these part features";
+        pcanbnn_model_destroy(model);
+        return st;
+    }
+    if (need_parts) {
+        st = pcanbnn_parts_create(&parts, ev->opts.proposer, NULL);
+        if (st == PCANBNN_OK && ev->opts.proposal_side)
+            st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_PROPOSAL_SIDE,
+                                          ev->opts.proposal_side < 0 ? 0 : ev->opts.proposal_side);
+        if (st) {
+            *why = "the part proposer could not be made";
+            goto done;
+        }
+    }
     int complete = 0;
     struct stat sb;
     if (stat(path, &sb) == 0) {
         if (pcanbnn_features_open(&F->f, path) == PCANBNN_OK) {
-            st = feats_index(F, ev, pcanbnn_model_name(model), need_parts, &complete);
+            st = feats_index(F, ev, pcanbnn_model_feature_id(model), parts, &complete);
             if (st) goto done;
             if (complete) {
                 log_msg(PCANBNN_LOG_INFO, "%s: reusing the features of %zu images", path, F->n_img);
@@ -129,13 +148,6 @@ static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_contex
         } else {
             log_msg(PCANBNN_LOG_WARN, "%s: %s; extracting again", path, pcanbnn_last_error());
             pcanbnn_clear_error();
-        }
-    }
-    if (need_parts) {
-        st = pcanbnn_parts_create(&parts, ev->opts.proposer, NULL);
-        if (st) {
-            *why = "the part proposer could not be made";
-            goto done;
         }
     }
     pcanbnn_extract_summary_t sum;
@@ -153,7 +165,7 @@ static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_contex
         *why = "the feature file just written could not be read back";
         goto done;
     }
-    st = feats_index(F, ev, NULL, 0, &complete);
+    st = feats_index(F, ev, NULL, NULL, &complete);
 done:
     if (!st) {
         F->x_img = malloc((F->n_img ? F->n_img : 1) * F->dim * sizeof *F->x_img);

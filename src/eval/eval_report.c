@@ -429,6 +429,15 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
     sb_printf(&b, "| data set | `%s`: %zu views on %zu traversals%s |\n", ev->dataset_dir, ev->n_views,
               ev->n_traversals, ev->synthetic ? " (synthetic: true overlap known)" : "");
     sb_printf(&b, "| feature model | `%s` |\n", ev->model);
+    {
+        const int roi = ev->opts.part_features == PCANBNN_PART_FEATURES_ROI;
+        const int side = ev->opts.roi_side ? ev->opts.roi_side : 320;
+        const int ps = ev->opts.proposal_side < 0 ? 0 : ev->opts.proposal_side ? ev->opts.proposal_side : 320;
+        char what[64] = "crop (each part through the network)";
+        if (roi) snprintf(what, sizeof what, "roi (trunk once per frame, longer side %d)", side);
+        if (ps) sb_printf(&b, "| part features | %s; proposals on a copy of longer side %d |\n", what, ps);
+        else sb_printf(&b, "| part features | %s; proposals at full resolution |\n", what);
+    }
     sb_printf(&b, "| tasks N^E | %zu made of %zu asked (%zu views have no relevant image, %zu too few distractors) |\n",
               ev->tasks.n, ev->opts.tasks, ev->tasks.n_no_relevant, ev->tasks.n_few_distract);
     sb_printf(&b, "| candidates N^D | %zu per task: the relevant image + %zu distractors; chance y(x) = x/%zu |\n", nd,

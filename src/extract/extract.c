@@ -12,6 +12,7 @@
 #include "core/context.h"
 #include "cv/dnn.h"
 #include "features/featset.h"
+#include "parts/parts.h"
 
 static double now_s(void)
 {
@@ -122,6 +123,85 @@ static void decode_and_propose(work_t *w, extract_boxes_fn fn, void *user)
     }
 }
 
+/* roi mode for one batch: per run of consecutive good frames of one trunk input size (at most CNN_ROI_CHUNK),
+ * the frames preprocessed in parallel, one trunk forward, then each frame's parts pooled from its map in
+ * parallel, straight into the pending dense rows; images are appended to acc in batch order. */
+static pcanbnn_status_t roi_batch(pcanbnn_model_t *model, work_t *batch, size_t nb, int threads, float *pending,
+                                  size_t n_pending, acc_t *acc, pcanbnn_extract_summary_t *sum, size_t *added)
+{
+    const size_t row_sz = model->rows * model->K;
+    pcanbnn_status_t st = PCANBNN_OK;
+    float *input = NULL;
+    size_t input_cap = 0, at = n_pending;
+    for (size_t i = 0; i < nb && st == PCANBNN_OK; i++) {
+        if (batch[i].failed) continue;
+        int rw, rh;
+        cnn_roi_input_size(model, batch[i].img.width, batch[i].img.height, &rw, &rh);
+        size_t j = i + 1;
+        for (; j < nb && j - i < CNN_ROI_CHUNK && !batch[j].failed; j++) {
+            int w2, h2;
+            cnn_roi_input_size(model, batch[j].img.width, batch[j].img.height, &w2, &h2);
+            if (w2 != rw || h2 != rh) break;
+        }
+        const size_t nr = j - i, in_sz = (size_t)3 * rw * rh;
+        double t = now_s();
+        if (grow((void **)&input, &input_cap, nr, in_sz * sizeof(float))) {
+            st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature extraction: %zu frames of %d×%d", nr, rw, rh);
+            break;
+        }
+        int bad = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(| : bad)
+        for (size_t k = 0; k < nr; k++) {
+            work_t *w = &batch[i + k];
+            uint8_t *scratch = malloc((size_t)3 * rw * rh);
+            pcanbnn_status_t s = scratch ? cnn_frame_input(&model->man, w->img.data, w->img.width, w->img.height,
+                                                           w->img.stride, rw, rh, input + k * in_sz, scratch)
+                                         : err_set(PCANBNN_ERR_OUT_OF_MEMORY, "frame input");
+            free(scratch);
+            if (s) bad = 1;
+        }
+        if (bad) {
+            st = err_set(PCANBNN_ERR_BACKEND, "feature extraction: frame preprocessing failed (%s)", pcanbnn_last_error());
+            break;
+        }
+        sum->seconds_parts += now_s() - t;
+        t = now_s();
+        float *maps = NULL;
+        int hf = 0, wf = 0;
+        st = cnn_trunk_maps(model, input, nr, rw, rh, &maps, &hf, &wf);
+        sum->seconds_trunk += now_s() - t;
+        if (st) break;
+        t = now_s();
+        const size_t map_sz = (size_t)hf * wf * model->map_c;
+        size_t first[CNN_ROI_CHUNK];
+        for (size_t k = 0, o = at; k < nr; k++) {
+            first[k] = o;
+            o += batch[i + k].n;
+        }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(| : bad)
+        for (size_t k = 0; k < nr; k++) {
+            work_t *w = &batch[i + k];
+            if (cnn_roi_rows(model, maps + k * map_sz, hf, wf, w->img.width, w->img.height, w->boxes, w->n,
+                             pending + first[k] * row_sz))
+                bad = 1;
+        }
+        free(maps);
+        sum->seconds_pool += now_s() - t;
+        if (bad) {
+            st = err_set(PCANBNN_ERR_INTERNAL, "feature extraction: roi pooling failed (%s)", pcanbnn_last_error());
+            break;
+        }
+        for (size_t k = 0; k < nr && st == PCANBNN_OK; k++) {
+            st = acc_image(acc, batch[i + k].path, batch[i + k].boxes, batch[i + k].n);
+            at += batch[i + k].n;
+        }
+        i = j - 1;
+    }
+    free(input);
+    *added = at - n_pending;
+    return st;
+}
+
 pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, void *boxes_user,
                              const char *proposer, const char *const *images, size_t n_images,
                              const char *out_path, pcanbnn_progress_fn progress, void *progress_user,
@@ -135,6 +215,7 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
     const size_t in_sz = (size_t)3 * man->input_width * man->input_height;
     const size_t row_sz = model->rows * model->K; /* dense-input floats per part */
     const int threads = ctx_threads(model->ctx);
+    const int roi = model->part_mode == PCANBNN_PART_FEATURES_ROI;
     pcanbnn_extract_summary_t sum;
     memset(&sum, 0, sizeof sum);
     sum.images = n_images;
@@ -162,49 +243,59 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
             batch[i].first = n_crops;
             if (!batch[i].failed) n_crops += batch[i].n;
         }
-        if (n_crops && grow((void **)&input, &input_cap, n_crops, in_sz * sizeof(float))) {
-            st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature extraction: %zu crops", n_crops);
-            break;
-        }
-        /* phase C: crops, in parallel; each image fills its own slice of the batch input */
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-        for (size_t i = 0; i < nb; i++) {
-            work_t *w = &batch[i];
-            if (w->failed) continue;
-            uint8_t *scratch = malloc(in_sz);
-            pcanbnn_status_t s = scratch ? cnn_crops(man, w->img.data, w->img.width, w->img.height, w->img.stride,
-                                                     w->boxes, w->n, input + w->first * in_sz, scratch)
-                                         : err_set(PCANBNN_ERR_OUT_OF_MEMORY, "crops");
-            if (s) {
-                w->failed = 1;
-                snprintf(w->err, sizeof w->err, "%s: crops: %s (%s)", w->path, pcanbnn_last_error(),
-                         pcanbnn_status_string(s));
-            }
-            free(scratch);
-            cv_image_free(&w->img);
-        }
-        sum.seconds_parts += now_s() - t;
-
-        /* the trunk over the batch's crops, appended to the pending dense rows (failed images' slices skipped) */
-        t = now_s();
         if (n_crops && grow((void **)&pending, &pending_cap, n_pending + n_crops, row_sz * sizeof(float))) {
             st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature extraction: %zu parts", n_pending + n_crops);
             break;
         }
-        for (size_t i = 0; i < nb && st == PCANBNN_OK; i++) {
-            work_t *w = &batch[i];
-            if (w->failed) continue;
-            /* consecutive good images form one run: one trunk call per run of crops */
-            size_t j = i, run = 0;
-            while (j < nb && !batch[j].failed) run += batch[j++].n;
-            st = cnn_trunk(model, input + w->first * in_sz, run, pending + n_pending * row_sz);
-            if (st) break;
-            for (size_t k = i; k < j && st == PCANBNN_OK; k++)
-                st = acc_image(&acc, batch[k].path, batch[k].boxes, batch[k].n);
-            n_pending += run;
-            i = j - 1;
+        sum.seconds_parts += now_s() - t;
+        if (roi) {
+            size_t added = 0;
+            st = roi_batch(model, batch, nb, threads, pending, n_pending, &acc, &sum, &added);
+            n_pending += added;
+            for (size_t i = 0; i < nb; i++) cv_image_free(&batch[i].img);
+        } else {
+            t = now_s();
+            if (n_crops && grow((void **)&input, &input_cap, n_crops, in_sz * sizeof(float))) {
+                st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature extraction: %zu crops", n_crops);
+                break;
+            }
+            /* phase C: crops, in parallel; each image fills its own slice of the batch input */
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+            for (size_t i = 0; i < nb; i++) {
+                work_t *w = &batch[i];
+                if (w->failed) continue;
+                uint8_t *scratch = malloc(in_sz);
+                pcanbnn_status_t s = scratch ? cnn_crops(man, w->img.data, w->img.width, w->img.height,
+                                                         w->img.stride, w->boxes, w->n, input + w->first * in_sz,
+                                                         scratch)
+                                             : err_set(PCANBNN_ERR_OUT_OF_MEMORY, "crops");
+                if (s) {
+                    w->failed = 1;
+                    snprintf(w->err, sizeof w->err, "%s: crops: %s (%s)", w->path, pcanbnn_last_error(),
+                             pcanbnn_status_string(s));
+                }
+                free(scratch);
+                cv_image_free(&w->img);
+            }
+            sum.seconds_parts += now_s() - t;
+
+            /* the trunk over the batch's crops, appended to the pending dense rows (failed images skipped) */
+            t = now_s();
+            for (size_t i = 0; i < nb && st == PCANBNN_OK; i++) {
+                work_t *w = &batch[i];
+                if (w->failed) continue;
+                /* consecutive good images form one run: one trunk call per run of crops */
+                size_t j = i, run = 0;
+                while (j < nb && !batch[j].failed) run += batch[j++].n;
+                st = cnn_trunk(model, input + w->first * in_sz, run, pending + n_pending * row_sz);
+                if (st) break;
+                for (size_t k = i; k < j && st == PCANBNN_OK; k++)
+                    st = acc_image(&acc, batch[k].path, batch[k].boxes, batch[k].n);
+                n_pending += run;
+                i = j - 1;
+            }
+            sum.seconds_trunk += now_s() - t;
         }
-        sum.seconds_trunk += now_s() - t;
         for (size_t i = 0; i < nb; i++)
             if (batch[i].failed) {
                 sum.failed++;
@@ -251,7 +342,7 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
             memcpy(fs.desc, acc.desc, acc.n_parts * acc.dim * sizeof *fs.desc);
             free(acc.desc); /* the largest array: do not hold it twice while the file is written */
             acc.desc = NULL;
-            fs.model = strdup(man->name);
+            fs.model = strdup(pcanbnn_model_feature_id(model));
             fs.proposer = strdup(proposer);
             if (st || !fs.model || !fs.proposer)
                 st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature extraction: names");
@@ -282,6 +373,46 @@ PCANBNN_API pcanbnn_status_t pcanbnn_extract_features(pcanbnn_model_t *model, co
     ARG_CHECK(pcanbnn_parts_max(parts) <= EXTRACT_MAX_PARTS,
               "pcanbnn_extract_features: the proposer gives up to %zu parts per image, at most %d are supported",
               pcanbnn_parts_max(parts), EXTRACT_MAX_PARTS);
-    return extract_run(model, parts_boxes, (void *)parts, proposer_name, images, n_images, out_path, progress,
+    char stored[128];
+    parts_id(parts, proposer_name, stored, sizeof stored);
+    return extract_run(model, parts_boxes, (void *)parts, stored, images, n_images, out_path, progress,
                        progress_user, summary);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_extract_image(pcanbnn_model_t *model, const pcanbnn_parts_t *parts,
+                                                   const char *path, float *desc, int32_t *boxes, size_t capacity,
+                                                   size_t *count, pcanbnn_extract_summary_t *timing)
+{
+    ARG_CHECK(model && path && desc && boxes && count, "pcanbnn_extract_image: NULL argument");
+    const size_t need = parts ? pcanbnn_parts_max(parts) : 1;
+    ARG_CHECK(capacity >= need, "pcanbnn_extract_image: capacity %zu < %zu parts", capacity, need);
+    const double t0 = now_s();
+    cv_image_t img;
+    memset(&img, 0, sizeof img);
+    size_t n = 0;
+    pcanbnn_status_t st = cv_image_read(path, &img);
+    if (st == PCANBNN_OK) {
+        st = parts ? pcanbnn_parts_propose(parts, boxes, NULL, capacity, &n, img.data, img.width, img.height,
+                                           img.stride)
+                   : extract_whole_image(NULL, img.data, img.width, img.height, img.stride, boxes, capacity, &n);
+        if (st) err_prefix(st, "%s: parts", path);
+        else if (n == 0) st = err_set(PCANBNN_ERR_FORMAT, "%s: no parts", path);
+    }
+    const double t1 = now_s();
+    if (st == PCANBNN_OK) {
+        st = pcanbnn_model_features(model, desc, img.data, img.width, img.height, img.stride, boxes, n);
+        if (st) err_prefix(st, "%s: features", path);
+    }
+    cv_image_free(&img);
+    if (timing) {
+        memset(timing, 0, sizeof *timing);
+        timing->images = 1;
+        timing->written = st == PCANBNN_OK;
+        timing->failed = st != PCANBNN_OK;
+        timing->parts = st == PCANBNN_OK ? n : 0;
+        timing->seconds_parts = t1 - t0;
+        timing->seconds_total = now_s() - t0;
+    }
+    *count = st == PCANBNN_OK ? n : 0;
+    return st;
 }

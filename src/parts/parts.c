@@ -20,6 +20,7 @@ void parts_options_default(parts_options_t *opt)
     opt->whole_image = 1;
     opt->min_box_area = 1000;
     opt->max_aspect_ratio = 3.0f;
+    opt->proposal_side = PARTS_DEFAULT_PROPOSAL_SIDE;
     opt->bing_model_dir = NULL;
 }
 
@@ -40,6 +41,9 @@ pcanbnn_status_t parts_options_check(const parts_options_t *opt)
     ARG_CHECK(opt->min_box_area >= 1, "parts options: field 'min_box_area' = %d, must be >= 1", opt->min_box_area);
     ARG_CHECK(opt->max_aspect_ratio >= 1.0f && isfinite(opt->max_aspect_ratio),
               "parts options: field 'max_aspect_ratio' = %g, must be >= 1", (double)opt->max_aspect_ratio);
+    ARG_CHECK(opt->proposal_side == 0 || (opt->proposal_side >= 32 && opt->proposal_side <= 65536),
+              "parts options: field 'proposal_side' = %d, must be 0 (full resolution) or 32..65536",
+              opt->proposal_side);
     ARG_CHECK(opt->n_keep + opt->whole_image >= 1, "parts options: n_keep = 0 without the whole image gives no parts");
     if (opt->proposer == PARTS_BING)
         ARG_CHECK(opt->bing_model_dir && opt->bing_model_dir[0],
@@ -156,18 +160,53 @@ pcanbnn_status_t parts_propose(const uint8_t *bgr, int w, int h, int stride, con
     ARG_CHECK(boxes && n_out, "parts_propose: NULL output");
     ARG_CHECK(capacity >= (size_t)parts_max_count(opt), "parts_propose: capacity %zu < %d parts", capacity,
               parts_max_count(opt));
+    /* the proposer on a downscaled copy when the image is larger than proposal_side */
+    const uint8_t *src = bgr;
+    uint8_t *small = NULL;
+    int sw = w, sh = h;
+    size_t sstride = (size_t)stride;
+    const int side = w > h ? w : h;
+    if (opt->proposal_side > 0 && side > opt->proposal_side) {
+        const double s = (double)opt->proposal_side / (double)side;
+        sw = (int)lround(w * s);
+        sh = (int)lround(h * s);
+        if (sw < 1) sw = 1;
+        if (sh < 1) sh = 1;
+        sstride = (size_t)sw * 3;
+        if (!(small = malloc(sstride * (size_t)sh)))
+            return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "parts_propose: out of memory for a %d x %d copy", sw, sh);
+        if ((st = cvp_downscale(bgr, w, h, (size_t)stride, small, sw, sh))) {
+            free(small);
+            return st;
+        }
+        src = small;
+    }
+    const double fx = (double)w / sw, fy = (double)h / sh;
     cvp_boxes_t b = {0};
     /* proposers already apply the size and shape filters (EdgeBoxes) or do not (Selective Search, BING): ask
      * the latter for more windows than needed so that n_candidates survive the filters */
     int ask = opt->n_candidates;
     switch (opt->proposer) {
     case PARTS_EDGEBOXES:
-        st = cvp_edgeboxes(bgr, w, h, (size_t)stride, ask, (float)opt->min_box_area, opt->max_aspect_ratio, &b);
+        /* EdgeBoxes' own area filter in the copy's pixels; parts_select applies the exact one at full scale */
+        st = cvp_edgeboxes(src, sw, sh, sstride, ask, (float)(opt->min_box_area / (fx * fy)), opt->max_aspect_ratio,
+                           &b);
         break;
-    case PARTS_SELECTIVE_SEARCH: st = cvp_selective_search(bgr, w, h, (size_t)stride, 1 << 30, &b); break;
-    case PARTS_BING: st = cvp_bing(bgr, w, h, (size_t)stride, opt->bing_model_dir, 1 << 30, &b); break;
+    case PARTS_SELECTIVE_SEARCH: st = cvp_selective_search(src, sw, sh, sstride, 1 << 30, &b); break;
+    case PARTS_BING: st = cvp_bing(src, sw, sh, sstride, opt->bing_model_dir, 1 << 30, &b); break;
     }
+    free(small);
     if (st) return st;
+    if (src != bgr)
+        for (size_t i = 0; i < b.n; i++) {
+            int32_t *r = b.xywh + 4 * i;
+            const long x0 = lround(r[0] * fx), y0 = lround(r[1] * fy);
+            const long x1 = lround((r[0] + r[2]) * fx), y1 = lround((r[1] + r[3]) * fy);
+            r[0] = (int32_t)x0;
+            r[1] = (int32_t)y0;
+            r[2] = (int32_t)(x1 - x0);
+            r[3] = (int32_t)(y1 - y0);
+        }
     st = parts_select(b.xywh, b.score, b.n, w, h, opt, boxes, scores, capacity, n_out);
     cvp_boxes_free(&b);
     return st;

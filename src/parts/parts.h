@@ -47,8 +47,15 @@ typedef struct parts_options {
     int whole_image;            /* 1 (default): part 0 is the whole image */
     int min_box_area;           /* pixels; windows smaller are dropped (EdgeBoxes minBoxArea); default 1000 */
     float max_aspect_ratio;     /* max(w/h, h/w); larger windows are dropped; default 3 */
+    int proposal_side;          /* the proposer runs on a copy whose longer side is at most this many pixels
+                                   (area-averaged downscale; boxes scaled back to the image before the filters
+                                   and the re-rank); 0 = on the image itself. Default PARTS_DEFAULT_PROPOSAL_SIDE */
     const char *bing_model_dir; /* PARTS_BING only: folder with the ObjNessB2W8* files; borrowed */
 } parts_options_t;
+
+/* Default proposal_side: EdgeBoxes on a 640 × 480 frame costs ~4× less at 320 × 240, and the chosen boxes
+ * stay close to those at full scale (test_parts compares them; the eval measures the effect). */
+#define PARTS_DEFAULT_PROPOSAL_SIDE 320
 
 /* Most parts parts_propose can return for these options: n_keep + (whole_image ? 1 : 0). */
 #define PARTS_DEFAULT_MAX 21
@@ -76,6 +83,11 @@ pcanbnn_status_t parts_propose(const uint8_t *bgr, int w, int h, int stride, con
 pcanbnn_status_t parts_select(const int32_t *cand, const float *score, size_t n_cand, int img_w, int img_h,
                               const parts_options_t *opt, int32_t *boxes, float *scores, size_t capacity,
                               int *n_out);
+
+/* The proposer's name as feature files record it: `name` (e.g. "edgeboxes") when the proposer runs at full
+ * resolution, "name@SIDE" when on a copy of longer side SIDE (so that features of different proposal scales are
+ * not mixed). buf: size bytes. */
+void parts_id(const pcanbnn_parts_t *parts, const char *name, char *buf, size_t size);
 
 /* Parse a proposer name ("edgeboxes", "selective-search" or "ss", "bing"); INVALID_ARGUMENT for others. */
 pcanbnn_status_t parts_proposer_parse(const char *name, parts_proposer_t *out);

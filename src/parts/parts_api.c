@@ -1,5 +1,6 @@
 /* parts_api.c — the public part-proposer object (pcanbnn.h, section parts) over parts.h. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -58,6 +59,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_parts_option_bounds(pcanbnn_parts_option_t 
     case PCANBNN_PARTS_WHOLE_IMAGE: lo = 0; hi = 1; break;
     case PCANBNN_PARTS_MIN_BOX_AREA: lo = 1; hi = INT32_MAX; break;
     case PCANBNN_PARTS_MAX_ASPECT_X100: lo = 100; hi = 100000; break;
+    case PCANBNN_PARTS_PROPOSAL_SIDE: lo = 0; hi = 65536; break;
     default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "parts option key %d is unknown", (int)key);
     }
     if (min_value) *min_value = lo;
@@ -82,6 +84,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_parts_set_option(pcanbnn_parts_t *parts, pc
     case PCANBNN_PARTS_WHOLE_IMAGE: o.whole_image = (int)value; break;
     case PCANBNN_PARTS_MIN_BOX_AREA: o.min_box_area = (int)value; break;
     case PCANBNN_PARTS_MAX_ASPECT_X100: o.max_aspect_ratio = (float)value / 100.0f; break;
+    case PCANBNN_PARTS_PROPOSAL_SIDE: o.proposal_side = (int)value; break;
     }
     /* the pair (CANDIDATES, KEEP) must stay consistent: KEEP ≤ CANDIDATES */
     st = parts_options_check(&o);
@@ -101,6 +104,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_parts_get_option(const pcanbnn_parts_t *par
     case PCANBNN_PARTS_WHOLE_IMAGE: *value = parts->opt.whole_image; break;
     case PCANBNN_PARTS_MIN_BOX_AREA: *value = parts->opt.min_box_area; break;
     case PCANBNN_PARTS_MAX_ASPECT_X100: *value = (int64_t)lroundf(parts->opt.max_aspect_ratio * 100.0f); break;
+    case PCANBNN_PARTS_PROPOSAL_SIDE: *value = parts->opt.proposal_side; break;
     default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "parts option key %d is unknown", (int)key);
     }
     return PCANBNN_OK;
@@ -154,4 +158,10 @@ PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbn
     if (st) return st;
     *out = (pcanbnn_proposer_t)p;
     return PCANBNN_OK;
+}
+
+void parts_id(const pcanbnn_parts_t *parts, const char *name, char *buf, size_t size)
+{
+    if (parts && parts->opt.proposal_side > 0) snprintf(buf, size, "%s@%d", name, parts->opt.proposal_side);
+    else snprintf(buf, size, "%s", name);
 }
