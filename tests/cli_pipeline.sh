@@ -40,6 +40,34 @@ grep -q 'bodw12' "$t/info"
 "$P" --quiet localize --map "$t/m.map" --features "$t/f.feat" --traversal 1 --poses "$t/a/sub.csv" --top 3 \
     --format json --out "$t/r.json"
 grep -q '"query"' "$t/r.json"
+# roi part features: the trunk once per frame; the file records the mode; localize --images runs the frames
+# through the whole pipeline and its latency includes the features
+"$P" --quiet features --dataset "$t/a/sub.csv" --model efficientnet-lite0 --part-features roi --out "$t/roi.feat" \
+    | tee "$t/out"
+grep -q 'efficientnet-lite0+roi320' "$t/out" || { echo "roi features: mode not recorded"; exit 1; }
+"$P" --quiet train --features "$t/roi.feat" --out "$t/roi.codec" --pca 16 --bits 12
+"$P" --quiet map build --features "$t/roi.feat" --codec "$t/roi.codec" --method bodw12 --poses "$t/a/sub.csv" \
+    --traversal 0 --out "$t/roi.map"
+grep ',1$' "$t/a/sub.csv" | cut -d, -f1 | sed "s#^#$t/a/#" > "$t/queries.txt"
+"$P" --quiet localize --map "$t/roi.map" --images "$t/queries.txt" --model efficientnet-lite0 --part-features roi \
+    --top 3 --format json --out "$t/roi.json" 2> "$t/err"
+[ "$(grep -c '"features_ms"' "$t/roi.json")" -eq 4 ] || { echo "localize --images: no per-query features"; cat "$t/roi.json"; exit 1; }
+grep -q "includes each query's features (roi" "$t/err" || { echo "localize --images: no summary"; cat "$t/err"; exit 1; }
+# the same frames' descriptors as the feature file: the top answer per query agrees with --features
+"$P" --quiet localize --map "$t/roi.map" --features "$t/roi.feat" --poses "$t/a/sub.csv" --traversal 1 --top 1 \
+    --format json --out "$t/roi_f.json"
+sed 's/.*"results": \[{"image": "\([^"]*\)".*/\1/' "$t/roi.json" > "$t/top_images"
+sed 's/.*"results": \[{"image": "\([^"]*\)".*/\1/' "$t/roi_f.json" > "$t/top_feats"
+diff "$t/top_images" "$t/top_feats" || { echo "localize --images and --features disagree"; exit 1; }
+# a model that cannot take a whole frame is refused, naming the layer
+if [ -f models/alexnet-test/manifest ]; then
+    set +e
+    "$P" --quiet features --dataset "$t/a/sub.csv" --model alexnet-test --part-features roi --out "$t/x.feat" \
+        2> "$t/err"; rc=$?
+    set -e
+    [ "$rc" -ne 0 ] && grep -q "layer 'n15' (Reshape)" "$t/err" || { echo "alexnet roi not refused"; cat "$t/err"; exit 1; }
+    [ ! -e "$t/x.feat" ] || { echo "a refused extraction wrote a file"; exit 1; }
+fi
 # a damaged map is refused with a message naming the file
 head -c 100 "$t/m.map" > "$t/trunc.map"
 set +e
