@@ -326,7 +326,7 @@ typedef enum pcanbnn_part_features {
 
 /** Options of a model, set by key (pcanbnn_model_option_bounds gives the valid range). */
 typedef enum pcanbnn_model_option {
-    PCANBNN_MODEL_PART_FEATURES = 1, /* a pcanbnn_part_features_t (default crop). ROI is refused with
+    PCANBNN_MODEL_PART_FEATURES = 1, /* a pcanbnn_part_features_t value, default crop. ROI is refused with
                                         PCANBNN_ERR_UNSUPPORTED, naming the layer, for a model whose trunk output is
                                         not a spatial map that grows with the input */
     PCANBNN_MODEL_ROI_SIDE = 2       /* roi mode: longer side in pixels of the frame given to the trunk, rounded to
