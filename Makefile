@@ -120,7 +120,8 @@ CORE_C := $(filter $(addsuffix /%,$(CORE_DIRS)),$(ALL_C))
 ifeq ($(NO_OPENCL),1)
 CORE_C := $(filter-out src/cl/%,$(CORE_C))
 endif
-FULL_C := $(filter-out $(addsuffix /%,$(CORE_DIRS)),$(ALL_C))
+# src/mpi/ is the third library, libpcanbnn_mpi (mk/mpi.mk), in neither the core nor the full library
+FULL_C := $(filter-out $(addsuffix /%,$(CORE_DIRS)) src/mpi/%,$(ALL_C))
 KERNELS := $(sort $(wildcard kernels/*.cl))
 GEN_KERNELS := $(BUILD)/gen/kernels_embedded.c
 
@@ -138,7 +139,7 @@ CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/obj/%.o)
 
 # Tests of the core: they link only libpcanbnn_core.a, so they also run on the aarch64 build.
 CORE_TEST_NAMES := test_core test_dense test_project test_hamming test_host_dispatch test_featfile test_dataset \
-                   test_geometry test_map test_map_file test_map_threads test_search
+                   test_geometry test_map test_map_file test_map_threads test_search test_shards
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 CORE_TEST_SRC := $(filter $(addprefix tests/,$(addsuffix .c,$(CORE_TEST_NAMES))),$(TEST_SRC))
 FULL_TEST_SRC := $(filter-out $(CORE_TEST_SRC),$(TEST_SRC))

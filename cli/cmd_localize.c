@@ -18,11 +18,14 @@ pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *
                                uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
 pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pcanbnn_map_t *map,
                               pcanbnn_codec_t **out);
+/* from localize_shards.c: `localize --shards DIR` (a sharded map, on MPI) */
+int cli_localize_shards(int argc, char **argv);
 
 static void usage(FILE *f)
 {
     fprintf(f,
             "usage: pcanbnn localize --map MAP (--features FEATS | --images DIR|LIST|CSV --model MODEL)\n"
+            "       [mpirun -np N] pcanbnn localize --shards DIR --features FEATS ...  (a sharded map, on MPI)\n"
             "                        [--poses CSV|DIR] [--traversal T] [--top K] [--format csv|json] [--out FILE]\n"
             "                        [--codec CODEC] [--proposer edgeboxes|selective-search|none]\n"
             "                        [--search auto|brute|inverted|kdtree] [--probe R]\n"
@@ -166,6 +169,8 @@ static int run_localize(int argc, char **argv)
     const char *ties = "expected";
     int traversal = -1, probe = -1;
     long top = 10;
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--shards")) return cli_localize_shards(argc, argv);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {

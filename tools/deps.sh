@@ -26,6 +26,8 @@ if [ "$mode" = core ]; then
 else
     PKGS="pkg-config xxd libopencv-dev libopencv-contrib-dev libeigen3-dev libflann-dev liblz4-dev libopenblas-dev
 libcmocka-dev python3 python3-venv python3-pip"
+    # MPI (libpcanbnn_mpi, pcanbnn-mpi, bench_mpi; MPI=0 skips them)
+    if [ "${MPI:-}" != "0" ]; then PKGS="$PKGS openmpi-bin libopenmpi-dev"; fi
     if [ "${NO_OPENCL:-}" != "1" ]; then
         PKGS="$PKGS ocl-icd-opencl-dev opencl-headers ocl-icd-libopencl1 pocl-opencl-icd clinfo"
     fi

@@ -136,6 +136,8 @@ int map_lookup_name(const pcanbnn_map_t *m, const char *name, uint32_t *index);
 /* File I/O (mapfile.c). */
 pcanbnn_status_t map_file_save(const pcanbnn_map_t *m, const char *path);
 pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path);
+/* Size and header checksum of a map file (the header's CRC covers every section's CRC): a shard's identity. */
+pcanbnn_status_t map_file_identity(const char *path, uint64_t *size, uint32_t *crc);
 
 #ifdef __cplusplus
 }

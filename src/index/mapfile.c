@@ -10,6 +10,7 @@
  * counts in the header, every checksum is verified, and the contents are validated (offsets non-decreasing,
  * codes within their bits, names terminated, postings ascending and in range) so that a damaged file is refused
  * before any search trusts it. Saving is deterministic: save → load → save gives the same bytes. */
+#include <errno.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -354,5 +355,22 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
         map_clear(m); /* closes the mapping */
         return st;
     }
+    return PCANBNN_OK;
+}
+
+/* ---- identity (shard manifests) -------------------------------------------------------------------------- */
+
+pcanbnn_status_t map_file_identity(const char *path, uint64_t *size, uint32_t *crc)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return BAD(errno == ENOENT ? PCANBNN_ERR_NOT_FOUND : PCANBNN_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    file_header_t h;
+    size_t got = fread(&h, 1, sizeof h, f);
+    long end = fseek(f, 0, SEEK_END) == 0 ? ftell(f) : -1;
+    fclose(f);
+    if (got != sizeof h || memcmp(h.magic, MAPFILE_MAGIC, 8) != 0 || end < 0)
+        return BAD(PCANBNN_ERR_FORMAT, "%s: not a pcanbnn map file", path);
+    *size = (uint64_t)end;
+    *crc = h.crc;
     return PCANBNN_OK;
 }

@@ -1,0 +1,66 @@
+# mpi.mk — libpcanbnn_mpi (src/mpi/, header include/pcanbnn/mpi.h), the MPI front end build/pcanbnn-mpi, the MPI
+# benchmark build/bench_mpi and the MPI test programs (tests/mpi/). Built when an MPI compiler (mpicc, Open MPI)
+# is present; MPI=0 skips it all. Never with CROSS or in core-only goals. The library links the shared core and
+# MPI; neither the core nor libpcanbnn link MPI, and build/pcanbnn does not either: its `localize --shards`
+# executes build/pcanbnn-mpi (cli/localize_shards.c), so the plain CLI needs no MPI at run time.
+MPI ?= $(if $(shell command -v mpicc 2>/dev/null),1,0)
+ifneq ($(CROSS),)
+override MPI := 0
+endif
+ifeq ($(CORE_ONLY),1)
+override MPI := 0
+endif
+
+ifeq ($(MPI),1)
+MPI_CFLAGS := $(shell mpicc --showme:compile)
+MPI_LIBS := $(shell mpicc --showme:link)
+MPI_C := $(sort $(wildcard src/mpi/*.c))
+MPI_OBJ := $(MPI_C:%.c=$(BUILD)/obj/%.o)
+MPI_SO := $(BUILD)/libpcanbnn_mpi.so
+MPI_A := $(BUILD)/libpcanbnn_mpi.a
+MPI_CLI := $(BUILD)/pcanbnn-mpi
+MPI_CLI_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(sort $(wildcard cli/mpi/*.c)))
+MPI_TEST_BIN := $(patsubst tests/mpi/%.c,$(BUILD)/tests/mpi/%,$(sort $(wildcard tests/mpi/*.c)))
+MPI_BENCH := $(BUILD)/bench_mpi
+
+all: mpi
+.PHONY: mpi
+mpi: $(MPI_SO) $(MPI_A) $(MPI_CLI) $(MPI_TEST_BIN) $(MPI_BENCH)
+
+$(MPI_OBJ) $(MPI_CLI_OBJ) $(MPI_TEST_BIN:$(BUILD)/tests/mpi/%=$(BUILD)/obj/tests/mpi/%.o) $(BUILD)/obj/bench/mpi/bench_mpi.o: \
+    CFLAGS_ALL += $(MPI_CFLAGS)
+$(MPI_OBJ): CFLAGS_ALL = $(CFLAGS_CORE) $(MPI_CFLAGS) -fvisibility=hidden
+$(MPI_OBJ): $(BUILD)/obj/%.o: %.c $(BUILD)/config-core.mk
+	$(compile_c)
+
+$(BUILD)/exports-mpi.map: $(wildcard tests/exports/mpi/*.txt)
+	@mkdir -p $(dir $@)
+	$(Q){ echo "PCANBNN_MPI_0 { global:"; cat tests/exports/mpi/*.txt | sed 's/#.*//; s/[[:space:]]//g' | \
+	  grep -v '^$$' | sed 's/$$/;/'; echo "local: *; };"; } > $@
+
+$(MPI_SO): $(MPI_OBJ) $(BUILD)/exports-mpi.map $(CORE_SO)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) -shared -Wl,-soname,libpcanbnn_mpi.so.$(SONAME_MAJOR) -Wl,--version-script,$(BUILD)/exports-mpi.map \
+	    -o $@.$(VERSION) $(MPI_OBJ) -L$(BUILD) -lpcanbnn_core $(SAN_LD) $(MPI_LIBS)
+	$(Q)ln -sf libpcanbnn_mpi.so.$(VERSION) $@.$(SONAME_MAJOR)
+	$(Q)ln -sf libpcanbnn_mpi.so.$(VERSION) $@
+
+$(MPI_A): $(MPI_OBJ)
+	@$(if $(Q),echo "  AR      $@")
+	$(Q)rm -f $@ && $(AR) rcs $@ $(MPI_OBJ)
+
+$(MPI_CLI): $(CLI_OBJ) $(MPI_CLI_OBJ) $(MPI_A) $(LIB_A) $(CORE_A)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) -o $@ $(CLI_OBJ) $(MPI_CLI_OBJ) $(FULL_STATIC_LD) $(MPI_A) $(LIB_A) $(CORE_A) $(SAN_LD) -fopenmp \
+	    $(LDLIBS_ALL) $(MPI_LIBS)
+
+$(MPI_TEST_BIN): $(BUILD)/tests/mpi/%: $(BUILD)/obj/tests/mpi/%.o $(MPI_A) $(CORE_A)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) -o $@ $< $(MPI_A) $(CORE_A) $(SAN_LD) -fopenmp $(CORE_LDLIBS) $(MPI_LIBS)
+
+$(MPI_BENCH): $(BUILD)/obj/bench/mpi/bench_mpi.o $(BENCH_COMMON_OBJ) $(MPI_A) $(LIB_A) $(CORE_A)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) -o $@ $(filter %.o,$^) $(FULL_STATIC_LD) $(MPI_A) $(LIB_A) $(CORE_A) $(SAN_LD) -fopenmp $(LDLIBS_ALL) \
+	    $(BENCH_LIBS) $(MPI_LIBS)
+endif
