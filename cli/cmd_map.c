@@ -18,7 +18,11 @@ static void usage(FILE *f)
             "       pcanbnn map add --map MAP --features FEATS [--codec CODEC] [--poses CSV|DIR] [--traversal T]\n"
             "                       [--out MAP2]\n"
             "       pcanbnn map remove --map MAP (--name IMAGE ... | --names FILE | --traversal T) [--out MAP2]\n"
-            "       pcanbnn map info --map MAP [--json]\n"
+            "       pcanbnn map info --map MAP|SHARDS_DIR [--json]\n"
+            "       pcanbnn map split --map MAP --shards N --out DIR\n"
+            "  split       the images split by image id into N shard maps (each with the codec) plus a manifest,\n"
+            "              DIR/shards.manifest, for `localize --shards DIR` on MPI; `map build --shards N --out DIR`\n"
+            "              builds straight into shards\n"
             "  METHOD: bin12/16/20, bodw12/16/20 (any 1-32 bits), dcnn, pca128/256/512, bodf (bodf128 ...).\n"
             "  --codec     the codec made by `pcanbnn train` (needed except for dcnn); it is embedded in the map, so\n"
             "              add and localize find it there\n"
@@ -142,7 +146,7 @@ pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pc
 
 typedef struct {
     const char *features, *method, *out, *codec, *poses, *library, *map, *names_file;
-    int traversal, radius, class_size, k, no_inverted, json;
+    int traversal, radius, class_size, k, no_inverted, json, shards;
     const char *names[256];
     int n_names;
 } args_t;
@@ -187,6 +191,7 @@ static int parse(args_t *a, int argc, char **argv)
         else if (!strcmp(s, "--radius")) a->radius = (int)strtol(v, &end, 10);
         else if (!strcmp(s, "--class-size")) a->class_size = (int)strtol(v, &end, 10);
         else if (!strcmp(s, "--k")) a->k = (int)strtol(v, &end, 10);
+        else if (!strcmp(s, "--shards")) a->shards = (int)strtol(v, &end, 10);
         else {
             fprintf(stderr, "pcanbnn map: unknown argument '%s'\n", s);
             return 2;
@@ -272,6 +277,73 @@ static void print_info(const pcanbnn_map_t *m, const char *path, int json)
     }
 }
 
+/* A shard manifest (file or folder): 0, or 1 after a message. */
+static int print_shards(const char *path, int json)
+{
+    pcanbnn_shards_t *sh;
+    pcanbnn_status_t st = pcanbnn_shards_open(&sh, path);
+    if (st) return cli_fail("map info", "shards", st);
+    uint32_t ccrc;
+    uint64_t cbytes, bytes = 0;
+    pcanbnn_shards_codec(sh, &ccrc, &cbytes);
+    size_t n = pcanbnn_shards_count(sh);
+    for (size_t i = 0; i < n; i++) {
+        pcanbnn_shard_info_t in;
+        if (!pcanbnn_shards_info(sh, i, &in)) bytes += in.bytes;
+    }
+    if (json) {
+        printf("{\"shards\": \"%s\", \"method\": \"%s\", \"images\": %llu, \"count\": %zu, \"bytes\": %llu, "
+               "\"codec_bytes\": %llu, \"codec_crc32c\": \"0x%08x\", \"parts\": [",
+               path, pcanbnn_shards_method(sh), (unsigned long long)pcanbnn_shards_images(sh), n,
+               (unsigned long long)bytes, (unsigned long long)cbytes, ccrc);
+        for (size_t i = 0; i < n; i++) {
+            pcanbnn_shard_info_t in;
+            if (pcanbnn_shards_info(sh, i, &in)) continue;
+            printf("%s{\"file\": \"%s\", \"first_image\": %llu, \"images\": %llu, \"bytes\": %llu, "
+                   "\"checksum\": \"0x%08x\"}",
+                   i ? ", " : "", in.file, (unsigned long long)in.first_image, (unsigned long long)in.images,
+                   (unsigned long long)in.bytes, in.checksum);
+        }
+        printf("]}\n");
+    } else {
+        printf("shards:        %s\n", path);
+        printf("method:        %s\n", pcanbnn_shards_method(sh));
+        printf("images:        %llu in %zu shards (%llu bytes of files)\n",
+               (unsigned long long)pcanbnn_shards_images(sh), n, (unsigned long long)bytes);
+        printf("codec:         %s", cbytes ? "embedded in each shard" : "none");
+        if (cbytes) printf(" (%llu bytes, CRC-32C 0x%08x)", (unsigned long long)cbytes, ccrc);
+        printf("\n");
+        for (size_t i = 0; i < n; i++) {
+            pcanbnn_shard_info_t in;
+            if (pcanbnn_shards_info(sh, i, &in)) continue;
+            printf("shard %-7zu %s: images %llu .. %llu, %llu bytes, checksum 0x%08x\n", i, in.file,
+                   (unsigned long long)in.first_image, (unsigned long long)(in.first_image + in.images - 1),
+                   (unsigned long long)in.bytes, in.checksum);
+        }
+    }
+    pcanbnn_shards_destroy(sh);
+    return 0;
+}
+
+static int cmd_split(args_t *a)
+{
+    if (!a->map || a->shards < 1 || !a->out) {
+        fprintf(stderr, "pcanbnn map split: --map, --shards N (N >= 1) and --out DIR are required\n");
+        return 2;
+    }
+    pcanbnn_context_t *ctx = NULL;
+    pcanbnn_map_t *map = NULL;
+    pcanbnn_status_t st;
+    int rc = 0;
+    if ((st = pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL))) return cli_fail("map split", "context", st);
+    if ((st = pcanbnn_map_load(&map, ctx, a->map))) rc = cli_fail("map split", "--map", st);
+    if (!rc && (st = pcanbnn_map_split(map, (size_t)a->shards, a->out))) rc = cli_fail("map split", "--out", st);
+    if (!rc && !cli_opt_quiet) rc = print_shards(a->out, 0);
+    pcanbnn_map_destroy(map);
+    pcanbnn_context_destroy(ctx);
+    return rc;
+}
+
 static int cmd_build(args_t *a)
 {
     if (!a->features || !a->method || !a->out) {
@@ -330,8 +402,13 @@ static int cmd_build(args_t *a)
             free(bytes);
         }
     }
-    if (!rc && (st = pcanbnn_map_save(map, a->out))) rc = cli_fail("map build", "saving", st);
-    if (!rc && !cli_opt_quiet) print_info(map, a->out, 0);
+    if (!rc && a->shards > 0) {
+        if ((st = pcanbnn_map_split(map, (size_t)a->shards, a->out))) rc = cli_fail("map build", "--shards", st);
+        else if (!cli_opt_quiet) print_shards(a->out, 0);
+    } else {
+        if (!rc && (st = pcanbnn_map_save(map, a->out))) rc = cli_fail("map build", "saving", st);
+        if (!rc && !cli_opt_quiet) print_info(map, a->out, 0);
+    }
     free(sel);
     free(poses);
     pcanbnn_map_destroy(map);
@@ -449,6 +526,10 @@ static int cmd_info(args_t *a)
         fprintf(stderr, "pcanbnn map info: --map is required\n");
         return 2;
     }
+    struct stat sb;
+    size_t ml = strlen(a->map);
+    if ((stat(a->map, &sb) == 0 && S_ISDIR(sb.st_mode)) || (ml > 9 && !strcmp(a->map + ml - 9, ".manifest")))
+        return print_shards(a->map, a->json);
     pcanbnn_context_t *ctx = NULL;
     pcanbnn_map_t *map = NULL;
     pcanbnn_status_t st;
@@ -477,7 +558,8 @@ static int run_map(int argc, char **argv)
     if (!strcmp(argv[1], "add")) return cmd_add(&a);
     if (!strcmp(argv[1], "remove")) return cmd_remove(&a);
     if (!strcmp(argv[1], "info")) return cmd_info(&a);
-    fprintf(stderr, "pcanbnn map: unknown subcommand '%s' (build, add, remove, info)\n", argv[1]);
+    if (!strcmp(argv[1], "split")) return cmd_split(&a);
+    fprintf(stderr, "pcanbnn map: unknown subcommand '%s' (build, add, remove, info, split)\n", argv[1]);
     return 2;
 }
 
