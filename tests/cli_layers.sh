@@ -1,12 +1,12 @@
 #!/bin/sh
 # Layering (docs/layers.md): a file under src/ includes only headers of its own folder, of folders in lower
 # layers, and the public headers; core folders include nothing of the full library, and only pcanbnn/core.h of
-# the public headers.
+# the public headers. src/mpi/ (libpcanbnn_mpi) sits on the core's public header and its own, pcanbnn/mpi.h.
 set -e
 rank() {
     case "$1" in
     core) echo 0 ;; host) echo 1 ;; cl) echo 2 ;; capi) echo 3 ;;
-    encode | features | dataset) echo 4 ;; index) echo 5 ;; search) echo 6 ;;
+    encode | features | dataset) echo 4 ;; index) echo 5 ;; search) echo 6 ;; mpi) echo 7 ;;
     cv | linalg) echo 10 ;; parts | cnn | vfc | train) echo 11 ;; extract | synth) echo 12 ;; eval) echo 13 ;;
     *) echo 99 ;;
     esac
@@ -20,6 +20,9 @@ for f in $(find src -name '*.c' -o -name '*.h' -o -name '*.cpp' -o -name '*.hpp'
         n=$((n + 1))
         case "$inc" in
         pcanbnn/core.h) continue ;;
+        pcanbnn/mpi.h)
+            [ "$dir" = mpi ] || { echo "$f: only src/mpi/ (libpcanbnn_mpi) includes pcanbnn/mpi.h" >&2; fail=1; }
+            continue ;;
         pcanbnn.h)
             [ "$r" -ge 10 ] || { echo "$f: a core file includes pcanbnn.h (use pcanbnn/core.h)" >&2; fail=1; }
             continue ;;
