@@ -3,14 +3,14 @@
  *   parts        EdgeBoxes proposals at full resolution ("proposal_side": 0) and on the downscaled copy (320)
  *   crops        crop mode: crop + warp + preprocess of the 21 boxes
  *   trunk        crop mode: OpenCV forward of the 21 crops up to trunk_out (21 × 320 × 7 × 7)
- *   frame_input  roi mode: the frame resized to the trunk's input (longer side 320) + preprocess
- *   trunk        roi mode: OpenCV forward of the one frame (320 × 8 × 10 map)
+ *   frame_input  roi mode: the frame resized to the trunk's input (longer side 448: 448 × 352) + preprocess
+ *   trunk        roi mode: OpenCV forward of the one frame (320 × 11 × 14 map)
  *   pool         roi mode: ROI-align of the 21 boxes on the map (21 × 49 rows of 320)
  *   head         the dense stage per frame (1×1 conv 320 → 1280 + ReLU6 + mean over 49, 21 parts): ours on the
  *                host and on OpenCL, and OpenCV's own head timed by itself (a head-only network of the same
  *                weights, fed the trunk's output blob); ours and OpenCV's take turns run by run
  *   codes        PCA 128 + 20-bit ITQ codes of the 21 descriptors (host, OpenCL)
- *   frame        end to end (proposals + features + codes) per frame: roi mode, crop mode, and crop mode with
+ *   frame        end to end (proposals + features + codes) per frame: roi mode (448 and 320), crop mode, and crop mode with
  *                full-resolution proposals (the pipeline before roi mode and downscaled proposals existed);
  *                "frames_per_s" and the ratios between them come from the same alternating runs.
  * Each result: {"bench": "features", "stage", "backend", "mode", "median_s", "runs", "frames_per_s", ...}.
@@ -31,7 +31,8 @@
 
 typedef struct arg {
     pcanbnn_model_t *model; /* crop mode */
-    pcanbnn_model_t *roi;   /* roi mode */
+    pcanbnn_model_t *roi;   /* roi mode, default side (448) */
+    pcanbnn_model_t *roi320; /* roi mode at side 320 */
     pcanbnn_model_t *dense_model; /* whose dense stage run_head uses */
     cvdnn_net_t *cv_head;
     const pcanbnn_parts_t *parts;
@@ -123,6 +124,11 @@ static void run_e2e_roi(void *p)
 {
     arg_t *a = p;
     frame_e2e(a, a->roi, a->parts);
+}
+static void run_e2e_roi320(void *p)
+{
+    arg_t *a = p;
+    frame_e2e(a, a->roi320, a->parts);
 }
 static void run_e2e_crop(void *p)
 {
@@ -230,7 +236,9 @@ int main(int argc, char **argv)
     if (pcanbnn_context_create(&ocl, PCANBNN_BACKEND_OPENCL, NULL)) ocl = NULL;
     arg_t a;
     memset(&a, 0, sizeof a);
-    if (open_model(&a.model, host, manifest, 0) || open_model(&a.roi, host, manifest, 1)) return 1;
+    if (open_model(&a.model, host, manifest, 0) || open_model(&a.roi, host, manifest, 1) ||
+        open_model(&a.roi320, host, manifest, 1) || pcanbnn_model_set_option(a.roi320, PCANBNN_MODEL_ROI_SIDE, 320))
+        return 1;
     pcanbnn_model_t *model = a.model;
     const cnn_manifest_t *m = &model->man;
     const size_t in_sz = (size_t)3 * m->input_width * m->input_height, row_sz = model->rows * model->K;
@@ -357,16 +365,18 @@ int main(int argc, char **argv)
 
     /* end to end, taking turns: roi, crop, crop with full-resolution proposals */
     if (a.codec && !a.failed) {
-        void (*const pe[3])(void *) = {run_e2e_roi, run_e2e_crop, run_e2e_crop_full};
-        median_turns(pe, 3, &a, o.runs, t);
+        void (*const pe[4])(void *) = {run_e2e_roi, run_e2e_roi320, run_e2e_crop, run_e2e_crop_full};
+        median_turns(pe, 4, &a, o.runs, t);
         report("frame", "host", mode_roi, t[0], o.runs);
-        report("frame", "host", "crop", t[1], o.runs);
-        report("frame", "host", "crop, proposal_side=0", t[2], o.runs);
+        report("frame", "host", "roi320", t[1], o.runs);
+        report("frame", "host", "crop", t[2], o.runs);
+        report("frame", "host", "crop, proposal_side=0", t[3], o.runs);
         bench_result_begin("features", "host");
         bench_kv_str("stage", "frame_speedup");
-        bench_kv_num("roi_vs_crop_full", t[2] / t[0]);
-        bench_kv_num("roi_vs_crop", t[1] / t[0]);
-        bench_kv_num("crop_vs_crop_full", t[2] / t[1]);
+        bench_kv_num("roi_vs_crop_full", t[3] / t[0]);
+        bench_kv_num("roi_vs_crop", t[2] / t[0]);
+        bench_kv_num("roi320_vs_crop_full", t[3] / t[1]);
+        bench_kv_num("crop_vs_crop_full", t[3] / t[2]);
         bench_result_end();
     }
     if (a.failed) fprintf(stderr, "bench_features: a stage failed: %s\n", pcanbnn_last_error());
@@ -387,6 +397,7 @@ int main(int argc, char **argv)
     free(a.codes);
     pcanbnn_model_destroy(mo);
     pcanbnn_model_destroy(a.roi);
+    pcanbnn_model_destroy(a.roi320);
     pcanbnn_model_destroy(model);
     pcanbnn_context_destroy(ocl);
     pcanbnn_context_destroy(host);

@@ -20,10 +20,10 @@ static void usage(FILE *f)
             "              makes efficientnet-lite0), a model folder or a manifest file\n"
             "  --proposer  part proposer (default edgeboxes); none = the whole image only\n"
             "  --bing-model  BING's trained model folder (with --proposer bing)\n"
-            "  --part-features  crop (default: each part cropped and run through the network, the paper's\n"
-            "              definition) or roi (the trunk once per frame, each part pooled from its feature map;\n"
-            "              several times faster; the file records NAME+roiSIDE as its model)\n"
-            "  --roi-side  roi: the frame's longer side fed to the trunk, pixels (default 320)\n"
+            "  --part-features  roi (default: the trunk once per frame, each part pooled from its feature map;\n"
+            "              several times faster; the file records NAME+roiSIDE as its model) or crop (each part\n"
+            "              cropped and run through the network, the paper's definition)\n"
+            "  --roi-side  roi: the frame's longer side fed to the trunk, pixels (default 448)\n"
             "  --proposal-side  proposals on a copy whose longer side is N pixels, boxes scaled back (default\n"
             "              320; 0 = full resolution)\n"
             "  An image that cannot be read is reported with its path and skipped.\n"
@@ -33,7 +33,7 @@ static void usage(FILE *f)
 static int run_features(int argc, char **argv)
 {
     const char *dataset = NULL, *model_arg = NULL, *out = NULL, *proposer = "edgeboxes", *bing = NULL;
-    const char *part_features = "crop";
+    const char *part_features = "roi";
     long roi_side = -1, proposal_side = -1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];

@@ -43,10 +43,10 @@ static void usage(FILE *f)
             "  --traversal T  only the queries of traversal T (needs --poses)\n"
             "  --codec        encode with this codec instead of the one embedded in the map\n"
             "  --search, --probe  search path and probe radius R (per-code minima exact up to R, capped above)\n"
-            "  --part-features  crop (default: each part through the network) or roi (the trunk once per frame,\n"
-            "                 parts pooled from its map); --roi-side N: the frame's longer side for the trunk\n"
-            "                 (default 320); --proposal-side N: proposals on a copy of longer side N (default 320,\n"
-            "                 0 = full resolution)\n"
+            "  --part-features  roi (default: the trunk once per frame, parts pooled from its map) or crop\n"
+            "                 (each part through the network, the paper's definition); --roi-side N: the frame's\n"
+            "                 longer side for the trunk (default 448); --proposal-side N: proposals on a copy of\n"
+            "                 longer side N (default 320, 0 = full resolution)\n"
             "  Exit status: 0 all queries answered, 3 some queries skipped (reported), 1 error, 2 usage.\n");
 }
 
@@ -175,8 +175,8 @@ static int run_localize(int argc, char **argv)
     const char *map_path = NULL, *feats_path = NULL, *images_arg = NULL, *model_arg = NULL, *poses_arg = NULL;
     const char *format = "csv", *out_path = NULL, *codec_path = NULL, *proposer = "edgeboxes", *search = "auto";
     const char *ties = "expected";
-    const char *part_features = "crop";
-    int traversal = -1, probe = -1;
+    const char *part_features = "roi";
+    int traversal = -1, probe = -1, part_features_given = 0;
     long top = 10, roi_side = -1, proposal_side = -1;
     for (int i = 1; i < argc; i++)
         if (!strcmp(argv[i], "--shards")) return cli_localize_shards(argc, argv);
@@ -203,7 +203,7 @@ static int run_localize(int argc, char **argv)
         else if (!strcmp(a, "--traversal")) traversal = (int)strtol(v, &end, 10);
         else if (!strcmp(a, "--probe")) probe = (int)strtol(v, &end, 10);
         else if (!strcmp(a, "--top")) top = strtol(v, &end, 10);
-        else if (!strcmp(a, "--part-features")) part_features = v;
+        else if (!strcmp(a, "--part-features")) part_features = v, part_features_given = 1;
         else if (!strcmp(a, "--roi-side")) roi_side = strtol(v, &end, 10);
         else if (!strcmp(a, "--proposal-side")) proposal_side = strtol(v, &end, 10);
         else {
@@ -245,7 +245,7 @@ static int run_localize(int argc, char **argv)
     FILE *out = stdout;
     int rc = 0;
     pcanbnn_status_t st;
-    if (strcmp(part_features, "crop") && !images_arg) {
+    if (part_features_given && !images_arg) {
         fprintf(stderr, "pcanbnn localize: --part-features applies to --images (a feature file's mode is fixed)\n");
         return 2;
     }

@@ -330,7 +330,7 @@ typedef enum pcanbnn_model_option {
                                         PCANBNN_ERR_UNSUPPORTED, naming the layer, for a model whose trunk output is
                                         not a spatial map that grows with the input */
     PCANBNN_MODEL_ROI_SIDE = 2       /* roi mode: longer side in pixels of the frame given to the trunk, rounded to
-                                        a multiple of 32 (default 320; 32..4096) */
+                                        a multiple of 32 (default 448; 32..4096) */
 } pcanbnn_model_option_t;
 
 /** Open a model. `model` is a manifest file, a folder holding a file "manifest", or a model name resolved to
@@ -356,7 +356,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_model_get_option(const pcanbnn_model_t *mod
 PCANBNN_API pcanbnn_status_t pcanbnn_model_option_bounds(pcanbnn_model_option_t key, int64_t *min_value,
                                                          int64_t *max_value);
 /** The name feature files record for this model and part mode: the model name in crop mode, NAME+roiSIDE in roi
- *  mode (e.g. "efficientnet-lite0+roi320"), so that features of different modes are never mixed. Borrowed from
+ *  mode (e.g. "efficientnet-lite0+roi448"), so that features of different modes are never mixed. Borrowed from
  *  the model, valid until its next set_option. */
 PCANBNN_API const char *pcanbnn_model_feature_id(const pcanbnn_model_t *model);
 /** Static name of a part mode ("crop", "roi"); NULL for an unknown value. */
@@ -473,7 +473,7 @@ typedef struct pcanbnn_eval_options {
     unsigned pca_l2;              /* PCANBNN_PROJECT_L2_* flags of every PCA the methods train (default both:
                                      fc6 → L2 → PCA → L2, ALGORITHMS.md §5.2; codes ignore L2_AFTER) */
     pcanbnn_part_features_t part_features; /* crop (default) or roi (PCANBNN_MODEL_PART_FEATURES) */
-    int roi_side;                 /* roi mode: the frame's longer side for the trunk; 0 = default (320) */
+    int roi_side;                 /* roi mode: the frame's longer side for the trunk; 0 = default (448) */
     int proposal_side;            /* proposals on a copy of this longer side; 0 = default (320), -1 = full size */
 } pcanbnn_eval_options_t;
 

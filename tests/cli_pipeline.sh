@@ -28,7 +28,7 @@ set +e
 set -e
 [ "$rc" -eq 3 ] || { echo "features with a missing image: exit $rc, expected 3"; cat "$t/err"; exit 1; }
 grep -q 'does-not-exist.png' "$t/err" || { echo "the missing image is not named"; cat "$t/err"; exit 1; }
-"$P" --quiet features --dataset "$t/a/sub.csv" --model efficientnet-lite0 --out "$t/f.feat"
+"$P" --quiet features --dataset "$t/a/sub.csv" --model efficientnet-lite0 --part-features crop --out "$t/f.feat"
 "$P" --quiet train --features "$t/f.feat" --out "$t/c.codec" --pca 16 --bits 12
 "$P" --quiet map build --features "$t/f.feat" --codec "$t/c.codec" --method bodw12 --poses "$t/a/sub.csv" \
     --traversal 0 --out "$t/m.map"
@@ -44,7 +44,7 @@ grep -q '"query"' "$t/r.json"
 # through the whole pipeline and its latency includes the features
 "$P" --quiet features --dataset "$t/a/sub.csv" --model efficientnet-lite0 --part-features roi --out "$t/roi.feat" \
     | tee "$t/out"
-grep -q 'efficientnet-lite0+roi320' "$t/out" || { echo "roi features: mode not recorded"; exit 1; }
+grep -q 'efficientnet-lite0+roi448' "$t/out" || { echo "roi features: mode not recorded"; exit 1; }
 "$P" --quiet train --features "$t/roi.feat" --out "$t/roi.codec" --pca 16 --bits 12
 "$P" --quiet map build --features "$t/roi.feat" --codec "$t/roi.codec" --method bodw12 --poses "$t/a/sub.csv" \
     --traversal 0 --out "$t/roi.map"

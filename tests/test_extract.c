@@ -223,14 +223,14 @@ static void test_roi_three_parts(void **state)
     snprintf(out, sizeof out, "%s/roi.feats", dir);
     assert_int_equal(pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_ROI),
                      PCANBNN_OK);
-    assert_string_equal(pcanbnn_model_feature_id(model), "efficientnet-lite0+roi320");
+    assert_string_equal(pcanbnn_model_feature_id(model), "efficientnet-lite0+roi448");
     pcanbnn_extract_summary_t sum;
     assert_int_equal(extract_run(model, three_boxes, NULL, "three", list, N_GOOD + 2, out, NULL, NULL, &sum),
                      PCANBNN_OK);
     assert_int_equal(sum.failed, 2);
     assert_int_equal(sum.parts, 3 * N_GOOD);
     assert_true(sum.seconds_trunk > 0 && sum.seconds_pool > 0);
-    check_file_as(out, 3, "three", "efficientnet-lite0+roi320");
+    check_file_as(out, 3, "three", "efficientnet-lite0+roi448");
     /* the in-memory one-frame call gives the same as the file */
     float *d = malloc(21 * 1280 * sizeof(float));
     int32_t bx[21 * 4];

@@ -37,9 +37,10 @@ extern "C" {
 
 /* Crops per OpenCV forward: bounds the input blob (32 × 3 × 224 × 224 floats = 19 MB). */
 #define CNN_TRUNK_CHUNK 32
-/* roi mode: default longer side of the frame fed to the trunk (measured: bench_features, README), and the
+/* roi mode: default longer side of the frame fed to the trunk (chosen by the medium campus eval: at 320 the
+ * bod* rates fall 0.02-0.09 below crop mode, at 448 they are within 0.03 or above; README), and the
  * multiple both sides are rounded to (the trunk's stride for EfficientNet-Lite0 and AlexNet) */
-#define CNN_ROI_DEFAULT_SIDE 320
+#define CNN_ROI_DEFAULT_SIDE 448
 #define CNN_ROI_ALIGN 32
 /* roi mode: frames per OpenCV forward */
 #define CNN_ROI_CHUNK 8
