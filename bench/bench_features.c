@@ -10,7 +10,7 @@
  *                host and on OpenCL, and OpenCV's own head timed by itself (a head-only network of the same
  *                weights, fed the trunk's output blob); ours and OpenCV's take turns run by run
  *   codes        PCA 128 + 20-bit ITQ codes of the 21 descriptors (host, OpenCL)
- *   frame        end to end (proposals + features + codes) per frame: roi mode (448 and 320), crop mode, and crop mode with
+ *   frame        end to end (pcanbnn_extract_frame: proposals + features, then codes) per frame: roi mode (448 and 320), crop mode, and crop mode with
  *                full-resolution proposals (the pipeline before roi mode and downscaled proposals existed);
  *                "frames_per_s" and the ratios between them come from the same alternating runs.
  * Each result: {"bench": "features", "stage", "backend", "mode", "median_s", "runs", "frames_per_s", ...}.
@@ -110,13 +110,12 @@ static void run_codes(void *p)
     arg_t *a = p;
     if (pcanbnn_codec_encode(a->codec, a->codes, a->desc, NB)) a->failed = 1;
 }
-/* end to end: proposals, descriptors (pcanbnn_model_features in the model's mode), codes */
+/* end to end: proposals, descriptors (pcanbnn_extract_frame in the model's mode), codes */
 static void frame_e2e(arg_t *a, pcanbnn_model_t *model, const pcanbnn_parts_t *parts)
 {
     int32_t b[NB * 4];
     size_t count = 0;
-    if (pcanbnn_parts_propose(parts, b, NULL, NB, &count, a->img, W, H, (size_t)W * 3) || count == 0 ||
-        pcanbnn_model_features(model, a->desc, a->img, W, H, (size_t)W * 3, b, count) ||
+    if (pcanbnn_extract_frame(model, parts, a->img, W, H, (size_t)W * 3, a->desc, b, NB, &count) || count == 0 ||
         pcanbnn_codec_encode(a->codec, a->codes, a->desc, count))
         a->failed = 1;
 }

@@ -403,10 +403,16 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_extract_features(pcanbnn_
                                                                        void *progress_user,
                                                                        pcanbnn_extract_summary_t *summary);
 
-/** One image file through the pipeline, in memory (the online path: one camera frame): decode, parts (from
- *  `parts`, borrowed; NULL = the whole image only), descriptors in the model's part mode. boxes (caller-owned,
- *  `capacity` ≥ pcanbnn_parts_max rows, 1 without parts) receives *count rows (x, y, w, h); desc (caller-owned,
- *  capacity × pcanbnn_model_dim floats) the descriptors. timing (may be NULL): seconds_parts = decode + parts,
+/** One frame through the pipeline, in memory (the online path): an 8-bit BGR image (width × height, rows `stride`
+ *  ≥ 3·width bytes apart; borrowed), its parts (from `parts`, borrowed; NULL = the whole image only) and their
+ *  descriptors in the model's part mode. In roi mode the proposals and the trunk run at the same time (the trunk
+ *  needs only the frame). boxes (caller-owned, `capacity` ≥ pcanbnn_parts_max rows, 1 without parts) receives
+ *  *count rows (x, y, w, h); desc (caller-owned, capacity × pcanbnn_model_dim floats) the descriptors. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_extract_frame(pcanbnn_model_t *model,
+                                                                    const pcanbnn_parts_t *parts, const uint8_t *bgr,
+                                                                    int width, int height, size_t stride, float *desc,
+                                                                    int32_t *boxes, size_t capacity, size_t *count);
+/** The same for an image file (any format OpenCV reads). timing (may be NULL): seconds_parts = decoding,
  *  seconds_total = the whole call. An unreadable image fails with PCANBNN_ERR_NOT_FOUND / _FORMAT naming it. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_extract_image(pcanbnn_model_t *model,
                                                                     const pcanbnn_parts_t *parts, const char *path,

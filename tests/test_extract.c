@@ -237,6 +237,22 @@ static void test_roi_three_parts(void **state)
     size_t n = 0;
     assert_int_equal(pcanbnn_extract_image(model, NULL, list[0], d, bx, 21, &n, NULL), PCANBNN_OK);
     assert_int_equal(n, 1);
+    /* with proposals (which run beside the trunk in roi mode): the same as the boxes through the model call */
+    pcanbnn_parts_t *parts = NULL;
+    assert_int_equal(pcanbnn_parts_create(&parts, PCANBNN_PROPOSER_EDGEBOXES, NULL), PCANBNN_OK);
+    assert_int_equal(pcanbnn_extract_image(model, parts, list[5], d, bx, 21, &n, NULL), PCANBNN_OK);
+    assert_true(n >= 2);
+    cv_image_t img;
+    assert_int_equal(cv_image_read(list[5], &img), PCANBNN_OK);
+    float *d2 = malloc(21 * 1280 * sizeof(float));
+    assert_int_equal(pcanbnn_model_features(model, d2, img.data, img.width, img.height, img.stride, bx, n),
+                     PCANBNN_OK);
+    for (size_t j = 0; j < n * 1280; j++) assert_true(fabsf(d[j] - d2[j]) <= 1e-5f);
+    assert_int_equal(pcanbnn_extract_image(model, parts, paths[N_GOOD + 1], d, bx, 21, &n, NULL), PCANBNN_ERR_NOT_FOUND);
+    assert_int_equal(n, 0);
+    cv_image_free(&img);
+    free(d2);
+    pcanbnn_parts_destroy(parts);
     free(d);
     assert_int_equal(pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_CROP),
                      PCANBNN_OK);

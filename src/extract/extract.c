@@ -379,6 +379,71 @@ PCANBNN_API pcanbnn_status_t pcanbnn_extract_features(pcanbnn_model_t *model, co
                        progress_user, summary);
 }
 
+/* Proposals of one frame (parts, or the whole image without). */
+static pcanbnn_status_t frame_parts(const pcanbnn_parts_t *parts, const uint8_t *bgr, int width, int height,
+                                    size_t stride, int32_t *boxes, size_t capacity, size_t *n)
+{
+    pcanbnn_status_t st = parts ? pcanbnn_parts_propose(parts, boxes, NULL, capacity, n, bgr, width, height, stride)
+                                : extract_whole_image(NULL, bgr, width, height, stride, boxes, capacity, n);
+    if (st == PCANBNN_OK && *n == 0) st = err_set(PCANBNN_ERR_FORMAT, "no parts");
+    return st;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_extract_frame(pcanbnn_model_t *model, const pcanbnn_parts_t *parts,
+                                                   const uint8_t *bgr, int width, int height, size_t stride,
+                                                   float *desc, int32_t *boxes, size_t capacity, size_t *count)
+{
+    ARG_CHECK(model && bgr && desc && boxes && count, "pcanbnn_extract_frame: NULL argument");
+    ARG_CHECK(width >= 1 && height >= 1 && stride >= (size_t)width * 3,
+              "pcanbnn_extract_frame: image %d x %d with stride %zu", width, height, stride);
+    const size_t need = parts ? pcanbnn_parts_max(parts) : 1;
+    ARG_CHECK(capacity >= need, "pcanbnn_extract_frame: capacity %zu < %zu parts", capacity, need);
+    *count = 0;
+    size_t n = 0;
+    pcanbnn_status_t st;
+    if (model->part_mode != PCANBNN_PART_FEATURES_ROI) {
+        st = frame_parts(parts, bgr, width, height, stride, boxes, capacity, &n);
+        if (st == PCANBNN_OK) st = pcanbnn_model_features(model, desc, bgr, width, height, stride, boxes, n);
+    } else {
+        /* the trunk does not need the boxes: proposals (one thread) and the trunk (OpenCV's pool) run at once */
+        int rw, rh, hf = 0, wf = 0;
+        cnn_roi_input_size(model, width, height, &rw, &rh);
+        float *input = malloc((size_t)3 * rw * rh * sizeof(float)), *maps = NULL;
+        uint8_t *scratch = malloc((size_t)3 * rw * rh);
+        float *rows = malloc(capacity * model->rows * model->K * sizeof(float));
+        pcanbnn_status_t sp = PCANBNN_OK, stt = PCANBNN_OK;
+        char msg_p[512] = "", msg_t[512] = "";
+        if (!input || !scratch || !rows) {
+            st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_extract_frame: roi buffers");
+        } else {
+#pragma omp parallel sections num_threads(2)
+            {
+#pragma omp section
+                {
+                    sp = frame_parts(parts, bgr, width, height, stride, boxes, capacity, &n);
+                    if (sp) snprintf(msg_p, sizeof msg_p, "parts: %s", pcanbnn_last_error());
+                }
+#pragma omp section
+                {
+                    stt = cnn_frame_input(&model->man, bgr, width, height, stride, rw, rh, input, scratch);
+                    if (stt == PCANBNN_OK) stt = cnn_trunk_maps(model, input, 1, rw, rh, &maps, &hf, &wf);
+                    if (stt) snprintf(msg_t, sizeof msg_t, "trunk: %s", pcanbnn_last_error());
+                }
+            }
+            /* error details are per thread: carry the failing section's message over */
+            st = sp ? err_set(sp, "%s", msg_p) : stt ? err_set(stt, "%s", msg_t) : PCANBNN_OK;
+            if (st == PCANBNN_OK) st = cnn_roi_rows(model, maps, hf, wf, width, height, boxes, n, rows);
+            if (st == PCANBNN_OK) st = cnn_dense(model, rows, n, desc);
+        }
+        free(maps);
+        free(input);
+        free(scratch);
+        free(rows);
+    }
+    if (st == PCANBNN_OK) *count = n;
+    return st;
+}
+
 PCANBNN_API pcanbnn_status_t pcanbnn_extract_image(pcanbnn_model_t *model, const pcanbnn_parts_t *parts,
                                                    const char *path, float *desc, int32_t *boxes, size_t capacity,
                                                    size_t *count, pcanbnn_extract_summary_t *timing)
@@ -391,17 +456,11 @@ PCANBNN_API pcanbnn_status_t pcanbnn_extract_image(pcanbnn_model_t *model, const
     memset(&img, 0, sizeof img);
     size_t n = 0;
     pcanbnn_status_t st = cv_image_read(path, &img);
-    if (st == PCANBNN_OK) {
-        st = parts ? pcanbnn_parts_propose(parts, boxes, NULL, capacity, &n, img.data, img.width, img.height,
-                                           img.stride)
-                   : extract_whole_image(NULL, img.data, img.width, img.height, img.stride, boxes, capacity, &n);
-        if (st) err_prefix(st, "%s: parts", path);
-        else if (n == 0) st = err_set(PCANBNN_ERR_FORMAT, "%s: no parts", path);
-    }
     const double t1 = now_s();
     if (st == PCANBNN_OK) {
-        st = pcanbnn_model_features(model, desc, img.data, img.width, img.height, img.stride, boxes, n);
-        if (st) err_prefix(st, "%s: features", path);
+        st = pcanbnn_extract_frame(model, parts, img.data, img.width, img.height, img.stride, desc, boxes, capacity,
+                                   &n);
+        if (st) err_prefix(st, "%s", path);
     }
     cv_image_free(&img);
     if (timing) {
@@ -410,7 +469,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_extract_image(pcanbnn_model_t *model, const
         timing->written = st == PCANBNN_OK;
         timing->failed = st != PCANBNN_OK;
         timing->parts = st == PCANBNN_OK ? n : 0;
-        timing->seconds_parts = t1 - t0;
+        timing->seconds_parts = t1 - t0; /* decoding; the rest of the frame runs overlapped in roi mode */
         timing->seconds_total = now_s() - t0;
     }
     *count = st == PCANBNN_OK ? n : 0;
