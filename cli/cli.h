@@ -41,4 +41,17 @@ extern const char *cli_opt_backend; /* "auto" (default), "opencl", "host" */
 extern const char *cli_opt_device;  /* NULL or a device spec */
 extern int cli_opt_quiet;
 
+/* ---- localize output (localize_out.c), shared by the one-machine and MPI front ends ---- */
+double cli_now_s(void); /* monotonic seconds */
+/* s as a CSV field (quoted when it holds ',', '"' or a newline) */
+void cli_csv_str(FILE *o, const char *s);
+/* The name of result r (res = that result) */
+typedef const char *(*cli_result_name_fn)(void *user, size_t r, const pcanbnn_result_t *res);
+/* The CSV header line (nothing for JSON). */
+void cli_localize_header(FILE *out, int json, int with_pose, long top);
+/* One query's line or record: got results of top; qpose may be NULL; features_s < 0 leaves "features_ms" out. */
+void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_map_pose_t *qpose,
+                         const pcanbnn_result_t *res, size_t got, long top, double latency_s, double features_s,
+                         cli_result_name_fn name, void *user);
+
 #endif

@@ -56,26 +56,7 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
-static void csv_str(FILE *o, const char *s)
-{
-    if (!strpbrk(s, ",\"\n")) {
-        fputs(s, o);
-        return;
-    }
-    fputc('"', o);
-    for (; *s; s++) {
-        if (*s == '"') fputc('"', o);
-        fputc(*s, o);
-    }
-    fputc('"', o);
-}
 
 static int has_image_ext(const char *n)
 {
@@ -168,6 +149,14 @@ static long nearest_view(const pcanbnn_map_t *map, const pcanbnn_map_pose_t *q)
         }
     }
     return best;
+}
+
+static const char *map_name(void *user, size_t r, const pcanbnn_result_t *res)
+{
+    (void)r;
+    const char *name = "";
+    pcanbnn_map_image((const pcanbnn_map_t *)user, res->image, &name, NULL);
+    return name;
 }
 
 static int run_localize(int argc, char **argv)
@@ -312,6 +301,7 @@ static int run_localize(int argc, char **argv)
         rc = 1;
     }
     size_t dim = 0, n_map = pcanbnn_map_images(map ? map : NULL);
+    const int json = !strcmp(format, "json");
     pcanbnn_result_t *res = rc ? NULL : malloc((size_t)top * sizeof *res);
     double *lat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *lat);
     double *flat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *flat);
@@ -328,19 +318,13 @@ static int run_localize(int argc, char **argv)
         } else {
             dim = pcanbnn_model_dim(model);
         }
-        if (!strcmp(format, "csv")) {
-            fprintf(out, "query");
-            if (qposes) fprintf(out, ",query_x,query_y,query_heading");
-            for (long r = 1; r <= top; r++)
-                fprintf(out, ",image_%ld,score_%ld,rank_%ld,x_%ld,y_%ld,heading_%ld", r, r, r, r, r, r);
-            fprintf(out, "\n");
-        }
+        cli_localize_header(out, json, qposes != NULL, top);
         for (size_t q = 0; q < n_sel; q++) {
             uint32_t i = sel[q];
             const char *qname = feats ? pcanbnn_features_image_name(feats, i) : images[i];
             size_t got = 0, n_parts = 0;
             const float *qd = NULL;
-            double t0 = now_s(), tf = 0;
+            double t0 = cli_now_s(), tf = 0;
             if (feats) {
                 n_parts = off[i + 1] - off[i];
                 qd = desc + (size_t)off[i] * dim;
@@ -353,11 +337,11 @@ static int run_localize(int argc, char **argv)
             } else {
                 st = pcanbnn_extract_image(model, parts, qname, qdesc, qboxes, part_cap, &n_parts, NULL);
                 qd = qdesc;
-                tf = now_s() - t0;
+                tf = cli_now_s() - t0;
             }
             if (st == PCANBNN_OK)
                 st = pcanbnn_session_query_features(ses, codec, res, (size_t)top, &got, qd, n_parts, dim);
-            double t = now_s() - t0;
+            double t = cli_now_s() - t0;
             cli_progress(NULL, "localize", q + 1, n_sel);
             if (st) {
                 fprintf(stderr, "pcanbnn localize: query '%s' skipped: %s: %s\n", qname, pcanbnn_status_string(st),
@@ -367,44 +351,8 @@ static int run_localize(int argc, char **argv)
             }
             flat[answered] = tf;
             lat[answered++] = t;
-            if (!strcmp(format, "csv")) {
-                csv_str(out, qname);
-                if (qposes) fprintf(out, ",%.3f,%.3f,%.2f", qposes[q].x, qposes[q].y, qposes[q].heading);
-                for (size_t r = 0; r < (size_t)top; r++) {
-                    if (r >= got) {
-                        fprintf(out, ",,,,,,");
-                        continue;
-                    }
-                    const char *name;
-                    pcanbnn_map_image(map, res[r].image, &name, NULL);
-                    fputc(',', out);
-                    csv_str(out, name);
-                    fprintf(out, ",%.6g,%.6g,%.3f,%.3f,%.2f", res[r].score, res[r].rank, res[r].pose.x,
-                            res[r].pose.y, res[r].pose.heading);
-                }
-                fputc('\n', out);
-            } else {
-                fprintf(out, "{\"query\": ");
-                cli_json_string(out, qname);
-                if (qposes)
-                    fprintf(out, ", \"pose\": {\"x\": %.3f, \"y\": %.3f, \"heading\": %.2f}", qposes[q].x, qposes[q].y,
-                            qposes[q].heading);
-                fprintf(out, ", \"latency_ms\": %.3f, ", 1e3 * t);
-                if (!feats) fprintf(out, "\"features_ms\": %.3f, ", 1e3 * tf);
-                fprintf(out, "\"results\": [");
-                for (size_t r = 0; r < got; r++) {
-                    const char *name;
-                    pcanbnn_map_image(map, res[r].image, &name, NULL);
-                    fprintf(out, "%s{\"image\": ", r ? ", " : "");
-                    cli_json_string(out, name);
-                    fprintf(out,
-                            ", \"index\": %u, \"score\": %.6g, \"rank\": %.6g, \"x\": %.3f, \"y\": %.3f, "
-                            "\"heading\": %.2f, \"traversal\": %d}",
-                            res[r].image, res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y, res[r].pose.heading,
-                            res[r].pose.traversal);
-                }
-                fprintf(out, "]}\n");
-            }
+            cli_localize_record(out, json, qname, qposes ? &qposes[q] : NULL, res, got, top, t, feats ? -1.0 : tf,
+                                map_name, map);
             if (qposes) { /* where the nearest-viewpoint map image ranks */
                 long nv = nearest_view(map, &qposes[q]);
                 double rk;

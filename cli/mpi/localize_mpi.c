@@ -17,26 +17,13 @@ pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *
 
 int cli_mpi_localize(int argc, char **argv);
 
-static double now_s(void)
+static const char *mpi_name(void *user, size_t r, const pcanbnn_result_t *res)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    (void)res;
+    return pcanbnn_mpi_result_name((const pcanbnn_mpi_map_t *)user, r);
 }
 
-static void csv_str(FILE *o, const char *s)
-{
-    if (!strpbrk(s, ",\"\n")) {
-        fputs(s, o);
-        return;
-    }
-    fputc('"', o);
-    for (; *s; s++) {
-        if (*s == '"') fputc('"', o);
-        fputc(*s, o);
-    }
-    fputc('"', o);
-}
+
 
 static int mpi_fail(int rank, const char *what, pcanbnn_status_t st, const char *detail)
 {
@@ -145,13 +132,7 @@ int cli_mpi_localize(int argc, char **argv)
     size_t answered = 0, failed = 0, dim = 0;
     if (!rc && rank == 0) {
         pcanbnn_features_info(feats, NULL, NULL, &dim);
-        if (!strcmp(format, "csv")) {
-            fprintf(out, "query");
-            if (qposes) fprintf(out, ",query_x,query_y,query_heading");
-            for (long r = 1; r <= top; r++)
-                fprintf(out, ",image_%ld,score_%ld,rank_%ld,x_%ld,y_%ld,heading_%ld", r, r, r, r, r, r);
-            fprintf(out, "\n");
-        }
+        cli_localize_header(out, strcmp(format, "csv") != 0, qposes != NULL, top);
     }
     for (size_t q = 0; !rc && q < nq; q++) {
         const float *desc = NULL;
@@ -165,9 +146,9 @@ int cli_mpi_localize(int argc, char **argv)
             n_parts = off[i + 1] - off[i];
         }
         size_t got = 0;
-        double t0 = now_s();
+        double t0 = cli_now_s();
         st = pcanbnn_mpi_query_features(mm, codec, res, (size_t)top, &got, desc, n_parts, dim, 0);
-        double t = now_s() - t0;
+        double t = cli_now_s() - t0;
         if (st) {
             if (rank == 0)
                 fprintf(stderr, "pcanbnn localize: query '%s' skipped: %s: %s\n", qname, pcanbnn_status_string(st),
@@ -177,38 +158,8 @@ int cli_mpi_localize(int argc, char **argv)
         }
         answered++;
         if (rank != 0) continue;
-        if (!strcmp(format, "csv")) {
-            csv_str(out, qname);
-            if (qposes) fprintf(out, ",%.3f,%.3f,%.2f", qposes[q].x, qposes[q].y, qposes[q].heading);
-            for (size_t r = 0; r < (size_t)top; r++) {
-                if (r >= got) {
-                    fprintf(out, ",,,,,,");
-                    continue;
-                }
-                fputc(',', out);
-                csv_str(out, pcanbnn_mpi_result_name(mm, r));
-                fprintf(out, ",%.6g,%.6g,%.3f,%.3f,%.2f", res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y,
-                        res[r].pose.heading);
-            }
-            fputc('\n', out);
-        } else {
-            fprintf(out, "{\"query\": ");
-            cli_json_string(out, qname);
-            if (qposes)
-                fprintf(out, ", \"pose\": {\"x\": %.3f, \"y\": %.3f, \"heading\": %.2f}", qposes[q].x, qposes[q].y,
-                        qposes[q].heading);
-            fprintf(out, ", \"latency_ms\": %.3f, \"results\": [", 1e3 * t);
-            for (size_t r = 0; r < got; r++) {
-                fprintf(out, "%s{\"image\": ", r ? ", " : "");
-                cli_json_string(out, pcanbnn_mpi_result_name(mm, r));
-                fprintf(out,
-                        ", \"index\": %u, \"score\": %.6g, \"rank\": %.6g, \"x\": %.3f, \"y\": %.3f, "
-                        "\"heading\": %.2f, \"traversal\": %d}",
-                        res[r].image, res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y, res[r].pose.heading,
-                        res[r].pose.traversal);
-            }
-            fprintf(out, "]}\n");
-        }
+        cli_localize_record(out, strcmp(format, "csv") != 0, qname, qposes ? &qposes[q] : NULL, res, got, top, t, -1.0,
+                            mpi_name, mm);
     }
     if (!rc && rank == 0) {
         int size = 1;

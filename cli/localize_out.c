@@ -1,0 +1,75 @@
+/* localize_out.c — the output of `pcanbnn localize` (CSV lines or JSON records), shared by the one-machine and
+ * the MPI front ends so that both print byte for byte the same. */
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+
+double cli_now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void cli_csv_str(FILE *o, const char *s)
+{
+    if (!strpbrk(s, ",\"\n")) {
+        fputs(s, o);
+        return;
+    }
+    fputc('"', o);
+    for (; *s; s++) {
+        if (*s == '"') fputc('"', o);
+        fputc(*s, o);
+    }
+    fputc('"', o);
+}
+
+void cli_localize_header(FILE *out, int json, int with_pose, long top)
+{
+    if (json) return;
+    fprintf(out, "query");
+    if (with_pose) fprintf(out, ",query_x,query_y,query_heading");
+    for (long r = 1; r <= top; r++) fprintf(out, ",image_%ld,score_%ld,rank_%ld,x_%ld,y_%ld,heading_%ld", r, r, r, r, r, r);
+    fprintf(out, "\n");
+}
+
+void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_map_pose_t *qpose,
+                         const pcanbnn_result_t *res, size_t got, long top, double latency_s, double features_s,
+                         cli_result_name_fn name, void *user)
+{
+    if (!json) {
+        cli_csv_str(out, qname);
+        if (qpose) fprintf(out, ",%.3f,%.3f,%.2f", qpose->x, qpose->y, qpose->heading);
+        for (size_t r = 0; r < (size_t)top; r++) {
+            if (r >= got) {
+                fprintf(out, ",,,,,,");
+                continue;
+            }
+            fputc(',', out);
+            cli_csv_str(out, name(user, r, &res[r]));
+            fprintf(out, ",%.6g,%.6g,%.3f,%.3f,%.2f", res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y,
+                    res[r].pose.heading);
+        }
+        fputc('\n', out);
+        return;
+    }
+    fprintf(out, "{\"query\": ");
+    cli_json_string(out, qname);
+    if (qpose) fprintf(out, ", \"pose\": {\"x\": %.3f, \"y\": %.3f, \"heading\": %.2f}", qpose->x, qpose->y, qpose->heading);
+    fprintf(out, ", \"latency_ms\": %.3f, ", 1e3 * latency_s);
+    if (features_s >= 0) fprintf(out, "\"features_ms\": %.3f, ", 1e3 * features_s);
+    fprintf(out, "\"results\": [");
+    for (size_t r = 0; r < got; r++) {
+        fprintf(out, "%s{\"image\": ", r ? ", " : "");
+        cli_json_string(out, name(user, r, &res[r]));
+        fprintf(out,
+                ", \"index\": %u, \"score\": %.6g, \"rank\": %.6g, \"x\": %.3f, \"y\": %.3f, \"heading\": %.2f, "
+                "\"traversal\": %d}",
+                res[r].image, res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y, res[r].pose.heading,
+                res[r].pose.traversal);
+    }
+    fprintf(out, "]}\n");
+}
