@@ -52,6 +52,7 @@ static int run_features(int argc, char **argv)
     int use_parts = strcmp(proposer, "none") != 0;
     pcanbnn_proposer_t kind = PCANBNN_PROPOSER_EDGEBOXES;
     pcanbnn_status_t st;
+    if ((st = pcanbnn_file_check_output(out))) return cli_fail("features", "--out", st);
     if (use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind)))
         return cli_fail("features", "--proposer", st);
 

@@ -113,20 +113,21 @@ static int list_images(const char *arg, char ***out, size_t *n_out)
         }
         pcanbnn_dataset_destroy(ds);
     } else {
-        FILE *f = fopen(arg, "r");
-        if (!f) {
-            fprintf(stderr, "pcanbnn localize: cannot open %s\n", arg);
+        char *text = NULL;
+        pcanbnn_status_t st = pcanbnn_file_read(arg, (size_t)256 << 20, 1, &text, NULL);
+        if (st) {
             free(v);
-            return 1;
+            return cli_fail("localize", "--images", st);
         }
-        char line[4096];
-        while (v && fgets(line, sizeof line, f)) {
-            line[strcspn(line, "\r\n")] = 0;
+        for (char *line = text, *next; v && line && *line; line = next) {
+            next = strchr(line, '\n');
+            if (next) *next++ = '\0';
+            line[strcspn(line, "\r")] = 0;
             if (!line[0] || line[0] == '#') continue;
             if (n == cap) v = realloc(v, (cap *= 2) * sizeof *v);
             if (v) v[n++] = strdup(line);
         }
-        fclose(f);
+        free(text);
     }
     if (!v) return cli_fail("localize", "--images", PCANBNN_ERR_OUT_OF_MEMORY);
     if (n == 0) {

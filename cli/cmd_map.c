@@ -199,33 +199,6 @@ static int parse(args_t *a, int argc, char **argv)
     return -1;
 }
 
-static int read_file_bytes(const char *path, char **data, size_t *size)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return -1;
-    size_t cap = 1 << 16, n = 0;
-    char *b = malloc(cap);
-    while (b) {
-        size_t k = fread(b + n, 1, cap - n, f);
-        n += k;
-        if (k == 0) break;
-        if (n == cap) {
-            char *nb = realloc(b, cap *= 2);
-            if (!nb) {
-                free(b);
-                b = NULL;
-            } else {
-                b = nb;
-            }
-        }
-    }
-    fclose(f);
-    if (!b) return -1;
-    *data = b;
-    *size = n;
-    return 0;
-}
-
 static void print_info(const pcanbnn_map_t *m, const char *path, int json)
 {
     pcanbnn_map_info_t in;
@@ -278,6 +251,8 @@ static int cmd_build(args_t *a)
         fprintf(stderr, "pcanbnn map build: --features, --method and --out are required\n");
         return 2;
     }
+    pcanbnn_status_t out_st = pcanbnn_file_check_output(a->out);
+    if (out_st) return cli_fail("map build", "--out", out_st);
     pcanbnn_method_t method;
     unsigned param;
     pcanbnn_status_t st = pcanbnn_method_parse(a->method, &method, &param);
@@ -322,9 +297,8 @@ static int cmd_build(args_t *a)
     if (!rc && a->codec) {
         char *bytes;
         size_t size;
-        if (read_file_bytes(a->codec, &bytes, &size)) {
-            fprintf(stderr, "pcanbnn map build: cannot read %s to embed it\n", a->codec);
-            rc = 1;
+        if ((st = pcanbnn_file_read(a->codec, (size_t)1 << 30, 0, &bytes, &size))) {
+            rc = cli_fail("map build", "reading the codec to embed it", st);
         } else {
             if ((st = pcanbnn_map_set_codec(map, bytes, size))) rc = cli_fail("map build", "embedding the codec", st);
             free(bytes);
@@ -404,16 +378,15 @@ static int cmd_remove(args_t *a)
         else mark[idx] = 1;
     }
     if (!rc && a->names_file) {
-        FILE *f = fopen(a->names_file, "r");
-        if (!f) {
-            fprintf(stderr, "pcanbnn map remove: cannot open %s\n", a->names_file);
-            rc = 1;
-        }
-        char line[4096];
+        char *text = NULL;
+        if ((st = pcanbnn_file_read(a->names_file, (size_t)256 << 20, 1, &text, NULL)))
+            rc = cli_fail("map remove", "--names", st);
         size_t lineno = 0;
-        while (!rc && f && fgets(line, sizeof line, f)) {
+        for (char *line = text, *next; !rc && line && *line; line = next) {
             lineno++;
-            line[strcspn(line, "\r\n")] = 0;
+            next = strchr(line, '\n');
+            if (next) *next++ = '\0';
+            line[strcspn(line, "\r")] = 0;
             if (!line[0] || line[0] == '#') continue;
             size_t idx;
             if ((st = pcanbnn_map_find(map, line, &idx))) {
@@ -423,7 +396,7 @@ static int cmd_remove(args_t *a)
                 mark[idx] = 1;
             }
         }
-        if (f) fclose(f);
+        free(text);
     }
     for (size_t j = 0; !rc && a->traversal >= 0 && j < n; j++) {
         pcanbnn_map_pose_t p;

@@ -74,6 +74,8 @@ static int run_train(int argc, char **argv)
         usage(stderr);
         return 2;
     }
+    pcanbnn_status_t out_st = pcanbnn_file_check_output(out);
+    if (out_st) return cli_fail("train", "--out", out_st);
     if (bits < 1 || bits > 64) {
         fprintf(stderr, "pcanbnn train: --bits must be 1..64, got %" PRIu64 "\n", bits);
         return 2;

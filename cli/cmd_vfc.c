@@ -43,90 +43,6 @@ static int set_named_option(pcanbnn_vfc_options_t *o, const char *kv)
     return 2;
 }
 
-/* Read FILE into x1, x2 (n × 2 each, malloc'ed). Returns 0, or prints "FILE:LINE: ..." and returns 1. */
-static int read_matches(const char *path, double **x1, double **x2, size_t *n)
-{
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        fprintf(stderr, "pcanbnn vfc: %s: cannot open: %s\n", path, strerror(errno));
-        return 1;
-    }
-    size_t cap = 1024, cnt = 0, line_no = 0;
-    double *a = malloc(cap * 2 * sizeof *a), *b = malloc(cap * 2 * sizeof *b);
-    char line[4096];
-    int rc = 0;
-    if (!a || !b) {
-        fprintf(stderr, "pcanbnn vfc: out of memory\n");
-        rc = 1;
-    }
-    while (!rc && fgets(line, sizeof line, f)) {
-        line_no++;
-        size_t len = strlen(line);
-        if (len == sizeof line - 1 && line[len - 1] != '\n') {
-            fprintf(stderr, "pcanbnn vfc: %s:%zu: line longer than %zu characters\n", path, line_no,
-                    sizeof line - 2);
-            rc = 1;
-            break;
-        }
-        while (len && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = '\0';
-        const char *s = line;
-        while (*s == ' ' || *s == '\t') s++;
-        if (!*s || *s == '#') continue;
-        double v[4];
-        char *p = (char *)s, *end;
-        for (int k = 0; k < 4; k++) {
-            errno = 0;
-            v[k] = strtod(p, &end);
-            if (end == p || errno == ERANGE || !isfinite(v[k])) {
-                static const char *field[4] = {"x1", "y1", "x2", "y2"};
-                fprintf(stderr, "pcanbnn vfc: %s:%zu: field %d ('%s'): expected a finite number in 'x1 y1 x2 y2', "
-                        "got '%s'\n", path, line_no, k + 1, field[k], s);
-                rc = 1;
-                break;
-            }
-            p = end;
-        }
-        if (rc) break;
-        while (*p == ' ' || *p == '\t') p++;
-        if (*p) {
-            fprintf(stderr, "pcanbnn vfc: %s:%zu: expected 4 numbers 'x1 y1 x2 y2', got extra text '%s'\n", path,
-                    line_no, p);
-            rc = 1;
-            break;
-        }
-        if (cnt == cap) {
-            cap *= 2;
-            double *na = realloc(a, cap * 2 * sizeof *a), *nb = na ? realloc(b, cap * 2 * sizeof *b) : NULL;
-            if (na) a = na;
-            if (nb) b = nb;
-            if (!na || !nb) {
-                fprintf(stderr, "pcanbnn vfc: %s:%zu: out of memory\n", path, line_no);
-                rc = 1;
-                break;
-            }
-        }
-        a[2 * cnt] = v[0];
-        a[2 * cnt + 1] = v[1];
-        b[2 * cnt] = v[2];
-        b[2 * cnt + 1] = v[3];
-        cnt++;
-    }
-    if (!rc && ferror(f)) {
-        fprintf(stderr, "pcanbnn vfc: %s: read error after line %zu\n", path, line_no);
-        rc = 1;
-    }
-    fclose(f);
-    if (rc) {
-        free(a);
-        free(b);
-        return 1;
-    }
-    *x1 = a;
-    *x2 = b;
-    *n = cnt;
-    return 0;
-}
-
 static void usage(FILE *f)
 {
     fprintf(f,
@@ -180,7 +96,10 @@ static int run_vfc(int argc, char **argv)
     }
     double *x1 = NULL, *x2 = NULL;
     size_t n = 0;
-    if (!rc) rc = read_matches(path, &x1, &x2, &n);
+    if (!rc) {
+        pcanbnn_status_t st = pcanbnn_vfc_read_matches(path, &x1, &x2, &n);
+        if (st) rc = cli_fail("vfc", "--matches", st);
+    }
     pcanbnn_vfc_result_t *r = NULL;
     if (!rc) {
         pcanbnn_status_t st = pcanbnn_vfc_run(&r, o, x1, x2, n);

@@ -240,6 +240,12 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_overlap(pcanbnn_vfc_resul
 PCANBNN_API pcanbnn_status_t pcanbnn_vfc_result_draw(const pcanbnn_vfc_result_t *res, const char *image_a,
                                                      const char *image_b, const char *out_png);
 
+/** Putative matches from a text file (the `pcanbnn vfc --matches` format): one match per line, `x1 y1 x2 y2`
+ *  in pixels (finite numbers), blank lines and lines starting with '#' skipped, lines of at most 4094 characters.
+ *  The path must name a regular file of at most 256 MiB without NUL bytes. On success *x1 and *x2 hold *n × 2
+ *  doubles each; the caller owns both and releases them with free(). Errors name the file and line. */
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_read_matches(const char *path, double **x1, double **x2, size_t *n);
+
 /* ==== end: vfc ==== */
 
 /* ==== section: parts ==== */
@@ -303,6 +309,15 @@ PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbn
 /* ==== end: parts ==== */
 
 /* ==== section: cnn ==== */
+
+/** Input images: before any decoder runs, the library reads the size from the file's header (PNG, JPEG, BMP,
+ *  PNM, GIF; other formats are left to OpenCV's own limit of 2^30 pixels) and refuses an image of more than this
+ *  many pixels (PCANBNN_ERR_FORMAT naming the size). Default 100 Mpixel, or the environment variable
+ *  PCANBNN_MAX_IMAGE_PIXELS; 0 restores that default. Process-wide. */
+#define PCANBNN_DEFAULT_MAX_IMAGE_PIXELS 100000000u
+PCANBNN_API void pcanbnn_set_max_image_pixels(uint64_t max_pixels);
+/** The pixel cap in force (see pcanbnn_set_max_image_pixels). */
+PCANBNN_API uint64_t pcanbnn_max_image_pixels(void);
 
 /* ---- CNN feature models: an OpenCV dnn trunk + the dense stage on our kernel (ALGORITHMS.md §5) ----
  * A model is described by a manifest file next to its weights (format, input size, mean/scale, channel order,

@@ -2,13 +2,17 @@
 # deps.sh — install the Debian packages pcanbnn needs, only those missing. Run by `make deps` and by every
 # target that builds (through build/.deps-ok or build/.deps-core-ok). Needs root or sudo when something is missing.
 #   deps.sh full   the full library, its tests, benchmarks and the demo (OpenCV, Eigen, FLANN, OpenBLAS, ...)
+#   deps.sh fuzz   the fuzz targets (make fuzz): clang with libFuzzer and the sanitizer runtimes, and its OpenMP
+#                  runtime (mk/fuzz.mk).
 #   deps.sh core   the core: nothing beyond a C toolchain natively (OpenCL and cmocka are used when present);
 #                  with CROSS=aarch64-linux-gnu- the cross compiler, its OpenMP runtime, qemu-user, and the arm64
 #                  cmocka library unpacked into EXT_DIR for the emulated tests.
 set -e
 mode=${1:-full}
 fetch_cmocka=""
-if [ "$mode" = core ]; then
+if [ "$mode" = fuzz ]; then
+    PKGS="clang libclang-rt-dev libomp-dev"
+elif [ "$mode" = core ]; then
     PKGS=""
     if [ -n "${CROSS:-}" ]; then
         triplet=$(echo "$CROSS" | sed 's/-$//')

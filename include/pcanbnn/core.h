@@ -172,6 +172,18 @@ PCANBNN_API pcanbnn_status_t pcanbnn_context_program_options(pcanbnn_context_t *
 /** Build all of the context's OpenCL programs now (normally built on first use). No-op for host. */
 PCANBNN_API pcanbnn_status_t pcanbnn_context_warmup(pcanbnn_context_t *ctx);
 
+/** Read a whole input file the way the library's own readers do: only a regular file is opened (a FIFO, a device
+ *  such as /dev/zero or a folder is refused before any blocking open), one larger than max_bytes is refused
+ *  before reading, and with `text` non-zero a NUL byte is refused (PCANBNN_ERR_FORMAT naming the line). On
+ *  success *data holds *size bytes plus a terminating NUL; the caller owns it and releases it with free(). */
+PCANBNN_API pcanbnn_status_t pcanbnn_file_read(const char *path, size_t max_bytes, int text, char **data,
+                                               size_t *size);
+
+/** Check, before long work starts, that an output file can be written the way the library writes files: the path
+ *  is not an existing non-regular file (a device, a FIFO, a folder: refused, never replaced) and its folder
+ *  exists and is writable. PCANBNN_ERR_IO naming the path and the reason otherwise. */
+PCANBNN_API pcanbnn_status_t pcanbnn_file_check_output(const char *path);
+
 /* ==== end: core ==== */
 
 /* ==== section: kernels ==== */

@@ -4,7 +4,9 @@
  * "<program>-<key>.bin" where key = FNV-1a-64 of (source, options, platform version, device name, driver version).
  * File layout (little-endian): magic "PCNBCLB1", u64 key, u64 binary size, u32 CRC-32C of the binary, u32 zero,
  * then the binary. A file whose magic, key, size or CRC does not match, or whose binary the driver refuses, is
- * rebuilt from source and rewritten (atomically), never trusted. PCANBNN_NO_KERNEL_CACHE=1 disables the cache. */
+ * rebuilt from source and rewritten (atomically), never trusted. PCANBNN_NO_KERNEL_CACHE=1 disables the cache.
+ * The folder is used only when this user owns it and nobody else may write to it (core/kcache.h): it is created
+ * with mode 0700, and without HOME it is the user's home from the password database, else /tmp/pcanbnn-cache-UID. */
 #define _GNU_SOURCE
 #include "cl/cl_runtime.h"
 
@@ -14,8 +16,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <pwd.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
+#include "core/kcache.h"
 #include "core/fileio.h"
 
 /* generated from kernels/NAME.cl by tools/embed_kernels.sh */
@@ -291,9 +296,14 @@ static void cache_dir_init(void)
 {
     const char *x = getenv("XDG_CACHE_HOME");
     const char *h = getenv("HOME");
+    char pwbuf[1024];
+    struct passwd pw, *pwr = NULL;
     if (x && x[0] == '/') snprintf(cache_dir, sizeof cache_dir, "%s/pcanbnn", x);
     else if (h && h[0]) snprintf(cache_dir, sizeof cache_dir, "%s/.cache/pcanbnn", h);
-    else snprintf(cache_dir, sizeof cache_dir, "/tmp/pcanbnn-cache");
+    else if (getpwuid_r(geteuid(), &pw, pwbuf, sizeof pwbuf, &pwr) == 0 && pwr && pwr->pw_dir && pwr->pw_dir[0] == '/')
+        snprintf(cache_dir, sizeof cache_dir, "%s/.cache/pcanbnn", pwr->pw_dir);
+    else /* per user, and only used when this user owns it with mode 0700 (clc_dir_prepare) */
+        snprintf(cache_dir, sizeof cache_dir, "/tmp/pcanbnn-cache-%ld", (long)geteuid());
 }
 
 PCANBNN_API const char *pcanbnn_kernel_cache_dir(void)
@@ -302,18 +312,15 @@ PCANBNN_API const char *pcanbnn_kernel_cache_dir(void)
     return cache_dir;
 }
 
-static int mkdir_p(const char *path)
+/* The cache folder is trusted only when this user owns it and nobody else can write to it; else the cache is
+ * off for the process (said once, at INFO level). */
+static int cache_dir_ok(int create)
 {
-    char tmp[1024];
-    snprintf(tmp, sizeof tmp, "%s", path);
-    for (char *p = tmp + 1; *p; p++) {
-        if (*p == '/') {
-            *p = 0;
-            if (mkdir(tmp, 0755) != 0 && errno != EEXIST) return -1;
-            *p = '/';
-        }
-    }
-    if (mkdir(tmp, 0755) != 0 && errno != EEXIST) return -1;
+    const char *why = clc_dir_prepare(pcanbnn_kernel_cache_dir(), create);
+    if (!why) return 1;
+    static int said;
+    if (!__atomic_exchange_n(&said, 1, __ATOMIC_RELAXED))
+        log_msg(PCANBNN_LOG_INFO, "kernel cache %s: %s; not using it", pcanbnn_kernel_cache_dir(), why);
     return 0;
 }
 
@@ -341,9 +348,6 @@ static uint64_t cache_key(const cl_runtime_t *rt, const char *src, size_t len, c
     return key;
 }
 
-static const char CACHE_MAGIC[8] = {'P', 'C', 'N', 'B', 'C', 'L', 'B', '1'};
-#define CACHE_HEADER 32
-
 static void cache_path(const cl_runtime_t *rt, const char *name, uint64_t key, char *buf, size_t n)
 {
     (void)rt;
@@ -359,6 +363,7 @@ static int cache_disabled(void)
 /* Try the cached binary; returns a built program or NULL (the caller then builds from source). */
 static cl_program cache_load(cl_runtime_t *rt, const char *path, uint64_t key, const char *options)
 {
+    if (access(pcanbnn_kernel_cache_dir(), F_OK) != 0 || !cache_dir_ok(0)) return NULL; /* none yet, or untrusted */
     fio_map_t m;
     pcanbnn_status_t st = fio_map_open(&m, path);
     if (st) {
@@ -366,21 +371,10 @@ static cl_program cache_load(cl_runtime_t *rt, const char *path, uint64_t key, c
         return NULL;
     }
     cl_program prog = NULL;
-    uint64_t k, size;
-    uint32_t crc;
-    const char *why = NULL;
-    if (m.size < CACHE_HEADER || memcmp(m.data, CACHE_MAGIC, 8)) {
-        why = "bad header";
-    } else {
-        memcpy(&k, m.data + 8, 8);
-        memcpy(&size, m.data + 16, 8);
-        memcpy(&crc, m.data + 24, 4);
-        if (k != key) why = "key mismatch";
-        else if (size != m.size - CACHE_HEADER) why = "size mismatch (truncated?)";
-        else if (fio_crc32c(0, m.data + CACHE_HEADER, size) != crc) why = "checksum mismatch";
-    }
+    const char *why = clc_entry_check(m.data, m.size, key);
+    uint64_t size = m.size >= CLC_HEADER ? m.size - CLC_HEADER : 0;
     if (!why) {
-        const unsigned char *bin = m.data + CACHE_HEADER;
+        const unsigned char *bin = m.data + CLC_HEADER;
         size_t len = (size_t)size;
         cl_int status = CL_SUCCESS, err;
         prog = clCreateProgramWithBinary(rt->context, 1, &rt->device, &len, &bin, &status, &err);
@@ -404,21 +398,19 @@ static void cache_store(cl_runtime_t *rt, cl_program prog, const char *path, uin
     size_t size = 0;
     if (clGetProgramInfo(prog, CL_PROGRAM_BINARY_SIZES, sizeof size, &size, NULL) != CL_SUCCESS || size == 0)
         return;
-    uint8_t *buf = malloc(CACHE_HEADER + size);
+    uint8_t *buf = malloc(CLC_HEADER + size);
     if (!buf) return;
-    unsigned char *bin = buf + CACHE_HEADER;
+    unsigned char *bin = buf + CLC_HEADER;
     if (clGetProgramInfo(prog, CL_PROGRAM_BINARIES, sizeof bin, &bin, NULL) != CL_SUCCESS) {
         free(buf);
         return;
     }
-    uint64_t s64 = size;
-    uint32_t crc = fio_crc32c(0, bin, size), zero = 0;
-    memcpy(buf, CACHE_MAGIC, 8);
-    memcpy(buf + 8, &key, 8);
-    memcpy(buf + 16, &s64, 8);
-    memcpy(buf + 24, &crc, 4);
-    memcpy(buf + 28, &zero, 4);
-    if (mkdir_p(pcanbnn_kernel_cache_dir()) != 0 || fio_write_file(path, buf, CACHE_HEADER + size) != PCANBNN_OK) {
+    clc_entry_header(buf, key, bin, size);
+    if (!cache_dir_ok(1)) {
+        free(buf);
+        return;
+    }
+    if (fio_write_file(path, buf, CLC_HEADER + size) != PCANBNN_OK) {
         log_msg(PCANBNN_LOG_INFO, "kernel cache: cannot write %s (%s)", path, pcanbnn_last_error());
         pcanbnn_clear_error();
     }

@@ -240,7 +240,7 @@ pcanbnn_status_t cnn_manifest_read(const char *path, cnn_manifest_t *out)
     ARG_CHECK(path && out, "cnn_manifest_read: NULL argument");
     char *text = NULL;
     size_t len = 0;
-    pcanbnn_status_t st = fio_read_file(path, &text, &len);
+    pcanbnn_status_t st = fio_read_text(path, FIO_CONFIG_MAX, &text, &len);
     if (st) return err_prefix(st, "model manifest");
     st = cnn_manifest_parse(text, len, path, out);
     free(text);

@@ -11,6 +11,7 @@
 #include <string.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #if defined(__SSE4_2__)
@@ -76,9 +77,50 @@ struct fio_writer {
     char *tmp;
 };
 
+static const char *kind_name(mode_t mode)
+{
+    if (S_ISDIR(mode)) return "a folder";
+    if (S_ISFIFO(mode)) return "a FIFO";
+    if (S_ISCHR(mode)) return "a character device";
+    if (S_ISBLK(mode)) return "a block device";
+    if (S_ISSOCK(mode)) return "a socket";
+    return "not a regular file";
+}
+
+pcanbnn_status_t fio_check_output(const char *path)
+{
+    ARG_CHECK(path && path[0], "output path is empty");
+    struct stat sb;
+    if (stat(path, &sb) == 0) {
+        if (!S_ISREG(sb.st_mode))
+            return err_set(PCANBNN_ERR_IO, "%s: exists and is %s, not a regular file (refusing to replace it)", path,
+                           kind_name(sb.st_mode));
+        if (access(path, W_OK) != 0)
+            return err_set(PCANBNN_ERR_IO, "%s: cannot be replaced: %s", path, strerror(errno));
+    } else if (errno != ENOENT) {
+        return err_set(PCANBNN_ERR_IO, "%s: cannot stat: %s", path, strerror(errno));
+    }
+    char *dir = strdup(path);
+    if (!dir) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
+    const char *d = dirname(dir);
+    pcanbnn_status_t st = PCANBNN_OK;
+    if (stat(d, &sb) != 0)
+        st = err_set(PCANBNN_ERR_IO, "%s: folder %s: %s", path, d, strerror(errno));
+    else if (!S_ISDIR(sb.st_mode))
+        st = err_set(PCANBNN_ERR_IO, "%s: %s is not a folder", path, d);
+    else if (access(d, W_OK | X_OK) != 0)
+        st = err_set(PCANBNN_ERR_IO, "%s: folder %s is not writable: %s", path, d, strerror(errno));
+    free(dir);
+    return st;
+}
+
 pcanbnn_status_t fio_writer_open(fio_writer_t **out, const char *path)
 {
     ARG_CHECK(out && path && path[0], "fio_writer_open: empty path");
+    struct stat sb;
+    if (stat(path, &sb) == 0 && !S_ISREG(sb.st_mode))
+        return err_set(PCANBNN_ERR_IO, "%s: exists and is %s, not a regular file (refusing to replace it)", path,
+                       kind_name(sb.st_mode));
     fio_writer_t *w = calloc(1, sizeof *w);
     if (!w) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
     size_t n = strlen(path) + 32;
@@ -90,10 +132,23 @@ pcanbnn_status_t fio_writer_open(fio_writer_t **out, const char *path)
         free(w);
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
     }
-    snprintf(w->tmp, n, "%s.tmp.%ld", path, (long)getpid());
-    w->fd = open(w->tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    /* a fresh name next to the target: O_EXCL never opens an existing file and O_NOFOLLOW never a symlink, so a
+     * name planted in advance makes us pick another one instead of writing through it */
+    static unsigned counter;
+    w->fd = -1;
+    int err = EEXIST;
+    for (int attempt = 0; attempt < 64 && w->fd < 0 && err == EEXIST; attempt++) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        unsigned salt = __atomic_add_fetch(&counter, 1u, __ATOMIC_RELAXED);
+        unsigned long r = (unsigned long)ts.tv_nsec * 2654435761ul ^ ((unsigned long)salt << 20) ^
+                          (unsigned long)getpid() * 40503ul;
+        snprintf(w->tmp, n, "%s.tmp.%06lx", path, r & 0xFFFFFFul);
+        w->fd = open(w->tmp, O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+        if (w->fd < 0) err = errno;
+    }
     if (w->fd < 0) {
-        pcanbnn_status_t st = err_set(PCANBNN_ERR_IO, "%s: cannot create temporary file: %s", w->tmp, strerror(errno));
+        pcanbnn_status_t st = err_set(PCANBNN_ERR_IO, "%s: cannot create temporary file: %s", w->tmp, strerror(err));
         free(w->path);
         free(w->tmp);
         free(w);
@@ -178,31 +233,63 @@ pcanbnn_status_t fio_write_file(const char *path, const void *data, size_t len)
     return fio_writer_commit(w);
 }
 
+pcanbnn_status_t fio_open_input(const char *path, int *fd_out, uint64_t *size)
+{
+    *fd_out = -1;
+    struct stat sb;
+    if (stat(path, &sb) != 0)
+        return err_set(errno == ENOENT ? PCANBNN_ERR_NOT_FOUND : PCANBNN_ERR_IO, "%s: cannot open: %s", path,
+                       strerror(errno));
+    if (!S_ISREG(sb.st_mode))
+        return err_set(PCANBNN_ERR_IO, "%s: is %s, not a regular file (refusing to read it)", path,
+                       kind_name(sb.st_mode));
+    /* O_NONBLOCK: should the path have been replaced by a FIFO since the stat, open does not wait for a writer */
+    int fd = open(path, O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0)
+        return err_set(errno == ENOENT ? PCANBNN_ERR_NOT_FOUND : PCANBNN_ERR_IO, "%s: cannot open: %s", path,
+                       strerror(errno));
+    if (fstat(fd, &sb) != 0) {
+        int e = errno;
+        close(fd);
+        return err_set(PCANBNN_ERR_IO, "%s: cannot stat: %s", path, strerror(e));
+    }
+    if (!S_ISREG(sb.st_mode)) {
+        close(fd);
+        return err_set(PCANBNN_ERR_IO, "%s: is %s, not a regular file (refusing to read it)", path,
+                       kind_name(sb.st_mode));
+    }
+    int fl = fcntl(fd, F_GETFL);
+    if (fl >= 0) fcntl(fd, F_SETFL, fl & ~O_NONBLOCK);
+    if (size) *size = (uint64_t)sb.st_size;
+    *fd_out = fd;
+    return PCANBNN_OK;
+}
+
 pcanbnn_status_t fio_map_open(fio_map_t *m, const char *path)
 {
     ARG_CHECK(m && path, "fio_map_open: NULL argument");
     m->data = NULL;
     m->size = 0;
-    int fd = open(path, O_RDONLY | O_CLOEXEC);
-    if (fd < 0)
-        return err_set(errno == ENOENT ? PCANBNN_ERR_NOT_FOUND : PCANBNN_ERR_IO, "%s: cannot open: %s", path,
-                       strerror(errno));
-    struct stat sb;
-    if (fstat(fd, &sb) != 0) {
-        close(fd);
-        return err_set(PCANBNN_ERR_IO, "%s: cannot stat: %s", path, strerror(errno));
-    }
-    if (sb.st_size == 0) {
+    uint64_t fsize = 0;
+    int fd = -1;
+    pcanbnn_status_t st = fio_open_input(path, &fd, &fsize);
+    if (st) return st;
+    if (fsize == 0) {
         close(fd);
         static const uint8_t empty[1];
         m->data = empty;
         return PCANBNN_OK;
     }
-    void *p = mmap(NULL, (size_t)sb.st_size, PROT_READ, MAP_PRIVATE, fd, 0);
+    if (fsize > (uint64_t)SIZE_MAX) {
+        close(fd);
+        return err_set(PCANBNN_ERR_UNSUPPORTED, "%s: %llu bytes do not fit this machine's address space", path,
+                       (unsigned long long)fsize);
+    }
+    void *p = mmap(NULL, (size_t)fsize, PROT_READ, MAP_PRIVATE, fd, 0);
     close(fd);
     if (p == MAP_FAILED) return err_set(PCANBNN_ERR_IO, "%s: cannot map: %s", path, strerror(errno));
     m->data = (const uint8_t *)p;
-    m->size = (size_t)sb.st_size;
+    m->size = (size_t)fsize;
     return PCANBNN_OK;
 }
 
@@ -215,37 +302,84 @@ void fio_map_close(fio_map_t *m)
     }
 }
 
-pcanbnn_status_t fio_read_file(const char *path, char **out, size_t *len)
+pcanbnn_status_t fio_read_file_max(const char *path, size_t max_bytes, char **out, size_t *len)
 {
     ARG_CHECK(path && out, "fio_read_file: NULL argument");
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return err_set(errno == ENOENT ? PCANBNN_ERR_NOT_FOUND : PCANBNN_ERR_IO, "%s: cannot open: %s", path,
-                       strerror(errno));
-    size_t cap = 1 << 16, n = 0;
+    uint64_t fsize = 0;
+    int fd = -1;
+    pcanbnn_status_t st = fio_open_input(path, &fd, &fsize);
+    if (st) return st;
+    if (fsize > (uint64_t)max_bytes) {
+        close(fd);
+        return err_set(PCANBNN_ERR_FORMAT, "%s: %llu bytes, more than the %zu bytes this reader accepts", path,
+                       (unsigned long long)fsize, max_bytes);
+    }
+    size_t cap = (size_t)fsize, n = 0;
     char *buf = malloc(cap + 1);
-    while (buf) {
-        size_t k = fread(buf + n, 1, cap - n, f);
-        n += k;
-        if (n < cap) break;
-        cap *= 2;
-        char *nb = realloc(buf, cap + 1);
-        if (!nb) {
+    if (!buf) {
+        close(fd);
+        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory for %zu bytes", path, cap);
+    }
+    /* read what the file had when it was opened (a file that grows meanwhile is read up to that size) */
+    while (n < cap) {
+        ssize_t k = read(fd, buf + n, cap - n > (1u << 30) ? (1u << 30) : cap - n);
+        if (k < 0) {
+            if (errno == EINTR) continue;
+            int e = errno;
+            close(fd);
             free(buf);
-            buf = NULL;
-        } else {
-            buf = nb;
+            return err_set(PCANBNN_ERR_IO, "%s: read error: %s", path, strerror(e));
         }
+        if (k == 0) break;
+        n += (size_t)k;
     }
-    int err = ferror(f);
-    fclose(f);
-    if (!buf) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-    if (err) {
-        free(buf);
-        return err_set(PCANBNN_ERR_IO, "%s: read error", path);
-    }
+    close(fd);
     buf[n] = '\0';
     *out = buf;
     if (len) *len = n;
     return PCANBNN_OK;
+}
+
+pcanbnn_status_t fio_read_file(const char *path, char **out, size_t *len)
+{
+    return fio_read_file_max(path, FIO_READ_MAX, out, len);
+}
+
+pcanbnn_status_t fio_text_check(const char *path, const char *text, size_t len)
+{
+    const char *z = memchr(text, '\0', len);
+    if (!z) return PCANBNN_OK;
+    size_t line = 1;
+    for (const char *p = text; p < z; p++) line += *p == '\n';
+    return err_set(PCANBNN_ERR_FORMAT, "%s:%zu: binary data (NUL byte at offset %zu) in a text file", path, line,
+                   (size_t)(z - text));
+}
+
+pcanbnn_status_t fio_read_text(const char *path, size_t max_bytes, char **out, size_t *len)
+{
+    char *text = NULL;
+    size_t n = 0;
+    pcanbnn_status_t st = fio_read_file_max(path, max_bytes, &text, &n);
+    if (st) return st;
+    st = fio_text_check(path, text, n);
+    if (st) {
+        free(text);
+        return st;
+    }
+    *out = text;
+    if (len) *len = n;
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_file_read(const char *path, size_t max_bytes, int text, char **data,
+                                               size_t *size)
+{
+    ARG_CHECK(path && data, "pcanbnn_file_read: NULL argument");
+    return text ? fio_read_text(path, max_bytes, data, size) : fio_read_file_max(path, max_bytes, data, size);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_file_check_output(const char *path)
+{
+    ARG_CHECK(path, "pcanbnn_file_check_output: path is NULL");
+    return fio_check_output(path);
 }

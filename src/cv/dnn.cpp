@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "cv/image_io.h"
 
 struct cvdnn_net {
     cv::dnn::Net net;
@@ -232,6 +233,7 @@ pcanbnn_status_t cv_image_read(const char *path, cv_image_t *out)
     ARG_CHECK(path && out, "cv_image_read: path or out is NULL");
     return dnn_guard("cv_image_read", [&]() -> pcanbnn_status_t {
         pcanbnn_status_t st = check_file(path, "image");
+        if (!st) st = cvio_check_image(path);
         if (st) return st;
         cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
         if (img.empty() || img.type() != CV_8UC3)

@@ -41,6 +41,8 @@ extern "C" pcanbnn_status_t cvio_read_image(const char *path, int channels, uint
 {
     if (!path || !pix || !width || !height || (channels != 1 && channels != 3))
         return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "cvio_read_image: bad arguments");
+    pcanbnn_status_t st = cvio_check_image(path);
+    if (st) return st;
     try {
         cv::Mat m = cv::imread(path, channels == 3 ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
         if (m.empty()) return err_set(PCANBNN_ERR_NOT_FOUND, "%s: not found or not a readable image", path);

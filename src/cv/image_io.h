@@ -18,6 +18,14 @@ pcanbnn_status_t cvio_write_png(const char *path, const uint8_t *pix, int width,
  * *pix is malloc'ed (height × width × channels), caller frees with free(). */
 pcanbnn_status_t cvio_read_image(const char *path, int channels, uint8_t **pix, int *width, int *height);
 
+/* Before decoding: `path` must be a regular file, and when its header gives the size (PNG, JPEG, BMP, PNM, GIF,
+ * TIFF is left to OpenCV) width × height must not exceed pcanbnn_max_image_pixels() (PCANBNN_ERR_FORMAT naming
+ * both). Reads at most 64 KiB. */
+pcanbnn_status_t cvio_check_image(const char *path);
+/* Parse width and height from the first n bytes of an image file: 1 when found, 0 for an unknown format or a
+ * header that does not say (also the fuzz target's entry, tests/fuzz/fuzz_image_header.c). */
+int cvio_header_size(const uint8_t *b, size_t n, uint64_t *width, uint64_t *height);
+
 #ifdef __cplusplus
 }
 #endif

@@ -27,6 +27,7 @@
 #include <opencv2/ximgproc/segmentation.hpp>
 
 #include "core/error.h"
+#include "cv/image_io.h"
 
 #define CVP_SS_SEED 1u /* libc's default seed: the order a fresh process gets */
 
@@ -388,6 +389,7 @@ extern "C" pcanbnn_status_t cvp_read_bgr(const char *path, uint8_t **bgr, int *w
             return err_set(PCANBNN_ERR_IO, "%s: cannot access image: %s", path, strerror(errno));
         }
         if (!S_ISREG(st.st_mode)) return err_set(PCANBNN_ERR_IO, "%s: not a regular file", path);
+        if (pcanbnn_status_t pst = cvio_check_image(path)) return pst;
         cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
         if (img.empty()) return err_set(PCANBNN_ERR_FORMAT, "%s: cannot decode the image", path);
         size_t row = (size_t)img.cols * 3;

@@ -20,6 +20,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "cv/image_io.h"
 #include "core/fileio.h"
 
 namespace {
@@ -39,6 +40,7 @@ pcanbnn_status_t read_image(const char *path, int flags, cv::Mat &img)
         return err_set(PCANBNN_ERR_IO, "%s: cannot access image: %s", path, strerror(errno));
     }
     if (!S_ISREG(st.st_mode)) return err_set(PCANBNN_ERR_IO, "%s: not a regular file", path);
+    if (pcanbnn_status_t pst = cvio_check_image(path)) return pst;
     img = cv::imread(path, flags);
     if (img.empty()) return err_set(PCANBNN_ERR_IO, "%s: cannot read or decode the image", path);
     return PCANBNN_OK;

@@ -69,7 +69,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_dataset_read_csv(pcanbnn_dataset_t **out, c
     ARG_CHECK(out != NULL && path != NULL, "pcanbnn_dataset_read_csv: out or path is NULL");
     char *text = NULL;
     size_t len = 0;
-    pcanbnn_status_t st = fio_read_file(path, &text, &len);
+    pcanbnn_status_t st = fio_read_text(path, FIO_TEXT_MAX, &text, &len);
     if (st != PCANBNN_OK) return st;
     char *dir = ds_path_dir(path);
     pcanbnn_dataset_t *ds = NULL;

@@ -30,7 +30,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_dataset_read_kitti(pcanbnn_dataset_t **out,
         st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_dataset_read_kitti: out of memory");
         goto done;
     }
-    st = fio_read_file(poses, &text, &len);
+    st = fio_read_text(poses, FIO_TEXT_MAX, &text, &len);
     if (st != PCANBNN_OK) goto done;
     char *cur = text, *line, *tok[13];
     size_t lineno = 0, frame = 0;

@@ -28,7 +28,7 @@ static pcanbnn_status_t read_groundtruth(const char *path, gt_row_t **rows, size
 {
     char *text = NULL;
     size_t len;
-    pcanbnn_status_t st = fio_read_file(path, &text, &len);
+    pcanbnn_status_t st = fio_read_text(path, FIO_TEXT_MAX, &text, &len);
     if (st != PCANBNN_OK) return st;
     gt_row_t *r = NULL;
     size_t n = 0, cap = 0, lineno = 0;
@@ -101,7 +101,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_dataset_read_tum(pcanbnn_dataset_t **out, c
     }
     st = read_groundtruth(gtp, &gt, &n_gt);
     if (st != PCANBNN_OK) goto done;
-    st = fio_read_file(rgb, &text, &len);
+    st = fio_read_text(rgb, FIO_TEXT_MAX, &text, &len);
     if (st != PCANBNN_OK) goto done;
     char *cur = text, *line, *tok[3];
     size_t lineno = 0, n_rows = 0;

@@ -141,7 +141,14 @@ static pcanbnn_status_t codec_parse(pcanbnn_codec_t **out, pcanbnn_context_t *ct
              path, dp, pcanbnn_binarizer_name((pcanbnn_binarizer_t)kind), d, bits);
     if (flags & ~(PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER))
         FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'flags' = 0x%x has unknown bits", path, flags);
-    uint64_t want = CODEC_HEADER + (uint64_t)D * 4 + (uint64_t)D * d * 4 + (uint64_t)dp * bits * 4 + (uint64_t)d * 8;
+    /* the expected size in checked 64-bit arithmetic: D * d alone can reach 2^64 */
+    uint64_t want = 0, t = 0;
+    int wrap = __builtin_mul_overflow((uint64_t)D, (uint64_t)d, &t) || __builtin_mul_overflow(t, (uint64_t)4, &t);
+    want = CODEC_HEADER + (uint64_t)D * 4 + (uint64_t)dp * bits * 4 + (uint64_t)d * 8; /* < 2^40 */
+    wrap = wrap || __builtin_add_overflow(want, t, &want);
+    if (wrap || want > (uint64_t)FIO_READ_MAX)
+        FAIL(PCANBNN_ERR_FORMAT, "%s: header fields D = %u, d = %u: the shape needs more than the %zu bytes a codec "
+             "may have", path, D, d, FIO_READ_MAX);
     if (get_u64(h + 72) != want)
         FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'file_size' = %" PRIu64 ", the shape needs %" PRIu64, path,
              get_u64(h + 72), want);

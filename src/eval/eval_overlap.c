@@ -75,7 +75,7 @@ static pcanbnn_status_t cache_read(const char *path, const char *settings, pair_
     FILE *probe = fopen(path, "rb");
     if (!probe) return PCANBNN_OK;
     fclose(probe);
-    pcanbnn_status_t st = fio_read_file(path, &text, &len);
+    pcanbnn_status_t st = fio_read_text(path, FIO_TEXT_MAX, &text, &len);
     if (st) {
         log_msg(PCANBNN_LOG_WARN, "%s: not readable, recomputing the overlaps (%s)", path, pcanbnn_last_error());
         pcanbnn_clear_error();

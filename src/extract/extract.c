@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "core/error.h"
+#include "core/fileio.h"
 #include "cnn/cnn.h"
 #include "core/context.h"
 #include "cv/dnn.h"
@@ -275,6 +276,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_extract_features(pcanbnn_model_t *model, co
                                                       pcanbnn_extract_summary_t *summary)
 {
     ARG_CHECK(model && images && out_path, "pcanbnn_extract_features: model, images or out_path is NULL");
+    pcanbnn_status_t st = fio_check_output(out_path); /* before the long extraction, not after it */
+    if (st) return st;
     if (!parts)
         return extract_run(model, extract_whole_image, NULL, proposer_name ? proposer_name : "whole-image", images,
                            n_images, out_path, progress, progress_user, summary);

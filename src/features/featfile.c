@@ -28,6 +28,7 @@
 
 #include <inttypes.h>
 #include <stdlib.h>
+#include <math.h>
 #include <string.h>
 
 #include "core/error.h"
@@ -211,10 +212,12 @@ pcanbnn_status_t featfile_open(const char *path, feat_set_t *out)
     if (st) return st;
     const uint8_t *d = m.data;
     size_t size = m.size;
-#define FAIL(code, ...)                       \
-    do {                                      \
-        fio_map_close(&m);                    \
-        return err_set(code, __VA_ARGS__);    \
+/* the message reads the mapping (header fields, offsets): format it first, unmap after */
+#define FAIL(code, ...)                                        \
+    do {                                                       \
+        pcanbnn_status_t fail_st_ = err_set(code, __VA_ARGS__); \
+        fio_map_close(&m);                                     \
+        return fail_st_;                                       \
     } while (0)
 
     if (size < 12 || memcmp(d, FEAT_MAGIC, 8) != 0)
@@ -277,6 +280,13 @@ pcanbnn_status_t featfile_open(const char *path, feat_set_t *out)
                                                                    d + soff[k] + ssize[k] - 1)
             FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s): not one NUL-terminated string", path, k, sec_name[k]);
 
+    {
+        const float *desc = (const float *)(d + soff[2]);
+        for (uint64_t i = 0; i < P * (uint64_t)dim; i++)
+            if (!isfinite(desc[i]))
+                FAIL(PCANBNN_ERR_FORMAT, "%s: descriptor of part %" PRIu64 ", dimension %" PRIu64 " is not finite",
+                     path, i / dim, i % dim);
+    }
     char **names = calloc(n_images ? n_images : 1, sizeof *names);
     if (!names) FAIL(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory for %u names", path, n_images);
     const char *p = (const char *)(d + soff[3]), *end = p + ssize[3];

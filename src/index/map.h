@@ -79,6 +79,19 @@ struct pcanbnn_map {
     uint32_t name_hash_cap;
 };
 
+/* A map's settings, and the one rule for them that the API (create, set_option, set_library) and the loader
+ * share: a map that the API could not have built is refused at load. The message starts with `who` (a path or
+ * "map option") and names the field; `code` is the status to fail with (INVALID_ARGUMENT or FORMAT). */
+typedef struct map_settings {
+    pcanbnn_method_t method;
+    unsigned bits, dim, radius, class_size, library_k;
+    uint32_t n_lib; /* codes in the experience library, 0 without one */
+    int inverted;
+} map_settings_t;
+pcanbnn_status_t map_settings_check(const map_settings_t *s, pcanbnn_status_t code, const char *who);
+/* The settings of an existing map. */
+map_settings_t map_settings_of(const pcanbnn_map_t *m);
+
 /* ---- helpers shared by index/ and search/ ---- */
 
 static inline int map_is_binary(const pcanbnn_map_t *m)

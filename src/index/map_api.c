@@ -57,6 +57,47 @@ PCANBNN_API pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsi
     return PCANBNN_OK;
 }
 
+map_settings_t map_settings_of(const pcanbnn_map_t *m)
+{
+    map_settings_t s = {m->method, m->bits, m->dim, m->radius, m->class_size, m->library_k, m->lib ? m->n_lib : 0,
+                        m->inverted};
+    return s;
+}
+
+pcanbnn_status_t map_settings_check(const map_settings_t *s, pcanbnn_status_t code, const char *who)
+{
+    int binary = s->method == PCANBNN_METHOD_BIN || s->method == PCANBNN_METHOD_BODW;
+    int real = s->method == PCANBNN_METHOD_DCNN || s->method == PCANBNN_METHOD_PCA || s->method == PCANBNN_METHOD_BODF;
+    if (!binary && !real) return err_set(code, "%s: field 'method' = %d is unknown", who, (int)s->method);
+    if (binary && (s->bits < 1 || s->bits > MAP_MAX_BITS))
+        return err_set(code, "%s: field 'bits' = %u, expected 1 to %u", who, s->bits, MAP_MAX_BITS);
+    if (binary && s->dim) return err_set(code, "%s: field 'dim' = %u, a binary map has none", who, s->dim);
+    if (real && s->bits) return err_set(code, "%s: field 'bits' = %u, a real-valued map has none", who, s->bits);
+    if (real && s->dim > 65536) return err_set(code, "%s: field 'dim' = %u, expected at most 65536", who, s->dim);
+    if (s->radius > s->bits)
+        return err_set(code, "%s: field 'radius' = %u exceeds the %u bits", who, s->radius, s->bits);
+    uint64_t max_class = binary ? (s->bits >= 16 ? 65536u : (1u << s->bits)) : 0;
+    if (s->class_size > max_class)
+        return err_set(code, "%s: field 'class_size' = %u exceeds %llu (2^bits, at most 65536)", who, s->class_size,
+                       (unsigned long long)max_class);
+    unsigned max_k = binary ? 1024u : 1u;
+    if (s->library_k < 1 || s->library_k > max_k)
+        return err_set(code, "%s: field 'library_k' = %u, expected 1 to %u", who, s->library_k, max_k);
+    if (s->n_lib && !binary) return err_set(code, "%s: field 'n_lib' = %u, only binary maps have a library", who, s->n_lib);
+    if (s->n_lib && s->library_k > s->n_lib)
+        return err_set(code, "%s: field 'library_k' = %u exceeds the library's %u codes", who, s->library_k, s->n_lib);
+    if (s->radius && (s->n_lib || s->class_size))
+        return err_set(code, "%s: field 'radius' = %u: a radius applies to full-library balls, not with a library or "
+                       "a class size", who, s->radius);
+    if (s->class_size && s->n_lib)
+        return err_set(code, "%s: field 'class_size' = %u: a class size applies to the full library, not with a "
+                       "library", who, s->class_size);
+    if (s->inverted && (!binary || s->bits > MAP_MAX_INVERTED_BITS))
+        return err_set(code, "%s: field 'inverted' = %d: an inverted file needs a binary map of at most %u bits", who,
+                       s->inverted, MAP_MAX_INVERTED_BITS);
+    return PCANBNN_OK;
+}
+
 pcanbnn_status_t map_new(pcanbnn_map_t **out, pcanbnn_context_t *ctx, pcanbnn_method_t method, unsigned param)
 {
     int binary = method == PCANBNN_METHOD_BIN || method == PCANBNN_METHOD_BODW;
@@ -144,24 +185,18 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_
     if (key == PCANBNN_MAP_INVERTED) return map_set_inverted(map, (int)value);
     ARG_CHECK(map->n_images == 0, "map option %d: place-class settings can only change while the map is empty",
               (int)key);
+    map_settings_t ns = map_settings_of(map);
     switch (key) {
-    case PCANBNN_MAP_RADIUS:
-        ARG_CHECK(value == 0 || (!map->lib && !map->class_size),
-                  "map option: a radius applies to full-library balls, not with a library or a class size");
-        map->radius = (unsigned)value;
-        break;
-    case PCANBNN_MAP_CLASS_SIZE:
-        ARG_CHECK(value == 0 || (!map->lib && !map->radius),
-                  "map option: a class size applies to the full library without a radius");
-        map->class_size = (unsigned)value;
-        break;
-    case PCANBNN_MAP_LIBRARY_K:
-        ARG_CHECK(!map->lib || value <= map->n_lib, "map option: k = %lld exceeds the library's %u codes",
-                  (long long)value, map->n_lib);
-        map->library_k = (unsigned)value;
-        break;
+    case PCANBNN_MAP_RADIUS: ns.radius = (unsigned)value; break;
+    case PCANBNN_MAP_CLASS_SIZE: ns.class_size = (unsigned)value; break;
+    case PCANBNN_MAP_LIBRARY_K: ns.library_k = (unsigned)value; break;
     default: break;
     }
+    st = map_settings_check(&ns, PCANBNN_ERR_INVALID_ARGUMENT, "map option");
+    if (st) return st;
+    map->radius = ns.radius;
+    map->class_size = ns.class_size;
+    map->library_k = ns.library_k;
     return PCANBNN_OK;
 }
 
@@ -183,16 +218,16 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const u
     ARG_CHECK(map && codes && n_codes, "pcanbnn_map_set_library: NULL or empty library");
     ARG_CHECK(map_is_binary(map), "pcanbnn_map_set_library: only binary maps have a code library");
     ARG_CHECK(map->n_images == 0 && !map->lib, "pcanbnn_map_set_library: the map must be empty and have no library");
-    ARG_CHECK(map->radius == 0 && map->class_size == 0,
-              "pcanbnn_map_set_library: radius and class size apply to the full library only");
     ARG_CHECK(n_codes < UINT32_MAX, "pcanbnn_map_set_library: too many codes");
-    ARG_CHECK(map->library_k <= n_codes, "pcanbnn_map_set_library: k = %u exceeds the %zu codes", map->library_k,
-              n_codes);
+    map_settings_t ns = map_settings_of(map);
+    ns.n_lib = (uint32_t)n_codes;
+    pcanbnn_status_t st = map_settings_check(&ns, PCANBNN_ERR_INVALID_ARGUMENT, "pcanbnn_map_set_library");
+    if (st) return st;
     uint64_t mask = map->bits == 32 ? 0xFFFFFFFFull : ((1ull << map->bits) - 1);
     for (size_t i = 0; i < n_codes; i++)
         ARG_CHECK((codes[i] & ~mask) == 0, "pcanbnn_map_set_library: code %zu has bits above bit %u", i,
                   map->bits - 1);
-    pcanbnn_status_t st = map_own(map);
+    st = map_own(map);
     if (st) return st;
     uint32_t *lib = malloc(n_codes * sizeof *lib);
     if (!lib) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "map: out of memory for the library");

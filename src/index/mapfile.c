@@ -10,6 +10,7 @@
  * counts in the header, every checksum is verified, and the contents are validated (offsets non-decreasing,
  * codes within their bits, names terminated, postings ascending and in range) so that a damaged file is refused
  * before any search trusts it. Saving is deterministic: save → load → save gives the same bytes. */
+#include <math.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -194,6 +195,11 @@ static pcanbnn_status_t validate(const char *path, const pcanbnn_map_t *m, const
         for (uint32_t i = 0; i < h->n_codes; i++)
             if (m->codes[i] & ~mask)
                 return BAD(PCANBNN_ERR_FORMAT, "%s: code %u = 0x%x exceeds %u bits", path, i, m->codes[i], m->bits);
+    if (m->vecs)
+        for (uint64_t i = 0; i < (uint64_t)h->n_codes * m->dim; i++)
+            if (!isfinite(m->vecs[i]))
+                return BAD(PCANBNN_ERR_FORMAT, "%s: vector %llu, dimension %llu is not finite", path,
+                           (unsigned long long)(i / m->dim), (unsigned long long)(i % m->dim));
     if (m->class_off) {
         st = check_offsets(path, "class offsets", m->class_off, n, h->n_class_codes, 1, UINT32_MAX);
         if (st) return st;
@@ -224,6 +230,14 @@ static pcanbnn_status_t validate(const char *path, const pcanbnn_map_t *m, const
     return PCANBNN_OK;
 }
 
+/* every message is formatted before the mapping is closed (it may read f.size or the mapped bytes) */
+#define LOAD_FAIL(code, ...)                                    \
+    do {                                                        \
+        pcanbnn_status_t fail_st_ = BAD(code, __VA_ARGS__);     \
+        fio_map_close(&f);                                      \
+        return fail_st_;                                        \
+    } while (0)
+
 pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
 {
     fio_map_t f;
@@ -231,70 +245,57 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
     if (st) return st;
     file_header_t h;
     sec_entry_t table[SEC_COUNT];
-    if (f.size < sizeof h) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_FORMAT, "%s: truncated: %zu bytes, a map file has at least %u", path, f.size,
-                   HEADER_BYTES);
-    }
+    if (f.size < sizeof h)
+        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: truncated: %zu bytes, a map file has at least %u", path, f.size,
+                  HEADER_BYTES);
     memcpy(&h, f.data, sizeof h);
-    if (memcmp(h.magic, MAPFILE_MAGIC, 8) != 0) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_FORMAT, "%s: not a pcanbnn map file (bad magic)", path);
-    }
-    if (h.endian != MAPFILE_ENDIAN) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_FORMAT, "%s: written with another byte order", path);
-    }
-    if (h.version != MAPFILE_VERSION) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_VERSION, "%s: map format version %u, this library reads version %u", path, h.version,
-                   MAPFILE_VERSION);
-    }
+    if (memcmp(h.magic, MAPFILE_MAGIC, 8) != 0)
+        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: not a pcanbnn map file (bad magic)", path);
+    if (h.endian != MAPFILE_ENDIAN)
+        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: written with another byte order", path);
+    if (h.version != MAPFILE_VERSION)
+        LOAD_FAIL(PCANBNN_ERR_VERSION, "%s: map format version %u, this library reads version %u", path, h.version,
+                  MAPFILE_VERSION);
     if (h.header_bytes != HEADER_BYTES || h.n_sections == 0 || h.n_sections > SEC_COUNT ||
-        f.size < HEADER_BYTES + h.n_sections * sizeof(sec_entry_t)) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_FORMAT, "%s: damaged header (size %u, %u sections)", path, h.header_bytes,
-                   h.n_sections);
-    }
+        f.size < HEADER_BYTES + h.n_sections * sizeof(sec_entry_t))
+        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: damaged header (size %u, %u sections)", path, h.header_bytes,
+                  h.n_sections);
     memcpy(table, f.data + HEADER_BYTES, h.n_sections * sizeof(sec_entry_t));
     uint32_t crc = fio_crc32c(fio_crc32c(0, &h, offsetof(file_header_t, crc)), table,
                               h.n_sections * sizeof(sec_entry_t));
-    if (crc != h.crc) {
+    if (crc != h.crc)
+        LOAD_FAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in the header", path);
+    if (h.file_size != f.size)
+        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: %s: %zu bytes, the header says %llu", path,
+                  f.size < h.file_size ? "truncated" : "trailing bytes", f.size, (unsigned long long)h.file_size);
+    /* settings: the rule the API applies (map_settings_check), then what the file's layout adds */
+    map_settings_t hs = {(pcanbnn_method_t)h.method, h.bits, h.dim, h.radius, h.class_size, h.library_k, h.n_lib,
+                         (int)h.inverted};
+    st = map_settings_check(&hs, PCANBNN_ERR_FORMAT, path);
+    if (st) {
         fio_map_close(&f);
-        return BAD(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in the header", path);
+        return st;
     }
-    if (h.file_size != f.size) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_FORMAT, "%s: %s: %zu bytes, the header says %llu", path,
-                   f.size < h.file_size ? "truncated" : "trailing bytes", f.size, (unsigned long long)h.file_size);
-    }
-    /* settings */
     int binary = h.method == PCANBNN_METHOD_BIN || h.method == PCANBNN_METHOD_BODW;
     int real = h.method == PCANBNN_METHOD_DCNN || h.method == PCANBNN_METHOD_PCA || h.method == PCANBNN_METHOD_BODF;
     if ((!binary && !real) || (binary && (h.bits < 1 || h.bits > MAP_MAX_BITS || h.dim)) ||
         (real && (h.bits || (h.n_images && (h.dim < 1 || h.dim > 65536)))) || h.radius > h.bits ||
         (h.inverted && (!binary || h.bits > MAP_MAX_INVERTED_BITS)) || h.n_images == UINT32_MAX ||
         (h.explicit_classes && !binary) || (h.n_lib && !binary) || h.library_k < 1 ||
-        h.explicit_classes != (h.n_lib != 0 || h.class_size != 0)) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_FORMAT, "%s: inconsistent settings (method %u, bits %u, dim %u, radius %u)", path,
-                   h.method, h.bits, h.dim, h.radius);
-    }
+        h.explicit_classes != (h.n_lib != 0 || h.class_size != 0))
+        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: inconsistent settings (method %u, bits %u, dim %u, radius %u)", path,
+                  h.method, h.bits, h.dim, h.radius);
     sec_src_t want[SEC_COUNT];
     int nw = map_sections(&h, want, NULL);
-    if ((uint32_t)nw != h.n_sections) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_FORMAT, "%s: %u sections, the settings call for %d", path, h.n_sections, nw);
-    }
+    if ((uint32_t)nw != h.n_sections)
+        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: %u sections, the settings call for %d", path, h.n_sections, nw);
     const void *ptr[SEC_COUNT + 1] = {0};
     for (int i = 0; i < nw; i++) {
         const sec_entry_t *e = &table[i];
         const char *name = e->id >= 1 && e->id <= SEC_COUNT ? sec_names[e->id] : "?";
         if (e->id != want[i].id || e->size != want[i].size || e->offset % MAPFILE_ALIGN || e->offset > f.size ||
-            e->size > f.size - e->offset) {
-            fio_map_close(&f);
-            return BAD(PCANBNN_ERR_FORMAT, "%s: section %d (%s): wrong id, size or place", path, i, name);
-        }
+            e->size > f.size - e->offset)
+            LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s): wrong id, size or place", path, i, name);
         ptr[e->id] = f.data + e->offset;
     }
     /* checksums, one section per thread (the codes and the postings are the two big ones) */
@@ -306,23 +307,17 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
             if (bad < 0 || i < bad) bad = i;
         }
     }
-    if (bad >= 0) {
-        fio_map_close(&f);
-        return BAD(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in section %d (%s)", path, bad, sec_names[table[bad].id]);
-    }
+    if (bad >= 0)
+        LOAD_FAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in section %d (%s)", path, bad, sec_names[table[bad].id]);
     /* the bytes no checksum covers (padding before each section and at the end) must be zero */
     uint64_t at = HEADER_BYTES + (uint64_t)nw * sizeof(sec_entry_t);
     for (int i = 0; i <= nw; i++) {
         uint64_t end = i < nw ? table[i].offset : f.size;
-        if (end < at) {
-            fio_map_close(&f);
-            return BAD(PCANBNN_ERR_FORMAT, "%s: section %d overlaps the one before it", path, i);
-        }
+        if (end < at)
+            LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: section %d overlaps the one before it", path, i);
         for (uint64_t p = at; p < end; p++)
-            if (f.data[p]) {
-                fio_map_close(&f);
-                return BAD(PCANBNN_ERR_FORMAT, "%s: damaged padding at byte %llu", path, (unsigned long long)p);
-            }
+            if (f.data[p])
+                LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: damaged padding at byte %llu", path, (unsigned long long)p);
         if (i < nw) at = table[i].offset + table[i].size;
     }
     m->method = (pcanbnn_method_t)h.method;

@@ -8,11 +8,13 @@ double rank_from_counts(uint64_t better, uint64_t equal, pcanbnn_ties_t ties)
 {
     switch (ties) {
     case PCANBNN_TIES_OPTIMISTIC: return 1.0 + (double)better;
-    case PCANBNN_TIES_PESSIMISTIC: return (double)better + (double)equal;
+    case PCANBNN_TIES_PESSIMISTIC: return (double)better + (double)(equal ? equal : 1);
     case PCANBNN_TIES_EXPECTED: break;
     }
-    /* expected rank under uniformly random tie breaking: 1 + #better + #(equal, excluding self)/2 */
-    return 1.0 + (double)better + 0.5 * (double)(equal - 1);
+    /* expected rank under uniformly random tie breaking: 1 + #better + #(equal, excluding self)/2. `equal` counts
+     * the image itself, so it is at least 1 for a real score; a score equal to nothing (NaN) ties with none
+     * rather than wrapping equal - 1 to 2^64 - 1. */
+    return 1.0 + (double)better + 0.5 * (double)(equal ? equal - 1 : 0);
 }
 
 void rank_hist_u32(uint32_t *hist, uint32_t max_score, const uint32_t *scores, uint32_t n)

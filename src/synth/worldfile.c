@@ -70,7 +70,7 @@ pcanbnn_status_t worldfile_read(const char *path, syn_params_t *p)
 {
     char *text = NULL;
     size_t len = 0;
-    pcanbnn_status_t st = fio_read_file(path, &text, &len);
+    pcanbnn_status_t st = fio_read_text(path, FIO_CONFIG_MAX, &text, &len);
     if (st != PCANBNN_OK) return st;
     member_t m[48];
     int nm = 0;
@@ -213,6 +213,15 @@ pcanbnn_status_t worldfile_read(const char *path, syn_params_t *p)
         } else {
             double v = strtod(e->val, &end);
             if (!isfinite(v)) end = (char *)e->val;
+            /* integer members: out-of-range doubles are refused before the cast (which would be undefined) */
+            int integral = !strcmp(key, "width") || !strcmp(key, "height") || !strcmp(key, "views_per_path") ||
+                           !strcmp(key, "neighbours") || !strcmp(key, "overlap_width") ||
+                           !strcmp(key, "overlap_height");
+            if (integral && !(v >= -1e9 && v <= 1e9)) {
+                st = err_set(PCANBNN_ERR_FORMAT, "%s:%zu: member '%s': %s is out of range", path, e->line, key,
+                             e->val);
+                goto done;
+            }
             if (!strcmp(key, "generator")) {
                 if (v != SYN_GENERATOR_VERSION) {
                     st = err_set(PCANBNN_ERR_VERSION, "%s:%zu: member 'generator': world generator %g, this library has %d",
