@@ -26,7 +26,7 @@ FUZZ_LIB_C := $(filter-out src/cl/%,$(filter $(addsuffix /%,$(CORE_DIRS)),$(ALL_
 FUZZ_LIB_OBJ := $(FUZZ_LIB_C:%.c=$(FUZZ_BUILD)/obj/%.o)
 FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
 FUZZ_CFLAGS := -std=c11 -O1 -g -fopenmp -ffp-contract=off -DPCANBNN_BUILDING -DPCANBNN_NO_OPENCL -Iinclude -Isrc \
-               -Wall -Wno-unused-parameter -Wno-unused-function $(FUZZ_SAN)
+               -Wall -Wno-unused-parameter -Wno-unused-function -Wno-unknown-pragmas -fno-omit-frame-pointer
 
 .PHONY: fuzz fuzz-build fuzz-deps
 fuzz-deps:
@@ -36,10 +36,18 @@ $(FUZZ_BUILD)/.deps-ok: tools/deps.sh
 	$(Q)sh tools/deps.sh fuzz
 	$(Q)mkdir -p $(FUZZ_BUILD) && touch $@
 
+# The compute kernels (src/host/: unrolled SIMD loops, no parsing) are built plainly: instrumented they take
+# minutes to compile, and the sanitizer tiers of `make test` cover them. clang ignores `#pragma GCC target`, so
+# the SIMD twins get their level as flags (still chosen at run time).
+FUZZ_INSTR := $(FUZZ_SAN) -fsanitize=fuzzer-no-link
+$(FUZZ_BUILD)/obj/src/host/%.o: FUZZ_INSTR :=
+$(FUZZ_BUILD)/obj/src/host/%_avx2.o: FUZZ_XFLAGS = -mavx2 -mfma -mpopcnt -mbmi2
+$(FUZZ_BUILD)/obj/src/host/%_avx512.o: FUZZ_XFLAGS = -mavx512f -mavx512bw -mavx512vl -mavx512vpopcntdq \
+    -mavx512bitalg -mavx2 -mfma -mpopcnt -mbmi2
 $(FUZZ_BUILD)/obj/%.o: %.c $(FUZZ_BUILD)/.deps-ok
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  FUZZCC  $<")
-	$(Q)$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -MMD -MP -c $< -o $@
+	$(Q)$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_XFLAGS) $(FUZZ_INSTR) -MMD -MP -c $< -o $@
 
 $(FUZZ_BUILD)/libfuzzparsers.a: $(FUZZ_LIB_OBJ)
 	$(Q)rm -f $@ && ar rcs $@ $^
@@ -47,7 +55,7 @@ $(FUZZ_BUILD)/libfuzzparsers.a: $(FUZZ_LIB_OBJ)
 $(FUZZ_BUILD)/obj/tests/fuzz/%_crc.o: tests/fuzz/%.c $(FUZZ_BUILD)/.deps-ok
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  FUZZCC  $< (checksums fixed)")
-	$(Q)$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -DFUZZ_FIX_CRC -MMD -MP -c $< -o $@
+	$(Q)$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_INSTR) -DFUZZ_FIX_CRC -MMD -MP -c $< -o $@
 
 $(FUZZ_BUILD)/fuzz_%: $(FUZZ_BUILD)/obj/tests/fuzz/fuzz_%.o $(FUZZ_BUILD)/libfuzzparsers.a
 	@$(if $(Q),echo "  FUZZLD  $@")

@@ -19,11 +19,13 @@ for t in "$@"; do
     work="$FB/corpus/$t"
     mkdir -p "$work"
     log="$FB/logs/$t.log"
-    # libFuzzer: the first folder collects new inputs, the others are only read
+    # libFuzzer: the first folder collects new inputs, the others (those that exist) are only read
+    dirs=""
+    for d in "tests/fuzz/corpus/$base" "$FB/seeds/$base" "tests/fuzz/regress/$t"; do [ -d "$d" ] && dirs="$dirs $d"; done
     ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=1" UBSAN_OPTIONS="print_stacktrace=1" OMP_NUM_THREADS=1 \
     nice -n 10 "$FB/fuzz_$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
         -print_final_stats=1 -artifact_prefix="$FB/artifacts/$t-" \
-        "$work" "tests/fuzz/corpus/$base" "$FB/seeds/$base" "tests/fuzz/regress/$t" > "$log" 2>&1
+        "$work" $dirs > "$log" 2>&1
     rc=$?
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
     line="$t: ${runs:-?} runs in $secs s"
