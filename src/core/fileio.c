@@ -95,8 +95,6 @@ pcanbnn_status_t fio_check_output(const char *path)
         if (!S_ISREG(sb.st_mode))
             return err_set(PCANBNN_ERR_IO, "%s: exists and is %s, not a regular file (refusing to replace it)", path,
                            kind_name(sb.st_mode));
-        if (access(path, W_OK) != 0)
-            return err_set(PCANBNN_ERR_IO, "%s: cannot be replaced: %s", path, strerror(errno));
     } else if (errno != ENOENT) {
         return err_set(PCANBNN_ERR_IO, "%s: cannot stat: %s", path, strerror(errno));
     }

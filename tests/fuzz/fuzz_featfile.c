@@ -26,11 +26,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     free(b);
     feat_set_t fs;
     if (featfile_open(path, &fs)) return 0;
+    /* touch every name, box and the first dimension of every descriptor (ASan checks the bounds) */
     volatile size_t sum = strlen(fs.model) + strlen(fs.proposer);
+    volatile float fsum = 0;
     for (uint32_t i = 0; i < fs.n_images; i++) {
         sum += strlen(fs.names[i]);
-        for (uint32_t p = fs.off[i]; p < fs.off[i + 1]; p++) sum += (size_t)fs.boxes[4 * p] + (size_t)fs.desc[(size_t)p * fs.dim];
+        for (uint32_t p = fs.off[i]; p < fs.off[i + 1]; p++) {
+            sum += (size_t)(uint32_t)fs.boxes[4 * p];
+            fsum += fs.desc[(size_t)p * fs.dim];
+        }
     }
+    (void)sum;
+    (void)fsum;
     featset_free(&fs);
     return 0;
 }
