@@ -12,8 +12,8 @@
 # The *_crc targets are the same parser with the checksums recomputed after mutation (FUZZ_FIX_CRC), so that
 # mutated inputs get past the CRC checks.
 
-FUZZ_BASE := map featfile codec kcache csv kitti tum manifest world matches image_header
-FUZZ_CRC := map featfile codec kcache world
+FUZZ_BASE := map featfile codec kcache csv kitti tum manifest world matches image_header shards
+FUZZ_CRC := map featfile codec kcache world shards
 FUZZ_ALL := $(FUZZ_BASE) $(FUZZ_CRC:%=%_crc)
 FUZZ_TARGETS ?= $(FUZZ_ALL)
 FUZZ_SECONDS ?= 60

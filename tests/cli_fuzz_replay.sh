@@ -17,5 +17,5 @@ for r in "$BUILD"/tests/fuzz/replay_*; do
     echo "$name: $out"
     n=$((n + 1))
 done
-[ "$n" -ge 16 ] || { echo "expected 16 replay programs, found $n"; exit 1; }
+[ "$n" -ge 18 ] || { echo "expected 18 replay programs, found $n"; exit 1; }
 echo "fuzz replay: $n targets"

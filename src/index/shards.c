@@ -78,7 +78,12 @@ PCANBNN_API pcanbnn_status_t pcanbnn_shards_open_memory(pcanbnn_shards_t **out, 
     const char *ls = last;
     while (ls > txt && ls[-1] != '\n') ls--;
     unsigned crc_file = 0;
-    if (ls == txt || sscanf(ls, "end 0x%8x", &crc_file) != 1)
+    /* the bytes need not end in a NUL (a memory buffer): the last line is parsed from a bounded copy */
+    char endl[32];
+    const size_t ll = (size_t)(last - ls) < sizeof endl - 1 ? (size_t)(last - ls) : sizeof endl - 1;
+    memcpy(endl, ls, ll);
+    endl[ll] = '\0';
+    if (ls == txt || sscanf(endl, "end 0x%8x", &crc_file) != 1)
         return err_set(PCANBNN_ERR_FORMAT, "%s: shard manifest without its closing 'end' line (truncated?)", src);
     if (fio_crc32c(0, txt, (size_t)(ls - txt)) != crc_file)
         return err_set(PCANBNN_ERR_CHECKSUM, "%s: shard manifest checksum mismatch", src);
@@ -100,7 +105,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_shards_open_memory(pcanbnn_shards_t **out, 
              !next_line(&p, end, line, sizeof line) ||
              sscanf(line, "codec 0x%8x %llu", &codec_crc, &codec_bytes) != 2 ||
              !next_line(&p, end, line, sizeof line) || sscanf(line, "shards %zu", &n) != 1 || n == 0 ||
-             n > (size_t)1 << 20)
+             n > (size_t)1 << 20 || n > (size_t)(end - p) / 40) /* a shard line has more than 40 bytes: no
+                                                                    allocation beyond what the text can describe */
         st = err_set(PCANBNN_ERR_FORMAT, "%s: shard manifest: damaged header lines", src);
     size_t dl = strlen(dir);
     if (!st) {
