@@ -538,6 +538,115 @@ PCANBNN_API const char *pcanbnn_eval_missing(const pcanbnn_eval_t *ev);
 
 /* ==== end: eval ==== */
 
+/* ==== section: verify ==== */
+
+/* Verified localization: the top K places of an NBNN search re-ranked by geometric consistency, as robots check
+ * their candidates before trusting one. Each image's keypoints are SIFT (OpenCV), the strongest `cap` by response,
+ * with a compact descriptor: RootSIFT (the square root of the L1-normalised SIFT vector) quantised to 8 bits per
+ * component (docs/verification.md measures what that does to VFC inlier counts). A keypoint store keeps them for
+ * every image of a map in a sidecar file (MAP.kps); the query's are detected once per query. Re-ranking matches
+ * the query's keypoints with each candidate's (ratio test on squared distances, as pcanbnn_overlap), verifies the
+ * putative matches (VFC, RANSAC or none: pcanbnn_vfc_options_t) and orders the K by inlier count, the NBNN score
+ * breaking ties. Threads: keypoint sets and stores are read-only once made and may be shared by any number of
+ * threads; pcanbnn_rerank is reentrant. */
+
+/** Keypoints of one image (positions and 8-bit RootSIFT descriptors). */
+typedef struct pcanbnn_keypoints pcanbnn_keypoints_t;
+
+/** Default cap of keypoints per image (strongest by response). */
+#define PCANBNN_KEYPOINTS_DEFAULT_CAP 1000
+
+/** Detect the keypoints of the image file at path (read as grey); cap 1 .. 100000 strongest kept. A missing file
+ *  → PCANBNN_ERR_NOT_FOUND, an undecodable one → PCANBNN_ERR_IO, naming the path; an image without keypoints is
+ *  not an error (count 0). The caller owns *out (pcanbnn_keypoints_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_keypoints_detect(pcanbnn_keypoints_t **out,
+                                                                       const char *path, int cap);
+/** The same on pixels in memory: width × height, `channels` 1 (grey) or 3 (BGR), rows `stride` bytes apart
+ *  (≥ channels · width); borrowed, read during the call only. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_keypoints_detect_pixels(pcanbnn_keypoints_t **out,
+                                                                              const uint8_t *pixels, int width,
+                                                                              int height, size_t stride,
+                                                                              int channels, int cap);
+/** Destroy keypoints; NULL is a no-op. */
+PCANBNN_API void pcanbnn_keypoints_destroy(pcanbnn_keypoints_t *kp);
+/** Number of keypoints; *xy (if not NULL) receives their n × 2 pixel positions (x = column), borrowed. */
+PCANBNN_API size_t pcanbnn_keypoints_count(const pcanbnn_keypoints_t *kp, const float **xy);
+
+/** The keypoints of every image of a map, in the map's image order, checked against the map by image name. */
+typedef struct pcanbnn_kpstore pcanbnn_kpstore_t;
+
+/** Build a store for every image of map: image i is read from its map name, prefixed by "image_root/" when
+ *  image_root is not NULL and the name is relative. threads ≤ 0: all cores. progress: stage "keypoints"
+ *  (NULL for none). An image that cannot be read fails the call (naming it) unless skip_missing is non-zero:
+ *  then it is stored as missing (pcanbnn_kpstore_image reports it; re-ranking reports such candidates). The
+ *  caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_kpstore_build(pcanbnn_kpstore_t **out,
+                                                                    const pcanbnn_map_t *map,
+                                                                    const char *image_root, int cap,
+                                                                    int skip_missing, int threads,
+                                                                    pcanbnn_progress_fn progress, void *user);
+/** Bring the store in step with map after images were added or removed: entries are kept by name (in the map's
+ *  new order), images new to the map are detected as pcanbnn_kpstore_build does (with the store's cap), removed
+ *  ones dropped. On failure the store is unchanged. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_kpstore_sync(pcanbnn_kpstore_t *store,
+                                                                   const pcanbnn_map_t *map,
+                                                                   const char *image_root, int skip_missing,
+                                                                   int threads, pcanbnn_progress_fn progress,
+                                                                   void *user);
+/** Save atomically (temporary file, fsync, rename; a failed save leaves an existing file intact); versioned,
+ *  CRC-32C per section and over the header, laid out so that load maps it. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_kpstore_save(const pcanbnn_kpstore_t *store,
+                                                                   const char *path);
+/** Load a store (memory-mapped, every checksum verified). With map not NULL the store must hold exactly the map's
+ *  images by name and order, else PCANBNN_ERR_FORMAT naming the first image that differs. The caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_kpstore_load(pcanbnn_kpstore_t **out, const char *path,
+                                                                   const pcanbnn_map_t *map);
+/** Check that the store holds exactly map's images (as load does). */
+PCANBNN_API pcanbnn_status_t pcanbnn_kpstore_check(const pcanbnn_kpstore_t *store, const pcanbnn_map_t *map);
+PCANBNN_API void pcanbnn_kpstore_destroy(pcanbnn_kpstore_t *store);
+/** The sidecar path of a map file: map_path + ".kps", into buf (PCANBNN_ERR_INVALID_ARGUMENT if too long). */
+PCANBNN_API pcanbnn_status_t pcanbnn_kpstore_path(const char *map_path, char *buf, size_t size);
+/** What a store holds; any pointer may be NULL. bytes: size of its arrays (the file is about that size). */
+PCANBNN_API void pcanbnn_kpstore_info(const pcanbnn_kpstore_t *store, size_t *images, uint64_t *keypoints,
+                                      uint64_t *bytes, int *cap, size_t *missing);
+/** Name and keypoint count of image i; *missing = 1 when its image could not be read at build time.
+ *  Any output pointer may be NULL. */
+PCANBNN_API pcanbnn_status_t pcanbnn_kpstore_image(const pcanbnn_kpstore_t *store, size_t i, const char **name,
+                                                   size_t *count, int *missing);
+
+/** One verified candidate. Plain data. */
+typedef struct pcanbnn_verified {
+    uint32_t inliers;      /* inliers of the verification (the putative count for PCANBNN_VERIFY_NONE) */
+    uint32_t putative;     /* putative matches */
+    int32_t status;        /* PCANBNN_OK, or PCANBNN_ERR_NOT_FOUND when the candidate has no stored keypoints
+                            * (its inlier count is then unknown and it is ordered after every verified one) */
+    uint32_t nbnn_rank;    /* its 1-based position in the NBNN list before re-ranking */
+} pcanbnn_verified_t;
+
+/** Re-rank the first min(K, n) of results (an NBNN top list, e.g. from pcanbnn_session_query_features) by
+ *  verification against query: each candidate's keypoints are results[i].image of store. Those K are reordered in
+ *  place by (inliers descending, score ascending, image ascending), candidates without keypoints last among them;
+ *  results beyond K keep their order. verified (n entries, caller-owned, may be NULL) receives, aligned with the
+ *  reordered results, each one's verification (zero inliers and nbnn_rank for those beyond K). opts: verify
+ *  method, ratio and VFC parameters (NULL = defaults). threads ≤ 0: all cores. The rank field of results is left
+ *  as the NBNN search gave it. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_rerank(pcanbnn_result_t *results, size_t n, size_t K,
+                                                             const pcanbnn_keypoints_t *query,
+                                                             const pcanbnn_kpstore_t *store,
+                                                             const pcanbnn_vfc_options_t *opts, int threads,
+                                                             pcanbnn_verified_t *verified);
+/** Verify two keypoint sets: putative matches a → b and their verification as pcanbnn_rerank does; *inliers and
+ *  *putative (either may be NULL) receive the counts. */
+PCANBNN_API pcanbnn_status_t pcanbnn_keypoints_verify(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b,
+                                                      const pcanbnn_vfc_options_t *opts, size_t *inliers,
+                                                      size_t *putative);
+/** Keypoints of store image i as an object borrowing the store's arrays (valid while the store lives); destroy
+ *  it with pcanbnn_keypoints_destroy. PCANBNN_ERR_NOT_FOUND for a missing image. */
+PCANBNN_API pcanbnn_status_t pcanbnn_kpstore_keypoints(const pcanbnn_kpstore_t *store, size_t i,
+                                                       pcanbnn_keypoints_t **out);
+
+/* ==== end: verify ==== */
+
 #ifdef __cplusplus
 }
 #endif
