@@ -47,11 +47,12 @@ double cli_now_s(void); /* monotonic seconds */
 void cli_csv_str(FILE *o, const char *s);
 /* The name of result r (res = that result) */
 typedef const char *(*cli_result_name_fn)(void *user, size_t r, const pcanbnn_result_t *res);
-/* The CSV header line (nothing for JSON). */
-void cli_localize_header(FILE *out, int json, int with_pose, long top);
-/* One query's line or record: got results of top; qpose may be NULL; features_s < 0 leaves "features_ms" out. */
+/* The CSV header line (nothing for JSON); with_inliers adds an inliers_R column after each result. */
+void cli_localize_header(FILE *out, int json, int with_pose, long top, int with_inliers);
+/* One query's line or record: got results of top; qpose may be NULL; features_s < 0 leaves "features_ms" out.
+ * ver (NULL: no re-ranking) holds the verification of the first k_verified results (localize --rerank). */
 void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_map_pose_t *qpose,
                          const pcanbnn_result_t *res, size_t got, long top, double latency_s, double features_s,
-                         cli_result_name_fn name, void *user);
+                         const pcanbnn_verified_t *ver, size_t k_verified, cli_result_name_fn name, void *user);
 
 #endif

@@ -12,6 +12,8 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "localize_verify.h"
+#include "map_keypoints.h"
 
 /* from cmd_map.c */
 pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *names, size_t n, int traversal,
@@ -33,6 +35,7 @@ static void usage(FILE *f)
             "                        [--search auto|brute|inverted|kdtree] [--probe R]\n"
             "                        [--ties expected|optimistic|pessimistic]\n"
             "                        [--part-features crop|roi] [--roi-side N] [--proposal-side N]\n"
+            "                        [--rerank K [--verify vfc|ransac|none] [--keypoints FILE] [--image-root DIR]]\n"
             "  Queries are the images of a feature file (--features), or image files run through the whole\n"
             "  pipeline frame by frame (--images: a folder, a text file with one path per line, or a poses CSV;\n"
             "  needs --model and --part-features as the map's features were made; each query's latency then\n"
@@ -47,6 +50,12 @@ static void usage(FILE *f)
             "                 (each part through the network, the paper's definition); --roi-side N: the frame's\n"
             "                 longer side for the trunk (default 448); --proposal-side N: proposals on a copy of\n"
             "                 longer side N (default 320, 0 = full resolution)\n"
+            "  --rerank K     re-rank the top K by geometric verification against the map's keypoint store\n"
+            "                 (MAP.kps, made by `map build --keypoints` or `map keypoints`; --keypoints FILE for\n"
+            "                 another): the query's SIFT once, matches with each candidate's stored keypoints,\n"
+            "                 then VFC (default), RANSAC or none; the K are ordered by inliers (NBNN score breaks\n"
+            "                 ties) and each result gets an inliers column. --image-root DIR: where relative query\n"
+            "                 image names of a feature file are (default: the --poses data set's folder)\n"
             "  Exit status: 0 all queries answered, 3 some queries skipped (reported), 1 error, 2 usage.\n");
 }
 
@@ -166,6 +175,8 @@ static int run_localize(int argc, char **argv)
     const char *format = "csv", *out_path = NULL, *codec_path = NULL, *proposer = "edgeboxes", *search = "auto";
     const char *ties = "expected";
     const char *part_features = "roi";
+    const char *verify_arg = "vfc", *kps_path = NULL, *image_root = NULL;
+    long rerank = 0;
     int traversal = -1, probe = -1, part_features_given = 0;
     long top = 10, roi_side = -1, proposal_side = -1;
     for (int i = 1; i < argc; i++)
@@ -196,6 +207,10 @@ static int run_localize(int argc, char **argv)
         else if (!strcmp(a, "--part-features")) part_features = v, part_features_given = 1;
         else if (!strcmp(a, "--roi-side")) roi_side = strtol(v, &end, 10);
         else if (!strcmp(a, "--proposal-side")) proposal_side = strtol(v, &end, 10);
+        else if (!strcmp(a, "--rerank")) rerank = strtol(v, &end, 10);
+        else if (!strcmp(a, "--verify")) verify_arg = v;
+        else if (!strcmp(a, "--keypoints")) kps_path = v;
+        else if (!strcmp(a, "--image-root")) image_root = v;
         else {
             fprintf(stderr, "pcanbnn localize: unknown argument '%s'\n", a);
             return 2;
@@ -223,6 +238,15 @@ static int run_localize(int argc, char **argv)
         fprintf(stderr, "pcanbnn localize: --search auto|brute|inverted|kdtree, --ties expected|optimistic|pessimistic\n");
         return 2;
     }
+    pcanbnn_verify_t verify = PCANBNN_VERIFY_VFC;
+    if (rerank < 0 || rerank > 1000) {
+        fprintf(stderr, "pcanbnn localize: --rerank K: 0..1000, got %ld\n", rerank);
+        return 2;
+    }
+    if (locv_parse_verify(verify_arg, &verify)) return 2;
+    /* the search returns enough results to re-rank */
+    long want = top > rerank ? top : rerank;
+    locv_t lv = {0};
 
     pcanbnn_context_t *ctx = NULL;
     pcanbnn_map_t *map = NULL;
@@ -303,7 +327,10 @@ static int run_localize(int argc, char **argv)
     }
     size_t dim = 0, n_map = pcanbnn_map_images(map ? map : NULL);
     const int json = !strcmp(format, "json");
-    pcanbnn_result_t *res = rc ? NULL : malloc((size_t)top * sizeof *res);
+    char root_buf[4096];
+    if (!images_arg) image_root = mapkp_root(image_root, poses_arg, root_buf, sizeof root_buf);
+    if (!rc) rc = locv_open(&lv, rerank, verify, map_path, kps_path, map, n_sel, image_root);
+    pcanbnn_result_t *res = rc ? NULL : malloc((size_t)want * sizeof *res);
     double *lat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *lat);
     double *flat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *flat);
     if (!rc && (!res || !lat || !flat)) rc = cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
@@ -319,7 +346,7 @@ static int run_localize(int argc, char **argv)
         } else {
             dim = pcanbnn_model_dim(model);
         }
-        cli_localize_header(out, json, qposes != NULL, top);
+        cli_localize_header(out, json, qposes != NULL, top, rerank > 0);
         for (size_t q = 0; q < n_sel; q++) {
             uint32_t i = sel[q];
             const char *qname = feats ? pcanbnn_features_image_name(feats, i) : images[i];
@@ -341,7 +368,9 @@ static int run_localize(int argc, char **argv)
                 tf = cli_now_s() - t0;
             }
             if (st == PCANBNN_OK)
-                st = pcanbnn_session_query_features(ses, codec, res, (size_t)top, &got, qd, n_parts, dim);
+                st = pcanbnn_session_query_features(ses, codec, res, (size_t)want, &got, qd, n_parts, dim);
+            if (st == PCANBNN_OK && locv_query(&lv, qname, res, got, map)) st = PCANBNN_ERR_BACKEND;
+            if (got > (size_t)top) got = (size_t)top;
             double t = cli_now_s() - t0;
             cli_progress(NULL, "localize", q + 1, n_sel);
             if (st) {
@@ -353,7 +382,7 @@ static int run_localize(int argc, char **argv)
             flat[answered] = tf;
             lat[answered++] = t;
             cli_localize_record(out, json, qname, qposes ? &qposes[q] : NULL, res, got, top, t, feats ? -1.0 : tf,
-                                map_name, map);
+                                rerank > 0 ? lv.ver : NULL, lv.n_ver, map_name, map);
             if (qposes) { /* where the nearest-viewpoint map image ranks */
                 long nv = nearest_view(map, &qposes[q]);
                 double rk;
@@ -392,8 +421,10 @@ static int run_localize(int argc, char **argv)
                     gt_rank_sum / (double)gt_n, n_map, top, 100.0 * (double)gt_top / (double)gt_n,
                     100.0 * (double)(top < (long)n_map ? (size_t)top : n_map) / (double)(n_map ? n_map : 1));
     }
+    if (!rc && answered) locv_summary(&lv);
     if (!rc && failed) fprintf(stderr, "pcanbnn localize: %zu of %zu queries skipped (see above)\n", failed, n_sel);
     if (out && out != stdout) fclose(out);
+    locv_close(&lv);
     pcanbnn_parts_destroy(parts);
     pcanbnn_model_destroy(model);
     for (size_t i = 0; i < n_images; i++) free(images[i]);

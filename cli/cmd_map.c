@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "map_keypoints.h"
 
 static void usage(FILE *f)
 {
@@ -19,6 +20,7 @@ static void usage(FILE *f)
             "                       [--out MAP2]\n"
             "       pcanbnn map remove --map MAP (--name IMAGE ... | --names FILE | --traversal T) [--out MAP2]\n"
             "       pcanbnn map info --map MAP|SHARDS_DIR [--json]\n"
+            "       pcanbnn map keypoints --map MAP [--image-root DIR] [--keypoint-cap N] [--skip-missing]\n"
             "       pcanbnn map split --map MAP --shards N --out DIR\n"
             "  split       the images split by image id into N shard maps (each with the codec) plus a manifest,\n"
             "              DIR/shards.manifest, for `localize --shards DIR` on MPI; `map build --shards N --out DIR`\n"
@@ -33,6 +35,13 @@ static void usage(FILE *f)
             "  --library   an experience library: the codes of FEATS2 (another data set or traversal), each\n"
             "              database code's place class being its K nearest library codes (--k, default 1)\n"
             "  --no-inverted  no inverted file (smaller; brute-force search only)\n"
+            "  --keypoints (build, add) keep each map image's SIFT keypoints (8-bit RootSIFT) in MAP.kps beside the\n"
+            "              map, for `localize --rerank`; `map keypoints` makes the store for an existing map. Once a\n"
+            "              map has a store, add and remove keep it in step. Images are read from their names in the\n"
+            "              feature file, under --image-root DIR (default: the --poses data set's folder);\n"
+            "              --keypoint-cap N strongest per image\n"
+            "              (default 1000); --skip-missing stores unreadable images as missing (reported by\n"
+            "              localize) instead of failing\n"
             "  Changes are written atomically to --out (default: over MAP).\n");
 }
 
@@ -157,7 +166,8 @@ pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pc
 
 typedef struct {
     const char *features, *method, *out, *codec, *poses, *library, *map, *names_file;
-    int traversal, radius, class_size, k, no_inverted, json, shards;
+    int traversal, radius, class_size, k, no_inverted, json, shards, keypoints;
+    mapkp_opts_t kp;
     const char *names[256];
     int n_names;
 } args_t;
@@ -175,6 +185,14 @@ static int parse(args_t *a, int argc, char **argv)
         }
         if (!strcmp(s, "--no-inverted")) {
             a->no_inverted = 1;
+            continue;
+        }
+        if (!strcmp(s, "--keypoints")) {
+            a->keypoints = 1;
+            continue;
+        }
+        if (!strcmp(s, "--skip-missing")) {
+            a->kp.skip_missing = 1;
             continue;
         }
         if (!strcmp(s, "--json")) {
@@ -203,6 +221,8 @@ static int parse(args_t *a, int argc, char **argv)
         else if (!strcmp(s, "--class-size")) a->class_size = (int)strtol(v, &end, 10);
         else if (!strcmp(s, "--k")) a->k = (int)strtol(v, &end, 10);
         else if (!strcmp(s, "--shards")) a->shards = (int)strtol(v, &end, 10);
+        else if (!strcmp(s, "--image-root")) a->kp.image_root = v;
+        else if (!strcmp(s, "--keypoint-cap")) a->kp.cap = (int)strtol(v, &end, 10);
         else {
             fprintf(stderr, "pcanbnn map: unknown argument '%s'\n", s);
             return 2;
@@ -391,8 +411,12 @@ static int cmd_build(args_t *a)
         if ((st = pcanbnn_map_split(map, (size_t)a->shards, a->out))) rc = cli_fail("map build", "--shards", st);
         else if (!cli_opt_quiet) print_shards(a->out, 0);
     } else {
+        pcanbnn_kpstore_t *kps = NULL;
+        if (!rc && a->keypoints) rc = mapkp_build("map build", map, &a->kp, &kps);
         if (!rc && (st = pcanbnn_map_save(map, a->out))) rc = cli_fail("map build", "saving", st);
         if (!rc && !cli_opt_quiet) print_info(map, a->out, 0);
+        if (!rc && kps) rc = mapkp_save("map build", kps, a->out);
+        pcanbnn_kpstore_destroy(kps);
     }
     free(sel);
     free(poses);
@@ -425,13 +449,20 @@ static int cmd_add(args_t *a)
     if (!rc && (st = mapcli_codec(ctx, a->codec, map, &codec))) rc = cli_fail("map add", "codec", st);
     if (!rc && (st = mapcli_select(a->poses, feats, a->traversal, &sel, &n_sel, &poses)))
         rc = cli_fail("map add", "--poses", st);
+    pcanbnn_kpstore_t *kps = NULL;
+    if (!rc) rc = mapkp_prepare("map add", a->map, map, &a->kp, &kps);
     if (!rc) before = pcanbnn_map_images(map);
     if (!rc && (st = pcanbnn_map_add_features(map, codec, feats, sel, n_sel, poses)))
         rc = cli_fail("map add", "adding images", st);
+    /* the store is brought in step before anything is saved, so a failure there leaves both files as they were */
+    if (!rc && kps) rc = mapkp_sync("map add", kps, map, &a->kp);
+    else if (!rc && a->keypoints) rc = mapkp_build("map add", map, &a->kp, &kps);
     if (!rc && (st = pcanbnn_map_save(map, a->out ? a->out : a->map))) rc = cli_fail("map add", "saving", st);
     if (!rc && !cli_opt_quiet)
         printf("map add: %zu images added, %zu in %s\n", pcanbnn_map_images(map) - before, pcanbnn_map_images(map),
                a->out ? a->out : a->map);
+    if (!rc && kps) rc = mapkp_save("map add", kps, a->out ? a->out : a->map);
+    pcanbnn_kpstore_destroy(kps);
     free(sel);
     free(poses);
     pcanbnn_codec_destroy(codec);
@@ -492,11 +523,16 @@ static int cmd_remove(args_t *a)
     }
     for (size_t j = 0; !rc && j < n; j++)
         if (mark[j]) rm[n_rm++] = (uint32_t)j;
+    pcanbnn_kpstore_t *kps = NULL;
+    if (!rc) rc = mapkp_prepare("map remove", a->map, map, &a->kp, &kps);
     if (!rc && (st = pcanbnn_map_remove(map, rm, n_rm))) rc = cli_fail("map remove", "removing", st);
+    if (!rc && kps) rc = mapkp_sync("map remove", kps, map, &a->kp);
     if (!rc && (st = pcanbnn_map_save(map, a->out ? a->out : a->map))) rc = cli_fail("map remove", "saving", st);
     if (!rc && !cli_opt_quiet)
         printf("map remove: %zu images removed, %zu left in %s\n", n_rm, pcanbnn_map_images(map),
                a->out ? a->out : a->map);
+    if (!rc && kps) rc = mapkp_save("map remove", kps, a->out ? a->out : a->map);
+    pcanbnn_kpstore_destroy(kps);
     free(rm);
     free(mark);
     pcanbnn_map_destroy(map);
@@ -524,9 +560,32 @@ static int cmd_info(args_t *a)
         return cli_fail("map info", "--map", st);
     }
     print_info(map, a->map, a->json);
+    mapkp_info(a->map, map, a->json);
     pcanbnn_map_destroy(map);
     pcanbnn_context_destroy(ctx);
     return 0;
+}
+
+/* `map keypoints`: (re)make the keypoint store of an existing map */
+static int cmd_keypoints(args_t *a)
+{
+    if (!a->map) {
+        fprintf(stderr, "pcanbnn map keypoints: --map is required\n");
+        return 2;
+    }
+    pcanbnn_context_t *ctx = NULL;
+    pcanbnn_map_t *map = NULL;
+    pcanbnn_kpstore_t *kps = NULL;
+    pcanbnn_status_t st;
+    int rc = 0;
+    if ((st = pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL))) return cli_fail("map keypoints", "context", st);
+    if ((st = pcanbnn_map_load(&map, ctx, a->map))) rc = cli_fail("map keypoints", "--map", st);
+    if (!rc) rc = mapkp_build("map keypoints", map, &a->kp, &kps);
+    if (!rc) rc = mapkp_save("map keypoints", kps, a->map);
+    pcanbnn_kpstore_destroy(kps);
+    pcanbnn_map_destroy(map);
+    pcanbnn_context_destroy(ctx);
+    return rc;
 }
 
 static int run_map(int argc, char **argv)
@@ -537,13 +596,16 @@ static int run_map(int argc, char **argv)
     }
     args_t a;
     int r = parse(&a, argc, argv);
+    char root_buf[4096];
+    a.kp.image_root = mapkp_root(a.kp.image_root, a.poses, root_buf, sizeof root_buf);
     if (r >= 0) return r;
     if (!strcmp(argv[1], "build")) return cmd_build(&a);
     if (!strcmp(argv[1], "add")) return cmd_add(&a);
     if (!strcmp(argv[1], "remove")) return cmd_remove(&a);
     if (!strcmp(argv[1], "info")) return cmd_info(&a);
     if (!strcmp(argv[1], "split")) return cmd_split(&a);
-    fprintf(stderr, "pcanbnn map: unknown subcommand '%s' (build, add, remove, info, split)\n", argv[1]);
+    if (!strcmp(argv[1], "keypoints")) return cmd_keypoints(&a);
+    fprintf(stderr, "pcanbnn map: unknown subcommand '%s' (build, add, remove, info, split, keypoints)\n", argv[1]);
     return 2;
 }
 

@@ -27,31 +27,44 @@ void cli_csv_str(FILE *o, const char *s)
     fputc('"', o);
 }
 
-void cli_localize_header(FILE *out, int json, int with_pose, long top)
+void cli_localize_header(FILE *out, int json, int with_pose, long top, int with_inliers)
 {
     if (json) return;
     fprintf(out, "query");
     if (with_pose) fprintf(out, ",query_x,query_y,query_heading");
-    for (long r = 1; r <= top; r++) fprintf(out, ",image_%ld,score_%ld,rank_%ld,x_%ld,y_%ld,heading_%ld", r, r, r, r, r, r);
+    for (long r = 1; r <= top; r++) {
+        fprintf(out, ",image_%ld,score_%ld,rank_%ld,x_%ld,y_%ld,heading_%ld", r, r, r, r, r, r);
+        if (with_inliers) fprintf(out, ",inliers_%ld", r);
+    }
     fprintf(out, "\n");
+}
+
+/* a verified result's inlier count as text: empty when not verified (beyond K, or no stored keypoints) */
+static void inliers_field(FILE *out, const pcanbnn_verified_t *v, size_t r, size_t k)
+{
+    if (r < k && v[r].status == PCANBNN_OK) fprintf(out, "%u", v[r].inliers);
 }
 
 void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_map_pose_t *qpose,
                          const pcanbnn_result_t *res, size_t got, long top, double latency_s, double features_s,
-                         cli_result_name_fn name, void *user)
+                         const pcanbnn_verified_t *ver, size_t k_verified, cli_result_name_fn name, void *user)
 {
     if (!json) {
         cli_csv_str(out, qname);
         if (qpose) fprintf(out, ",%.3f,%.3f,%.2f", qpose->x, qpose->y, qpose->heading);
         for (size_t r = 0; r < (size_t)top; r++) {
             if (r >= got) {
-                fprintf(out, ",,,,,,");
+                fprintf(out, ver ? ",,,,,,," : ",,,,,,");
                 continue;
             }
             fputc(',', out);
             cli_csv_str(out, name(user, r, &res[r]));
             fprintf(out, ",%.6g,%.6g,%.3f,%.3f,%.2f", res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y,
                     res[r].pose.heading);
+            if (ver) {
+                fputc(',', out);
+                inliers_field(out, ver, r, k_verified);
+            }
         }
         fputc('\n', out);
         return;
@@ -70,6 +83,14 @@ void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_m
                 "\"traversal\": %d}",
                 res[r].image, res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y, res[r].pose.heading,
                 res[r].pose.traversal);
+        if (ver && r < k_verified) {
+            if (ver[r].status == PCANBNN_OK)
+                fprintf(out, ", \"inliers\": %u, \"putative\": %u, \"nbnn_rank\": %u", ver[r].inliers,
+                        ver[r].putative, ver[r].nbnn_rank);
+            else
+                fprintf(out, ", \"inliers\": null, \"verified\": \"no stored keypoints\", \"nbnn_rank\": %u",
+                        ver[r].nbnn_rank);
+        }
     }
     fprintf(out, "]}\n");
 }

@@ -132,7 +132,7 @@ int cli_mpi_localize(int argc, char **argv)
     size_t answered = 0, failed = 0, dim = 0;
     if (!rc && rank == 0) {
         pcanbnn_features_info(feats, NULL, NULL, &dim);
-        cli_localize_header(out, strcmp(format, "csv") != 0, qposes != NULL, top);
+        cli_localize_header(out, strcmp(format, "csv") != 0, qposes != NULL, top, 0);
     }
     for (size_t q = 0; !rc && q < nq; q++) {
         const float *desc = NULL;
@@ -158,7 +158,7 @@ int cli_mpi_localize(int argc, char **argv)
         }
         answered++;
         if (rank != 0) continue;
-        cli_localize_record(out, strcmp(format, "csv") != 0, qname, qposes ? &qposes[q] : NULL, res, got, top, t, -1.0,
+        cli_localize_record(out, strcmp(format, "csv") != 0, qname, qposes ? &qposes[q] : NULL, res, got, top, t, -1.0, NULL, 0,
                             mpi_name, mm);
     }
     if (!rc && rank == 0) {

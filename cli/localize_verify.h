@@ -1,0 +1,32 @@
+/* localize_verify.h — `localize --rerank K`: the map's keypoint store, each query's keypoints, re-ranking of the
+ * top K (localize_verify.c). Functions return 0, or an exit code after printing what failed. */
+#ifndef PCANBNN_CLI_LOCALIZE_VERIFY_H
+#define PCANBNN_CLI_LOCALIZE_VERIFY_H
+
+#include "pcanbnn.h"
+
+typedef struct locv {
+    long k;                     /* candidates re-ranked; 0 = off */
+    pcanbnn_verify_t verify;
+    pcanbnn_kpstore_t *store;
+    pcanbnn_vfc_options_t *opts;
+    pcanbnn_verified_t *ver;    /* per result of the current query */
+    size_t n_ver;
+    int cap;                    /* keypoints of a query: the store's cap */
+    const char *image_root;     /* prefix of relative query image names (--features queries), or NULL */
+    double *ms;                 /* re-ranking time per query (query SIFT included), for the summary */
+    size_t n_ms, missing;       /* candidates found without keypoints */
+} locv_t;
+
+/* Parse --verify NAME into v (before open). */
+int locv_parse_verify(const char *name, pcanbnn_verify_t *out);
+/* Open the store (store_path, or the map's sidecar) and check it against map; k results per query. */
+int locv_open(locv_t *v, long k, pcanbnn_verify_t verify, const char *map_path, const char *store_path,
+              const pcanbnn_map_t *map, size_t n_queries, const char *image_root);
+/* Re-rank res[0 .. got) of the query image qname; reports candidates without stored keypoints. */
+int locv_query(locv_t *v, const char *qname, pcanbnn_result_t *res, size_t got, const pcanbnn_map_t *map);
+/* One summary line (median re-ranking time). */
+void locv_summary(const locv_t *v);
+void locv_close(locv_t *v);
+
+#endif
