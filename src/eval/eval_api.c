@@ -100,11 +100,14 @@ static pcanbnn_status_t parse_methods(pcanbnn_eval_t *ev, const char *list)
         memcpy(name, p, l);
         name[l] = 0;
         pcanbnn_method_t k;
-        unsigned prm;
-        if (pcanbnn_method_parse(name, &k, &prm) != PCANBNN_OK)
+        unsigned prm, rk;
+        pcanbnn_verify_t vf;
+        char base[64];
+        if (ev_method_split(name, base, sizeof base, &k, &prm, &vf, &rk) != PCANBNN_OK)
             return err_set(PCANBNN_ERR_INVALID_ARGUMENT,
                            "methods: unknown method '%s' (known: all, dcnn, pca128, pca256, pca512, bin12, bin16, "
-                           "bin20, bodw12, bodw16, bodw20, bodf)",
+                           "bin20, bodw12, bodw16, bodw20, bodf, and any of them +vfcK / +ransacK / +noneK: its "
+                           "top K re-ranked by geometric verification, K 1..100)",
                            name);
         int dup = 0;
         for (size_t i = 0; i < ev->n_methods; i++) dup |= !strcmp(ev->methods[i].name, name);

@@ -7,6 +7,9 @@
  *   bodw12/16/20   PCA-128 of every part (trained on all database parts: image + parts, the §6.6 proposal)
  *                  → ITQ codes, up to 21 per image, ADC-NBNN summed over the query's parts
  *   bodf           the same per-part PCA-128 vectors, not binarised: NBNN with squared L2
+ *   M+vfcK         method M, then its K best candidates re-ranked by VFC inliers between the query's SIFT
+ *                  keypoints and theirs (+ransacK: RANSAC inliers; +noneK: putative matches), the verification
+ *                  of localize --rerank (src/verify): 8-bit RootSIFT, at most 1000 keypoints per image
  * Every PCA L2-normalises the descriptors before and the projections after by default (opts.pca_l2; codes
  * are taken before the second normalisation), as ALGORITHMS.md §5.2 proposes.
  * The database is every view of the data set (every view is a distractor or relevant image of some task); the
@@ -20,9 +23,11 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "core/context.h"
 #include "core/error.h"
 #include "eval/eval.h"
 #include "parts/parts.h"
+#include "verify/verify.h"
 
 #define FEAT_NAME "features.pcf"
 #define NO_INDEX EV_NO_FEATURES
@@ -88,6 +93,35 @@ static pcanbnn_status_t feats_index(feats_t *F, const pcanbnn_eval_t *ev, const 
     return PCANBNN_OK;
 }
 
+pcanbnn_status_t ev_method_split(const char *name, char *base, size_t size, pcanbnn_method_t *kind,
+                                 unsigned *param, pcanbnn_verify_t *verify, unsigned *k)
+{
+    const char *plus = strchr(name, '+');
+    size_t bl = plus ? (size_t)(plus - name) : strlen(name);
+    if (bl + 1 > size) return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "method '%s': name too long", name);
+    memcpy(base, name, bl);
+    base[bl] = 0;
+    *k = 0;
+    *verify = PCANBNN_VERIFY_VFC;
+    pcanbnn_status_t st = pcanbnn_method_parse(base, kind, param);
+    if (st || !plus) return st;
+    static const struct {
+        const char *prefix;
+        pcanbnn_verify_t v;
+    } kinds[] = {{"vfc", PCANBNN_VERIFY_VFC}, {"ransac", PCANBNN_VERIFY_RANSAC}, {"none", PCANBNN_VERIFY_NONE}};
+    for (size_t i = 0; i < 3; i++) {
+        size_t pl = strlen(kinds[i].prefix);
+        if (strncmp(plus + 1, kinds[i].prefix, pl)) continue;
+        char *end;
+        long v = strtol(plus + 1 + pl, &end, 10);
+        if (end == plus + 1 + pl || *end || v < 1 || v > 100) break;
+        *verify = kinds[i].v;
+        *k = (unsigned)v;
+        return PCANBNN_OK;
+    }
+    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "method '%s': expected BASE+vfcK, +ransacK or +noneK, K 1..100", name);
+}
+
 /* Features of every view: reuse out_dir/features.pcf when it holds every image from this model, else extract. */
 /* 1 when a requested method uses the parts (bodw*, bodf); otherwise only the whole image is extracted, 21×
  * less work. */
@@ -95,8 +129,10 @@ static int methods_need_parts(const pcanbnn_eval_t *ev)
 {
     for (size_t i = 0; i < ev->n_methods; i++) {
         pcanbnn_method_t k;
-        unsigned prm;
-        if (pcanbnn_method_parse(ev->methods[i].name, &k, &prm) == PCANBNN_OK &&
+        unsigned prm, rk;
+        pcanbnn_verify_t vf;
+        char base[64];
+        if (ev_method_split(ev->methods[i].name, base, sizeof base, &k, &prm, &vf, &rk) == PCANBNN_OK &&
             (k == PCANBNN_METHOD_BODW || k == PCANBNN_METHOD_BODF))
             return 1;
     }
@@ -203,7 +239,74 @@ typedef struct scorer {
     uint32_t *list; /* the task's candidates that have features, as map images (N^D entries) */
     size_t *slot;   /* their positions among the candidates */
     double *got;    /* their scores */
+    /* re-ranking (k > 0): keypoints of every view (store image = view index) */
+    unsigned k;
+    const pcanbnn_kpstore_t *kps;
+    const pcanbnn_vfc_options_t *vopts;
+    int threads;
+    pcanbnn_result_t *res;   /* k */
+    pcanbnn_verified_t *ver; /* k */
+    struct cand_ord *order;  /* N^D */
 } scorer_t;
+
+/* A fixed pseudo-random order of views, to choose among candidates of equal score without favouring the
+ * relevant one (candidate 0) or any position. */
+static uint64_t view_hash(uint32_t v)
+{
+    uint64_t z = (uint64_t)v + 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
+typedef struct cand_ord {
+    double score;
+    uint64_t hash;
+    uint32_t slot;
+} cand_ord_t;
+
+static int cmp_cand_score(const void *pa, const void *pb)
+{
+    const cand_ord_t *a = pa, *b = pb;
+    int nx = isnan(a->score), ny = isnan(b->score);
+    if (nx != ny) return nx - ny;
+    if (!nx && a->score != b->score) return a->score < b->score ? -1 : 1;
+    return (a->hash > b->hash) - (a->hash < b->hash);
+}
+
+/* Re-rank the k best of a task's scores by verification: they get new scores 0 .. k−1 in their verified order
+ * (candidates equal in inliers and score share one, so the tie rule applies to them as before), every other
+ * candidate keeps its order after them (k + its score − the lowest such score); NaN stays NaN. */
+static pcanbnn_status_t rerank_task(scorer_t *s, size_t query, const uint32_t *cand, size_t nd, double *scores)
+{
+    pcanbnn_keypoints_t qk;
+    if (verify_store_view(s->kps, query, &qk) != PCANBNN_OK) return PCANBNN_OK; /* no query keypoints: as M */
+    for (size_t i = 0; i < nd; i++) s->order[i] = (cand_ord_t){scores[i], view_hash(cand[i]), (uint32_t)i};
+    qsort(s->order, nd, sizeof *s->order, cmp_cand_score);
+    size_t k = 0;
+    while (k < s->k && k < nd && !isnan(s->order[k].score)) k++;
+    if (k < 2) return PCANBNN_OK;
+    for (size_t i = 0; i < k; i++) /* rank carries the candidate's slot through the re-ranking */
+        s->res[i] = (pcanbnn_result_t){.image = cand[s->order[i].slot], .score = s->order[i].score,
+                                       .rank = (double)s->order[i].slot};
+    pcanbnn_status_t st = pcanbnn_rerank(s->res, k, k, &qk, s->kps, s->vopts, s->threads, s->ver);
+    if (st) return st;
+    double lo = INFINITY;
+    for (size_t i = k; i < nd; i++)
+        if (!isnan(s->order[i].score) && s->order[i].score < lo) lo = s->order[i].score;
+    for (size_t i = k; i < nd; i++) {
+        double *v = &scores[s->order[i].slot];
+        if (!isnan(*v)) *v = (double)k + (*v - lo);
+    }
+    double next = 0;
+    for (size_t i = 0; i < k; i++) {
+        int same = i > 0 && s->ver[i].status == s->ver[i - 1].status && s->ver[i].inliers == s->ver[i - 1].inliers &&
+                   s->res[i].score == s->res[i - 1].score;
+        if (!same) next = (double)i;
+        scores[(size_t)s->res[i].rank] = next;
+    }
+    return PCANBNN_OK;
+}
 
 /* Only the task's N^D candidates are ranked, so only they are scored (a shortlist query: the same scores as a
  * full brute-force query, at N^D / images of its cost). */
@@ -234,7 +337,7 @@ static pcanbnn_status_t score_task(void *user, size_t t, size_t query, const uin
                                                   r->dim);
     if (st) return st;
     for (size_t i = 0; i < nl; i++) scores[s->slot[i]] = s->got[i];
-    return PCANBNN_OK;
+    return s->k ? rerank_task(s, query, cand, nd, scores) : PCANBNN_OK;
 }
 
 /* Trained codecs shared by methods, made on first use. The PCA is the costly part of training (a D × D
@@ -269,8 +372,10 @@ static void codecs_plan(codecs_t *C, const pcanbnn_eval_t *ev, size_t D)
 {
     for (size_t i = 0; i < ev->n_methods; i++) {
         pcanbnn_method_t k;
-        unsigned prm;
-        if (pcanbnn_method_parse(ev->methods[i].name, &k, &prm) != PCANBNN_OK) continue;
+        unsigned prm, rk;
+        pcanbnn_verify_t vf;
+        char base[64];
+        if (ev_method_split(ev->methods[i].name, base, sizeof base, &k, &prm, &vf, &rk) != PCANBNN_OK) continue;
         size_t need = k == PCANBNN_METHOD_PCA ? prm : 128;
         if (need > D) continue; /* that method is refused on its own */
         if ((k == PCANBNN_METHOD_PCA || k == PCANBNN_METHOD_BIN) && need > C->img_dims) C->img_dims = need;
@@ -366,15 +471,52 @@ static pcanbnn_status_t rep_make(rep_t *r, codecs_t *C, pcanbnn_context_t *ctx, 
     return st;
 }
 
+/* The keypoints of every view for the re-ranked methods, made on first use (views that cannot be read are
+ * stored as missing: their tasks are re-ranked without them). */
+static pcanbnn_status_t views_keypoints(pcanbnn_kpstore_t **kps, pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
+{
+    if (*kps) return PCANBNN_OK;
+    return verify_store_build_names(kps, (const char *const *)ev->images, ev->n_views, NULL,
+                                    PCANBNN_KEYPOINTS_DEFAULT_CAP, 1, ctx_threads(ctx), ev->opts.progress,
+                                    ev->opts.progress_user);
+}
+
 static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, const feats_t *F,
-                                   codecs_t *C, const char **why)
+                                   codecs_t *C, pcanbnn_kpstore_t **kps, const char **why)
 {
     pcanbnn_method_t kind;
-    unsigned param;
-    pcanbnn_status_t st = pcanbnn_method_parse(m->name, &kind, &param);
+    unsigned param, rk;
+    pcanbnn_verify_t verify;
+    char base[64];
+    pcanbnn_status_t st = ev_method_split(m->name, base, sizeof base, &kind, &param, &verify, &rk);
     if (st) {
         *why = "unknown method";
         return st;
+    }
+    pcanbnn_vfc_options_t *vopts = NULL;
+    pcanbnn_result_t *rres = NULL;
+    pcanbnn_verified_t *rver = NULL;
+    cand_ord_t *rorder = NULL;
+    if (rk) {
+        st = views_keypoints(kps, ev, ctx);
+        if (st) {
+            *why = "the views' keypoints could not be made";
+            return st;
+        }
+        st = pcanbnn_vfc_options_create(&vopts);
+        if (!st) st = pcanbnn_vfc_options_set(vopts, PCANBNN_VFC_OPT_VERIFY, (double)verify);
+        rres = malloc(rk * sizeof *rres);
+        rver = malloc(rk * sizeof *rver);
+        rorder = malloc((ev->tasks.nd ? ev->tasks.nd : 1) * sizeof *rorder);
+        if (!st && (!rres || !rver || !rorder)) st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "re-ranking");
+        if (st) {
+            pcanbnn_vfc_options_destroy(vopts);
+            free(rres);
+            free(rver);
+            free(rorder);
+            *why = "re-ranking could not be set up";
+            return st;
+        }
     }
     rep_t r = {0};
     pcanbnn_map_t *map = NULL;
@@ -407,7 +549,7 @@ static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_c
         st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "method %s", m->name);
         goto done;
     }
-    scorer_t sc = {ses, &r, F, list, slot, got};
+    scorer_t sc = {ses, &r, F, list, slot, got, rk, rk ? *kps : NULL, vopts, ctx_threads(ctx), rres, rver, rorder};
     char stage[64];
     snprintf(stage, sizeof stage, "method %s", m->name);
     st = ev_rank_all(m->ranks, &ev->tasks, score_task, &sc, ev->opts.progress, ev->opts.progress_user, stage);
@@ -420,6 +562,10 @@ done:
     free(list);
     free(slot);
     free(got);
+    free(rres);
+    free(rver);
+    free(rorder);
+    pcanbnn_vfc_options_destroy(vopts);
     pcanbnn_session_destroy(ses);
     pcanbnn_map_destroy(map);
     rep_free(&r);
@@ -458,13 +604,14 @@ pcanbnn_status_t eval_methods_run(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, co
     if (nf) eval_note_missing(ev, "features of %zu views: not in the feature file (they score last)", nf);
 
     codecs_t C = {0};
+    pcanbnn_kpstore_t *kps = NULL;
     codecs_plan(&C, ev, F->dim);
     size_t kept = 0;
     for (size_t i = 0; i < ev->n_methods; i++) {
         ev_method_t m = ev->methods[i];
         double t1 = now_s();
         why = "";
-        st = run_method(&m, ev, ctx, F, &C, &why);
+        st = run_method(&m, ev, ctx, F, &C, &kps, &why);
         if (st == PCANBNN_ERR_CANCELLED || st == PCANBNN_ERR_OUT_OF_MEMORY) break;
         if (st) {
             eval_note_missing(ev, "%s: %s (%s)", m.name, why, pcanbnn_last_error());
@@ -477,5 +624,6 @@ pcanbnn_status_t eval_methods_run(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, co
     for (size_t i = kept; i < ev->n_methods; i++) memset(&ev->methods[i], 0, sizeof ev->methods[i]);
     ev->n_methods = kept;
     codecs_free(&C);
+    pcanbnn_kpstore_destroy(kps);
     return st;
 }
