@@ -15,6 +15,7 @@
 
 #include "common.h"
 #include "pcanbnn.h"
+#include "verify/verify.h"
 
 #define PER_PATH 20
 #define PATHS 3
@@ -93,8 +94,20 @@ int main(int argc, char **argv)
     long file_bytes = -1;
     if (f && !fseek(f, 0, SEEK_END)) file_bytes = ftell(f);
     if (f) fclose(f);
+    /* components at the top of the 8-bit range (saturated, or exactly 255/512) */
+    uint64_t at_top = 0, comps = 0;
+    for (size_t i = 0; i < images; i++) {
+        pcanbnn_keypoints_t *kp;
+        if (pcanbnn_kpstore_keypoints(store, i, &kp)) continue;
+        size_t c = pcanbnn_keypoints_count(kp, NULL);
+        const uint8_t *d = kp->desc;
+        for (size_t k = 0; k < c * 128; k++) at_top += d[k] == 255;
+        comps += c * 128;
+        pcanbnn_keypoints_destroy(kp);
+    }
     bench_result_begin("verify", "host");
     bench_kv_str("stage", "store");
+    bench_kv_num("components_at_255", comps ? (double)at_top / (double)comps : 0.0);
     bench_kv_int("images", (long long)images);
     bench_kv_int("cap", cap);
     bench_kv_num("keypoints_per_image", (double)nk / (double)images);

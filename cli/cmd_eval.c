@@ -16,7 +16,9 @@ static void usage(FILE *f)
             "  the difficulty 1/O (O = VFC inliers), sampled in bands, recognition rate per method and band.\n"
             "  DIR holds poses.csv (and world.json for a synthetic set); M is a model name or manifest.\n"
             "options:\n"
-            "  --methods LIST      comma-separated (dcnn,pca128,...,bodw20,bodf) or all (default)\n"
+            "  --methods LIST      comma-separated (dcnn,pca128,...,bodw20,bodf) or all (default); a method\n"
+            "                      +vfcK (+ransacK, +noneK) has its top K re-ranked by verification, as\n"
+            "                      localize --rerank K does (e.g. bodw20+vfc5)\n"
             "  --tasks N           N^E, tasks wanted (default 1800; each view is a query at most once)\n"
             "  --candidates N      N^D, candidates per task (default 100)\n"
             "  --per-band N        tasks sampled per band and traversal (default 100)\n"
@@ -26,6 +28,8 @@ static void usage(FILE *f)
             "  --ties RULE         expected (default), optimistic or pessimistic\n"
             "  --seed N            seed of tasks, bands and codecs (default 1)\n"
             "  --montage N         sample tasks in montage.png (default 8)\n"
+            "  --top X             the summary table's rate: within the top X of the list (default 10 %%;\n"
+            "                      report.md has top-1, top-5 %% and top-10 %% whatever this says)\n"
             "  --proposer NAME     part proposer for bod*: edgeboxes (default), selective-search, bing\n"
             "  --l2 WHICH          L2-normalise descriptors before PCA and/or projections after: both\n"
             "                      (default), before, after or none\n"
@@ -52,6 +56,7 @@ static int run_eval(int argc, char **argv)
 {
     const char *dataset = NULL, *model = "efficientnet-lite0", *out = NULL;
     pcanbnn_eval_options_t o;
+    long top_x = 0;
     pcanbnn_eval_options_init(&o);
     o.part_features = PCANBNN_PART_FEATURES_ROI; /* the CLI default; the API's zero value is crop */
     for (int i = 1; i < argc; i++) {
@@ -90,6 +95,12 @@ static int run_eval(int argc, char **argv)
         } else if (!strcmp(a, "--seed")) {
             if (parse_size(a, v, &n)) return 2;
             o.seed = n;
+        } else if (!strcmp(a, "--top")) {
+            if (parse_size(a, v, &n) || n < 1) {
+                fprintf(stderr, "pcanbnn eval: --top needs a list position >= 1\n");
+                return 2;
+            }
+            top_x = (long)n;
         } else if (!strcmp(a, "--montage")) {
             if (parse_size(a, v, &n) || n > 64) {
                 fprintf(stderr, "pcanbnn eval: --montage needs 1 .. 64\n");
@@ -158,19 +169,29 @@ static int run_eval(int argc, char **argv)
         return cli_fail("eval", dataset, st);
     }
 
-    /* summary: top-10 % of the list per method and band */
+    /* summary: top-10 % of the list (or --top X) per method and band */
     const size_t nd = pcanbnn_eval_candidates(ev), nb = pcanbnn_eval_band_count(ev);
     size_t x10 = (size_t)floor(0.10 * (double)nd + 0.5);
     if (x10 < 1) x10 = 1;
-    printf("pcanbnn eval: %zu tasks, N^D = %zu candidates; recognition rate within the top %zu (10 %% of the list)\n",
-           pcanbnn_eval_task_count(ev), nd, x10);
-    printf("%-10s", "band");
+    if (top_x > 0) x10 = (size_t)top_x < nd ? (size_t)top_x : nd;
+    int w = 10; /* the name column: as wide as the longest method name (re-ranked ones are longer) */
+    for (size_t m = 0; m < pcanbnn_eval_method_count(ev); m++) {
+        int l = (int)strlen(pcanbnn_eval_method_name(ev, m));
+        if (l > w) w = l;
+    }
+    if (top_x > 0)
+        printf("pcanbnn eval: %zu tasks, N^D = %zu candidates; recognition rate within the top %zu\n",
+               pcanbnn_eval_task_count(ev), nd, x10);
+    else
+        printf("pcanbnn eval: %zu tasks, N^D = %zu candidates; recognition rate within the top %zu (10 %% of the list)\n",
+               pcanbnn_eval_task_count(ev), nd, x10);
+    printf("%-*s", w, "band");
     for (size_t b = 0; b < nb; b++) printf(" %8s", pcanbnn_eval_band_name(ev, b));
-    printf("\n%-10s", "tasks");
+    printf("\n%-*s", w, "tasks");
     for (size_t b = 0; b < nb; b++) printf(" %8zu", pcanbnn_eval_band_tasks(ev, b));
     printf("\n");
     for (size_t m = 0; m < pcanbnn_eval_method_count(ev); m++) {
-        printf("%-10s", pcanbnn_eval_method_name(ev, m));
+        printf("%-*s", w, pcanbnn_eval_method_name(ev, m));
         for (size_t b = 0; b < nb; b++) {
             double r = NAN;
             if (pcanbnn_eval_rate(ev, m, b, x10, &r) != PCANBNN_OK) r = NAN;
@@ -181,7 +202,7 @@ static int run_eval(int argc, char **argv)
         }
         printf("\n");
     }
-    printf("%-10s", "chance");
+    printf("%-*s", w, "chance");
     for (size_t b = 0; b < nb; b++) printf(" %8.3f", (double)x10 / (double)nd);
     printf("\n");
     double rv = pcanbnn_eval_overlap_rho(ev, PCANBNN_VERIFY_VFC);

@@ -12,8 +12,8 @@
 # The *_crc targets are the same parser with the checksums recomputed after mutation (FUZZ_FIX_CRC), so that
 # mutated inputs get past the CRC checks.
 
-FUZZ_BASE := map featfile codec kcache csv kitti tum manifest world matches image_header shards
-FUZZ_CRC := map featfile codec kcache world shards
+FUZZ_BASE := map featfile codec kcache csv kitti tum manifest world matches image_header shards kpstore
+FUZZ_CRC := map featfile codec kcache world shards kpstore
 FUZZ_ALL := $(FUZZ_BASE) $(FUZZ_CRC:%=%_crc)
 FUZZ_TARGETS ?= $(FUZZ_ALL)
 FUZZ_SECONDS ?= 60
@@ -22,7 +22,8 @@ FUZZ_CC ?= clang
 
 # the parsers are core code plus a few self-contained C files of the full library (no OpenCV, no OpenCL)
 FUZZ_LIB_C := $(filter-out src/cl/%,$(filter $(addsuffix /%,$(CORE_DIRS)),$(ALL_C))) \
-              src/synth/worldfile.c src/cnn/manifest.c src/vfc/vfc_matches.c src/cv/image_limits.c
+              src/synth/worldfile.c src/cnn/manifest.c src/vfc/vfc_matches.c src/cv/image_limits.c \
+              src/verify/kpstore_file.c
 FUZZ_LIB_OBJ := $(FUZZ_LIB_C:%.c=$(FUZZ_BUILD)/obj/%.o)
 FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
 FUZZ_CFLAGS := -std=c11 -O1 -g -fopenmp -ffp-contract=off -DPCANBNN_BUILDING -DPCANBNN_NO_OPENCL -Iinclude -Isrc \

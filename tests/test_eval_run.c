@@ -197,6 +197,39 @@ static void test_end_to_end(void **state)
     free(md);
 }
 
+/* Re-ranked methods: M+vfcK reorders only M's top K, so from x = K on its curve is M's; bad suffixes are refused. */
+static void test_rerank_methods(void **state)
+{
+    (void)state;
+    pcanbnn_eval_options_t o = small_opts();
+    pcanbnn_eval_t *ev = NULL;
+    o.methods = "dcnn+vfc0";
+    assert_int_equal(pcanbnn_eval_run(&ev, ctx, ds, model, rep, &o), PCANBNN_ERR_INVALID_ARGUMENT);
+    o.methods = "dcnn+sift3";
+    assert_int_equal(pcanbnn_eval_run(&ev, ctx, ds, model, rep, &o), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "+vfcK"));
+    if (!have_model) return;
+    o.methods = "dcnn,dcnn+vfc3,dcnn+none3";
+    assert_int_equal(pcanbnn_eval_run(&ev, ctx, ds, model, rep, &o), PCANBNN_OK);
+    assert_int_equal(pcanbnn_eval_method_count(ev), 3);
+    assert_string_equal(pcanbnn_eval_method_name(ev, 1), "dcnn+vfc3");
+    assert_string_equal(pcanbnn_eval_missing(ev), "");
+    const size_t nd = pcanbnn_eval_candidates(ev);
+    for (size_t m = 1; m < 3; m++) {
+        double r0, r1;
+        assert_int_equal(pcanbnn_eval_rate(ev, 0, 2, 1, &r0), PCANBNN_OK);
+        assert_int_equal(pcanbnn_eval_rate(ev, m, 2, 1, &r1), PCANBNN_OK);
+        print_message("top-1 over all tasks: %s %.3f, %s %.3f\n", pcanbnn_eval_method_name(ev, 0), r0,
+                      pcanbnn_eval_method_name(ev, m), r1);
+        for (size_t x = 3; x <= nd; x++) {
+            assert_int_equal(pcanbnn_eval_rate(ev, 0, 2, x, &r0), PCANBNN_OK);
+            assert_int_equal(pcanbnn_eval_rate(ev, m, 2, x, &r1), PCANBNN_OK);
+            assert_true(fabs(r0 - r1) < 1e-9);
+        }
+    }
+    pcanbnn_eval_destroy(ev);
+}
+
 static void test_bad_inputs(void **state)
 {
     (void)state;
@@ -225,6 +258,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_end_to_end),
+        cmocka_unit_test(test_rerank_methods),
         cmocka_unit_test(test_bad_inputs),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -107,19 +107,6 @@ PCANBNN_API pcanbnn_status_t pcanbnn_keypoints_detect_pixels(pcanbnn_keypoints_t
     return from_sift(&k, cap, out);
 }
 
-PCANBNN_API void pcanbnn_keypoints_destroy(pcanbnn_keypoints_t *kp)
-{
-    if (!kp) return;
-    free(kp->own);
-    free(kp);
-}
-
-PCANBNN_API size_t pcanbnn_keypoints_count(const pcanbnn_keypoints_t *kp, const float **xy)
-{
-    if (xy) *xy = kp ? kp->xy : NULL;
-    return kp ? kp->n : 0;
-}
-
 /* squared distance of two descriptors; the loop vectorises (widening multiply-add) */
 static inline uint32_t dist2(const uint8_t *restrict a, const uint8_t *restrict b)
 {

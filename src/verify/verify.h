@@ -49,6 +49,10 @@ pcanbnn_status_t verify_store_build_names(pcanbnn_kpstore_t **out, const char *c
                                           const char *root, int cap, int skip_missing, int threads,
                                           pcanbnn_progress_fn progress, void *user);
 
+/* A store of n images named names[i] whose keypoints are src[i] (NULL: missing), copied; cap ≥ every count. */
+pcanbnn_status_t verify_store_assemble(pcanbnn_kpstore_t **out, const char *const *names, size_t n,
+                                      const pcanbnn_keypoints_t *const *src, int cap);
+
 /* The borrowed keypoints of store image i into *kp (no allocation); PCANBNN_ERR_NOT_FOUND when missing. */
 pcanbnn_status_t verify_store_view(const pcanbnn_kpstore_t *store, size_t i, pcanbnn_keypoints_t *kp);
 

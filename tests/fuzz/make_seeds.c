@@ -13,6 +13,7 @@
 #include "cv/image_io.h"
 #include "features/featset.h"
 #include "pcanbnn.h"
+#include "verify/verify.h"
 
 static const char *out_dir;
 
@@ -153,6 +154,33 @@ static void seed_images(void)
     write_raw("image_header", "4x3.ppm", pnm, sizeof pnm - 1);
 }
 
+/* keypoint stores made by the store's own writer: three images (one missing), a few keypoints each */
+static void seed_kpstore(void)
+{
+    const char *names[3] = {"images/a.png", "images/b.png", "/abs/c.png"};
+    pcanbnn_keypoints_t *k[3] = {NULL, NULL, NULL};
+    size_t counts[3] = {3, 0, 2};
+    for (int i = 0; i < 3; i++) {
+        if (i == 1) continue; /* missing */
+        check(verify_keypoints_alloc(counts[i], &k[i]), "keypoints");
+        float *xy = (float *)k[i]->xy;
+        uint8_t *d = (uint8_t *)k[i]->desc;
+        for (size_t j = 0; j < counts[i]; j++) {
+            xy[2 * j] = 10.5f * (float)(j + 1);
+            xy[2 * j + 1] = 3.25f * (float)(i + 1);
+            for (int c = 0; c < 128; c++) d[128 * j + (size_t)c] = (uint8_t)(j * 31 + (size_t)c * 7 + (size_t)i);
+        }
+    }
+    pcanbnn_kpstore_t *s;
+    check(verify_store_assemble(&s, names, 3, (const pcanbnn_keypoints_t *const *)k, 4), "store");
+    check(pcanbnn_kpstore_save(s, seed_path("kpstore", "three.kps")), "store save");
+    pcanbnn_kpstore_destroy(s);
+    check(verify_store_assemble(&s, names, 0, (const pcanbnn_keypoints_t *const *)k, 1), "empty store");
+    check(pcanbnn_kpstore_save(s, seed_path("kpstore", "empty.kps")), "store save");
+    pcanbnn_kpstore_destroy(s);
+    for (int i = 0; i < 3; i++) pcanbnn_keypoints_destroy(k[i]);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -169,6 +197,7 @@ int main(int argc, char **argv)
     seed_kcache();
     seed_csv();
     seed_images();
+    seed_kpstore();
     pcanbnn_context_destroy(ctx);
     return 0;
 }

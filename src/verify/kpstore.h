@@ -1,0 +1,29 @@
+/* kpstore.h — the keypoint store object (internal to src/verify/): kpstore.c builds and syncs it,
+ * kpstore_file.c reads, checks and writes it (the file format is described there). */
+#ifndef PCANBNN_VERIFY_KPSTORE_H
+#define PCANBNN_VERIFY_KPSTORE_H
+
+#include <stdint.h>
+
+#include "core/fileio.h"
+#include "verify/verify.h"
+
+struct pcanbnn_kpstore {
+    size_t n;              /* images */
+    uint64_t n_kp;         /* keypoints */
+    int cap;
+    const uint64_t *off;   /* n + 1 */
+    const uint8_t *missing;/* n */
+    const float *xy;       /* n_kp × 2 */
+    const uint8_t *desc;   /* n_kp × 128 */
+    const char *names;     /* n NUL-terminated strings, names_bytes in all */
+    uint64_t names_bytes;
+    const char **name;     /* n pointers into names (owned array) */
+    void *own[5];          /* owned arrays (built), or NULL (mapped) */
+    fio_map_t file;        /* the mapped file, when loaded */
+};
+
+/* s->name from s->names (n strings, validated by the caller). */
+pcanbnn_status_t kpstore_index_names(pcanbnn_kpstore_t *s);
+
+#endif
