@@ -83,6 +83,23 @@ static inline uint64_t fuzz_get_u64(const uint8_t *p)
 }
 static inline void fuzz_put_u32(uint8_t *p, uint32_t v) { memcpy(p, &v, 4); }
 
+/* The *_crc targets of the sectioned files (map, keypoint store): a 128-byte header whose u32 at offset 24 is the
+ * section count (at most max_sections used) and whose last u32 is the CRC-32C of its first 124 bytes and the table;
+ * the table (24-byte entries: id, CRC-32C, offset, size) follows. Recompute every CRC the bytes allow. */
+static inline void fuzz_fix_sectioned(uint8_t *b, size_t n, uint32_t max_sections)
+{
+    if (n < 128) return;
+    uint32_t ns = fuzz_get_u32(b + 24);
+    if (ns > max_sections) ns = max_sections;
+    if (n < 128 + (size_t)ns * 24) return;
+    for (uint32_t i = 0; i < ns; i++) {
+        uint8_t *e = b + 128 + 24 * i;
+        uint64_t off = fuzz_get_u64(e + 8), sz = fuzz_get_u64(e + 16);
+        if (off <= n && sz <= n - off) fuzz_put_u32(e + 4, fio_crc32c(0, b + off, (size_t)sz));
+    }
+    fuzz_put_u32(b + 124, fio_crc32c(fio_crc32c(0, b, 124), b + 128, (size_t)ns * 24));
+}
+
 /* A writable copy of the input (the callers may fix checksums in it). */
 static inline uint8_t *fuzz_copy(const uint8_t *data, size_t size)
 {

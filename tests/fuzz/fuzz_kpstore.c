@@ -4,27 +4,11 @@
 #include "fuzz.h"
 #include "pcanbnn.h"
 
-static void fix_crc(uint8_t *b, size_t n)
-{
-    if (n < 128) return;
-    uint32_t ns = fuzz_get_u32(b + 24);
-    if (ns > 5) ns = 5;
-    if (n < 128 + (size_t)ns * 24) return;
-    for (uint32_t i = 0; i < ns; i++) {
-        uint8_t *e = b + 128 + 24 * i;
-        uint64_t off = fuzz_get_u64(e + 8), sz = fuzz_get_u64(e + 16);
-        if (off <= n && sz <= n - off) fuzz_put_u32(e + 4, fio_crc32c(0, b + off, (size_t)sz));
-    }
-    fuzz_put_u32(b + 124, fio_crc32c(fio_crc32c(0, b, 124), b + 128, (size_t)ns * 24));
-}
-
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     uint8_t *b = fuzz_copy(data, size);
 #ifdef FUZZ_FIX_CRC
-    fix_crc(b, size);
-#else
-    (void)fix_crc;
+    fuzz_fix_sectioned(b, size, 5);
 #endif
     const char *path = fuzz_file("in.kps", b, size);
     free(b);
