@@ -144,22 +144,7 @@ pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pc
         if (st) return st;
     }
     if (!size) return PCANBNN_OK;
-    /* the codec API loads from files: write the embedded bytes to a private temporary file */
-    const char *tmpdir = getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s/pcanbnn-codec-XXXXXX", tmpdir);
-    int fd = mkstemp(tmp);
-    if (fd < 0) return PCANBNN_ERR_IO;
-    size_t done = 0;
-    while (done < size) {
-        ssize_t k = write(fd, (const char *)data + done, size - done);
-        if (k <= 0) break;
-        done += (size_t)k;
-    }
-    close(fd);
-    pcanbnn_status_t st = done == size ? pcanbnn_codec_load(out, ctx, tmp) : PCANBNN_ERR_IO;
-    unlink(tmp);
-    return st;
+    return pcanbnn_codec_load_memory(out, ctx, data, size);
 }
 
 /* ---- subcommands ---- */
