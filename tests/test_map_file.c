@@ -294,10 +294,10 @@ static void test_damaged(void **state)
     }
     /* wrong version, with or without a matching header checksum */
     memcpy(c, b, n);
-    uint32_t v = 2;
+    uint32_t v = 3;
     memcpy(c + 8, &v, 4);
     assert_int_equal(load_bytes(c, n), PCANBNN_ERR_VERSION);
-    assert_non_null(strstr(pcanbnn_last_error(), "version 2"));
+    assert_non_null(strstr(pcanbnn_last_error(), "version 3"));
     uint32_t nsec;
     memcpy(&nsec, c + 20, 4);
     uint32_t crc = fio_crc32c(fio_crc32c(0, c, 124), c + 128, nsec * 24);
@@ -315,6 +315,84 @@ static void test_damaged(void **state)
     assert_int_equal(pcanbnn_map_load(&l, ctx, path_of("nonexistent.map")), PCANBNN_ERR_NOT_FOUND);
     free(b);
     free(c);
+}
+
+/* The header's CRC over its first 124 bytes and the section table. */
+static void fix_header_crc(uint8_t *b)
+{
+    uint32_t nsec;
+    memcpy(&nsec, b + 20, 4);
+    uint32_t crc = fio_crc32c(fio_crc32c(0, b, 124), b + 128, nsec * 24);
+    memcpy(b + 124, &crc, 4);
+}
+
+/* A version 1 file from a version 2 one: the search layout's sections (the last three) and header fields gone. */
+static size_t to_version1(uint8_t *b, size_t n)
+{
+    uint32_t nsec, v = 1;
+    memcpy(&nsec, b + 20, 4);
+    uint32_t id;
+    memcpy(&id, b + 128 + (nsec - 3) * 24, 4);
+    assert_int_equal(id, 13); /* the layout's slot offsets come first of the three */
+    /* the table shrinks by 3 entries: the sections stay where they are (their offsets are absolute), so the
+     * bytes freed in the table must be zero padding */
+    uint64_t end, first_off;
+    memcpy(&first_off, b + 128 + 8, 8);
+    memcpy(&end, b + 128 + (nsec - 3) * 24 + 8, 8); /* where the layout began: the file ends there */
+    memset(b + 128 + (nsec - 3) * 24, 0, 3 * 24);
+    assert_true(first_off >= 128 + nsec * 24);
+    nsec -= 3;
+    memcpy(b + 20, &nsec, 4);
+    memcpy(b + 24, &end, 8);
+    memcpy(b + 8, &v, 4);
+    memset(b + 96, 0, 16);
+    fix_header_crc(b);
+    assert_true(end <= n);
+    return (size_t)end;
+}
+
+/* Old (version 1) files load, get their layout at load, answer as the original, and save as version 2; a layout
+ * whose structure disagrees with the offsets is refused even with matching checksums. */
+static void test_old_version(void **state)
+{
+    (void)state;
+    int kinds[2] = {K_BODW20, K_BODW12_PARTIAL};
+    for (int t = 0; t < 2; t++) {
+        pcanbnn_map_t *m = make_map(kinds[t], 1100); /* 3 blocks of 512 images, the last partial */
+        char *p1 = path_of("v2.map"), *p0 = path_of("v1.map"), *p2 = path_of("v2again.map");
+        assert_int_equal(pcanbnn_map_save(m, p1), PCANBNN_OK);
+        size_t n;
+        uint8_t *b = test_slurp(p1, &n);
+        size_t n1 = to_version1(b, n);
+        assert_true(n1 < n);
+        assert_int_equal(fio_write_file(p0, b, n1), PCANBNN_OK);
+        pcanbnn_map_t *l;
+        assert_int_equal(pcanbnn_map_load(&l, ctx, p0), PCANBNN_OK);
+        assert_same_answers(m, l, kinds[t]);
+        assert_int_equal(pcanbnn_map_save(l, p2), PCANBNN_OK);
+        test_files_equal(p1, p2);
+        pcanbnn_map_destroy(l);
+        free(b);
+        /* a slot count changed in the stored layout, checksums made to match */
+        b = test_slurp(p1, &n);
+        uint32_t nsec;
+        memcpy(&nsec, b + 20, 4);
+        uint64_t off;
+        memcpy(&off, b + 128 + (nsec - 3) * 24 + 8, 8);
+        uint32_t so1;
+        memcpy(&so1, b + off + 4, 4);
+        so1 -= 1;
+        memcpy(b + off + 4, &so1, 4);
+        uint64_t size;
+        memcpy(&size, b + 128 + (nsec - 3) * 24 + 16, 8);
+        uint32_t crc = fio_crc32c(0, b + off, (size_t)size);
+        memcpy(b + 128 + (nsec - 3) * 24 + 4, &crc, 4);
+        fix_header_crc(b);
+        assert_int_equal(load_bytes(b, n), PCANBNN_ERR_FORMAT);
+        assert_non_null(strstr(pcanbnn_last_error(), "search layout"));
+        free(b);
+        pcanbnn_map_destroy(m);
+    }
 }
 
 static void test_atomic_save(void **state)
@@ -352,6 +430,7 @@ int main(void)
         cmocka_unit_test(test_round_trip),
         cmocka_unit_test(test_change_loaded),
         cmocka_unit_test(test_damaged),
+        cmocka_unit_test(test_old_version),
         cmocka_unit_test(test_atomic_save),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

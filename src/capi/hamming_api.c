@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/context.h"
+#include "capi/hamdb.h"
 #include "host/hamming.h"
 #ifndef PCANBNN_NO_OPENCL
 #include "cl/cl_hamming.h"
@@ -42,6 +43,9 @@ static size_t first_overwide(const void *codes, unsigned bits, size_t from, size
     return SIZE_MAX;
 }
 
+static pcanbnn_status_t hamdb_make(pcanbnn_hamdb_t **out, pcanbnn_context_t *ctx, const ham_slices_t *lay,
+                                   const void *codes, const uint32_t *off, size_t n_images, unsigned bits);
+
 PCANBNN_API pcanbnn_status_t pcanbnn_hamdb_create(pcanbnn_hamdb_t **out, pcanbnn_context_t *ctx, const void *codes,
                                                   const uint32_t *off, size_t n_images, unsigned bits)
 {
@@ -60,7 +64,21 @@ PCANBNN_API pcanbnn_status_t pcanbnn_hamdb_create(pcanbnn_hamdb_t **out, pcanbnn
     size_t bad = n_codes ? first_overwide(codes, bits, 0, n_codes) : SIZE_MAX;
     ARG_CHECK(bad == SIZE_MAX, "pcanbnn_hamdb_create: codes[%zu] = 0x%llx has bits set above bit %u", bad,
               bad == SIZE_MAX ? 0ull : (unsigned long long)word_at(codes, bits, bad), bits - 1);
+    return hamdb_make(out, ctx, NULL, codes, off, n_images, bits);
+}
 
+pcanbnn_status_t hamdb_create_sliced(pcanbnn_hamdb_t **out, pcanbnn_context_t *ctx, const ham_slices_t *lay,
+                                     const void *codes, const uint32_t *off, size_t n_images, unsigned bits)
+{
+    ARG_CHECK(out && ctx && off && n_images >= 1 && n_images < HAMDB_MAX_IMAGES && bits >= 1 && bits <= 64,
+              "hamdb_create_sliced: bad argument");
+    return hamdb_make(out, ctx, lay, codes, off, n_images, bits);
+}
+
+static pcanbnn_status_t hamdb_make(pcanbnn_hamdb_t **out, pcanbnn_context_t *ctx, const ham_slices_t *lay,
+                                   const void *codes, const uint32_t *off, size_t n_images, unsigned bits)
+{
+    const size_t n_codes = off[n_images];
     pcanbnn_hamdb_t *db = calloc(1, sizeof *db);
     if (!db) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_hamdb_create: out of memory");
     db->ctx = ctx;
@@ -70,10 +88,11 @@ PCANBNN_API pcanbnn_status_t pcanbnn_hamdb_create(pcanbnn_hamdb_t **out, pcanbnn
     pcanbnn_status_t st;
 #ifndef PCANBNN_NO_OPENCL
     if (ctx->backend == PCANBNN_BACKEND_OPENCL)
-        st = cl_hamming_create(&db->cl, ctx->cl, &ctx->lock, codes, off, n_images, bits, ctx_threads(ctx));
+        st = cl_hamming_create_sliced(&db->cl, ctx->cl, &ctx->lock, lay, codes, off, n_images, bits,
+                                      ctx_threads(ctx));
     else
 #endif
-        st = host_hamming_init(&db->host, codes, off, n_images, bits, ctx_threads(ctx));
+        st = host_hamming_init_sliced(&db->host, lay, codes, off, n_images, bits, ctx_threads(ctx));
     if (st != PCANBNN_OK) {
         free(db);
         return err_prefix(st, "pcanbnn_hamdb_create(%zu images, %u bits)", n_images, bits);

@@ -17,13 +17,10 @@
 #ifndef CLH_QPW
 #define CLH_QPW 8
 #endif
-/* COMPL = 1 (complement planes) only while the sliced database stays under CLH_COMPL_MAX_BYTES: beyond the caches a
+/* COMPL = 1 (complement planes) only while the sliced database stays under 16 MB (ham_slices_npl): beyond the caches a
  * call streams the whole database, and the doubled planes cost more than the XOR they save (10^6 images, one
  * query: 2.3e10 pairs/s with COMPL = 0 against 1.9e10; 10^5 images, 8 queries: 3.4e10 against 3.7e10). Define
  * CLH_COMPL to force either. */
-#ifndef CLH_COMPL_MAX_BYTES
-#define CLH_COMPL_MAX_BYTES ((size_t)16 << 20)
-#endif
 #ifndef CLH_EXTRA_OPTIONS
 #define CLH_EXTRA_OPTIONS "" /* e.g. " -DHAM_PORTABLE" to test the plain-OpenCL logic on an AVX-512 device */
 #endif
@@ -72,6 +69,13 @@ static pcanbnn_status_t upload(cl_context c, cl_mem *out, const void *data, size
 pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread_mutex_t *lock, const void *codes,
                                    const uint32_t *off, size_t n_images, unsigned bits, int threads)
 {
+    return cl_hamming_create_sliced(out, rt, lock, NULL, codes, off, n_images, bits, threads);
+}
+
+pcanbnn_status_t cl_hamming_create_sliced(cl_hamming_t **out, cl_runtime_t *rt, pthread_mutex_t *lock,
+                                          const ham_slices_t *stored, const void *codes, const uint32_t *off,
+                                          size_t n_images, unsigned bits, int threads)
+{
     cl_hamming_t *h = calloc(1, sizeof *h);
     if (!h) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_hamdb_create: out of memory");
     h->rt = rt;
@@ -82,12 +86,19 @@ pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, cl_runtime_t *rt, pthread
     const int use_compl = CLH_COMPL;
 #else
     /* the sliced size with complements: one bit per code and plane, two planes per bit (padding ignored) */
-    const int use_compl = (double)off[n_images] * bits * 2 / 8 <= (double)CLH_COMPL_MAX_BYTES;
+    const int use_compl = ham_slices_npl(off[n_images], bits) == 2; /* the host's rule, so a stored layout fits */
 #endif
     snprintf(h->options, sizeof h->options, "-DBITS=%u -DVW=%d -DQPW=%d -DCOMPL=%d%s", bits, CLH_VW, CLH_QPW, use_compl,
              CLH_EXTRA_OPTIONS);
     ham_slices_t lay;
-    pcanbnn_status_t st = ham_slices_build(&lay, codes, off, n_images, bits, CLH_VW, 1 + use_compl, threads);
+    pcanbnn_status_t st = PCANBNN_OK;
+    if (stored && stored->planes && stored->vw == CLH_VW && stored->npl == (unsigned)(1 + use_compl) &&
+        stored->bits == bits && stored->n_images == n_images) {
+        lay = *stored; /* uploaded as it is (e.g. from a map file's mapping) */
+        lay.borrowed = 1;
+    } else {
+        st = ham_slices_build(&lay, codes, off, n_images, bits, CLH_VW, 1 + use_compl, threads);
+    }
     if (st) {
         free(h);
         return st;

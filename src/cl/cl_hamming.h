@@ -22,6 +22,12 @@ typedef struct cl_hamming cl_hamming_t;
 pcanbnn_status_t cl_hamming_create(cl_hamming_t **out, struct cl_runtime *rt, pthread_mutex_t *lock,
                                    const void *codes, const uint32_t *off, size_t n_images, unsigned bits,
                                    int threads);
+/* The same from a prebuilt layout of the database (ham_slices_build, e.g. a map file's mapping): uploaded as it
+ * is when its vw and planes are the kernel's, else a layout is built from codes/off. */
+struct ham_slices;
+pcanbnn_status_t cl_hamming_create_sliced(cl_hamming_t **out, struct cl_runtime *rt, pthread_mutex_t *lock,
+                                          const struct ham_slices *stored, const void *codes, const uint32_t *off,
+                                          size_t n_images, unsigned bits, int threads);
 void cl_hamming_destroy(cl_hamming_t *h);
 
 /* scores[nq × n_images], minima (NULL or [q_off[nq] × n_images]) as pcanbnn_hamdb_scores describes them. */

@@ -3,7 +3,9 @@
  * its AVX2 target pragma) and hamming_neon.c, each with its own vector width. Internal to src/host/.
  *
  * Before including, define
- *   SLG_VW       32-bit words per vector (4: 128-bit registers, 8: 256-bit), the ham_slices_t vw it reads;
+ *   SLG_VW       32-bit words per register vector (4: 128-bit registers, 8: 256-bit); the ham_slices_t it reads
+ *                may store wider vectors (vw a multiple of SLG_VW: each stored vector is read as vw / SLG_VW
+ *                register vectors, one lane group each);
  *   SLG_ENTRY    the name of the entry point (a ham_sliced_fn, see ham_impl.h);
  *   SLG_SEL(m, a, b)  optional: lane-wise m ? a : b on bits (default: b ^ (m & (a ^ b))).
  *
@@ -35,18 +37,19 @@ typedef uint32_t slg_v __attribute__((vector_size(SLG_VW * 4), may_alias));
 
 /* plane t of g XOR q: the stored plane or its complement (qo[t] = its index), or the plane XOR the query bit
  * (qo[t] = 0 or all ones) */
-static inline __attribute__((always_inline)) slg_v slg_plane(const slg_v *g, const uint32_t *qo, int t, int COMPL)
+static inline __attribute__((always_inline)) slg_v slg_plane(const slg_v *g, const uint32_t *qo, int t, int COMPL,
+                                                             size_t sm)
 {
     if (COMPL) return g[qo[t]];
-    return g[t] ^ qo[t];
+    return g[(size_t)t * sm] ^ qo[t];
 }
 
 /* c[0 .. DW−1] = popcount(g XOR q) per lane; qo[t] picks plane t or its complement (COMPL), or is the query bit
  * as a 0 / all-ones mask. All branches depend on compile-time constants and loop counters only. */
 static inline __attribute__((always_inline)) void slg_count(slg_v *c, const slg_v *g, const uint32_t *qo,
-                                                            const int BITS, const int DW, const int COMPL)
+                                                            const int BITS, const int DW, const int COMPL, size_t sm)
 {
-#define SLG_PLANE(t) slg_plane(g, qo, (t), COMPL)
+#define SLG_PLANE(t) slg_plane(g, qo, (t), COMPL, sm)
     slg_v pend[8];
     const slg_v zero = {0};
 #pragma GCC unroll 8
@@ -106,7 +109,8 @@ static inline __attribute__((always_inline)) void slg_count(slg_v *c, const slg_
 }
 
 typedef struct slg_args {
-    const slg_v *blk; /* the block's first slot */
+    const slg_v *blk; /* the block's first slot, offset to this lane group's vector within a stored vector */
+    size_t sm;        /* register vectors per stored vector (ham_slices_t.vw / SLG_VW) */
     uint32_t ns;
     const uint32_t *empty; /* SLG_VW words */
     const uint64_t *q;
@@ -132,14 +136,14 @@ static inline __attribute__((always_inline)) void slg_block(const slg_args_t *A,
         uint32_t qo[64];
         for (int t = 0; t < BITS; t++) {
             const uint32_t bit = (uint32_t)((A->q[a] >> t) & 1u);
-            qo[t] = COMPL ? 2u * (uint32_t)t + bit : 0u - bit;
+            qo[t] = COMPL ? (2u * (uint32_t)t + bit) * (uint32_t)A->sm : 0u - bit;
         }
         slg_v m[7];
 #pragma GCC unroll 7
         for (int k = 0; k < DW; k++) m[k] = ones;
         for (uint32_t s = 0; s < A->ns; s++) {
             slg_v d[7];
-            slg_count(d, A->blk + (size_t)s * BITS * (1 + COMPL), qo, BITS, DW, COMPL);
+            slg_count(d, A->blk + (size_t)s * BITS * (1 + COMPL) * A->sm, qo, BITS, DW, COMPL, A->sm);
             slg_v br = zero; /* borrow of d − m, i.e. d < m after the last bit */
 #pragma GCC unroll 7
             for (int k = 0; k < DW; k++) br = SLG_BORROW(d[k], m[k], br);
@@ -234,25 +238,31 @@ void SLG_ENTRY(const host_hamming_t *h, uint32_t *scores, uint8_t *minima, const
 {
     const ham_slices_t *sl = &h->sl;
     void (*fn)(const slg_args_t *) = slg_blocks[h->bits][sl->npl == 2];
-    const size_t nb = sl->n_blocks, n = h->n_images;
+    /* the stored vectors may be wider than the registers (vw = 16 on every level, so that one layout serves all
+     * of them and the map file): lane group g of a stored block is register vector g of each stored vector */
+    const size_t sm = sl->vw / SLG_VW, SLANES = (size_t)32 * sl->vw;
+    const size_t nb = sl->n_blocks * sm, n = h->n_images;
     const size_t nqg = (nq + HAM_QG - 1) / HAM_QG, ntask = nqg * nb;
-    /* (query group, block) tasks: the block's planes serve HAM_QG queries from L1 */
+    /* (query group, lane group) tasks: the lane group's planes serve HAM_QG queries from L1 */
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (size_t t = 0; t < ntask; t++) {
-        const size_t b = t % nb, qg = t / nb;
+        const size_t b = t % nb, qg = t / nb, sb = b / sm, g = b % sm;
         const size_t i1 = (qg + 1) * HAM_QG < nq ? (qg + 1) * HAM_QG : nq;
+        const size_t first = sb * SLANES + g * SLG_LANES; /* first image of the lane group */
+        if (first >= n) continue;
         slg_args_t A;
-        A.blk = (const slg_v *)sl->planes + (size_t)sl->slot_off[b] * h->bits * sl->npl;
-        A.ns = sl->slot_off[b + 1] - sl->slot_off[b];
-        A.empty = sl->empty + b * SLG_VW;
+        A.blk = (const slg_v *)sl->planes + (size_t)sl->slot_off[sb] * h->bits * sl->npl * sm + g;
+        A.sm = sm;
+        A.ns = sl->slot_off[sb + 1] - sl->slot_off[sb];
+        A.empty = sl->empty + sb * sl->vw + g * SLG_VW;
         A.r = r;
         A.stride = n;
-        A.nl = (unsigned)((b + 1) * SLG_LANES <= n ? SLG_LANES : n - b * SLG_LANES);
+        A.nl = (unsigned)(first + SLG_LANES <= n ? SLG_LANES : n - first);
         for (size_t i = qg * HAM_QG; i < i1; i++) {
             A.na = q_off[i + 1] - q_off[i];
             A.q = q64 + (q_off[i] - a_first);
-            A.sc = scores + i * n + b * SLG_LANES;
-            A.mn = minima ? minima + (size_t)q_off[i] * n + b * SLG_LANES : NULL;
+            A.sc = scores + i * n + first;
+            A.mn = minima ? minima + (size_t)q_off[i] * n + first : NULL;
             fn(&A);
         }
     }

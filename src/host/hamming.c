@@ -46,10 +46,41 @@ static uint64_t code_at(const void *codes, unsigned bits, size_t i)
 void ham_slices_release(ham_slices_t *s)
 {
     if (!s) return;
-    free(s->slot_off);
-    free(s->planes);
-    free(s->empty);
+    if (!s->borrowed) {
+        free(s->slot_off);
+        free(s->planes);
+        free(s->empty);
+    }
     memset(s, 0, sizeof *s);
+}
+
+unsigned ham_slices_npl(size_t n_codes, unsigned bits)
+{
+    return (double)n_codes * bits * 2 / 8 <= (double)HAM_COMPL_MAX_BYTES ? 2u : 1u;
+}
+
+size_t ham_slices_plane_words(const ham_slices_t *s)
+{
+    return (s->n_slots ? s->n_slots : 1) * s->bits * s->npl * s->vw;
+}
+
+size_t ham_slices_check(const ham_slices_t *s, const uint32_t *off, size_t n_images)
+{
+    const size_t lanes = 32u * s->vw;
+    if (s->slot_off[0] != 0) return 1;
+    for (size_t b = 0; b < s->n_blocks; b++) {
+        uint32_t mx = 0;
+        size_t j1 = (b + 1) * lanes < n_images ? (b + 1) * lanes : n_images;
+        uint32_t e[64] = {0};
+        for (size_t j = b * lanes; j < j1; j++) {
+            uint32_t c = off[j + 1] - off[j];
+            if (c > mx) mx = c;
+            if (c == 0) e[(j - b * lanes) / 32] |= 1u << ((j - b * lanes) % 32);
+        }
+        if (s->slot_off[b + 1] < s->slot_off[b] || s->slot_off[b + 1] - s->slot_off[b] != mx) return b + 1;
+        if (memcmp(e, s->empty + b * s->vw, s->vw * sizeof *e) != 0) return b + 1;
+    }
+    return s->slot_off[s->n_blocks] == s->n_slots ? 0 : s->n_blocks;
 }
 
 pcanbnn_status_t ham_slices_build(ham_slices_t *s, const void *codes, const uint32_t *off, size_t n_images,
@@ -137,19 +168,12 @@ pcanbnn_status_t host_hamming_init(host_hamming_t *h, const void *codes, const u
     h->n_images = n_images;
     h->n_codes = off[n_images];
     /* 32-bit words per sliced vector: 16 (512 lanes, AVX-512), 8 (AVX2), 4 (SSE2, NEON); 0: slot-major layout */
-    unsigned vw = 0;
-    if (lv == HOST_ISA_AVX512) vw = HAM_SLICED(bits) ? 16 : 0;
-    else if (lv == HOST_ISA_AVX2) vw = 8;
-#if defined(__x86_64__)
-    else if (lv == HOST_ISA_PORTABLE) vw = 4;
-#endif
-    else if (lv == HOST_ISA_NEON) vw = 4;
-    if (vw) {
+    if (host_hamming_uses_slices(bits)) {
         h->sliced = 1;
         /* complement planes (no XOR) while the layout stays cache-sized; past that a call streams the whole
          * database and the XOR variant's half-size planes win (as in src/cl/cl_hamming.c) */
-        const unsigned npl = (double)off[n_images] * bits * 2 / 8 <= (double)HAM_COMPL_MAX_BYTES ? 2 : 1;
-        return ham_slices_build(&h->sl, codes, off, n_images, bits, vw, npl, threads);
+        return ham_slices_build(&h->sl, codes, off, n_images, bits, HAM_STORE_VW, ham_slices_npl(off[n_images], bits),
+                                threads);
     }
     const size_t nb = (n_images + L - 1) / L;
     h->n_blocks = nb;
@@ -196,6 +220,35 @@ pcanbnn_status_t host_hamming_init(host_hamming_t *h, const void *codes, const u
 oom:
     host_hamming_release(h);
     return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "hamming: out of memory for a database of %zu images", n_images);
+}
+
+int host_hamming_uses_slices(unsigned bits)
+{
+    const host_isa_t lv = host_cpu_level();
+    if (lv == HOST_ISA_AVX512) return HAM_SLICED(bits);
+    if (lv == HOST_ISA_AVX2 || lv == HOST_ISA_NEON) return 1;
+#if defined(__x86_64__)
+    if (lv == HOST_ISA_PORTABLE) return 1;
+#endif
+    return 0;
+}
+
+pcanbnn_status_t host_hamming_init_sliced(host_hamming_t *h, const ham_slices_t *lay, const void *codes,
+                                          const uint32_t *off, size_t n_images, unsigned bits, int threads)
+{
+    if (!lay || !lay->planes || lay->vw != HAM_STORE_VW || lay->bits != bits || lay->n_images != n_images ||
+        !host_hamming_uses_slices(bits))
+        return host_hamming_init(h, codes, off, n_images, bits, threads);
+    memset(h, 0, sizeof *h);
+    h->bits = bits;
+    h->level = (int)host_cpu_level();
+    h->width = bits <= 16 ? 2 : bits <= 32 ? 4 : 8;
+    h->n_images = n_images;
+    h->n_codes = off[n_images];
+    h->sliced = 1;
+    h->sl = *lay;
+    h->sl.borrowed = 1;
+    return PCANBNN_OK;
 }
 
 const char *host_hamming_variant(const host_hamming_t *h)

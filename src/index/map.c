@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "capi/hamdb.h"
 #include "core/context.h"
 #include "index/inverted.h"
 #include "index/map.h"
@@ -58,6 +59,13 @@ pcanbnn_status_t map_own(pcanbnn_map_t *m)
     m->off = off; m->codes = codes; m->vecs = vecs; m->class_off = class_off; m->class_codes = class_codes;
     m->lib = lib; m->name_off = name_off; m->names = names; m->poses = poses; m->if_off = if_off;
     m->if_post = if_post; m->codec = codec;
+    /* a layout mapped from the file: dropped with the kernel database that reads it (both are made again on
+     * first use; every change but the codec's drops them anyway) */
+    if (m->slices.borrowed) {
+        pcanbnn_hamdb_destroy(m->db);
+        m->db = NULL;
+        ham_slices_release(&m->slices);
+    }
     fio_map_close(&m->file);
     m->mapped = 0;
     return PCANBNN_OK;
@@ -67,6 +75,7 @@ static void free_derived(pcanbnn_map_t *m)
 {
     pcanbnn_hamdb_destroy(m->db);
     m->db = NULL;
+    ham_slices_release(&m->slices);
     if (m->kdtree) map_kdtree_provider()->destroy(m->kdtree);
     m->kdtree = NULL;
     free(m->vec_image);
@@ -154,6 +163,16 @@ int map_lookup_name(const pcanbnn_map_t *m, const char *name, uint32_t *index)
 
 /* ---- derived state ------------------------------------------------------------------------------------ */
 
+/* The layout of a binary map with images, built when missing; the caller holds lazy_lock. */
+static pcanbnn_status_t slices_locked(pcanbnn_map_t *m)
+{
+    if (m->slices.planes || !m->n_images || !map_is_binary(m)) return PCANBNN_OK;
+    const uint32_t *off = map_score_off(m);
+    pcanbnn_status_t st = ham_slices_build(&m->slices, map_score_codes(m), off, m->n_images, m->bits, HAM_STORE_VW,
+                                           ham_slices_npl(off[m->n_images], m->bits), ctx_threads(m->ctx));
+    return st ? err_prefix(st, "map: search layout") : PCANBNN_OK;
+}
+
 pcanbnn_status_t map_get_db(const pcanbnn_map_t *cm, pcanbnn_hamdb_t **out)
 {
     /* the kernel database is derived state, built on first use: loads and changes stay cheap, and maps that
@@ -162,13 +181,26 @@ pcanbnn_status_t map_get_db(const pcanbnn_map_t *cm, pcanbnn_hamdb_t **out)
     pcanbnn_status_t st = PCANBNN_OK;
     pthread_mutex_lock(&m->lazy_lock);
     if (!m->db && m->n_images && map_is_binary(m)) {
-        st = pcanbnn_hamdb_create(&m->db, m->ctx, map_score_codes(m), map_score_off(m), m->n_images, m->bits);
+        st = slices_locked(m);
+        if (!st)
+            st = hamdb_create_sliced(&m->db, m->ctx, &m->slices, map_score_codes(m), map_score_off(m), m->n_images,
+                                     m->bits);
         if (st) {
             m->db = NULL;
             st = err_prefix(st, "map: kernel database");
         }
     }
     *out = m->db;
+    pthread_mutex_unlock(&m->lazy_lock);
+    return st;
+}
+
+pcanbnn_status_t map_get_slices(const pcanbnn_map_t *cm, const ham_slices_t **out)
+{
+    pcanbnn_map_t *m = (pcanbnn_map_t *)cm; /* only the lazily built layout is written, under its lock */
+    pthread_mutex_lock(&m->lazy_lock);
+    pcanbnn_status_t st = slices_locked(m);
+    *out = m->slices.planes ? &m->slices : NULL;
     pthread_mutex_unlock(&m->lazy_lock);
     return st;
 }
@@ -197,7 +229,29 @@ pcanbnn_status_t map_refresh(pcanbnn_map_t *m)
 {
     pcanbnn_hamdb_destroy(m->db);
     m->db = NULL;
+    ham_slices_release(&m->slices);
     return refresh_rest(m);
+}
+
+pcanbnn_status_t map_refresh_loaded(pcanbnn_map_t *m, const char *path)
+{
+    pcanbnn_hamdb_destroy(m->db);
+    m->db = NULL;
+    pcanbnn_status_t st = refresh_rest(m);
+    if (st || !map_is_binary(m) || !m->n_images) return st;
+    if (!m->slices.planes) {
+        const ham_slices_t *sl;
+        if ((st = map_get_slices(m, &sl))) return st;
+        log_msg(PCANBNN_LOG_INFO,
+                "%s: map file without a stored search layout (format version 1): built it at load; save the map "
+                "again to store it",
+                path);
+    }
+    /* the kernel database now (no copy on the host; an upload on OpenCL), not on the first query. A failure
+     * here is not the load's: the first query reports it. */
+    pcanbnn_hamdb_t *db;
+    (void)map_get_db(m, &db);
+    return PCANBNN_OK;
 }
 
 pcanbnn_status_t map_build_inverted(const pcanbnn_map_t *m, uint32_t **if_off, uint32_t **if_post)

@@ -23,6 +23,7 @@
 #include <stdint.h>
 
 #include "core/fileio.h"
+#include "host/hamming.h"
 #include "pcanbnn/core.h"
 
 #ifdef __cplusplus
@@ -66,6 +67,11 @@ struct pcanbnn_map {
     /* backing of arrays that are not owned */
     fio_map_t file;
     int mapped; /* 1: all arrays above point into `file` */
+
+    /* the search layout: the scoring codes bit-sliced as the kernels read them (ham_slices_t, vw = HAM_STORE_VW),
+     * saved in the map file and memory-mapped at load (borrowed), or built on first use / at save (owned);
+     * dropped by every change. slices.planes == NULL: none yet. */
+    ham_slices_t slices;
 
     /* derived, rebuilt after every change (never saved) */
     pcanbnn_hamdb_t *db;       /* hamming kernel database over the scoring codes, built on first use */
@@ -126,8 +132,15 @@ pcanbnn_status_t map_own(pcanbnn_map_t *m);
 /* Rebuild the derived state (name index, vector owners; the kernel database and kd-tree are dropped and made
  * again on first use) after a change or a load. */
 pcanbnn_status_t map_refresh(pcanbnn_map_t *m);
-/* The kernel database of the scoring codes, made on first use (thread-safe); NULL for an empty map. */
+/* The kernel database of the scoring codes, made on first use (thread-safe); NULL for an empty map. It reads
+ * the search layout (map_get_slices) where the backend's kernel reads that layout. */
 pcanbnn_status_t map_get_db(const pcanbnn_map_t *m, pcanbnn_hamdb_t **db);
+/* The search layout of a binary map with images, built on first use (thread-safe); *out NULL otherwise. */
+pcanbnn_status_t map_get_slices(const pcanbnn_map_t *m, const ham_slices_t **out);
+/* After a load: the derived state without dropping the layout the file supplied; a binary map whose file had
+ * none (format version 1) gets it built here, with one log line, and the kernel database is made, so that the
+ * first query costs what every other does. */
+pcanbnn_status_t map_refresh_loaded(pcanbnn_map_t *m, const char *path);
 /* Build the inverted file from scratch (also used by tests as the reference for incremental updates). */
 pcanbnn_status_t map_build_inverted(const pcanbnn_map_t *m, uint32_t **if_off, uint32_t **if_post);
 /* Bytes held by the map's arrays. */

@@ -342,7 +342,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **out, pcanbnn_conte
     m->ctx = ctx;
     pthread_mutex_init(&m->lazy_lock, NULL);
     pcanbnn_status_t st = map_file_load(m, path);
-    if (st == PCANBNN_OK) st = map_refresh(m);
+    if (st == PCANBNN_OK) st = map_refresh_loaded(m, path);
     if (st) {
         pcanbnn_map_destroy(m);
         return st;

@@ -1,10 +1,15 @@
-/* mapfile.c — the map file, format version 1 (little-endian):
+/* mapfile.c — the map file, format version 2 (little-endian; version 1, the same without the search layout, is
+ * still read: the layout is then built at load, see map_refresh_loaded):
  *
  *   header   128 bytes: magic "PCNBNMAP", u32 version, u32 endian mark 0x01020304, u32 header bytes, u32 sections,
  *            u64 file size, then the map's settings and counts (see struct file_header), and last a u32 CRC-32C of
  *            the header's first 124 bytes followed by the section table.
  *   table    one entry per section: u32 id, u32 CRC-32C of the section's bytes, u64 offset, u64 size.
  *   sections the map's arrays, each starting at a multiple of 64 bytes (zero padding), in id order.
+ *
+ * Binary maps with images also store the search layout (version 2): the scoring codes bit-sliced as the kernels
+ * read them (host/hamming.h, ham_slices_t with vw = HAM_STORE_VW): slot offsets per block, empty-image masks and
+ * the bit planes, so that a loaded map is searched straight from the mapping, with no layout to build.
  *
  * Load maps the file read-only and points the map's arrays into it (no copy); every size is checked against the
  * counts in the header, every checksum is verified, and the contents are validated (offsets non-decreasing,
@@ -22,7 +27,8 @@
 #include "index/map.h"
 
 #define MAPFILE_MAGIC "PCNBNMAP"
-#define MAPFILE_VERSION 1u
+#define MAPFILE_VERSION 2u
+#define MAPFILE_VERSION_OLDEST 1u
 #define MAPFILE_ENDIAN 0x01020304u
 #define MAPFILE_ALIGN 64u
 #define HEADER_BYTES 128u
@@ -40,12 +46,16 @@ enum {
     SEC_IF_OFF = 10,
     SEC_IF_POST = 11,
     SEC_CODEC = 12,
-    SEC_COUNT = 12
+    SEC_SLICE_OFF = 13,
+    SEC_SLICE_EMPTY = 14,
+    SEC_SLICE_PLANES = 15,
+    SEC_COUNT = 15
 };
 
 static const char *const sec_names[SEC_COUNT + 1] = {
     "?", "offsets", "codes", "vectors", "class offsets", "class codes", "library", "name offsets", "names",
-    "poses", "inverted offsets", "inverted postings", "codec"};
+    "poses", "inverted offsets", "inverted postings", "codec", "layout slot offsets", "layout empty masks",
+    "layout bit planes"};
 
 typedef struct file_header {
     char magic[8];
@@ -54,7 +64,8 @@ typedef struct file_header {
     uint32_t method, bits, dim, radius, class_size, library_k, inverted, explicit_classes;
     uint32_t n_images, n_codes, n_class_codes, n_lib, n_postings, names_bytes;
     uint64_t codec_size;
-    uint8_t reserved[HEADER_BYTES - 8 - 16 - 8 - 32 - 24 - 8 - 4];
+    uint32_t slice_vw, slice_npl, slice_blocks, slice_slots; /* the search layout (0 without one: version 1) */
+    uint8_t reserved[HEADER_BYTES - 8 - 16 - 8 - 32 - 24 - 8 - 16 - 4];
     uint32_t crc;
 } file_header_t;
 _Static_assert(sizeof(file_header_t) == HEADER_BYTES, "map file header must be 128 bytes");
@@ -93,6 +104,12 @@ static int map_sections(const file_header_t *h, sec_src_t *s, const pcanbnn_map_
         SEC(SEC_IF_POST, m ? m->if_post : NULL, (uint64_t)h->n_postings * 4);
     }
     if (h->codec_size) SEC(SEC_CODEC, m ? m->codec : NULL, h->codec_size);
+    if (h->slice_vw) {
+        uint64_t vw = h->slice_vw, slots = h->slice_slots ? h->slice_slots : 1;
+        SEC(SEC_SLICE_OFF, m ? m->slices.slot_off : NULL, ((uint64_t)h->slice_blocks + 1) * 4);
+        SEC(SEC_SLICE_EMPTY, m ? m->slices.empty : NULL, (uint64_t)h->slice_blocks * vw * 4);
+        SEC(SEC_SLICE_PLANES, m ? m->slices.planes : NULL, slots * h->bits * h->slice_npl * vw * 4);
+    }
 #undef SEC
     return n;
 }
@@ -119,12 +136,22 @@ static void fill_header(file_header_t *h, const pcanbnn_map_t *m)
     h->n_postings = m->if_off && m->n_images ? m->if_off[(size_t)1 << m->bits] : 0;
     h->names_bytes = m->name_off[m->n_images];
     h->codec_size = m->codec_size;
+    if (m->slices.planes) {
+        h->slice_vw = m->slices.vw;
+        h->slice_npl = m->slices.npl;
+        h->slice_blocks = (uint32_t)m->slices.n_blocks;
+        h->slice_slots = (uint32_t)m->slices.n_slots;
+    }
 }
 
 static uint64_t align_up(uint64_t x) { return (x + MAPFILE_ALIGN - 1) / MAPFILE_ALIGN * MAPFILE_ALIGN; }
 
 pcanbnn_status_t map_file_save(const pcanbnn_map_t *m, const char *path)
 {
+    /* the search layout goes into the file (built now if the map has none yet, and kept as the map's own) */
+    const ham_slices_t *sl;
+    pcanbnn_status_t lst = map_get_slices(m, &sl);
+    if (lst) return err_prefix(lst, "%s: saving the map", path);
     file_header_t h;
     fill_header(&h, m);
     sec_src_t src[SEC_COUNT];
@@ -254,9 +281,9 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
         LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: not a pcanbnn map file (bad magic)", path);
     if (h.endian != MAPFILE_ENDIAN)
         LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: written with another byte order", path);
-    if (h.version != MAPFILE_VERSION)
-        LOAD_FAIL(PCANBNN_ERR_VERSION, "%s: map format version %u, this library reads version %u", path, h.version,
-                  MAPFILE_VERSION);
+    if (h.version < MAPFILE_VERSION_OLDEST || h.version > MAPFILE_VERSION)
+        LOAD_FAIL(PCANBNN_ERR_VERSION, "%s: map format version %u, this library reads versions %u to %u", path,
+                  h.version, MAPFILE_VERSION_OLDEST, MAPFILE_VERSION);
     if (h.header_bytes != HEADER_BYTES || h.n_sections == 0 || h.n_sections > SEC_COUNT ||
         f.size < HEADER_BYTES + h.n_sections * sizeof(sec_entry_t))
         LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: damaged header (size %u, %u sections)", path, h.header_bytes,
@@ -286,6 +313,17 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
         h.explicit_classes != (h.n_lib != 0 || h.class_size != 0))
         LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: inconsistent settings (method %u, bits %u, dim %u, radius %u)", path,
                   h.method, h.bits, h.dim, h.radius);
+    /* the search layout: none in version 1; in version 2 exactly for binary maps with images, in the shape
+     * ham_slices_build gives their scoring codes */
+    {
+        int want_layout = h.version >= 2 && binary && h.n_images;
+        uint64_t lanes = 32ull * HAM_STORE_VW;
+        if (want_layout ? (h.slice_vw != HAM_STORE_VW || (h.slice_npl != 1 && h.slice_npl != 2) ||
+                           h.slice_blocks != (h.n_images + lanes - 1) / lanes || h.slice_slots == 0)
+                        : (h.slice_vw || h.slice_npl || h.slice_blocks || h.slice_slots))
+            LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: inconsistent search layout (vw %u, planes %u, blocks %u, slots %u)",
+                      path, h.slice_vw, h.slice_npl, h.slice_blocks, h.slice_slots);
+    }
     sec_src_t want[SEC_COUNT];
     int nw = map_sections(&h, want, NULL);
     if ((uint32_t)nw != h.n_sections)
@@ -343,9 +381,29 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
     m->if_post = (uint32_t *)ptr[SEC_IF_POST];
     m->codec = (uint8_t *)ptr[SEC_CODEC];
     m->codec_size = (size_t)h.codec_size;
+    if (h.slice_vw) {
+        ham_slices_t *sl = &m->slices;
+        memset(sl, 0, sizeof *sl);
+        sl->bits = h.bits;
+        sl->vw = h.slice_vw;
+        sl->npl = h.slice_npl;
+        sl->borrowed = 1;
+        sl->n_images = h.n_images;
+        sl->n_blocks = h.slice_blocks;
+        sl->n_slots = h.slice_slots;
+        sl->slot_off = (uint32_t *)ptr[SEC_SLICE_OFF];
+        sl->empty = (uint32_t *)ptr[SEC_SLICE_EMPTY];
+        sl->planes = (uint32_t *)ptr[SEC_SLICE_PLANES];
+    }
     m->file = f;
     m->mapped = 1;
     st = validate(path, m, &h);
+    if (!st && m->slices.planes) {
+        size_t bad_block = ham_slices_check(&m->slices, map_score_off(m), m->n_images);
+        if (bad_block)
+            st = BAD(PCANBNN_ERR_FORMAT, "%s: search layout block %zu does not match the image offsets", path,
+                     bad_block - 1);
+    }
     if (st) {
         map_clear(m); /* closes the mapping */
         return st;
