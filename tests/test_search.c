@@ -109,9 +109,10 @@ static void check_query(pcanbnn_session_t *s, const pcanbnn_map_t *m, const uint
     double *sc = malloc(n * sizeof *sc);
     pcanbnn_result_t res[12];
     assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_PROBE_RADIUS, R), PCANBNN_OK);
-    static const pcanbnn_search_t paths[] = {PCANBNN_SEARCH_BRUTE, PCANBNN_SEARCH_INVERTED, PCANBNN_SEARCH_AUTO};
-    for (int p = 0; p < 3; p++) {
-        if (paths[p] == PCANBNN_SEARCH_INVERTED && !m->if_off) continue;
+    static const pcanbnn_search_t paths[] = {PCANBNN_SEARCH_BRUTE, PCANBNN_SEARCH_INVERTED, PCANBNN_SEARCH_AUTO,
+                                             PCANBNN_SEARCH_EARLY};
+    for (int p = 0; p < 4; p++) {
+        if ((paths[p] == PCANBNN_SEARCH_INVERTED || paths[p] == PCANBNN_SEARCH_EARLY) && !m->if_off) continue;
         assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, paths[p]), PCANBNN_OK);
         size_t got;
         assert_int_equal(pcanbnn_session_query_codes(s, res, 12, &got, q, nq), PCANBNN_OK);
@@ -146,6 +147,18 @@ static void check_query(pcanbnn_session_t *s, const pcanbnn_map_t *m, const uint
             }
         }
     }
+    /* the early search's top 1 and 3 (where it terminates early, and where it falls back) equal the scan's */
+    if (m->if_off)
+        for (size_t kk = 1; kk <= 3; kk += 2) {
+            pcanbnn_result_t rb[3], re[3];
+            size_t gb, ge;
+            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE), PCANBNN_OK);
+            assert_int_equal(pcanbnn_session_query_codes(s, rb, kk, &gb, q, nq), PCANBNN_OK);
+            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_EARLY), PCANBNN_OK);
+            assert_int_equal(pcanbnn_session_query_codes(s, re, kk, &ge, q, nq), PCANBNN_OK);
+            assert_int_equal(gb, ge);
+            assert_memory_equal(rb, re, gb * sizeof *rb);
+        }
     /* a shortlist (any order, repeats allowed) scores as the full query, and the last query's state is kept */
     uint32_t list[40];
     double lsc[40];
@@ -224,6 +237,136 @@ static void test_odd_bits(void **state)
         pcanbnn_map_destroy(m);
         free_data(&d);
     }
+}
+
+/* Noisy copies of map images (each bit flipped with probability 1/10) on a map of random codes: the early search
+ * terminates early for most of them at k = 1 (at k = 2 the second best is a random image, whose score the
+ * bounds cannot separate: the scan answers), and its answers (top-k, scores, ranks) and the full scores
+ * made afterwards equal the scan's. */
+static void test_early_termination(void **state)
+{
+    (void)state;
+    static const unsigned bits[] = {16, 20};
+    for (int bi = 0; bi < 2; bi++)
+        for (unsigned r = 0; r <= 1; r++) {
+            data_t d = make_data(bits[bi] == 20 ? 20000 : 3000, 21, bits[bi]);
+            pcanbnn_map_t *m = build(ctx, PCANBNN_METHOD_BODW, bits[bi], &d, r, 0, NULL, 0, 0);
+            pcanbnn_session_t *s;
+            assert_int_equal(pcanbnn_session_create(&s, m), PCANBNN_OK);
+            uint32_t n = m->n_images;
+            double *sb = malloc(n * sizeof *sb), *se = malloc(n * sizeof *se);
+            int early = 0, total = 0;
+            for (int t = 0; t < 12; t++) {
+                uint32_t src = rnd() % n, q[32], nq = m->off[src + 1] - m->off[src];
+                for (uint32_t a = 0; a < nq; a++) {
+                    q[a] = m->codes[m->off[src] + a];
+                    for (unsigned b = 0; b < bits[bi]; b++)
+                        if (rnd() % 10 == 0) q[a] ^= 1u << b;
+                }
+                for (size_t k = 1; k <= 2; k++) {
+                    pcanbnn_result_t rb[2], re[2];
+                    size_t gb, ge;
+                    int64_t path;
+                    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE),
+                                     PCANBNN_OK);
+                    assert_int_equal(pcanbnn_session_query_codes(s, rb, k, &gb, q, nq), PCANBNN_OK);
+                    assert_int_equal(pcanbnn_session_scores(s, sb, n), PCANBNN_OK);
+                    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_EARLY),
+                                     PCANBNN_OK);
+                    assert_int_equal(pcanbnn_session_query_codes(s, re, k, &ge, q, nq), PCANBNN_OK);
+                    assert_int_equal(pcanbnn_session_get_option(s, PCANBNN_SESSION_LAST_PATH, &path), PCANBNN_OK);
+                    early += k == 1 && path == PCANBNN_SEARCH_EARLY;
+                    total += k == 1;
+                    assert_int_equal(gb, ge);
+                    assert_memory_equal(rb, re, gb * sizeof *rb);
+                    double rk;
+                    assert_int_equal(pcanbnn_session_rank(s, re[0].image, &rk), PCANBNN_OK);
+                    assert_true(rk == re[0].rank);
+                    assert_int_equal(pcanbnn_session_scores(s, se, n), PCANBNN_OK);
+                    assert_memory_equal(sb, se, n * sizeof *sb);
+                }
+            }
+            print_message("early termination (%u bits, r = %u): %d of %d queries at k = 1\n", bits[bi], r, early,
+                          total);
+            assert_true(early * 2 > total); /* the bounds decide most of these */
+            free(sb);
+            free(se);
+            pcanbnn_session_destroy(s);
+            pcanbnn_map_destroy(m);
+            free_data(&d);
+        }
+}
+
+/* A batch answers as the single calls (every path and probe radius, ranks of chosen images, the session's last
+ * query afterwards), on groups that the scratch budget splits and on maps without an inverted file. */
+static void test_batch(void **state)
+{
+    (void)state;
+    enum { NQ = 37, K = 5 };
+    data_t d = make_data(900, 21, 16);
+    pcanbnn_map_t *m = build(ctx, PCANBNN_METHOD_BODW, 16, &d, 1, 0, NULL, 0, 0);
+    pcanbnn_session_t *s, *t;
+    assert_int_equal(pcanbnn_session_create(&s, m), PCANBNN_OK);
+    assert_int_equal(pcanbnn_session_create(&t, m), PCANBNN_OK);
+    uint32_t n = m->n_images, q_off[NQ + 1], codes[NQ * 32], rank_images[NQ];
+    q_off[0] = 0;
+    for (int i = 0; i < NQ; i++) {
+        uint32_t nq = 1 + rnd() % 24;
+        for (uint32_t a = 0; a < nq; a++) codes[q_off[i] + a] = rnd() & 0xFFFF;
+        if (i % 4 == 0) /* a query sharing codes with an image */
+            for (uint32_t a = 0; a < nq && a < m->off[1]; a++) codes[q_off[i] + a] = m->codes[a];
+        q_off[i + 1] = q_off[i] + nq;
+        rank_images[i] = i % 5 == 4 ? UINT32_MAX : rnd() % n;
+    }
+    pcanbnn_result_t *rb = malloc(NQ * K * sizeof *rb), one[K];
+    size_t nb[NQ];
+    double ranks[NQ], *sa = malloc(n * sizeof *sa), *sc = malloc(n * sizeof *sc);
+    static const int paths[] = {PCANBNN_SEARCH_BRUTE, PCANBNN_SEARCH_AUTO, PCANBNN_SEARCH_INVERTED, PCANBNN_SEARCH_EARLY};
+    static const unsigned radii[] = {16, 2};
+    for (int p = 0; p < 4; p++)
+        for (int r = 0; r < 2; r++) {
+            if (paths[p] == PCANBNN_SEARCH_EARLY && r) continue; /* exact scores only */
+            for (int ses = 0; ses < 2; ses++) {
+                pcanbnn_session_t *x = ses ? t : s;
+                assert_int_equal(pcanbnn_session_set_option(x, PCANBNN_SESSION_SEARCH, paths[p]), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(x, PCANBNN_SESSION_PROBE_RADIUS, radii[r]), PCANBNN_OK);
+            }
+            assert_int_equal(pcanbnn_session_query_codes_batch(s, rb, K, nb, codes, q_off, NQ, rank_images, ranks),
+                             PCANBNN_OK);
+            assert_int_equal(pcanbnn_session_scores(s, sa, n), PCANBNN_OK);
+            for (int i = 0; i < NQ; i++) {
+                size_t got;
+                assert_int_equal(pcanbnn_session_query_codes(t, one, K, &got, codes + q_off[i], q_off[i + 1] - q_off[i]),
+                                 PCANBNN_OK);
+                assert_int_equal(got, nb[i]);
+                assert_memory_equal(one, rb + (size_t)i * K, got * sizeof *one);
+                if (rank_images[i] == UINT32_MAX) {
+                    assert_true(isnan(ranks[i]));
+                } else {
+                    double rk;
+                    assert_int_equal(pcanbnn_session_rank(t, rank_images[i], &rk), PCANBNN_OK);
+                    assert_true(rk == ranks[i]);
+                }
+            }
+            assert_int_equal(pcanbnn_session_scores(t, sc, n), PCANBNN_OK);
+            assert_memory_equal(sa, sc, n * sizeof *sa);
+        }
+    /* bad input: a query with too many codes, q_off not from 0 */
+    uint32_t bad_off[3] = {0, 33, 34};
+    uint32_t many[34] = {0};
+    assert_int_equal(pcanbnn_session_query_codes_batch(s, rb, K, nb, many, bad_off, 2, NULL, NULL),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "query 0"));
+    uint32_t off1[2] = {1, 2};
+    assert_int_equal(pcanbnn_session_query_codes_batch(s, rb, K, nb, many, off1, 1, NULL, NULL),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    free(rb);
+    free(sa);
+    free(sc);
+    pcanbnn_session_destroy(s);
+    pcanbnn_session_destroy(t);
+    pcanbnn_map_destroy(m);
+    free_data(&d);
 }
 
 /* The OpenCL kernel (when a device works) gives the same answers as the host twin. */
@@ -554,6 +697,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_odd_bits),
         cmocka_unit_test(test_opencl_equals_host),
         cmocka_unit_test(test_ties),
+        cmocka_unit_test(test_early_termination),
+        cmocka_unit_test(test_batch),
         cmocka_unit_test(test_poses_in_results),
         cmocka_unit_test(test_bodf_exact_and_kdtree),
         cmocka_unit_test(test_bodf_equals_dcnn),

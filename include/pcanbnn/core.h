@@ -586,13 +586,21 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_set_library_features(
 
 /** Search paths. */
 typedef enum pcanbnn_search {
-    PCANBNN_SEARCH_AUTO = 0,     /* default. Binary maps: the path a cost model expects to be faster (both
-                                    give the same scores). Real-valued maps: the kd-tree from 50,000 vectors
-                                    up (approximate) when the full library is linked, else brute force */
+    PCANBNN_SEARCH_AUTO = 0,     /* default. Binary maps: the path a cost model expects to be faster (all
+                                    give the same answers; the early search when it applies, see below, after a
+                                    fallback again only some queries later). Real-valued maps: the kd-tree from
+                                    50,000 vectors up (approximate) when the full library is linked, else brute
+                                    force */
     PCANBNN_SEARCH_BRUTE = 1,    /* every image: the hamming kernel (binary) or an exact float loop (real) */
     PCANBNN_SEARCH_INVERTED = 2, /* binary maps with an inverted file: multi-probe up to the probe radius */
-    PCANBNN_SEARCH_KDTREE = 3    /* real-valued maps: FLANN kd-trees, approximate; needs the full library
+    PCANBNN_SEARCH_KDTREE = 3,   /* real-valued maps: FLANN kd-trees, approximate; needs the full library
                                     (libpcanbnn), else PCANBNN_ERR_UNSUPPORTED */
+    PCANBNN_SEARCH_EARLY = 4     /* binary maps with an inverted file, exact scores (probe radius ≥ bits − 1),
+                                    1 ≤ k ≤ 256: lower bounds from the inverted file at radius 1, exact scores
+                                    in bound order until the k-th is below the next bound; the same top-k,
+                                    scores and ranks as the scan, which answers instead when the bounds are
+                                    loose (LAST_PATH then says BRUTE). The full scores are computed only when
+                                    asked for (pcanbnn_session_scores, _rank, _count_scores) */
 } pcanbnn_search_t;
 
 /** Tie rules for ranks (ALGORITHMS.md §6.5). */
@@ -643,6 +651,17 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_codes(pcanb
                                                                           pcanbnn_result_t *results, size_t k,
                                                                           size_t *n_results,
                                                                           const uint32_t *codes, size_t n_codes);
+/** Many queries of a binary map in one call: query i has the codes codes[q_off[i] .. q_off[i+1]) (1..32 each;
+ *  q_off: n_queries + 1 entries from 0; both borrowed); its best k go to results[i·k .. i·k + n_results[i])
+ *  (caller-owned: n_queries × k results and n_queries counts), the same as n_queries calls of query_codes with
+ *  the session's options give. Queries on the brute-force path are scored together, in groups of up to 64 whose
+ *  scores fit 64 MB of session scratch: each block of the map is read once per group and reused from cache by
+ *  its queries. rank_images (NULL, or n_queries image indices, UINT32_MAX for none, borrowed) asks for the rank
+ *  of one image per query under the tie rule: ranks[i] (caller-owned, n_queries entries; NaN for none). After
+ *  the call the session holds the last query, as after single calls. On failure results may be partly written. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_codes_batch(
+    pcanbnn_session_t *session, pcanbnn_result_t *results, size_t k, size_t *n_results, const uint32_t *codes,
+    const uint32_t *q_off, size_t n_queries, const uint32_t *rank_images, double *ranks);
 /** Same for a real-valued map: vectors is n_vectors × dim row-major (borrowed); 1 row for dcnn/pca (normalised
  *  here), 1..32 rows for bodf. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *session,

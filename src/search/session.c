@@ -9,6 +9,7 @@
  * vectors of each query vector (kd-tree; images not among them get the knn-th distance, a lower bound).
  * Ranking: ascending score, ties by the session's rule; the top-k list is ordered by (score, image index). */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -57,6 +58,16 @@ struct pcanbnn_session {
     uint32_t *sel, *sel_score;
     size_t sel_cap;
     float *qbuf;
+    /* early-terminating exact search: the query kept so that the full scores can be made on request */
+    int partial;              /* 1: only the top-k are known (scores / ranks complete the query first) */
+    uint32_t pcodes[MAP_MAX_PER_IMAGE], pnq;
+    uint32_t *ecand, *eexact; /* candidates in bound order, their exact scores */
+    size_t ecap;
+    unsigned early_skip;      /* AUTO: queries left before the early search is tried again after a fallback */
+    /* batch scratch */
+    uint32_t *bscores;
+    uint8_t *bminima;
+    size_t bscores_cap, bminima_cap;
     uint32_t *kidx;
     float *kdist;
     size_t kcap;
@@ -118,6 +129,10 @@ PCANBNN_API void pcanbnn_session_destroy(pcanbnn_session_t *s)
     free(s->sel);
     free(s->sel_score);
     free(s->qbuf);
+    free(s->ecand);
+    free(s->eexact);
+    free(s->bscores);
+    free(s->bminima);
     free(s->kidx);
     free(s->kdist);
     free(s);
@@ -128,12 +143,12 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session
 {
     ARG_CHECK(s && lo && hi, "pcanbnn_session_option_bounds: NULL argument");
     switch (key) {
-    case PCANBNN_SESSION_SEARCH: *lo = 0; *hi = 3; return PCANBNN_OK;
+    case PCANBNN_SESSION_SEARCH: *lo = 0; *hi = 4; return PCANBNN_OK;
     case PCANBNN_SESSION_PROBE_RADIUS: *lo = 0; *hi = s->map->bits; return PCANBNN_OK;
     case PCANBNN_SESSION_TIES: *lo = 0; *hi = 2; return PCANBNN_OK;
     case PCANBNN_SESSION_KNN: *lo = 1; *hi = 1 << 16; return PCANBNN_OK;
     case PCANBNN_SESSION_CHECKS: *lo = 0; *hi = 1 << 24; return PCANBNN_OK;
-    case PCANBNN_SESSION_LAST_PATH: *lo = 0; *hi = 3; return PCANBNN_OK;
+    case PCANBNN_SESSION_LAST_PATH: *lo = 0; *hi = 4; return PCANBNN_OK;
     }
     return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "session option: unknown key %d", (int)key);
 }
@@ -150,9 +165,10 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *s, pc
     int binary = map_is_binary(s->map);
     switch (key) {
     case PCANBNN_SESSION_SEARCH:
-        if (value == PCANBNN_SEARCH_INVERTED)
+        if (value == PCANBNN_SEARCH_INVERTED || value == PCANBNN_SEARCH_EARLY)
             ARG_CHECK(binary && s->map->if_off != NULL && s->stamp,
-                      "session option: the inverted search needs a binary map with an inverted file");
+                      "session option: the %s search needs a binary map with an inverted file",
+                      value == PCANBNN_SEARCH_EARLY ? "early-terminating" : "inverted");
         if (value == PCANBNN_SEARCH_KDTREE) {
             ARG_CHECK(!binary, "session option: the kd-tree search is for real-valued maps");
             if (!map_kdtree_provider())
@@ -414,13 +430,163 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *s, d
     return PCANBNN_OK;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k,
-                                                         size_t *n_results, const uint32_t *codes, size_t n_codes)
+/* ---- early-terminating exact search ------------------------------------------------------------------------
+ *
+ * Exact scores only (no cap: R ≥ b − 1). Lower bounds from the inverted file probed to a radius ρb (2 where the
+ * cost model puts that under a quarter of a scan, else 1): a query code first seen for image j at radius
+ * ρ ≤ ρb has its exact minimum ρ, one never seen has a minimum of at least ρb + 1, so
+ * LB_j = Σ_a min(exact_a, ρb + 1 − rs) (the capped score of the inverted path) and LB = nq · (ρb + 1 − rs) for
+ * every image the probes never met. Candidates are scored exactly in
+ * ascending bound order; once k are scored and the k-th best exact score is below the next bound, no other
+ * image can enter the top-k or tie with its last entry, so the top-k, their scores and their ranks (every image
+ * scoring at most the k-th is among those scored) are those of the scan. Otherwise — the bounds are loose, or
+ * the candidates scored would cost more than a share of a scan — the query falls back to the scan. */
+#define EARLY_MAX_RADIUS 2u
+#define EARLY_MAX_K 256u
+#define EARLY_MAX_SHARE 64u   /* give up after n / EARLY_MAX_SHARE exact candidates (~1/4 of a scan's cost) */
+#define EARLY_RETRY 16u       /* AUTO: after a fallback, queries scanned before the early search is tried again */
+#define COST_EXACT_IMAGE 5e-7 /* one image scored exactly by the scalar loop (21 × 21 popcounts) */
+
+/* Σ_a min_{c ∈ S_j} max(0, H(q_a, c) − rs), uncapped (scalar, one image). */
+static uint32_t exact_image(const pcanbnn_map_t *m, uint32_t j, const uint32_t *codes, uint32_t nq)
 {
-    ARG_CHECK(s && n_results && (results || k == 0) && codes, "pcanbnn_session_query_codes: NULL argument");
-    pcanbnn_status_t st = check_codes(s, "pcanbnn_session_query_codes", codes, n_codes);
+    const uint32_t *off = map_score_off(m), *sc = map_score_codes(m);
+    unsigned rs = map_score_radius(m);
+    uint32_t sum = 0;
+    for (uint32_t a = 0; a < nq; a++) {
+        unsigned best = m->bits;
+        for (uint32_t v = off[j]; v < off[j + 1]; v++) {
+            unsigned h = (unsigned)__builtin_popcount(codes[a] ^ sc[v]);
+            best = h < best ? h : best;
+        }
+        sum += best > rs ? best - rs : 0;
+    }
+    return sum;
+}
+
+/* 1 when the early search answers exactly for this session's options. */
+static int early_applies(const pcanbnn_session_t *s, size_t k)
+{
+    const pcanbnn_map_t *m = s->map;
+    return m->if_off && s->stamp && s->probe_radius + 1 >= m->bits && k >= 1 && k <= EARLY_MAX_K && m->bits > 2;
+}
+
+/* Cost model of the bounds at radius rb, and of the scan (seconds). */
+static double cost_bounds(const pcanbnn_session_t *s, uint32_t nq, unsigned rb, size_t k)
+{
+    const pcanbnn_map_t *m = s->map;
+    double probes = (double)nq * (double)map_ball_volume(m->bits, rb);
+    double postings = probes * (double)m->if_off[(size_t)1 << m->bits] / (double)((size_t)1 << m->bits);
+    return probes * COST_PROBE + postings * COST_POSTING + (double)k * COST_EXACT_IMAGE;
+}
+static double cost_brute(const pcanbnn_session_t *s, uint32_t nq)
+{
+    return (double)nq * (double)map_score_off(s->map)[s->n] * COST_PAIR + (double)s->n * COST_IMAGE;
+}
+static unsigned early_radius(const pcanbnn_session_t *s, uint32_t nq, size_t k)
+{
+    unsigned rb = EARLY_MAX_RADIUS;
+    while (rb > 1 && (rb + 1 >= s->map->bits || 4 * cost_bounds(s, nq, rb, k) > cost_brute(s, nq))) rb--;
+    return rb;
+}
+
+/* The early search; *done = 0 when it fell back (nothing of the session's last query is then valid). */
+static pcanbnn_status_t early_codes(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k, size_t *n_results,
+                                    const uint32_t *codes, uint32_t nq, int *done)
+{
+    *done = 0;
+    const pcanbnn_map_t *m = s->map;
+    if (k > s->n) k = s->n;
+    unsigned saved_r = s->probe_radius;
+    s->probe_radius = early_radius(s, nq, k);
+    pcanbnn_status_t st = inverted_codes(s, codes, nq); /* acc = bounds of touched images, hist of the bounds */
+    s->probe_radius = saved_r;
     if (st) return st;
+    uint32_t nt = s->n_touched, dflt = s->dflt;
+    size_t limit = s->n / EARLY_MAX_SHARE + k;
+    if (nt + 1 > s->ecap) {
+        size_t cap = nt + 1;
+        uint32_t *a = realloc(s->ecand, cap * sizeof *a);
+        if (a) s->ecand = a;
+        uint32_t *b = realloc(s->eexact, cap * sizeof *b);
+        if (b) s->eexact = b;
+        if (!a || !b) return oom();
+        s->ecap = cap;
+    }
+    if ((st = ensure_sel(s, k))) return st;
+    /* touched images in ascending bound order (counting sort over the bound histogram; bounds < dflt) */
+    {
+        uint32_t pos = 0;
+        for (uint32_t v = 0; v < dflt; v++) {
+            uint32_t c = s->hist[v];
+            s->hist[v] = pos;
+            pos += c;
+        }
+        for (uint32_t i = 0; i < nt; i++) {
+            uint32_t j = s->touched[i];
+            s->ecand[s->hist[s->acc[j]]++] = j;
+        }
+    }
+    /* exact scores in bound order; the top k kept sorted by (score, index) in sel / sel_score */
+    size_t have = 0;
+    uint32_t scored = 0, next_bound = dflt;
+    for (;;) {
+        next_bound = scored < nt ? s->acc[s->ecand[scored]] : dflt;
+        if (have == k && s->sel_score[k - 1] < next_bound) break; /* nothing unscored can reach the list */
+        if (scored == nt || scored >= limit) return PCANBNN_OK;   /* loose bounds: the scan answers */
+        uint32_t j = s->ecand[scored];
+        uint32_t e = exact_image(m, j, codes, nq);
+        s->eexact[scored++] = e;
+        if (have == k && (e > s->sel_score[k - 1] || (e == s->sel_score[k - 1] && j > s->sel[k - 1]))) continue;
+        size_t at = have < k ? have++ : k - 1;
+        while (at > 0 && (s->sel_score[at - 1] > e || (s->sel_score[at - 1] == e && s->sel[at - 1] > j))) {
+            s->sel[at] = s->sel[at - 1];
+            s->sel_score[at] = s->sel_score[at - 1];
+            at--;
+        }
+        s->sel[at] = j;
+        s->sel_score[at] = e;
+    }
+    /* ranks: every image scoring at most the k-th best was scored, so #better and #equal count among them */
+    for (size_t i = 0; i < k; i++) {
+        uint32_t sc = s->sel_score[i];
+        uint64_t better = 0, equal = 0;
+        for (uint32_t c = 0; c < scored; c++) {
+            better += s->eexact[c] < sc;
+            equal += s->eexact[c] == sc;
+        }
+        fill_result(s, &results[i], s->sel[i], (double)sc, rank_from_counts(better, equal, s->ties));
+    }
+    *n_results = k;
+    memcpy(s->pcodes, codes, nq * sizeof *codes);
+    s->pnq = nq;
+    s->partial = 1;
+    *done = 1;
+    return PCANBNN_OK;
+}
+
+/* After an early-terminated query: the full scores, made on request (scores, ranks, counts). */
+static pcanbnn_status_t complete_query(const pcanbnn_session_t *cs)
+{
+    pcanbnn_session_t *s = (pcanbnn_session_t *)cs; /* the session's own scratch; sessions are single-threaded */
+    if (!s->partial) return PCANBNN_OK;
+    pcanbnn_status_t st = brute_codes(s, s->pcodes, s->pnq);
+    if (!st) s->partial = 0;
+    return st;
+}
+
+static int prefer_early(const pcanbnn_session_t *s, uint32_t nq, size_t k)
+{
+    if (!early_applies(s, k) || s->early_skip) return 0;
+    return 4 * cost_bounds(s, nq, early_radius(s, nq, k), k) < cost_brute(s, nq);
+}
+
+/* One query on the resolved path (after the checks). */
+static pcanbnn_status_t query_one(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k, size_t *n_results,
+                                  const uint32_t *codes, uint32_t nq)
+{
     s->have = 0;
+    s->partial = 0;
     *n_results = 0;
     if (s->n == 0) {
         s->have = 1;
@@ -428,14 +594,166 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *s, p
         return PCANBNN_OK;
     }
     pcanbnn_search_t path = s->search;
-    if (path == PCANBNN_SEARCH_AUTO)
-        path = prefer_inverted(s, (uint32_t)n_codes) ? PCANBNN_SEARCH_INVERTED : PCANBNN_SEARCH_BRUTE;
-    st = path == PCANBNN_SEARCH_INVERTED ? inverted_codes(s, codes, (uint32_t)n_codes)
-                                          : brute_codes(s, codes, (uint32_t)n_codes);
+    pcanbnn_status_t st;
+    if (path == PCANBNN_SEARCH_EARLY || (path == PCANBNN_SEARCH_AUTO && prefer_early(s, nq, k))) {
+        int done = 0;
+        if (early_applies(s, k) && (st = early_codes(s, results, k, n_results, codes, nq, &done))) return st;
+        if (done) {
+            s->early_skip = 0;
+            s->last_path = PCANBNN_SEARCH_EARLY;
+            s->have = 1;
+            return PCANBNN_OK;
+        }
+        if (path == PCANBNN_SEARCH_AUTO) s->early_skip = EARLY_RETRY;
+        path = PCANBNN_SEARCH_BRUTE; /* the fallback */
+    } else if (path == PCANBNN_SEARCH_AUTO) {
+        if (s->early_skip) s->early_skip--;
+        path = prefer_inverted(s, nq) ? PCANBNN_SEARCH_INVERTED : PCANBNN_SEARCH_BRUTE;
+    }
+    st = path == PCANBNN_SEARCH_INVERTED ? inverted_codes(s, codes, nq) : brute_codes(s, codes, nq);
     if (st) return st;
     s->last_path = path;
     s->have = 1;
     return topk_u32(s, results, k, n_results);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k,
+                                                         size_t *n_results, const uint32_t *codes, size_t n_codes)
+{
+    ARG_CHECK(s && n_results && (results || k == 0) && codes, "pcanbnn_session_query_codes: NULL argument");
+    pcanbnn_status_t st = check_codes(s, "pcanbnn_session_query_codes", codes, n_codes);
+    if (st) return st;
+    return query_one(s, results, k, n_results, codes, (uint32_t)n_codes);
+}
+
+/* ---- batches ---------------------------------------------------------------------------------------------- */
+
+/* Most scratch bytes (scores, and minima when the cap applies) of one group of batched queries. */
+#define BATCH_SCRATCH_BYTES ((size_t)64 << 20)
+#define BATCH_MAX_GROUP 64u
+
+static double rank_of(const pcanbnn_session_t *s, uint32_t j)
+{
+    uint32_t sc = score_u32(s, j);
+    return rank_from_counts(rank_below(s->hist, sc), s->hist[sc], s->ties);
+}
+
+/* Queries first .. last−1 (all on the brute path) in one call of the kernel; results as the single calls. */
+static pcanbnn_status_t batch_group(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k, size_t *n_results,
+                                    const uint32_t *codes, const uint32_t *q_off, size_t first, size_t last,
+                                    const uint32_t *rank_images, double *ranks)
+{
+    const pcanbnn_map_t *m = s->map;
+    uint32_t n = s->n, g = (uint32_t)(last - first);
+    unsigned active, cap = code_cap(s, &active), rs = map_score_radius(m);
+    uint32_t qo[BATCH_MAX_GROUP + 1];
+    for (uint32_t t = 0; t <= g; t++) qo[t] = q_off[first + t] - q_off[first];
+    size_t need_s = (size_t)g * n, need_m = active ? (size_t)qo[g] * n : 0;
+    if (need_s > s->bscores_cap) {
+        uint32_t *p = realloc(s->bscores, need_s * sizeof *p);
+        if (!p) return oom();
+        s->bscores = p;
+        s->bscores_cap = need_s;
+    }
+    if (need_m > s->bminima_cap) {
+        uint8_t *p = realloc(s->bminima, need_m);
+        if (!p) return oom();
+        s->bminima = p;
+        s->bminima_cap = need_m;
+    }
+    pcanbnn_hamdb_t *db;
+    pcanbnn_status_t st = map_get_db(m, &db);
+    if (!st)
+        st = pcanbnn_hamdb_scores(db, s->bscores, active ? s->bminima : NULL, codes + q_off[first], qo, g, rs);
+    if (st) return err_prefix(st, "session: batched brute-force scores");
+    uint32_t *own = s->scores;
+    for (uint32_t t = 0; t < g; t++) {
+        size_t i = first + t;
+        uint32_t nq = qo[t + 1] - qo[t], *row = s->bscores + (size_t)t * n;
+        if (active) {
+            for (uint32_t j = 0; j < n; j++) row[j] = 0;
+            for (uint32_t a = 0; a < nq; a++) {
+                const uint8_t *mi = s->bminima + (size_t)(qo[t] + a) * n;
+                for (uint32_t j = 0; j < n; j++) row[j] += mi[j] < cap ? mi[j] : cap;
+            }
+        }
+        s->scores = row; /* this query's scores, as brute_codes leaves them */
+        s->sparse = 0;
+        s->partial = 0;
+        s->max_score = nq * (m->bits - rs);
+        if (active && nq * cap < s->max_score) s->max_score = nq * cap;
+        rank_hist_u32(s->hist, s->max_score, row, n);
+        s->have = 1;
+        s->last_path = PCANBNN_SEARCH_BRUTE;
+        st = topk_u32(s, results + i * k, k, &n_results[i]);
+        if (!st && ranks && rank_images) ranks[i] = rank_images[i] < n ? rank_of(s, rank_images[i]) : NAN;
+        if (st) break;
+    }
+    s->scores = own;
+    /* the session keeps the last query, as after single calls */
+    if (g) memcpy(s->scores, s->bscores + (size_t)(g - 1) * n, (size_t)n * sizeof *s->scores);
+    return st;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes_batch(pcanbnn_session_t *s, pcanbnn_result_t *results,
+                                                               size_t k, size_t *n_results, const uint32_t *codes,
+                                                               const uint32_t *q_off, size_t n_queries,
+                                                               const uint32_t *rank_images, double *ranks)
+{
+    static const char fn[] = "pcanbnn_session_query_codes_batch";
+    ARG_CHECK(s && q_off && (n_results || n_queries == 0) && (results || k == 0 || n_queries == 0) &&
+                  (codes || n_queries == 0) && (!rank_images || ranks),
+              "%s: NULL argument", fn);
+    ARG_CHECK(q_off[0] == 0, "%s: q_off[0] = %u (must be 0)", fn, q_off[0]);
+    ARG_CHECK(k == 0 || n_queries <= SIZE_MAX / k / sizeof *results, "%s: %zu queries × k = %zu overflows", fn,
+              n_queries, k);
+    for (size_t i = 0; i < n_queries; i++) {
+        ARG_CHECK(q_off[i + 1] >= q_off[i], "%s: q_off is not monotone at query %zu", fn, i);
+        char what[96];
+        snprintf(what, sizeof what, "%s (query %zu)", fn, i);
+        pcanbnn_status_t st = check_codes(s, what, codes + q_off[i], q_off[i + 1] - q_off[i]);
+        if (st) return st;
+        if (rank_images)
+            ARG_CHECK(rank_images[i] < s->n || rank_images[i] == UINT32_MAX,
+                      "%s: rank_images[%zu] = %u, the map has %u images", fn, i, rank_images[i], s->n);
+    }
+    for (size_t i = 0; i < n_queries;) {
+        uint32_t nq = q_off[i + 1] - q_off[i];
+        /* the path a single call would take; the brute path is batched */
+        pcanbnn_search_t path = s->search;
+        int single = s->n == 0 || path == PCANBNN_SEARCH_INVERTED || path == PCANBNN_SEARCH_EARLY ||
+                     (path == PCANBNN_SEARCH_AUTO && (prefer_early(s, nq, k) || prefer_inverted(s, nq)));
+        if (single) {
+            pcanbnn_status_t st = query_one(s, results + i * k, k, &n_results[i], codes + q_off[i], nq);
+            if (st) return err_prefix(st, "%s: query %zu", fn, i);
+            if (rank_images) {
+                ranks[i] = NAN;
+                if (rank_images[i] < s->n && (st = pcanbnn_session_rank(s, rank_images[i], &ranks[i])))
+                    return st;
+            }
+            i++;
+            continue;
+        }
+        /* a group of consecutive brute-path queries whose scratch fits the budget */
+        unsigned active;
+        code_cap(s, &active);
+        size_t last = i, bytes = 0;
+        while (last < n_queries && last - i < BATCH_MAX_GROUP) {
+            uint32_t c = q_off[last + 1] - q_off[last];
+            pcanbnn_search_t p2 = s->search;
+            if (p2 == PCANBNN_SEARCH_AUTO && (prefer_early(s, c, k) || prefer_inverted(s, c))) break;
+            size_t b = (size_t)s->n * 4 + (active ? (size_t)c * s->n : 0);
+            if (last > i && bytes + b > BATCH_SCRATCH_BYTES) break;
+            bytes += b;
+            last++;
+        }
+        if (s->search == PCANBNN_SEARCH_AUTO && s->early_skip)
+            s->early_skip = s->early_skip > last - i ? s->early_skip - (unsigned)(last - i) : 0;
+        pcanbnn_status_t st = batch_group(s, results, k, n_results, codes, q_off, i, last, rank_images, ranks);
+        if (st) return err_prefix(st, "%s: queries %zu to %zu", fn, i, last - 1);
+        i = last;
+    }
+    return PCANBNN_OK;
 }
 
 /* ---- real-valued maps ------------------------------------------------------------------------------------- */
@@ -648,6 +966,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_scores(const pcanbnn_session_t *s, 
     ARG_CHECK(s && (scores || n_images == 0), "pcanbnn_session_scores: NULL argument");
     ARG_CHECK(s->have, "pcanbnn_session_scores: no query has been run in this session");
     ARG_CHECK(n_images == s->n, "pcanbnn_session_scores: %zu entries, the map has %u images", n_images, s->n);
+    pcanbnn_status_t st = complete_query(s);
+    if (st) return st;
     if (s->fscores)
         memcpy(scores, s->fscores, (size_t)s->n * sizeof *scores);
     else
@@ -660,6 +980,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_rank(const pcanbnn_session_t *s, si
     ARG_CHECK(s && rank, "pcanbnn_session_rank: NULL argument");
     ARG_CHECK(s->have, "pcanbnn_session_rank: no query has been run in this session");
     ARG_CHECK(i < s->n, "pcanbnn_session_rank: image %zu out of range (%u images)", i, s->n);
+    pcanbnn_status_t st = complete_query(s);
+    if (st) return st;
     uint64_t better, equal;
     if (s->fscores) {
         rank_count_f64(&better, &equal, s->fscores[i], s->fscores, s->n);
@@ -691,6 +1013,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_count_scores(const pcanbnn_session_
     ARG_CHECK(s && ((scores && better && equal) || n == 0), "pcanbnn_session_count_scores: NULL argument");
     ARG_CHECK(s->have, "pcanbnn_session_count_scores: no query has been run in this session");
     for (size_t i = 0; i < n; i++) ARG_CHECK(!isnan(scores[i]), "pcanbnn_session_count_scores: score %zu is NaN", i);
+    pcanbnn_status_t cst = complete_query(s);
+    if (cst) return cst;
     if (!s->fscores) { /* integer scores: the histogram */
         for (size_t i = 0; i < n; i++) {
             double v = scores[i];
