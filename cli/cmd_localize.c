@@ -160,6 +160,62 @@ static const char *map_name(void *user, size_t r, const pcanbnn_result_t *res)
     return name;
 }
 
+/* Precomputed features: the queries answered in batches (pcanbnn_session_query_features_batch, one pass over the
+ * map per batch). localize_chunk answers selected queries first .. first + LOC_BATCH − 1 that have parts; a
+ * query it could not answer (ok[i] = 0) is answered alone by the caller, with its own message. */
+#define LOC_BATCH 64
+typedef struct {
+    pcanbnn_result_t *res; /* LOC_BATCH × top */
+    size_t got[LOC_BATCH];
+    double rank[LOC_BATCH], t; /* rank of each query's nearest-viewpoint image (NaN: none); seconds per query */
+    char ok[LOC_BATCH];
+} loc_batch_t;
+
+static long nearest_view(const pcanbnn_map_t *map, const pcanbnn_map_pose_t *q);
+
+static void localize_chunk(loc_batch_t *b, pcanbnn_session_t *ses, pcanbnn_codec_t *codec,
+                           const pcanbnn_features_t *feats, const pcanbnn_map_t *map, const uint32_t *sel,
+                           size_t n_sel, size_t first, const pcanbnn_map_pose_t *qposes, long top)
+{
+    size_t dim = 0, m = 0;
+    pcanbnn_features_info(feats, NULL, NULL, &dim);
+    const uint32_t *off = pcanbnn_features_offsets(feats);
+    const float *desc = pcanbnn_features_descriptors(feats);
+    uint32_t part_off[LOC_BATCH + 1], rank_images[LOC_BATCH];
+    size_t slot[LOC_BATCH];
+    float *rows = NULL;
+    memset(b->ok, 0, sizeof b->ok);
+    part_off[0] = 0;
+    for (size_t q = first; q < n_sel && q < first + LOC_BATCH; q++) { /* the queries with parts, in order */
+        uint32_t i = sel[q], np = off[i + 1] - off[i];
+        if (!np) continue;
+        float *r2 = realloc(rows, ((size_t)part_off[m] + np) * dim * sizeof *rows);
+        if (!r2) break;
+        rows = r2;
+        memcpy(rows + (size_t)part_off[m] * dim, desc + (size_t)off[i] * dim, (size_t)np * dim * sizeof *rows);
+        long nv = qposes ? nearest_view(map, &qposes[q]) : -1;
+        rank_images[m] = nv >= 0 ? (uint32_t)nv : UINT32_MAX;
+        slot[m] = q - first;
+        part_off[m + 1] = part_off[m] + np;
+        m++;
+    }
+    pcanbnn_result_t *res = m ? malloc(m * (size_t)top * sizeof *res) : NULL;
+    size_t got[LOC_BATCH];
+    double rank[LOC_BATCH], t0 = cli_now_s();
+    if (res && !pcanbnn_session_query_features_batch(ses, codec, res, (size_t)top, got, rows, part_off, m, dim,
+                                                      rank_images, rank)) {
+        b->t = (cli_now_s() - t0) / (double)m;
+        for (size_t i = 0; i < m; i++) {
+            memcpy(b->res + slot[i] * (size_t)top, res + i * (size_t)top, got[i] * sizeof *res);
+            b->got[slot[i]] = got[i];
+            b->rank[slot[i]] = rank[i];
+            b->ok[slot[i]] = 1;
+        }
+    }
+    free(res);
+    free(rows);
+}
+
 static int run_localize(int argc, char **argv)
 {
     const char *map_path = NULL, *feats_path = NULL, *images_arg = NULL, *model_arg = NULL, *poses_arg = NULL;
@@ -212,15 +268,16 @@ static int run_localize(int argc, char **argv)
         usage(stderr);
         return 2;
     }
-    static const char *searches[] = {"auto", "brute", "inverted", "kdtree"};
+    static const char *searches[] = {"auto", "brute", "inverted", "kdtree", "early"};
     static const char *tie_names[] = {"expected", "optimistic", "pessimistic"};
     int search_i = -1, ties_i = -1;
-    for (int i = 0; i < 4; i++)
+    for (int i = 0; i < 5; i++)
         if (!strcmp(search, searches[i])) search_i = i;
     for (int i = 0; i < 3; i++)
         if (!strcmp(ties, tie_names[i])) ties_i = i;
     if (search_i < 0 || ties_i < 0) {
-        fprintf(stderr, "pcanbnn localize: --search auto|brute|inverted|kdtree, --ties expected|optimistic|pessimistic\n");
+        fprintf(stderr,
+                "pcanbnn localize: --search auto|brute|inverted|kdtree|early, --ties expected|optimistic|pessimistic\n");
         return 2;
     }
 
@@ -320,7 +377,14 @@ static int run_localize(int argc, char **argv)
             dim = pcanbnn_model_dim(model);
         }
         cli_localize_header(out, json, qposes != NULL, top);
+        loc_batch_t lb;
+        lb.res = feats ? malloc(LOC_BATCH * (size_t)top * sizeof *lb.res) : NULL;
         for (size_t q = 0; q < n_sel; q++) {
+            int batched = 0;
+            if (lb.res) {
+                if (q % LOC_BATCH == 0) localize_chunk(&lb, ses, codec, feats, map, sel, n_sel, q, qposes, top);
+                batched = lb.ok[q % LOC_BATCH];
+            }
             uint32_t i = sel[q];
             const char *qname = feats ? pcanbnn_features_image_name(feats, i) : images[i];
             size_t got = 0, n_parts = 0;
@@ -340,9 +404,13 @@ static int run_localize(int argc, char **argv)
                 qd = qdesc;
                 tf = cli_now_s() - t0;
             }
-            if (st == PCANBNN_OK)
+            if (batched) { /* answered in its batch: the latency is its share of the batch's time */
+                got = lb.got[q % LOC_BATCH];
+                memcpy(res, lb.res + (q % LOC_BATCH) * (size_t)top, got * sizeof *res);
+            } else if (st == PCANBNN_OK) {
                 st = pcanbnn_session_query_features(ses, codec, res, (size_t)top, &got, qd, n_parts, dim);
-            double t = cli_now_s() - t0;
+            }
+            double t = batched ? lb.t : cli_now_s() - t0;
             cli_progress(NULL, "localize", q + 1, n_sel);
             if (st) {
                 fprintf(stderr, "pcanbnn localize: query '%s' skipped: %s: %s\n", qname, pcanbnn_status_string(st),
@@ -357,7 +425,8 @@ static int run_localize(int argc, char **argv)
             if (qposes) { /* where the nearest-viewpoint map image ranks */
                 long nv = nearest_view(map, &qposes[q]);
                 double rk;
-                if (nv >= 0 && !pcanbnn_session_rank(ses, (size_t)nv, &rk)) {
+                if (batched) rk = nv >= 0 ? lb.rank[q % LOC_BATCH] : NAN;
+                if (nv >= 0 && (batched ? !isnan(rk) : !pcanbnn_session_rank(ses, (size_t)nv, &rk))) {
                     gt_n++;
                     gt_rank_sum += rk;
                     gt_top += rk <= (double)top;
@@ -365,6 +434,7 @@ static int run_localize(int argc, char **argv)
             }
         }
         cli_progress_done();
+        free(lb.res);
     }
     if (!rc && answered) {
         qsort(lat, answered, sizeof *lat, cmp_double);
@@ -377,7 +447,7 @@ static int run_localize(int argc, char **argv)
         fprintf(stderr,
                 "localize: %zu queries answered, %zu skipped, against %zu map images (%s search); latency "
                 "median %.3f ms, p90 %.3f ms, p99 %.3f ms, max %.3f ms\n",
-                answered, failed, n_map, searches[path >= 0 && path < 4 ? path : 0], 1e3 * med, 1e3 * lat[i90],
+                answered, failed, n_map, searches[path >= 0 && path < 5 ? path : 0], 1e3 * med, 1e3 * lat[i90],
                 1e3 * lat[i99], 1e3 * lat[answered - 1]);
         if (!feats)
             fprintf(stderr,

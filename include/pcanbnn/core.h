@@ -677,6 +677,14 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features(pc
                                                                              pcanbnn_result_t *results, size_t k,
                                                                              size_t *n_results, const float *desc,
                                                                              size_t n_parts, size_t dim);
+/** Many frames at once: query i is the descriptors desc[part_off[i] .. part_off[i+1]) (rows of dim floats; ≥ 1
+ *  part each; part_off: n_queries + 1 entries from 0; borrowed), prepared as query_features prepares one, then
+ *  answered as pcanbnn_session_query_codes_batch (binary maps; results, n_results, rank_images and ranks as
+ *  there) or one at a time (real-valued maps). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features_batch(
+    pcanbnn_session_t *session, pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k, size_t *n_results,
+    const float *desc, const uint32_t *part_off, size_t n_queries, size_t dim, const uint32_t *rank_images,
+    double *ranks);
 /** Score one query against a shortlist of map images only (a prior from odometry, an evaluation's candidates):
  *  scores[i] (caller-owned, n_images entries) is image images[i]'s score, as pcanbnn_session_scores gives after
  *  the brute-force query with the same codes or vectors (the session's probe radius applies to binary maps).

@@ -1,5 +1,6 @@
 /* session_features.c — a query from one frame's part descriptors: the rows the map's method uses (see
  * index/map_features.c), encoded or projected with the codec, then the code or vector query. */
+#include <math.h>
 #include <stdlib.h>
 
 #include "core/error.h"
@@ -34,5 +35,60 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *s
                               : pcanbnn_session_query_vectors(session, results, k, n_results, vecs, r, vd);
     free(vecs);
     free(scratch);
+    return st;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features_batch(pcanbnn_session_t *session, pcanbnn_codec_t *codec,
+                                                                  pcanbnn_result_t *results, size_t k,
+                                                                  size_t *n_results, const float *desc,
+                                                                  const uint32_t *part_off, size_t n_queries,
+                                                                  size_t dim, const uint32_t *rank_images,
+                                                                  double *ranks)
+{
+    static const char fn[] = "pcanbnn_session_query_features_batch";
+    ARG_CHECK(session && part_off && (n_results || n_queries == 0) && (desc || n_queries == 0) &&
+                  (!rank_images || ranks),
+              "%s: NULL argument", fn);
+    ARG_CHECK(part_off[0] == 0, "%s: part_off[0] = %u (must be 0)", fn, part_off[0]);
+    for (size_t i = 0; i < n_queries; i++)
+        ARG_CHECK(part_off[i + 1] > part_off[i], "%s: query %zu has no parts (part_off not increasing)", fn, i);
+    const pcanbnn_map_t *m = session_map(session);
+    if (!map_is_binary(m)) { /* real-valued maps: one query at a time, as the single calls */
+        for (size_t i = 0; i < n_queries; i++) {
+            pcanbnn_status_t st = pcanbnn_session_query_features(session, codec, results + i * k, k, &n_results[i],
+                                                                 desc + (size_t)part_off[i] * dim,
+                                                                 part_off[i + 1] - part_off[i], dim);
+            if (!st && rank_images) {
+                ranks[i] = NAN;
+                if (rank_images[i] != UINT32_MAX) st = pcanbnn_session_rank(session, rank_images[i], &ranks[i]);
+            }
+            if (st) return err_prefix(st, "%s: query %zu", fn, i);
+        }
+        return PCANBNN_OK;
+    }
+    unsigned d;
+    pcanbnn_status_t st = mapf_check_codec(m, codec, dim, &d);
+    if (st) return st;
+    /* codes of every query (≤ 32 each), then one batch call */
+    uint32_t *codes = malloc((n_queries ? n_queries : 1) * MAP_MAX_PER_IMAGE * sizeof *codes);
+    uint32_t *q_off = malloc((n_queries + 1) * sizeof *q_off);
+    if (!codes || !q_off) {
+        free(codes);
+        free(q_off);
+        return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", fn);
+    }
+    q_off[0] = 0;
+    for (size_t i = 0; i < n_queries && !st; i++) {
+        uint32_t parts = part_off[i + 1] - part_off[i];
+        uint32_t r = mapf_rows_of(m, parts);
+        st = mapf_prepare_rows(m, codec, desc + (size_t)part_off[i] * dim, r, dim, d, codes + q_off[i], NULL, NULL);
+        if (st) st = err_prefix(st, "%s: query %zu", fn, i);
+        q_off[i + 1] = q_off[i] + r;
+    }
+    if (!st)
+        st = pcanbnn_session_query_codes_batch(session, results, k, n_results, codes, q_off, n_queries, rank_images,
+                                               ranks);
+    free(codes);
+    free(q_off);
     return st;
 }
