@@ -432,8 +432,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *s, d
 
 /* ---- early-terminating exact search ------------------------------------------------------------------------
  *
- * Exact scores only (no cap: R ≥ b − 1). Lower bounds from the inverted file probed to a radius ρb (2 where the
- * cost model puts that under a quarter of a scan, else 1): a query code first seen for image j at radius
+ * Exact scores only (no cap: R ≥ b − 1). Lower bounds from the inverted file probed to a radius ρb (1, then 2
+ * when 1 did not decide and the cost model puts radius 2 under a quarter of a scan): a query code first seen for image j at radius
  * ρ ≤ ρb has its exact minimum ρ, one never seen has a minimum of at least ρb + 1, so
  * LB_j = Σ_a min(exact_a, ρb + 1 − rs) (the capped score of the inverted path) and LB = nq · (ρb + 1 − rs) for
  * every image the probes never met. Candidates are scored exactly in
@@ -443,7 +443,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *s, d
  * the candidates scored would cost more than a share of a scan — the query falls back to the scan. */
 #define EARLY_MAX_RADIUS 2u
 #define EARLY_MAX_K 256u
-#define EARLY_MAX_SHARE 64u   /* give up after n / EARLY_MAX_SHARE exact candidates (~1/4 of a scan's cost) */
+#define EARLY_MAX_SHARE 1024u /* give up after n / EARLY_MAX_SHARE + 16 k exact candidates (~1/50 of a scan) */
 #define EARLY_RETRY 16u       /* AUTO: after a fallback, queries scanned before the early search is tried again */
 #define COST_EXACT_IMAGE 5e-7 /* one image scored exactly by the scalar loop (21 × 21 popcounts) */
 
@@ -492,18 +492,18 @@ static unsigned early_radius(const pcanbnn_session_t *s, uint32_t nq, size_t k)
 
 /* The early search; *done = 0 when it fell back (nothing of the session's last query is then valid). */
 static pcanbnn_status_t early_codes(pcanbnn_session_t *s, pcanbnn_result_t *results, size_t k, size_t *n_results,
-                                    const uint32_t *codes, uint32_t nq, int *done)
+                                    const uint32_t *codes, uint32_t nq, unsigned rb, int *done)
 {
     *done = 0;
     const pcanbnn_map_t *m = s->map;
     if (k > s->n) k = s->n;
     unsigned saved_r = s->probe_radius;
-    s->probe_radius = early_radius(s, nq, k);
+    s->probe_radius = rb;
     pcanbnn_status_t st = inverted_codes(s, codes, nq); /* acc = bounds of touched images, hist of the bounds */
     s->probe_radius = saved_r;
     if (st) return st;
     uint32_t nt = s->n_touched, dflt = s->dflt;
-    size_t limit = s->n / EARLY_MAX_SHARE + k;
+    size_t limit = s->n / EARLY_MAX_SHARE + 16 * k;
     if (nt + 1 > s->ecap) {
         size_t cap = nt + 1;
         uint32_t *a = realloc(s->ecand, cap * sizeof *a);
@@ -597,7 +597,11 @@ static pcanbnn_status_t query_one(pcanbnn_session_t *s, pcanbnn_result_t *result
     pcanbnn_status_t st;
     if (path == PCANBNN_SEARCH_EARLY || (path == PCANBNN_SEARCH_AUTO && prefer_early(s, nq, k))) {
         int done = 0;
-        if (early_applies(s, k) && (st = early_codes(s, results, k, n_results, codes, nq, &done))) return st;
+        if (early_applies(s, k)) {
+            unsigned rmax = early_radius(s, nq, k);
+            for (unsigned rb = 1; rb <= rmax && !done; rb++)
+                if ((st = early_codes(s, results, k, n_results, codes, nq, rb, &done))) return st;
+        }
         if (done) {
             s->early_skip = 0;
             s->last_path = PCANBNN_SEARCH_EARLY;
