@@ -33,6 +33,7 @@ static void usage(FILE *f)
             "                        [--search auto|brute|inverted|kdtree] [--probe R]\n"
             "                        [--ties expected|optimistic|pessimistic]\n"
             "                        [--part-features crop|roi] [--roi-side N] [--proposal-side N]\n"
+            "                        [--pairs FILE]\n"
             "  Queries are the images of a feature file (--features), or image files run through the whole\n"
             "  pipeline frame by frame (--images: a folder, a text file with one path per line, or a poses CSV;\n"
             "  needs --model and --part-features as the map's features were made; each query's latency then\n"
@@ -42,6 +43,8 @@ static void usage(FILE *f)
             "  --top K        results per query (default 10)\n"
             "  --traversal T  only the queries of traversal T (needs --poses)\n"
             "  --codec        encode with this codec instead of the one embedded in the map\n"
+            "  --pairs FILE   also write retrieval pairs for SfM / localization tools (hloc's pairs format):\n"
+            "                 'query_name map_image_name' per line, the top K of each query, best first\n"
             "  --search, --probe  search path and probe radius R (per-code minima exact up to R, capped above)\n"
             "  --part-features  roi (default: the trunk once per frame, parts pooled from its map) or crop\n"
             "                 (each part through the network, the paper's definition); --roi-side N: the frame's\n"
@@ -165,6 +168,7 @@ static int run_localize(int argc, char **argv)
     const char *map_path = NULL, *feats_path = NULL, *images_arg = NULL, *model_arg = NULL, *poses_arg = NULL;
     const char *format = "csv", *out_path = NULL, *codec_path = NULL, *proposer = "edgeboxes", *search = "auto";
     const char *ties = "expected";
+    const char *pairs_path = NULL; /* --pairs: hloc-style retrieval pairs */
     const char *part_features = "roi";
     int traversal = -1, probe = -1, part_features_given = 0;
     long top = 10, roi_side = -1, proposal_side = -1;
@@ -187,6 +191,7 @@ static int run_localize(int argc, char **argv)
         else if (!strcmp(a, "--format")) format = v;
         else if (!strcmp(a, "--out")) out_path = v;
         else if (!strcmp(a, "--codec")) codec_path = v;
+        else if (!strcmp(a, "--pairs")) pairs_path = v;
         else if (!strcmp(a, "--proposer")) proposer = v;
         else if (!strcmp(a, "--search")) search = v;
         else if (!strcmp(a, "--ties")) ties = v;
@@ -232,7 +237,7 @@ static int run_localize(int argc, char **argv)
     uint32_t *sel = NULL;
     pcanbnn_map_pose_t *qposes = NULL;
     size_t n_sel = 0;
-    FILE *out = stdout;
+    FILE *out = stdout, *pairs_out = NULL;
     int rc = 0;
     pcanbnn_status_t st;
     if (part_features_given && !images_arg) {
@@ -301,6 +306,10 @@ static int run_localize(int argc, char **argv)
         fprintf(stderr, "pcanbnn localize: cannot write %s\n", out_path);
         rc = 1;
     }
+    if (!rc && pairs_path && !(pairs_out = fopen(pairs_path, "w"))) {
+        fprintf(stderr, "pcanbnn localize: --pairs: cannot write %s\n", pairs_path);
+        rc = 1;
+    }
     size_t dim = 0, n_map = pcanbnn_map_images(map ? map : NULL);
     const int json = !strcmp(format, "json");
     pcanbnn_result_t *res = rc ? NULL : malloc((size_t)top * sizeof *res);
@@ -354,6 +363,7 @@ static int run_localize(int argc, char **argv)
             lat[answered++] = t;
             cli_localize_record(out, json, qname, qposes ? &qposes[q] : NULL, res, got, top, t, feats ? -1.0 : tf,
                                 map_name, map);
+            for (size_t r = 0; pairs_out && r < got; r++) fprintf(pairs_out, "%s %s\n", qname, map_name(map, r, &res[r]));
             if (qposes) { /* where the nearest-viewpoint map image ranks */
                 long nv = nearest_view(map, &qposes[q]);
                 double rk;
@@ -394,6 +404,10 @@ static int run_localize(int argc, char **argv)
     }
     if (!rc && failed) fprintf(stderr, "pcanbnn localize: %zu of %zu queries skipped (see above)\n", failed, n_sel);
     if (out && out != stdout) fclose(out);
+    if (pairs_out && fclose(pairs_out) != 0 && !rc) {
+        fprintf(stderr, "pcanbnn localize: --pairs: writing %s failed\n", pairs_path);
+        rc = 1;
+    }
     pcanbnn_parts_destroy(parts);
     pcanbnn_model_destroy(model);
     for (size_t i = 0; i < n_images; i++) free(images[i]);

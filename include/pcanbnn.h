@@ -538,6 +538,106 @@ PCANBNN_API const char *pcanbnn_eval_missing(const pcanbnn_eval_t *ev);
 
 /* ==== end: eval ==== */
 
+/* ==== section: recall ==== */
+
+/* Recall@N, the place-recognition community's measure: a map (database) from one set of posed images, queries
+ * from another; a query counts as recalled at N when one of its top N map images is a positive: within
+ * distance_m metres of the query (default 25) and, when a heading tolerance is given, with |Δheading| at most that
+ * many degrees. Ground truth from the poses, or an explicit list. Queries without any positive in the database
+ * cannot be recalled by any method; they are left out of the denominator (and counted). */
+
+/** The N values reported: 1, 5, 10, 20. */
+#define PCANBNN_RECALL_N_COUNT 4
+#define PCANBNN_RECALL_N_MAX 20
+
+typedef struct pcanbnn_recall_gt pcanbnn_recall_gt_t;
+
+/** Ground truth from poses: query i's positives are the database views within distance_m (> 0) metres of it
+ *  and, when heading_deg > 0, with pcanbnn_heading_diff ≤ heading_deg (heading_deg ≤ 0: positions only).
+ *  Datasets borrowed. The caller owns *out (pcanbnn_recall_gt_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_recall_gt_from_poses(pcanbnn_recall_gt_t **out,
+                                                                           const pcanbnn_dataset_t *database,
+                                                                           const pcanbnn_dataset_t *queries,
+                                                                           double distance_m, double heading_deg);
+/** Ground truth from a text file: one line per query with positives, `query_index ref_index ...` (0-based
+ *  indices into the queries and the database; blank lines and '#' lines skipped; a query may appear on several
+ *  lines, its positives are merged). Indices must be < n_queries and < n_database; errors name the file, line
+ *  and field. The caller owns *out. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_recall_gt_read(pcanbnn_recall_gt_t **out, const char *path,
+                                                                     size_t n_queries, size_t n_database);
+PCANBNN_API void pcanbnn_recall_gt_destroy(pcanbnn_recall_gt_t *gt);
+/** Number of queries; and query q's positives (ascending database indices, borrowed from gt; *n = 0 if none). */
+PCANBNN_API size_t pcanbnn_recall_gt_queries(const pcanbnn_recall_gt_t *gt);
+PCANBNN_API pcanbnn_status_t pcanbnn_recall_gt_positives(const pcanbnn_recall_gt_t *gt, size_t q,
+                                                         const uint32_t **idx, size_t *n);
+
+/** Score ranked lists: ranked is n_queries × k database indices, row-major, best first (UINT32_MAX pads a short
+ *  list; borrowed), n_queries = pcanbnn_recall_gt_queries(gt). recall (n_ns entries, caller-owned) receives the
+ *  fraction of the queries with positives whose top ns[j] (1 ≤ ns[j]; beyond k counts as k) holds a positive;
+ *  first_rank (n_queries entries or NULL) the 1-based rank of each query's first positive in its list (0: none
+ *  in the top k); *n_evaluated (may be NULL) the number of queries with positives. With none at all, recall is
+ *  NaN. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_recall_score(const pcanbnn_recall_gt_t *gt,
+                                                                   const uint32_t *ranked, size_t k,
+                                                                   const size_t *ns, size_t n_ns, double *recall,
+                                                                   uint32_t *first_rank, size_t *n_evaluated);
+
+/** Options of pcanbnn_recall_run. Fill with pcanbnn_recall_options_init (which sets `size`); fields are only ever
+ *  appended, and the library reads only the first `size` bytes. Zero in a numeric field means the default. */
+typedef struct pcanbnn_recall_options {
+    size_t size;                  /* sizeof(pcanbnn_recall_options_t) as the caller compiled it */
+    const char *methods;          /* as pcanbnn_eval_options_t: comma-separated names or "all" (default) */
+    double distance_m;            /* positive radius D in metres (default 25) */
+    double heading_deg;           /* heading tolerance in degrees; 0 = none (default) */
+    const char *ground_truth;     /* explicit ground-truth file (pcanbnn_recall_gt_read) instead of the poses */
+    const char *features;         /* a feature file holding every database and query image by name (as
+                                     pcanbnn_extract_features names them), used instead of extracting */
+    uint64_t seed;                /* codec training (default 1) */
+    unsigned pca_l2;              /* PCANBNN_PROJECT_L2_* of every PCA (default both), as in the eval */
+    pcanbnn_proposer_t proposer;  /* part proposer for bodw / bodf (default EdgeBoxes) */
+    pcanbnn_part_features_t part_features; /* crop (default) or roi */
+    int roi_side;                 /* roi mode: the trunk's longer side; 0 = default (448) */
+    int proposal_side;            /* proposals on a copy of this longer side; 0 = default (320), -1 = full size */
+    pcanbnn_progress_fn progress; /* stages "features", "method <name>"; NULL for none */
+    void *progress_user;
+} pcanbnn_recall_options_t;
+
+PCANBNN_API void pcanbnn_recall_options_init(pcanbnn_recall_options_t *opts);
+
+typedef struct pcanbnn_recall pcanbnn_recall_t;
+
+/** The recall@N experiment: features of every database and query image (extracted with `model` as
+ *  pcanbnn_model_open takes it, cached in out_dir/features.pcf and reused when it holds every image from the same
+ *  model and part mode; or opts->features), then per method the eval's preparation (PCA and codecs trained on the
+ *  database features only), a map of the database and each query's top 20. Writes into out_dir (created if
+ *  missing): recall.csv (method,n,recall,queries), queries.csv (per method and query: its first positive's rank
+ *  and distance, the top-1 image and its distance) and recall_<method>.png (recall against N = 1..20). A method
+ *  that cannot be run is skipped and named by pcanbnn_recall_missing; the call fails when none can be run.
+ *  Datasets borrowed (image paths as they name them). The caller owns *out (pcanbnn_recall_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_recall_run(pcanbnn_recall_t **out, pcanbnn_context_t *ctx,
+                                                                 const pcanbnn_dataset_t *database,
+                                                                 const pcanbnn_dataset_t *queries,
+                                                                 const char *model, const char *out_dir,
+                                                                 const pcanbnn_recall_options_t *opts);
+PCANBNN_API void pcanbnn_recall_destroy(pcanbnn_recall_t *r);
+/** Methods evaluated and their names (borrowed from r). */
+PCANBNN_API size_t pcanbnn_recall_method_count(const pcanbnn_recall_t *r);
+PCANBNN_API const char *pcanbnn_recall_method_name(const pcanbnn_recall_t *r, size_t method);
+/** Queries with at least one positive (the denominator), and all queries. */
+PCANBNN_API size_t pcanbnn_recall_evaluated(const pcanbnn_recall_t *r);
+PCANBNN_API size_t pcanbnn_recall_queries(const pcanbnn_recall_t *r);
+/** *value = recall@n of a method, 1 ≤ n ≤ PCANBNN_RECALL_N_MAX (NaN when no query has a positive). */
+PCANBNN_API pcanbnn_status_t pcanbnn_recall_value(const pcanbnn_recall_t *r, size_t method, size_t n,
+                                                  double *value);
+/** Query q's top-k database indices for a method (k = min(20, database size) entries, borrowed from r) and the
+ *  rank of its first positive (0: none in the top k). */
+PCANBNN_API pcanbnn_status_t pcanbnn_recall_query(const pcanbnn_recall_t *r, size_t method, size_t q,
+                                                  const uint32_t **top, size_t *k, uint32_t *first_rank);
+/** What was skipped and why, one "name: reason" per line ("" when everything ran); borrowed from r. */
+PCANBNN_API const char *pcanbnn_recall_missing(const pcanbnn_recall_t *r);
+
+/* ==== end: recall ==== */
+
 #ifdef __cplusplus
 }
 #endif

@@ -335,6 +335,18 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_tum(pcanbnn_
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_write_csv(const pcanbnn_dataset_t *ds,
                                                                         const char *path);
 
+/** Read the visual-place-recognition folder layout: image files (.jpg, .png, ...) named
+ *  `@UTM_east@UTM_north@UTM_zone_number@UTM_zone_letter@latitude@longitude@pano_id@tile_num@heading@...@.ext`, in
+ *  `folder` and its subfolders (sorted by path). Position (x, y) = (UTM_east, UTM_north) in metres; heading from the
+ *  ninth field when it is a number, else 0. When `folder` holds both `database/` and `queries/`, the database
+ *  views come first (traversal 0) and the queries after them (traversal 1), *n_database (may be NULL) giving the
+ *  number of database views; otherwise every view is traversal 0. *has_heading (may be NULL) = 1 when every name
+ *  carries a heading. A name without numeric east and north fields fails (PCANBNN_ERR_FORMAT naming the file),
+ *  as does a folder without any such image. flags: reserved, 0. Caller owns *out on success. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_vpr(pcanbnn_dataset_t **out,
+                                                                       const char *folder, unsigned flags,
+                                                                       size_t *n_database, int *has_heading);
+
 /* ---- viewing-area geometry (ALGORITHMS.md §6.2) ----
  * The viewing area of a pose p with heading φ is the isosceles triangle p, p + L·(cos(φ ± A/2), sin(φ ± A/2))
  * with apex angle A (default 40°) and legs L (default 50 m). */
