@@ -29,7 +29,7 @@ elif [ "$mode" = core ]; then
     fi
 else
     PKGS="pkg-config xxd libopencv-dev libopencv-contrib-dev libeigen3-dev libflann-dev liblz4-dev libopenblas-dev
-libcmocka-dev python3 python3-venv python3-pip"
+libcmocka-dev python3 python3-venv python3-pip python3-cffi python3-numpy python3-pytest"
     # MPI (libpcanbnn_mpi, pcanbnn-mpi, bench_mpi; MPI=0 skips them)
     if [ "${MPI:-}" != "0" ]; then PKGS="$PKGS openmpi-bin libopenmpi-dev"; fi
     if [ "${NO_OPENCL:-}" != "1" ]; then

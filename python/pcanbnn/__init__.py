@@ -690,7 +690,7 @@ def overlap(a, b, verify="vfc", max_keypoints=0):
 def synth(out_dir, preset="small", seed=1, views_per_path=0, width=0, height=0, threads=0):
     """Render the synthetic campus into out_dir (images/, poses.csv, world.json, overlap.csv); returns out_dir."""
     p = ffi.new("pcanbnn_synth_preset_t *")
-    _check(lib.pcanbnn_synth_preset_parse(str(preset).encode(), p), "preset")
+    _check(lib.pcanbnn_synth_preset_parse(p, str(preset).encode()), "preset")
     o = ffi.new("pcanbnn_synth_options_t *")
     lib.pcanbnn_synth_options_init(o, p[0])
     o.seed = int(seed)
