@@ -483,7 +483,7 @@ class Map(_Handle):
         i = ffi.new("pcanbnn_map_info_t *")
         _check(lib.pcanbnn_map_info(self.ptr, i), "Map.info")
         kind = _METHOD_NAMES.get(i.method, "?")
-        name = kind + (str(i.param) if kind in ("bin", "bodw", "pca") else "")
+        name = kind + (str(i.param) if kind in ("bin", "bodw", "pca") or (kind == "bodf" and i.param) else "")
         return {"method": name, "param": i.param, "images": i.images, "codes": i.codes, "radius": i.radius,
                 "inverted": bool(i.inverted), "bytes": i.bytes, "codec_bytes": i.codec_bytes, "mapped": bool(i.mapped)}
 

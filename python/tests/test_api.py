@@ -66,7 +66,7 @@ def test_map_session_finds_the_place(ctx, places, method):
     poses = np.stack([np.arange(30) * 10.0, np.zeros(30), np.zeros(30)], axis=1)
     names = ["img%02d" % i for i in range(30)]
     m = pcanbnn.Map.build(ctx, method, db, codec=codec, names=names, poses=poses)
-    assert len(m) == 30 and m.info()["method"] == method.replace("bodf", "bodf")
+    assert len(m) == 30 and m.info()["method"] == (method if method != "bodf" else "bodf32")  # bodf: the PCA dims
     assert m.image(3) == ("img03", (30.0, 0.0, 0.0, 0))
     assert m.find("img07") == 7
     s = pcanbnn.Session(m)

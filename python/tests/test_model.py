@@ -56,3 +56,14 @@ def test_recall_on_two_traversals(ctx, model, campus, tmp_path):
     assert r2["recall"]["dcnn"] == r["recall"]["dcnn"]  # no training: only the database order differs
     for n in (1, 5, 10, 20):  # codecs trained on the rows in another order round differently
         assert abs(r2["recall"]["bodw16"][n] - r["recall"]["bodw16"][n]) <= 0.15
+
+
+def test_eval_and_synth(ctx, model, campus, tmp_path):
+    assert os.path.isfile(os.path.join(campus, "poses.csv")) and os.path.isfile(os.path.join(campus, "world.json"))
+    r = pcanbnn.eval(ctx, campus, str(tmp_path / "rep"), model=model, methods="dcnn", tasks=30, candidates=20,
+                     per_band=10)
+    assert r["candidates"] == 20 and 0 < r["tasks"] <= 30
+    assert set(r["rates"]) == {"dcnn"}
+    assert set(r["rates"]["dcnn"]) >= {"0-20", "0-100", "NO"}
+    assert 0 <= r["rates"]["dcnn"]["0-100"] <= 1
+    assert (tmp_path / "rep" / "report.md").stat().st_size > 0
