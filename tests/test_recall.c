@@ -181,7 +181,7 @@ static void make_feature_file(const char *path, size_t n, uint32_t dim)
     for (size_t v = 0; v < 2 * n; v++) {
         size_t place = v % n;
         fs.off[v] = (uint32_t)(v * per);
-        char name[64];
+        char name[512];
         snprintf(name, sizeof name, "%s/%s%zu.png", tmpdir, v < n ? "db" : "q", place);
         fs.names[v] = strdup(name);
         for (size_t p = 0; p < per; p++)

@@ -595,4 +595,51 @@ pcanbnn_status_t pcanbnn_recall_value(const pcanbnn_recall_t *r, size_t method, 
 pcanbnn_status_t pcanbnn_recall_query(const pcanbnn_recall_t *r, size_t method, size_t q,
     const uint32_t **top, size_t *k, uint32_t *first_rank);
 const char *pcanbnn_recall_missing(const pcanbnn_recall_t *r);
+typedef struct pcanbnn_keypoints pcanbnn_keypoints_t;
+pcanbnn_status_t pcanbnn_keypoints_detect(pcanbnn_keypoints_t **out,
+    const char *path, int cap);
+pcanbnn_status_t pcanbnn_keypoints_detect_pixels(pcanbnn_keypoints_t **out,
+    const uint8_t *pixels, int width,
+    int height, size_t stride,
+    int channels, int cap);
+void pcanbnn_keypoints_destroy(pcanbnn_keypoints_t *kp);
+size_t pcanbnn_keypoints_count(const pcanbnn_keypoints_t *kp, const float **xy);
+typedef struct pcanbnn_kpstore pcanbnn_kpstore_t;
+pcanbnn_status_t pcanbnn_kpstore_build(pcanbnn_kpstore_t **out,
+    const pcanbnn_map_t *map,
+    const char *image_root, int cap,
+    int skip_missing, int threads,
+    pcanbnn_progress_fn progress, void *user);
+pcanbnn_status_t pcanbnn_kpstore_sync(pcanbnn_kpstore_t *store,
+    const pcanbnn_map_t *map,
+    const char *image_root, int skip_missing,
+    int threads, pcanbnn_progress_fn progress,
+    void *user);
+pcanbnn_status_t pcanbnn_kpstore_save(const pcanbnn_kpstore_t *store,
+    const char *path);
+pcanbnn_status_t pcanbnn_kpstore_load(pcanbnn_kpstore_t **out, const char *path,
+    const pcanbnn_map_t *map);
+pcanbnn_status_t pcanbnn_kpstore_check(const pcanbnn_kpstore_t *store, const pcanbnn_map_t *map);
+void pcanbnn_kpstore_destroy(pcanbnn_kpstore_t *store);
+pcanbnn_status_t pcanbnn_kpstore_path(const char *map_path, char *buf, size_t size);
+void pcanbnn_kpstore_info(const pcanbnn_kpstore_t *store, size_t *images, uint64_t *keypoints,
+    uint64_t *bytes, int *cap, size_t *missing);
+pcanbnn_status_t pcanbnn_kpstore_image(const pcanbnn_kpstore_t *store, size_t i, const char **name,
+    size_t *count, int *missing);
+typedef struct pcanbnn_verified {
+    uint32_t inliers;
+    uint32_t putative;
+    int32_t status;
+    uint32_t nbnn_rank;
+} pcanbnn_verified_t;
+pcanbnn_status_t pcanbnn_rerank(pcanbnn_result_t *results, size_t n, size_t K,
+    const pcanbnn_keypoints_t *query,
+    const pcanbnn_kpstore_t *store,
+    const pcanbnn_vfc_options_t *opts, int threads,
+    pcanbnn_verified_t *verified);
+pcanbnn_status_t pcanbnn_keypoints_verify(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b,
+    const pcanbnn_vfc_options_t *opts, size_t *inliers,
+    size_t *putative);
+pcanbnn_status_t pcanbnn_kpstore_keypoints(const pcanbnn_kpstore_t *store, size_t i,
+    pcanbnn_keypoints_t **out);
 """

@@ -73,12 +73,27 @@ def _dedent(decl):
     return "\n".join([first] + rest)
 
 
-if __name__ == "__main__":  # print the declarations for _cdef.py from a checkout
+_CDEF_HEAD = '''"""cffi declarations: a copy of the public headers' declarations (sections other than kernels and shards), comments
+and macros removed. Made by `python -m pcanbnn._headers` in a checkout; tests/test_drift.py fails when a
+declaration here is no longer in include/pcanbnn/core.h or include/pcanbnn.h word for word."""
+
+CDEF = r"""
+'''
+
+
+if __name__ == "__main__":  # print the declarations for _cdef.py from a checkout, or rewrite it (--write)
     import os
     import sys
 
-    root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "..")
+    args = [a for a in sys.argv[1:] if a != "--write"]
+    root = args[0] if args else os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
     core = open(os.path.join(root, "include", "pcanbnn", "core.h"), encoding="utf-8").read()
     full = open(os.path.join(root, "include", "pcanbnn.h"), encoding="utf-8").read()
-    for d in header_declarations(core, full):
-        print(_dedent(d))
+    text = "\n".join(_dedent(d) for d in header_declarations(core, full)) + "\n"
+    if "--write" in sys.argv:
+        target = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_cdef.py")
+        with open(target, "w", encoding="utf-8") as f:
+            f.write(_CDEF_HEAD + text + '"""\n')
+        print("wrote", target)
+    else:
+        sys.stdout.write(text)
