@@ -230,7 +230,8 @@ typedef enum pcanbnn_search {
     PCANBNN_SEARCH_AUTO = 0,
     PCANBNN_SEARCH_BRUTE = 1,
     PCANBNN_SEARCH_INVERTED = 2,
-    PCANBNN_SEARCH_KDTREE = 3
+    PCANBNN_SEARCH_KDTREE = 3,
+    PCANBNN_SEARCH_EARLY = 4
 } pcanbnn_search_t;
 typedef enum pcanbnn_ties {
     PCANBNN_TIES_EXPECTED = 0,
@@ -266,6 +267,9 @@ pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *session,
     pcanbnn_result_t *results, size_t k,
     size_t *n_results,
     const uint32_t *codes, size_t n_codes);
+pcanbnn_status_t pcanbnn_session_query_codes_batch(
+    pcanbnn_session_t *session, pcanbnn_result_t *results, size_t k, size_t *n_results, const uint32_t *codes,
+    const uint32_t *q_off, size_t n_queries, const uint32_t *rank_images, double *ranks);
 pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *session,
     pcanbnn_result_t *results, size_t k,
     size_t *n_results,
@@ -276,6 +280,10 @@ pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session,
     pcanbnn_result_t *results, size_t k,
     size_t *n_results, const float *desc,
     size_t n_parts, size_t dim);
+pcanbnn_status_t pcanbnn_session_query_features_batch(
+    pcanbnn_session_t *session, pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k, size_t *n_results,
+    const float *desc, const uint32_t *part_off, size_t n_queries, size_t dim, const uint32_t *rank_images,
+    double *ranks);
 pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *session,
     double *scores, const uint32_t *images,
     size_t n_images,
@@ -547,6 +555,53 @@ pcanbnn_status_t pcanbnn_eval_rate(const pcanbnn_eval_t *ev, size_t method, size
     double *rate);
 double pcanbnn_eval_overlap_rho(const pcanbnn_eval_t *ev, pcanbnn_verify_t verify);
 const char *pcanbnn_eval_missing(const pcanbnn_eval_t *ev);
+typedef struct pcanbnn_keypoints pcanbnn_keypoints_t;
+pcanbnn_status_t pcanbnn_keypoints_detect(pcanbnn_keypoints_t **out,
+    const char *path, int cap);
+pcanbnn_status_t pcanbnn_keypoints_detect_pixels(pcanbnn_keypoints_t **out,
+    const uint8_t *pixels, int width,
+    int height, size_t stride,
+    int channels, int cap);
+void pcanbnn_keypoints_destroy(pcanbnn_keypoints_t *kp);
+size_t pcanbnn_keypoints_count(const pcanbnn_keypoints_t *kp, const float **xy);
+typedef struct pcanbnn_kpstore pcanbnn_kpstore_t;
+pcanbnn_status_t pcanbnn_kpstore_build(pcanbnn_kpstore_t **out,
+    const pcanbnn_map_t *map,
+    const char *image_root, int cap,
+    int skip_missing, int threads,
+    pcanbnn_progress_fn progress, void *user);
+pcanbnn_status_t pcanbnn_kpstore_sync(pcanbnn_kpstore_t *store,
+    const pcanbnn_map_t *map,
+    const char *image_root, int skip_missing,
+    int threads, pcanbnn_progress_fn progress,
+    void *user);
+pcanbnn_status_t pcanbnn_kpstore_save(const pcanbnn_kpstore_t *store,
+    const char *path);
+pcanbnn_status_t pcanbnn_kpstore_load(pcanbnn_kpstore_t **out, const char *path,
+    const pcanbnn_map_t *map);
+pcanbnn_status_t pcanbnn_kpstore_check(const pcanbnn_kpstore_t *store, const pcanbnn_map_t *map);
+void pcanbnn_kpstore_destroy(pcanbnn_kpstore_t *store);
+pcanbnn_status_t pcanbnn_kpstore_path(const char *map_path, char *buf, size_t size);
+void pcanbnn_kpstore_info(const pcanbnn_kpstore_t *store, size_t *images, uint64_t *keypoints,
+    uint64_t *bytes, int *cap, size_t *missing);
+pcanbnn_status_t pcanbnn_kpstore_image(const pcanbnn_kpstore_t *store, size_t i, const char **name,
+    size_t *count, int *missing);
+typedef struct pcanbnn_verified {
+    uint32_t inliers;
+    uint32_t putative;
+    int32_t status;
+    uint32_t nbnn_rank;
+} pcanbnn_verified_t;
+pcanbnn_status_t pcanbnn_rerank(pcanbnn_result_t *results, size_t n, size_t K,
+    const pcanbnn_keypoints_t *query,
+    const pcanbnn_kpstore_t *store,
+    const pcanbnn_vfc_options_t *opts, int threads,
+    pcanbnn_verified_t *verified);
+pcanbnn_status_t pcanbnn_keypoints_verify(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b,
+    const pcanbnn_vfc_options_t *opts, size_t *inliers,
+    size_t *putative);
+pcanbnn_status_t pcanbnn_kpstore_keypoints(const pcanbnn_kpstore_t *store, size_t i,
+    pcanbnn_keypoints_t **out);
 typedef struct pcanbnn_recall_gt pcanbnn_recall_gt_t;
 pcanbnn_status_t pcanbnn_recall_gt_from_poses(pcanbnn_recall_gt_t **out,
     const pcanbnn_dataset_t *database,
@@ -595,51 +650,4 @@ pcanbnn_status_t pcanbnn_recall_value(const pcanbnn_recall_t *r, size_t method, 
 pcanbnn_status_t pcanbnn_recall_query(const pcanbnn_recall_t *r, size_t method, size_t q,
     const uint32_t **top, size_t *k, uint32_t *first_rank);
 const char *pcanbnn_recall_missing(const pcanbnn_recall_t *r);
-typedef struct pcanbnn_keypoints pcanbnn_keypoints_t;
-pcanbnn_status_t pcanbnn_keypoints_detect(pcanbnn_keypoints_t **out,
-    const char *path, int cap);
-pcanbnn_status_t pcanbnn_keypoints_detect_pixels(pcanbnn_keypoints_t **out,
-    const uint8_t *pixels, int width,
-    int height, size_t stride,
-    int channels, int cap);
-void pcanbnn_keypoints_destroy(pcanbnn_keypoints_t *kp);
-size_t pcanbnn_keypoints_count(const pcanbnn_keypoints_t *kp, const float **xy);
-typedef struct pcanbnn_kpstore pcanbnn_kpstore_t;
-pcanbnn_status_t pcanbnn_kpstore_build(pcanbnn_kpstore_t **out,
-    const pcanbnn_map_t *map,
-    const char *image_root, int cap,
-    int skip_missing, int threads,
-    pcanbnn_progress_fn progress, void *user);
-pcanbnn_status_t pcanbnn_kpstore_sync(pcanbnn_kpstore_t *store,
-    const pcanbnn_map_t *map,
-    const char *image_root, int skip_missing,
-    int threads, pcanbnn_progress_fn progress,
-    void *user);
-pcanbnn_status_t pcanbnn_kpstore_save(const pcanbnn_kpstore_t *store,
-    const char *path);
-pcanbnn_status_t pcanbnn_kpstore_load(pcanbnn_kpstore_t **out, const char *path,
-    const pcanbnn_map_t *map);
-pcanbnn_status_t pcanbnn_kpstore_check(const pcanbnn_kpstore_t *store, const pcanbnn_map_t *map);
-void pcanbnn_kpstore_destroy(pcanbnn_kpstore_t *store);
-pcanbnn_status_t pcanbnn_kpstore_path(const char *map_path, char *buf, size_t size);
-void pcanbnn_kpstore_info(const pcanbnn_kpstore_t *store, size_t *images, uint64_t *keypoints,
-    uint64_t *bytes, int *cap, size_t *missing);
-pcanbnn_status_t pcanbnn_kpstore_image(const pcanbnn_kpstore_t *store, size_t i, const char **name,
-    size_t *count, int *missing);
-typedef struct pcanbnn_verified {
-    uint32_t inliers;
-    uint32_t putative;
-    int32_t status;
-    uint32_t nbnn_rank;
-} pcanbnn_verified_t;
-pcanbnn_status_t pcanbnn_rerank(pcanbnn_result_t *results, size_t n, size_t K,
-    const pcanbnn_keypoints_t *query,
-    const pcanbnn_kpstore_t *store,
-    const pcanbnn_vfc_options_t *opts, int threads,
-    pcanbnn_verified_t *verified);
-pcanbnn_status_t pcanbnn_keypoints_verify(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b,
-    const pcanbnn_vfc_options_t *opts, size_t *inliers,
-    size_t *putative);
-pcanbnn_status_t pcanbnn_kpstore_keypoints(const pcanbnn_kpstore_t *store, size_t i,
-    pcanbnn_keypoints_t **out);
 """
