@@ -1,5 +1,6 @@
-/* cmd_overlap.c — `pcanbnn overlap A B`: the view overlap O of two images (SIFT → ratio test → VFC, RANSAC or
- * nothing), the putative match count, the reason when O = 0, and optionally a drawing of the matches. */
+/* cmd_overlap.c — `pcanbnn overlap A B`: the view overlap O of two images (SIFT → ratio test + one-to-one rule →
+ * VFC, RANSAC or nothing), the putative match count, the reason when O = 0, and optionally a drawing of the
+ * matches and the putative matches as a `pcanbnn vfc --matches` file. */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -42,19 +43,23 @@ static int set_named_option(pcanbnn_vfc_options_t *o, const char *kv)
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: pcanbnn overlap A B [--json] [--draw OUT.png] [--verify vfc|ransac|none]\n"
-            "                           [--method sparse|full|fast] [--ratio R] [--max-keypoints N]\n"
-            "                           [--opt NAME=VALUE]...\n"
+            "usage: pcanbnn overlap A B [--json] [--draw OUT.png] [--matches-out FILE] [--verify vfc|ransac|none]\n"
+            "                           [--method sparse|full|fast] [--matching unique|mutual|ratio] [--ratio R]\n"
+            "                           [--max-keypoints N] [--opt NAME=VALUE]...\n"
             "  The view overlap O of images A and B: SIFT keypoints, putative matches A → B by the ratio test\n"
-            "  (keep if R·d1² < d2² on squared descriptor distances; R = 1.5), then the inliers of Vector Field\n"
-            "  Consensus (default; SparseVFC with 16 control points), of a RANSAC fundamental matrix, or none.\n"
-            "  The difficulty index is 1/O. --draw writes both images side by side with the kept matches in\n"
-            "  green and the rejected ones in red. --opt sets any VFC option (see `pcanbnn vfc --help`).\n");
+            "  (keep if R·d1² < d2² on squared descriptor distances; R = 1.5) made one-to-one (--matching unique,\n"
+            "  the default: of the matches sharing a keypoint of B the closest stays; mutual: mutual nearest\n"
+            "  neighbours; ratio: the ratio test alone, several keypoints of A may match one of B), then the\n"
+            "  inliers of Vector Field Consensus (default; SparseVFC with 16 control points), of a RANSAC\n"
+            "  fundamental matrix, or none. The difficulty index is 1/O. --draw writes both images side by side\n"
+            "  with the kept matches in green and the rejected ones in red. --matches-out writes the putative\n"
+            "  matches as 'x1 y1 x2 y2' lines, the input of `pcanbnn vfc --matches`. --opt sets any VFC option\n"
+            "  (see `pcanbnn vfc --help`).\n");
 }
 
 static int run_overlap(int argc, char **argv)
 {
-    const char *img[2] = {NULL, NULL}, *draw = NULL;
+    const char *img[2] = {NULL, NULL}, *draw = NULL, *matches_out = NULL;
     int json = 0, rc = 0, nimg = 0;
     pcanbnn_vfc_options_t *o = NULL;
     if (pcanbnn_vfc_options_create(&o)) return cli_fail("overlap", "options", PCANBNN_ERR_OUT_OF_MEMORY);
@@ -69,6 +74,18 @@ static int run_overlap(int argc, char **argv)
             json = 1;
         } else if (!strcmp(a, "--draw") && has) {
             draw = argv[++i];
+        } else if (!strcmp(a, "--matches-out") && has) {
+            matches_out = argv[++i];
+        } else if (!strcmp(a, "--matching") && has) {
+            const char *v = argv[++i];
+            double k = !strcmp(v, "unique") ? PCANBNN_MATCHING_UNIQUE : !strcmp(v, "mutual") ? PCANBNN_MATCHING_MUTUAL
+                       : !strcmp(v, "ratio") ? PCANBNN_MATCHING_RATIO : -1;
+            if (k < 0) {
+                fprintf(stderr, "pcanbnn overlap: --matching: expected unique, mutual or ratio, got '%s'\n", v);
+                rc = 2;
+            } else {
+                (void)pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_MATCHING, k);
+            }
         } else if (!strcmp(a, "--verify") && has) {
             const char *v = argv[++i];
             double k = !strcmp(v, "vfc") ? PCANBNN_VERIFY_VFC : !strcmp(v, "ransac") ? PCANBNN_VERIFY_RANSAC
@@ -116,6 +133,10 @@ static int run_overlap(int argc, char **argv)
         pcanbnn_status_t st = pcanbnn_overlap(&r, NULL, o, img[0], img[1]);
         if (st) rc = cli_fail("overlap", "computing the overlap", st);
     }
+    if (!rc && matches_out) {
+        pcanbnn_status_t st = pcanbnn_vfc_result_write_matches(r, matches_out);
+        if (st) rc = cli_fail("overlap", "writing the putative matches", st);
+    }
     if (!rc && draw) {
         pcanbnn_status_t st = pcanbnn_vfc_result_draw(r, img[0], img[1], draw);
         if (st) rc = cli_fail("overlap", "drawing the matches", st);
@@ -128,12 +149,17 @@ static int run_overlap(int argc, char **argv)
         const char *vname = ver == PCANBNN_VERIFY_RANSAC ? "ransac" : ver == PCANBNN_VERIFY_NONE ? "none" : "vfc";
         const char *mname = m == PCANBNN_VFC_FULL ? "full" : m == PCANBNN_VFC_FAST ? "fast" : "sparse";
         pcanbnn_vfc_reason_t why = pcanbnn_vfc_result_reason(r);
+        double mk = 0;
+        (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_MATCHING, &mk);
+        const char *match_name = mk == PCANBNN_MATCHING_RATIO ? "ratio" : mk == PCANBNN_MATCHING_MUTUAL ? "mutual"
+                                                                                                        : "unique";
         if (json) {
             printf("{\"image_a\": ");
             cli_json_string(stdout, img[0]);
             printf(", \"image_b\": ");
             cli_json_string(stdout, img[1]);
-            printf(", \"keypoints\": [%zu, %zu], \"putative\": %zu, \"verify\": \"%s\"", ka, kb, n, vname);
+            printf(", \"keypoints\": [%zu, %zu], \"putative\": %zu, \"matching\": \"%s\", \"verify\": \"%s\"", ka, kb, n,
+                   match_name, vname);
             if (ver == PCANBNN_VERIFY_VFC) printf(", \"method\": \"%s\"", mname);
             printf(", \"overlap\": %zu, \"difficulty\": ", O);
             if (O) printf("%.17g", 1.0 / (double)O);
@@ -145,10 +171,15 @@ static int run_overlap(int argc, char **argv)
                 printf(", \"drawing\": ");
                 cli_json_string(stdout, draw);
             }
+            if (matches_out) {
+                printf(", \"matches_out\": ");
+                cli_json_string(stdout, matches_out);
+            }
             printf("}\n");
         } else {
             printf("overlap: %zu\n", O);
-            printf("putative matches: %zu (keypoints %zu / %zu, ratio test)\n", n, ka, kb);
+            printf("putative matches: %zu (keypoints %zu / %zu, ratio test, %s)\n", n, ka, kb,
+                   mk == PCANBNN_MATCHING_RATIO ? "many-to-one allowed" : match_name);
             printf("verification: %s%s%s\n", vname, ver == PCANBNN_VERIFY_VFC ? " / " : "",
                    ver == PCANBNN_VERIFY_VFC ? mname : "");
             if (O) printf("difficulty (1/O): %.6g\n", 1.0 / (double)O);
@@ -156,6 +187,7 @@ static int run_overlap(int argc, char **argv)
             if (why != PCANBNN_VFC_REASON_NONE)
                 printf("reason: %s (%s)\n", pcanbnn_vfc_reason_string(why), pcanbnn_vfc_result_detail(r));
             if (draw) printf("drawing: %s\n", draw);
+            if (matches_out) printf("putative matches written: %s\n", matches_out);
         }
     }
     pcanbnn_vfc_result_destroy(r);

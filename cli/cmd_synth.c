@@ -11,7 +11,7 @@
 static void usage(FILE *f)
 {
     fprintf(f, "usage: pcanbnn synth --out DIR [--seed N] [--preset small|medium|paper] [--width W --height H]\n"
-               "                     [--fov DEG] [--views N] [--neighbours K] [--threads N]\n"
+               "                     [--fov DEG] [--views N] [--neighbours K] [--repetition low|high] [--threads N]\n"
                "  Render a synthetic campus seen from three walking paths into DIR: images/*.png, poses.csv\n"
                "  (image,x,y,heading_deg,traversal), world.json (seed and parameters) and overlap.csv (each view's\n"
                "  nearest viewpoints on the other paths with the true view overlap). The same seed and options\n"
@@ -22,6 +22,10 @@ static void usage(FILE *f)
                "  --fov DEG  horizontal field of view (default 40)\n"
                "  --views N  views per path (default: the preset's)\n"
                "  --neighbours K  nearest viewpoints per other path in overlap.csv (default 2)\n"
+               "  --repetition R  low (default): every building, stretch of pavement and piece of street\n"
+               "                  furniture looks different, so views of different places share no consistent\n"
+               "                  matches; high: ten façade styles shared between buildings, regular paving and\n"
+               "                  identical furniture every 15 m (near-duplicate views of different places)\n"
                "  --threads N     host threads (default: all cores)\n");
 }
 
@@ -41,6 +45,7 @@ static int run_synth(int argc, char **argv)
     pcanbnn_synth_preset_t preset = PCANBNN_SYNTH_SMALL;
     long seed = 1, width = 0, height = 0, views = 0, neighbours = 0, threads = 0;
     double fov = 0;
+    pcanbnn_synth_repetition_t repetition = PCANBNN_SYNTH_REPETITION_LOW;
     /* first pass: the preset, so that the other options override its defaults */
     for (int i = 1; i + 1 < argc; i++)
         if (!strcmp(argv[i], "--preset") && pcanbnn_synth_preset_parse(&preset, argv[i + 1]) != PCANBNN_OK) {
@@ -70,6 +75,13 @@ static int run_synth(int argc, char **argv)
             dst = &neighbours, lo = 1, hi = 64;
         } else if (!strcmp(a, "--threads") && v) {
             dst = &threads, lo = 0, hi = 4096;
+        } else if (!strcmp(a, "--repetition") && v) {
+            if (!strcmp(v, "low") || !strcmp(v, "LOW")) repetition = PCANBNN_SYNTH_REPETITION_LOW;
+            else if (!strcmp(v, "high") || !strcmp(v, "HIGH")) repetition = PCANBNN_SYNTH_REPETITION_HIGH;
+            else {
+                fprintf(stderr, "pcanbnn synth: --repetition: expected low or high, got '%s'\n", v);
+                return 2;
+            }
         } else if (!strcmp(a, "--fov") && v) {
             char *end;
             fov = strtod(v, &end);
@@ -105,6 +117,7 @@ static int run_synth(int argc, char **argv)
     if (views) o.views_per_path = (int)views;
     if (neighbours) o.neighbours = (int)neighbours;
     o.threads = (int)threads;
+    o.repetition = repetition;
     if (!cli_opt_quiet) o.progress = cli_progress;
     pcanbnn_status_t st = pcanbnn_synth(out, &o);
     if (!cli_opt_quiet) cli_progress_done();

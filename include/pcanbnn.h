@@ -40,6 +40,16 @@ typedef enum pcanbnn_synth_preset {
     PCANBNN_SYNTH_PAPER = 2   /* 3 × 600 views at 640 × 480, the paper's scale */
 } pcanbnn_synth_preset_t;
 
+/** How much of the campus's appearance repeats. LOW: ground and façade textures anchored in world coordinates
+ *  and varying by region, every building with its own style (material, colours, window layout, shop signs with
+ *  their own glyph strings, weathering), street furniture spaced and sized irregularly with its own colours, so
+ *  two views of different places share no consistent matches. HIGH: ten façade styles shared between
+ *  buildings, regular paving everywhere and identical street furniture every 15 m (near-duplicate views). */
+typedef enum pcanbnn_synth_repetition {
+    PCANBNN_SYNTH_REPETITION_LOW = 0,
+    PCANBNN_SYNTH_REPETITION_HIGH = 1
+} pcanbnn_synth_repetition_t;
+
 /** Options of pcanbnn_synth. Fill with pcanbnn_synth_options_init (which sets `size`); fields are only ever
  *  appended, and the library reads only the first `size` bytes. Zero in a numeric field means "the preset's". */
 typedef struct pcanbnn_synth_options {
@@ -55,6 +65,7 @@ typedef struct pcanbnn_synth_options {
     int threads;                  /* host threads (0 = all cores) */
     pcanbnn_progress_fn progress; /* stages "render" and "overlap"; NULL for none */
     void *progress_user;
+    pcanbnn_synth_repetition_t repetition; /* LOW (default): world-unique appearance; HIGH: shared styles */
 } pcanbnn_synth_options_t;
 
 /** Defaults of a preset into *opts (including opts->size). */
@@ -116,6 +127,14 @@ typedef enum pcanbnn_verify {
     PCANBNN_VERIFY_NONE = 2    /* every putative match counts */
 } pcanbnn_verify_t;
 
+/** How putative matches are formed from the SIFT descriptors (PCANBNN_VFC_OPT_MATCHING). Every mode starts from
+ *  the ratio test (PCANBNN_VFC_OPT_RATIO) on a's keypoints. */
+typedef enum pcanbnn_matching {
+    PCANBNN_MATCHING_RATIO = 0,  /* the ratio test alone: several keypoints of a may match one keypoint of b */
+    PCANBNN_MATCHING_UNIQUE = 1, /* one-to-one: of the matches sharing a keypoint of b, the closest stays (default) */
+    PCANBNN_MATCHING_MUTUAL = 2  /* one-to-one: a match stays if its a-keypoint is also b's nearest neighbour */
+} pcanbnn_matching_t;
+
 /** Option keys (pinned). Values are doubles; integer-valued keys must get integral values.
  *  pcanbnn_vfc_option_bounds gives each key's valid range. */
 typedef enum pcanbnn_vfc_option {
@@ -137,7 +156,8 @@ typedef enum pcanbnn_vfc_option {
     PCANBNN_VFC_OPT_VERIFY = 21,            /* pcanbnn_verify_t; default PCANBNN_VERIFY_VFC */
     PCANBNN_VFC_OPT_MAX_KEYPOINTS = 22,     /* SIFT keypoints kept per image (strongest); 0 = no cap (default) */
     PCANBNN_VFC_OPT_RANSAC_THRESHOLD = 23,  /* RANSAC max epipolar distance, pixels; 3 */
-    PCANBNN_VFC_OPT_RANSAC_CONFIDENCE = 24  /* RANSAC confidence; 0.99 */
+    PCANBNN_VFC_OPT_RANSAC_CONFIDENCE = 24, /* RANSAC confidence; 0.99 */
+    PCANBNN_VFC_OPT_MATCHING = 25           /* pcanbnn_matching_t; default PCANBNN_MATCHING_UNIQUE */
 } pcanbnn_vfc_option_t;
 
 typedef struct pcanbnn_vfc_options pcanbnn_vfc_options_t;
@@ -227,7 +247,8 @@ PCANBNN_API void pcanbnn_kpcache_stats(const pcanbnn_kpcache_t *cache, size_t *i
                                        uint64_t *misses);
 
 /** The overlap of an image pair: SIFT in both (through cache if not NULL, which then decides max_keypoints;
- *  else PCANBNN_VFC_OPT_MAX_KEYPOINTS), putative matches a → b by the ratio test, then the verification chosen
+ *  else PCANBNN_VFC_OPT_MAX_KEYPOINTS), putative matches a → b by the ratio test and the one-to-one rule of
+ *  PCANBNN_VFC_OPT_MATCHING, then the verification chosen
  *  by PCANBNN_VFC_OPT_VERIFY. O = pcanbnn_vfc_result_inliers(*out, NULL); the putative count is
  *  pcanbnn_vfc_result_matches; when O = 0 for lack of matches or keypoints the reason says so. opts NULL =
  *  defaults. Paths borrowed. The caller owns *out. */
@@ -245,6 +266,10 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_result_draw(const pcanbnn_vfc_result_t 
  *  The path must name a regular file of at most 256 MiB without NUL bytes. On success *x1 and *x2 hold *n × 2
  *  doubles each; the caller owns both and releases them with free(). Errors name the file and line. */
 PCANBNN_API pcanbnn_status_t pcanbnn_vfc_read_matches(const char *path, double **x1, double **x2, size_t *n);
+/** Write a result's putative matches to path in that format (a '#' comment line, then one `x1 y1 x2 y2` line per
+ *  match with the coordinates printed exactly), atomically: `pcanbnn vfc --matches path` reads them back bit
+ *  for bit. Existing files are replaced; on failure the file is left as it was. */
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_result_write_matches(const pcanbnn_vfc_result_t *res, const char *path);
 
 /* ==== end: vfc ==== */
 

@@ -120,8 +120,16 @@ extern "C" void cvsift_free(cv_keypoints_t *k)
 extern "C" pcanbnn_status_t cvsift_match(const cv_keypoints_t *a, const cv_keypoints_t *b, double ratio,
                                          uint32_t **pairs, size_t *n)
 {
+    return cvsift_match_mode(a, b, ratio, PCANBNN_MATCHING_RATIO, pairs, n);
+}
+
+extern "C" pcanbnn_status_t cvsift_match_mode(const cv_keypoints_t *a, const cv_keypoints_t *b, double ratio,
+                                              int mode, uint32_t **pairs, size_t *n)
+{
     ARG_CHECK(a != NULL && b != NULL && pairs != NULL && n != NULL, "cvsift_match: NULL argument");
     ARG_CHECK(std::isfinite(ratio) && ratio >= 1.0, "cvsift_match: ratio must be >= 1, got %g", ratio);
+    ARG_CHECK(mode == PCANBNN_MATCHING_RATIO || mode == PCANBNN_MATCHING_UNIQUE || mode == PCANBNN_MATCHING_MUTUAL,
+              "cvsift_match: matching mode %d (ratio 0, unique 1, mutual 2)", mode);
     ARG_CHECK((a->n == 0 || a->desc) && (b->n == 0 || b->desc), "cvsift_match: keypoints without descriptors");
     ARG_CHECK(a->n <= (size_t)INT32_MAX && b->n <= (size_t)INT32_MAX, "cvsift_match: too many keypoints");
     return cvsift_guard("SIFT matching", [&]() -> pcanbnn_status_t {
@@ -134,6 +142,21 @@ extern "C" pcanbnn_status_t cvsift_match(const cv_keypoints_t *a, const cv_keypo
         cv::Mat dist, idx;
         /* the two nearest neighbours by squared L2, ascending (vl_ubcmatch works on squared distances) */
         cv::batchDistance(da, db, dist, CV_32F, idx, cv::NORM_L2SQR, 2);
+        /* mutual: each b-keypoint's nearest neighbour in a (lowest index among equal distances) */
+        std::vector<int> back;
+        if (mode == PCANBNN_MATCHING_MUTUAL) {
+            cv::Mat dist_b, idx_b;
+            cv::batchDistance(db, da, dist_b, CV_32F, idx_b, cv::NORM_L2SQR, 1);
+            back.resize(b->n);
+            for (int j = 0; j < (int)b->n; j++) back[(size_t)j] = idx_b.at<int>(j, 0);
+        }
+        /* unique: the best ratio-test match of each b-keypoint */
+        std::vector<int> best_a;
+        std::vector<float> best_d;
+        if (mode == PCANBNN_MATCHING_UNIQUE) {
+            best_a.assign(b->n, -1);
+            best_d.assign(b->n, std::numeric_limits<float>::infinity());
+        }
         std::vector<uint32_t> out;
         out.reserve(2 * a->n);
         for (int i = 0; i < (int)a->n; i++) {
@@ -142,10 +165,24 @@ extern "C" pcanbnn_status_t cvsift_match(const cv_keypoints_t *a, const cv_keypo
             if (j[0] < 0) continue;
             double d1 = d[0];
             double d2 = (b->n < 2 || j[1] < 0) ? std::numeric_limits<double>::infinity() : (double)d[1];
-            if (ratio * d1 < d2) {
-                out.push_back((uint32_t)i);
-                out.push_back((uint32_t)j[0]);
+            if (!(ratio * d1 < d2)) continue;
+            if (mode == PCANBNN_MATCHING_MUTUAL && back[(size_t)j[0]] != i) continue;
+            if (mode == PCANBNN_MATCHING_UNIQUE) {
+                if (d[0] < best_d[(size_t)j[0]]) best_d[(size_t)j[0]] = d[0], best_a[(size_t)j[0]] = i;
+                continue;
             }
+            out.push_back((uint32_t)i);
+            out.push_back((uint32_t)j[0]);
+        }
+        if (mode == PCANBNN_MATCHING_UNIQUE) { /* emit in ia order, as the other modes do */
+            std::vector<int> of_a(a->n, -1);
+            for (size_t jb = 0; jb < b->n; jb++)
+                if (best_a[jb] >= 0) of_a[(size_t)best_a[jb]] = (int)jb;
+            for (size_t ia = 0; ia < a->n; ia++)
+                if (of_a[ia] >= 0) {
+                    out.push_back((uint32_t)ia);
+                    out.push_back((uint32_t)of_a[ia]);
+                }
         }
         uint32_t *p = NULL;
         if (!out.empty()) {

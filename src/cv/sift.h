@@ -40,6 +40,17 @@ void cvsift_free(cv_keypoints_t *k);
 pcanbnn_status_t cvsift_match(const cv_keypoints_t *a, const cv_keypoints_t *b, double ratio,
                               uint32_t **pairs /* n×2 (ia, ib), malloc'ed */, size_t *n);
 
+/* The same with a one-to-one rule on top of the ratio test (mode = pcanbnn_matching_t):
+ *   PCANBNN_MATCHING_RATIO   the ratio test alone (cvsift_match): many a-keypoints may share one b-keypoint;
+ *   PCANBNN_MATCHING_UNIQUE  of the ratio-test matches that share a keypoint of b, only the one with the smallest
+ *                            distance stays (ties: the lower ia), so every keypoint of either image is in at most
+ *                            one match;
+ *   PCANBNN_MATCHING_MUTUAL  a ratio-test match (ia, ib) stays only if ia is also ib's nearest neighbour in a
+ *                            — mutual nearest neighbours, one-to-one as well.
+ * Same output conventions as cvsift_match. */
+pcanbnn_status_t cvsift_match_mode(const cv_keypoints_t *a, const cv_keypoints_t *b, double ratio, int mode,
+                                   uint32_t **pairs /* n×2 (ia, ib), malloc'ed */, size_t *n);
+
 /* RANSAC verification with OpenCV's fundamental-matrix estimator (FM_RANSAC): x1, x2 are n × 2 pixel
  * coordinates (borrowed), threshold is the max epipolar distance in pixels, confidence in (0, 1).
  * mask (n bytes, caller-owned) receives 1 for inliers, 0 otherwise; *n_inliers their count.

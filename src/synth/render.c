@@ -220,6 +220,15 @@ static void facade(const shade_ctx_t *c, const syn_obj_t *b, int e, float u, flo
         float sill = nz_box(a, -0.1f, st->win_w + 0.1f, fp) * nz_box(bz, -0.12f, 0.0f, fp);
         float sc[3] = {0.82f, 0.8f, 0.76f};
         mix3(alb, sc, sill);
+        if (c->w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH && bz < 0 && bz > -1.6f && a > 0 && a < st->win_w) {
+            /* rain streaks under some windows, each its own length and darkness */
+            uint32_t sh = nz_hash(bh ^ ((uint32_t)col * 7331u + (uint32_t)floor_i * 131071u) ^ 0x5a5au);
+            float amt = nz_unit(sh), len = 0.4f + 1.2f * nz_unit(nz_hash(sh));
+            if (amt > 0.45f && -bz < len) {
+                float streak = nz_fbm(a * 6.0f, bz * 0.7f, 1.5f, 3, fp, sh) * (1.0f + bz / len);
+                col3(alb, alb, 1.0f - 0.9f * (amt - 0.45f) * streak);
+            }
+        }
         return;
     }
     uint32_t wh = nz_hash(bh ^ ((uint32_t)col * 7331u + (uint32_t)floor_i * 131071u));
@@ -255,25 +264,51 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
         if (dxs < best) best = dxs, axis = 1; /* street running along y */
         if (dys < best) best = dys, axis = 0;
     }
+    const int low = w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH;
+    const uint32_t ws = low ? nz_hash((uint32_t)w->p.seed * 0x9e3779b1u + 17u) : 0u; /* per-seed noise offset */
     if (best < hw) {
-        /* paving stones in running bond along the street, per-stone tone, dark joints; a light kerb line */
         float a = axis == 0 ? x : y, b = axis == 0 ? y : x;
-        float row = floorf(b / 0.21f);
-        float sh = ((int)row & 1) ? 0.2f : 0;
-        float st = floorf((a + sh) / 0.4f);
-        float tone = 0.45f + 0.8f * nz_cell((int32_t)st, (int32_t)row, 77u);
-        float joint = 1.0f - nz_pulse(b, 0.21f, 0.86f, 0, fp) * nz_pulse(a + sh, 0.4f, 0.92f, 0, fp);
-        float base[3] = {0.46f, 0.43f, 0.40f};
-        /* a darker band of different stones in the middle (a cycle lane) and occasional drain covers */
-        if (best < 1.0f) base[0] = 0.30f, base[1] = 0.30f, base[2] = 0.33f;
-        col3(alb, base, fp > 0.3f ? 1.0f : tone);
-        float j[3] = {0.12f, 0.11f, 0.10f};
-        mix3(alb, j, joint * 0.9f);
+        if (low) {
+            /* world-unique paving: every ~7–12 m stretch of a walkway (a region keyed by its world position) has
+             * its own stone size, bond, colour and joint depth, like pavements relaid at different times */
+            float reg_len = 9.0f;
+            int32_t reg = (int32_t)floorf(a / reg_len), lane = (int32_t)floorf(b / 4.0f);
+            uint32_t rh = nz_hash3((uint32_t)reg, (uint32_t)lane * 2u + (uint32_t)axis, ws ^ 0x51ed27u);
+            float sl = 0.28f + 0.4f * nz_unit(rh), sw = 0.14f + 0.22f * nz_unit(nz_hash(rh + 1u));
+            float bond = nz_unit(nz_hash(rh + 2u));
+            float jd = 0.3f + 0.35f * nz_unit(nz_hash(rh + 3u));
+            float row = floorf(b / sw);
+            float sh = bond * sl * (float)((int)row & 1);
+            float st = floorf((a + sh) / sl);
+            float tone = 0.45f + 0.8f * nz_cell((int32_t)st, (int32_t)row, ws + 77u);
+            float base[3] = {0.46f, 0.43f, 0.40f};
+            float lum = 0.7f + 0.6f * nz_unit(nz_hash(rh + 4u));
+            for (int q = 0; q < 3; q++) base[q] *= lum * (0.9f + 0.2f * nz_unit(nz_hash(rh + 5u + (uint32_t)q)));
+            if (best < 1.0f) base[0] = 0.30f, base[1] = 0.30f, base[2] = 0.33f;
+            float tw = nz_clamp01((0.45f - fp) / 0.25f);
+            col3(alb, base, nz_mix(1.0f, tone, tw));
+            float joint = 1.0f - nz_pulse(b, sw, 0.88f, 0, fp) * nz_pulse(a + sh, sl, 0.93f, 0, fp);
+            float j[3] = {0.12f, 0.11f, 0.10f};
+            mix3(alb, j, joint * jd);
+        } else {
+            /* paving stones in running bond along the street, per-stone tone, dark joints; a light kerb line */
+            float row = floorf(b / 0.21f);
+            float sh = ((int)row & 1) ? 0.2f : 0;
+            float st = floorf((a + sh) / 0.4f);
+            float tone = 0.45f + 0.8f * nz_cell((int32_t)st, (int32_t)row, 77u);
+            float joint = 1.0f - nz_pulse(b, 0.21f, 0.86f, 0, fp) * nz_pulse(a + sh, 0.4f, 0.92f, 0, fp);
+            float base[3] = {0.46f, 0.43f, 0.40f};
+            /* a darker band of different stones in the middle (a cycle lane) and occasional drain covers */
+            if (best < 1.0f) base[0] = 0.30f, base[1] = 0.30f, base[2] = 0.33f;
+            col3(alb, base, fp > 0.3f ? 1.0f : tone);
+            float j[3] = {0.12f, 0.11f, 0.10f};
+            mix3(alb, j, joint * 0.9f);
+        }
         /* scattered marks (stains, gum, fallen leaves, small covers): world-anchored blobs of high contrast */
         {
             float cs = 0.9f;
             float ci = floorf(x / cs), cj = floorf(y / cs);
-            uint32_t mh = nz_hash3((uint32_t)(int32_t)ci, (uint32_t)(int32_t)cj, 4242u);
+            uint32_t mh = nz_hash3((uint32_t)(int32_t)ci, (uint32_t)(int32_t)cj, 4242u + ws);
             if ((mh & 1u) == 0 && fp < 0.25f) {
                 float sx = (ci + 0.25f + 0.5f * nz_unit(mh)) * cs, sy = (cj + 0.25f + 0.5f * nz_unit(nz_hash(mh))) * cs;
                 float rad = 0.07f + 0.12f * nz_unit(nz_hash(mh + 1u));
@@ -289,8 +324,12 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
         float k[3] = {0.78f, 0.77f, 0.74f};
         mix3(alb, k, kerb);
         /* weathering: multi-octave mottling down to the pixel footprint, so every distance has detail */
-        float stain = nz_fbm(x, y, 0.9f, 5, fp, 91u);
+        float stain = nz_fbm(x, y, 0.9f, 5, fp, 91u + ws);
         col3(alb, alb, 0.35f + 1.3f * stain);
+        if (low) { /* large, faint patches (repairs, wet and dry areas): no two stretches alike from afar */
+            float patch = nz_fbm(x, y, 0.12f, 3, fp, 93u + ws);
+            col3(alb, alb, 0.6f + 0.8f * patch);
+        }
         return;
     }
     /* find the block and lot */
@@ -310,7 +349,20 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
             break;
         }
     }
-    if (kind == 1) { /* plaza: large tiles in two tones with a border pattern */
+    if (kind == 1 && low) { /* plaza: tiles of a size and two tones of its own, laid at random, mottled */
+        uint32_t ph = nz_hash3((uint32_t)bx, (uint32_t)by, ws ^ 0x9a11u);
+        float ts = 0.5f + 0.6f * nz_unit(ph);
+        float ti = floorf(x / ts), tj = floorf(y / ts);
+        int chk = nz_cell((int32_t)ti, (int32_t)tj, ws + 6u) < 0.5f;
+        float tone = 0.8f + 0.3f * nz_cell((int32_t)ti, (int32_t)tj, ws + 5u);
+        float t1 = 0.3f + 0.35f * nz_unit(nz_hash(ph + 1u)), t2 = 0.3f + 0.35f * nz_unit(nz_hash(ph + 2u));
+        float base[3] = {chk ? t1 : t2, (chk ? t1 : t2) * 0.93f, (chk ? t1 : t2) * 0.84f};
+        col3(alb, base, nz_mix(1.0f, tone, nz_clamp01((0.7f - fp) / 0.3f)));
+        col3(alb, alb, 0.55f + 0.9f * nz_fbm(x, y, 0.5f, 5, fp, ws + 8u));
+        float joint = 1.0f - nz_pulse(x, ts, 0.96f, 0, fp) * nz_pulse(y, ts, 0.96f, 0, fp);
+        float j[3] = {0.2f, 0.2f, 0.2f};
+        mix3(alb, j, 0.5f * joint);
+    } else if (kind == 1) { /* plaza: large tiles in two tones with a border pattern */
         float ti = floorf(x / 0.8f), tj = floorf(y / 0.8f);
         int chk = ((int)ti + (int)tj) & 1;
         float tone = 0.8f + 0.3f * nz_cell((int32_t)ti, (int32_t)tj, 5u);
@@ -321,15 +373,16 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
         mix3(alb, j, joint);
     } else if (kind == 3) { /* concrete slabs around buildings */
         float si = floorf(x / 1.5f), sj = floorf(y / 1.5f);
-        float tone = 0.85f + 0.25f * nz_cell((int32_t)si, (int32_t)sj, 9u);
+        float tone = 0.85f + 0.25f * nz_cell((int32_t)si, (int32_t)sj, 9u + ws);
         float base[3] = {0.55f, 0.55f, 0.53f};
-        col3(alb, base, tone * (0.85f + 0.3f * nz_fbm(x, y, 2.0f, 3, fp, 13u)));
+        col3(alb, base, tone * (0.85f + 0.3f * nz_fbm(x, y, 2.0f, 3, fp, 13u + ws)));
+        if (low) col3(alb, alb, 0.6f + 0.8f * nz_fbm(x, y, 0.6f, 5, fp, 14u + ws)); /* stains */
         float joint = 1.0f - nz_pulse(x, 1.5f, 0.98f, 0, fp) * nz_pulse(y, 1.5f, 0.98f, 0, fp);
         float j[3] = {0.25f, 0.25f, 0.25f};
-        mix3(alb, j, joint);
+        mix3(alb, j, low ? 0.6f * joint : joint);
     } else { /* grass: patches of greens and dry yellow, fine blades near the camera */
-        float n = nz_fbm(x, y, 0.4f, 2, fp, 21u);
-        float f = nz_fbm(x, y, 6.0f, 2, fp, 22u);
+        float n = nz_fbm(x, y, 0.4f, 2, fp, 21u + ws);
+        float f = nz_fbm(x, y, 6.0f, 2, fp, 22u + ws);
         float g1[3] = {0.10f, 0.22f, 0.05f}, g2[3] = {0.28f, 0.32f, 0.10f};
         col3(alb, g1, 1.0f);
         mix3(alb, g2, nz_clamp01((n - 0.35f) * 2.5f));
@@ -370,6 +423,7 @@ static void shade(const shade_ctx_t *c, const rc_hit_t *h, float dx, float dy, f
         return;
     }
     const syn_light_t *L = c->L;
+    const int low = c->w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH;
     float t = h->t;
     float px = c->ox + dx * t, py = c->oy + dy * t, pz = c->oz + sl * t;
     float dist = t * sqrtf(1.0f + sl * sl);
@@ -412,10 +466,12 @@ static void shade(const shade_ctx_t *c, const rc_hit_t *h, float dx, float dy, f
             else col3(alb, b->col, 0.6f);
             break;
         case MAT_WALL: {
-            float nn = nz_fbm(u, pz, 0.5f, 5, fp, 55u);
+            /* LOW: each of the four walls has its own noise (HIGH: the same seed on all four) */
+            uint32_t wsd = low ? nz_hash(b->id * 977u + (uint32_t)h->face + (uint32_t)c->w->p.seed * 131u) : 0u;
+            float nn = nz_fbm(u, pz, 0.5f, 5, fp, 55u + wsd);
             float base[3] = {0.52f, 0.50f, 0.47f};
             col3(alb, base, 0.6f + 0.8f * nn);
-            float g = nz_fbm(u, pz, 0.15f, 2, fp, 56u + (uint32_t)h->face); /* graffiti blotches */
+            float g = nz_fbm(u, pz, 0.15f, 2, fp, 56u + (uint32_t)h->face + wsd); /* graffiti blotches */
             if (pz < 2.6f && g > 0.62f) mix3(alb, palette[((int)(u / 6.0f) & 7) + 1], nz_clamp01((g - 0.62f) * 8));
             float j = 1.0f - nz_pulse(u, 2.5f, 0.98f, 0, fp);
             float jc[3] = {0.2f, 0.2f, 0.2f};
@@ -440,6 +496,16 @@ static void shade(const shade_ctx_t *c, const rc_hit_t *h, float dx, float dy, f
         case MAT_POLE: {
             float band = nz_pulse(pz, 1.0f, 0.12f, 0.4f, fp);
             float pc[3] = {0.18f, 0.20f, 0.22f}, bc[3] = {0.75f, 0.72f, 0.2f};
+            if (low) { /* its own paint, band spacing and stickers */
+                memcpy(pc, b->col, sizeof pc);
+                memcpy(bc, palette[bh % 12u], sizeof bc);
+                band = nz_pulse(pz, 0.6f + 0.8f * nz_unit(nz_hash(bh + 1u)), 0.15f, 0.4f * nz_unit(bh), fp);
+                float stick = nz_box(pz, 1.2f + nz_unit(nz_hash(bh + 2u)), 1.5f + nz_unit(nz_hash(bh + 2u)), fp);
+                col3(alb, pc, 1.0f);
+                mix3(alb, bc, band * (pz < 2.5f));
+                mix3(alb, palette[(bh >> 8) % 12u], stick * nz_box(u, -0.1f, 0.1f * b->r / 0.08f, fp));
+                break;
+            }
             col3(alb, pc, 1.0f);
             mix3(alb, bc, band * (pz < 2.5f));
         } break;
@@ -452,12 +518,14 @@ static void shade(const shade_ctx_t *c, const rc_hit_t *h, float dx, float dy, f
             float along = h->face < 4 ? pz : u;
             float slat = nz_pulse(along, 0.11f, 0.78f, 0, fp);
             float wc[3] = {0.45f, 0.26f, 0.12f}, gap[3] = {0.06f, 0.05f, 0.04f};
+            if (low) memcpy(wc, b->col, sizeof wc);
             col3(alb, wc, 0.8f + 0.4f * nz_fbm(u * 3.0f, pz, 4.0f, 2, fp, bh));
             mix3(alb, gap, 1.0f - slat);
         } break;
         case MAT_BIN: {
             float rib = nz_pulse(u, 0.09f, 0.5f, 0, fp);
             float bc[3] = {0.10f, 0.28f, 0.14f};
+            if (low) memcpy(bc, b->col, sizeof bc);
             col3(alb, bc, 0.7f + 0.5f * rib);
             float lid = nz_box(pz, 0.8f, 0.9f, fp);
             float lc[3] = {0.2f, 0.2f, 0.2f};

@@ -87,6 +87,12 @@ static pcanbnn_status_t params_from_options(syn_params_t *p, int *threads, pcanb
     if (o.neighbours) p->neighbours = o.neighbours;
     if (o.overlap_width) p->ov_width = o.overlap_width;
     if (o.overlap_height) p->ov_height = o.overlap_height;
+    /* the caller's struct may predate the field: then LOW, the default */
+    if (in && in->size >= offsetof(pcanbnn_synth_options_t, repetition) + sizeof in->repetition) {
+        ARG_CHECK(o.repetition == PCANBNN_SYNTH_REPETITION_LOW || o.repetition == PCANBNN_SYNTH_REPETITION_HIGH,
+                  "pcanbnn_synth: repetition %d (LOW 0 or HIGH 1)", (int)o.repetition);
+        p->repetition = o.repetition;
+    }
     ARG_CHECK(p->width >= 16 && p->width <= 8192 && p->height >= 16 && p->height <= 8192,
               "pcanbnn_synth: image size %d x %d not in 16..8192", p->width, p->height);
     ARG_CHECK(isfinite(p->fov_deg) && p->fov_deg >= 5 && p->fov_deg <= 150,

@@ -1,7 +1,9 @@
-/* world.c — procedural generation of the campus: a street grid of paved walkways, building lots with façade
- * styles shared between buildings (near-duplicate views), street furniture at regular spacing (repetition),
- * plazas and parks, a boundary wall; three viewpoint paths along different routes; lighting per traversal;
- * moving people and vehicles. Everything is drawn from one seeded generator in a fixed order. */
+/* world.c — procedural generation of the campus: a street grid of paved walkways, building lots, street
+ * furniture, plazas and parks, a boundary wall; three viewpoint paths along different routes; lighting per
+ * traversal; moving people and vehicles. Everything is drawn from seeded generators in a fixed order.
+ * Repetition LOW (default): every building has its own façade style (material, colours, window layout, shop
+ * fronts) and the furniture is spaced and sized irregularly, each piece with its own colours; HIGH: ten façade
+ * styles shared between buildings (near-duplicate views) and furniture at a regular 15 m spacing. */
 #include "synth/world.h"
 
 #include <math.h>
@@ -133,39 +135,71 @@ static void make_ell(syn_obj_t *b, double cx, double cy, double cz, double r, do
 }
 
 /* ---- styles ---- */
-static void make_styles(syn_world_t *w, rng_t *r)
+static void jitter_col(float c[3], rng_t *r, double amount)
+{
+    double k = rng_range(r, 1.0 - amount, 1.0 + amount);
+    for (int q = 0; q < 3; q++) c[q] = (float)fmin(0.95, c[q] * k * rng_range(r, 1.0 - 0.5 * amount, 1.0 + 0.5 * amount));
+}
+
+/* One façade style of base material `base`; low: colours off the palettes by up to ±25 % per building. */
+static void make_style(syn_style_t *s, rng_t *r, int base, int low)
 {
     static const float bricks[4][3] = {{0.42f, 0.16f, 0.10f}, {0.55f, 0.30f, 0.18f}, {0.35f, 0.12f, 0.10f},
                                        {0.60f, 0.45f, 0.30f}};
     static const float paints[6][3] = {{0.70f, 0.68f, 0.62f}, {0.55f, 0.60f, 0.66f}, {0.72f, 0.62f, 0.45f},
                                        {0.45f, 0.50f, 0.44f}, {0.78f, 0.76f, 0.72f}, {0.50f, 0.42f, 0.40f}};
-    for (int i = 0; i < SYN_STYLES; i++) {
-        syn_style_t *s = &w->style[i];
-        s->base = i % 4;
-        const float *c = s->base == 0 ? bricks[rng_int(r, 4)] : paints[rng_int(r, 6)];
-        set_col(s->col, c[0], c[1], c[2]);
-        const float *c2 = paints[rng_int(r, 6)];
-        set_col(s->col2, c2[0] * 0.6, c2[1] * 0.6, c2[2] * 0.6);
-        double fr = rng_u(r) < 0.5 ? 0.85 : 0.08;
-        set_col(s->frame, fr, fr * rng_range(r, 0.95, 1.0), fr * rng_range(r, 0.9, 1.0));
-        set_col(s->glass, rng_range(r, 0.02, 0.06), rng_range(r, 0.04, 0.09), rng_range(r, 0.06, 0.14));
-        s->floor_h = (float)rng_range(r, 3.1, 3.8);
-        s->win_dx = (float)rng_range(r, 2.0, 3.6);
-        s->win_w = (float)(s->win_dx * rng_range(r, 0.35, 0.7));
-        s->win_h = (float)(s->floor_h * rng_range(r, 0.4, 0.62));
-        s->sill = (float)((s->floor_h - s->win_h) * rng_range(r, 0.4, 0.7));
-        s->mullion = rng_int(r, 3);
-        s->shop = rng_u(r) < 0.6;
-        if (s->base == 3) { /* glass curtain wall: dense grid */
-            s->win_dx = (float)rng_range(r, 1.4, 1.9);
-            s->win_w = s->win_dx * 0.88f;
-            s->win_h = s->floor_h * 0.8f;
-            s->sill = s->floor_h * 0.1f;
-            s->mullion = 2;
-        }
-        s->brick_w = s->base == 0 ? 0.23f : (s->base == 1 ? (float)rng_range(r, 0.9, 1.5) : 1.6f);
-        s->brick_h = s->base == 0 ? 0.077f : (s->base == 1 ? (float)rng_range(r, 0.45, 0.8) : s->floor_h);
+    s->base = base;
+    const float *c = s->base == 0 ? bricks[rng_int(r, 4)] : paints[rng_int(r, 6)];
+    set_col(s->col, c[0], c[1], c[2]);
+    const float *c2 = paints[rng_int(r, 6)];
+    set_col(s->col2, c2[0] * 0.6, c2[1] * 0.6, c2[2] * 0.6);
+    if (low) jitter_col(s->col, r, 0.25), jitter_col(s->col2, r, 0.25);
+    double fr = rng_u(r) < 0.5 ? 0.85 : 0.08;
+    if (low) fr = rng_u(r) < 0.5 ? rng_range(r, 0.6, 0.9) : rng_range(r, 0.05, 0.3);
+    set_col(s->frame, fr, fr * rng_range(r, 0.95, 1.0), fr * rng_range(r, 0.9, 1.0));
+    if (low) jitter_col(s->frame, r, 0.2);
+    set_col(s->glass, rng_range(r, 0.02, 0.06), rng_range(r, 0.04, 0.09), rng_range(r, 0.06, 0.14));
+    s->floor_h = (float)rng_range(r, 3.1, 3.8);
+    s->win_dx = (float)rng_range(r, 2.0, 3.6);
+    s->win_w = (float)(s->win_dx * rng_range(r, 0.35, 0.7));
+    s->win_h = (float)(s->floor_h * rng_range(r, 0.4, 0.62));
+    s->sill = (float)((s->floor_h - s->win_h) * rng_range(r, 0.4, 0.7));
+    s->mullion = rng_int(r, 3);
+    s->shop = rng_u(r) < 0.6;
+    if (s->base == 3) { /* glass curtain wall: dense grid */
+        s->win_dx = (float)rng_range(r, 1.4, 1.9);
+        s->win_w = s->win_dx * 0.88f;
+        s->win_h = s->floor_h * 0.8f;
+        s->sill = s->floor_h * 0.1f;
+        s->mullion = 2;
     }
+    s->brick_w = s->base == 0 ? 0.23f : (s->base == 1 ? (float)rng_range(r, 0.9, 1.5) : 1.6f);
+    s->brick_h = s->base == 0 ? 0.077f : (s->base == 1 ? (float)rng_range(r, 0.45, 0.8) : s->floor_h);
+    if (low && s->base == 0) s->brick_w = (float)rng_range(r, 0.2, 0.3), s->brick_h = (float)rng_range(r, 0.065, 0.09);
+}
+
+static int make_styles(syn_world_t *w, rng_t *r)
+{
+    if (w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH) return 0; /* LOW: one per building, in add_lots */
+    w->style = calloc(SYN_STYLES, sizeof *w->style);
+    if (!w->style) return -1;
+    w->n_style = SYN_STYLES;
+    for (int i = 0; i < SYN_STYLES; i++) make_style(&w->style[i], r, i % 4, 0);
+    return 0;
+}
+
+/* A building's own style (repetition LOW), from a generator of its own so the lots' draws stay as they are. */
+static int add_own_style(syn_world_t *w, size_t building)
+{
+    if (w->n_style % 64 == 0) {
+        syn_style_t *ns = realloc(w->style, (w->n_style + 64) * sizeof *ns);
+        if (!ns) return -1;
+        w->style = ns;
+    }
+    rng_t r = rng_sub(w->p.seed ^ 0x5bd1e995u, 1000 + building);
+    make_style(&w->style[w->n_style], &r, rng_int(&r, 4), 1);
+    w->n_style++;
+    return 0;
 }
 
 /* ---- lots and buildings ---- */
@@ -215,7 +249,12 @@ static int add_lots(syn_world_t *w, objvec_t *o, rng_t *r, syn_lot_t **lots, siz
                         world_make_box(b, 0.5 * (L->bx0 + L->bx1), 0.5 * (L->by0 + L->by1), 0.5 * (L->bx1 - L->bx0),
                                        0.5 * (L->by1 - L->by0), 0.0, 0.0, h);
                         b->mat = MAT_BUILDING;
-                        b->style = (uint16_t)rng_int(r, SYN_STYLES);
+                        if (w->p.repetition == PCANBNN_SYNTH_REPETITION_HIGH) {
+                            b->style = (uint16_t)rng_int(r, SYN_STYLES);
+                        } else {
+                            if (w->n_style >= 65535 || add_own_style(w, w->n_style)) return -1;
+                            b->style = (uint16_t)(w->n_style - 1);
+                        }
                         float tint = (float)rng_range(r, 0.85, 1.15);
                         for (int k = 0; k < 3; k++) b->col[k] = w->style[b->style].col[k] * tint;
                     } else {
@@ -287,23 +326,29 @@ static int near_crossing(const syn_world_t *w, double along, double margin)
 static int add_street_props(syn_world_t *w, objvec_t *o, rng_t *r, const syn_lot_t *lots, size_t n_lots)
 {
     float hw = w->street_hw;
+    int low = w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH;
+    /* LOW: irregular spacing and per-piece sizes and colours, drawn from a generator of their own */
+    rng_t rv = rng_sub(w->p.seed ^ 0x27d4eb2fu, 77);
     for (int axis = 0; axis < 2; axis++)
         for (int si = 0; si < w->n_street; si++) {
             double c = w->street[si];
             for (int side = -1; side <= 1; side += 2) {
                 double phase = side < 0 ? 0.0 : 7.5;
-                for (double a = -w->extent + 4 + phase; a < w->extent - 4; a += 15.0) {
+                if (low) phase = rng_range(&rv, 0, 10);
+                for (double a = -w->extent + 4 + phase; a < w->extent - 4; a += low ? rng_range(&rv, 10, 21) : 15.0) {
                     if (near_crossing(w, a, 2.0)) continue;
-                    /* lamp pole at the walkway edge (regular: a repetitive element) */
+                    /* lamp pole at the walkway edge (HIGH: identical poles, a repetitive element) */
                     double off = side * (hw - 0.4);
                     double px = axis == 0 ? a : c + off, py = axis == 0 ? c + off : a;
+                    double ph = low ? rng_range(&rv, 4.2, 6.4) : 5.2;
                     syn_obj_t *p = obj_push(o);
                     if (!p) return -1;
-                    make_cyl(p, px, py, 0.08, 0, 5.2);
+                    make_cyl(p, px, py, low ? rng_range(&rv, 0.06, 0.13) : 0.08, 0, ph);
                     p->mat = MAT_POLE;
+                    if (low) set_col(p->col, rng_range(&rv, 0.05, 0.6), rng_range(&rv, 0.05, 0.6), rng_range(&rv, 0.05, 0.6));
                     syn_obj_t *l = obj_push(o);
                     if (!l) return -1;
-                    make_ell(l, px, py, 5.35, 0.28, 0.18);
+                    make_ell(l, px, py, ph + 0.15, low ? rng_range(&rv, 0.18, 0.4) : 0.28, low ? rng_range(&rv, 0.1, 0.25) : 0.18);
                     l->mat = MAT_LAMP;
                     /* tree in the verge, half-way between poles */
                     double ta = a + 7.5;
@@ -331,18 +376,26 @@ static int add_street_props(syn_world_t *w, objvec_t *o, rng_t *r, const syn_lot
                     if (u < 0.22) {
                         syn_obj_t *b = obj_push(o);
                         if (!b) return -1;
-                        world_make_box(b, bx, by, 0.9, 0.22, ang, 0, 0.46);
+                        double bl = low ? rng_range(&rv, 0.6, 1.3) : 0.9;
+                        world_make_box(b, bx, by, bl, 0.22, ang, 0, 0.46);
                         b->mat = MAT_BENCH;
+                        if (low) set_col(b->col, rng_range(&rv, 0.2, 0.7), rng_range(&rv, 0.1, 0.45), rng_range(&rv, 0.04, 0.3));
+                        float wood[3];
+                        memcpy(wood, b->col, sizeof wood); /* b moves when the object list grows */
                         syn_obj_t *back = obj_push(o);
                         if (!back) return -1;
                         double bo = side * 0.2;
-                        world_make_box(back, axis == 0 ? bx : bx + bo, axis == 0 ? by + bo : by, 0.9, 0.04, ang, 0.46,
+                        world_make_box(back, axis == 0 ? bx : bx + bo, axis == 0 ? by + bo : by, bl, 0.04, ang, 0.46,
                                        0.92);
                         back->mat = MAT_BENCH;
+                        memcpy(back->col, wood, sizeof back->col);
                         syn_obj_t *bin = obj_push(o);
                         if (!bin) return -1;
-                        make_cyl(bin, axis == 0 ? bx + 1.6 : bx, axis == 0 ? by : by + 1.6, 0.28, 0, 0.9);
+                        double bd = bl + (low ? rng_range(&rv, 0.4, 1.2) : 0.7);
+                        make_cyl(bin, axis == 0 ? bx + bd : bx, axis == 0 ? by : by + bd, low ? rng_range(&rv, 0.2, 0.34) : 0.28,
+                                 0, low ? rng_range(&rv, 0.7, 1.1) : 0.9);
                         bin->mat = MAT_BIN;
+                        if (low) set_col(bin->col, rng_range(&rv, 0.05, 0.5), rng_range(&rv, 0.05, 0.5), rng_range(&rv, 0.05, 0.5));
                     } else if (u < 0.40) {
                         syn_obj_t *nb = obj_push(o);
                         if (!nb) return -1;
@@ -371,12 +424,15 @@ static int add_boundary(syn_world_t *w, objvec_t *o)
     return 0;
 }
 
-static int build_grid(syn_world_t *w)
+int world_index(syn_world_t *w)
 {
     w->g0 = -(w->extent + 8);
     w->cell = 8.0f;
     w->gw = (int)ceilf(2 * (w->extent + 8) / w->cell);
     size_t nc = (size_t)w->gw * w->gw;
+    free(w->cell_off);
+    free(w->cell_obj);
+    w->cell_obj = NULL;
     w->cell_off = calloc(nc + 1, sizeof *w->cell_off);
     if (!w->cell_off) return -1;
     for (int pass = 0; pass < 2; pass++) {
@@ -607,15 +663,15 @@ pcanbnn_status_t world_build(syn_world_t **out, const syn_params_t *p)
     objvec_t o = {0};
     syn_lot_t *lots = NULL;
     size_t n_lots = 0, cap_lots = 0;
-    make_styles(w, &r_style);
-    int bad = add_lots(w, &o, &r_lots, &lots, &n_lots, &cap_lots) || o.oom;
+    int bad = make_styles(w, &r_style);
+    if (!bad) bad = add_lots(w, &o, &r_lots, &lots, &n_lots, &cap_lots) || o.oom;
     if (!bad) bad = add_street_props(w, &o, &r_props, lots, n_lots) || o.oom;
     if (!bad) bad = add_boundary(w, &o) || o.oom;
     w->obj = o.v;
     w->n_obj = o.n;
     w->lot = lots;
     w->n_lot = n_lots;
-    if (!bad) bad = build_grid(w);
+    if (!bad) bad = world_index(w);
     make_lights(w, &r_light);
     if (!bad) bad = make_agents(w, &r_agents);
     if (!bad) bad = make_paths(w, &r_paths);
@@ -631,6 +687,7 @@ void world_free(syn_world_t *w)
 {
     if (!w) return;
     free(w->obj);
+    free(w->style);
     free(w->lot);
     free(w->block_lot);
     free(w->cell_off);

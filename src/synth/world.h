@@ -15,8 +15,8 @@ extern "C" {
 #endif
 
 #define SYN_PATHS 3
-#define SYN_STYLES 10
-#define SYN_GENERATOR_VERSION 1
+#define SYN_STYLES 10 /* shared façade styles under repetition HIGH */
+#define SYN_GENERATOR_VERSION 2
 
 typedef struct syn_params {
     uint64_t seed;
@@ -28,6 +28,7 @@ typedef struct syn_params {
     int ov_width, ov_height;
     double cam_z;          /* camera height, m */
     double spacing;        /* mean distance between consecutive viewpoints, m */
+    int repetition;        /* pcanbnn_synth_repetition_t: LOW = world-unique appearance, HIGH = shared styles */
 } syn_params_t;
 
 enum { OBJ_BOX = 0, OBJ_CYL = 1, OBJ_ELL = 2 };
@@ -95,7 +96,8 @@ typedef struct syn_world {
     syn_params_t p;
     syn_obj_t *obj;
     size_t n_obj;
-    syn_style_t style[SYN_STYLES];
+    syn_style_t *style;      /* n_style: one per building (repetition LOW) or SYN_STYLES shared (HIGH) */
+    size_t n_style;
     syn_lot_t *lot;
     size_t n_lot;
     /* lots per block: block (bx, by) owns lot[block_lot[b] .. block_lot[b + 1]) */
@@ -123,6 +125,9 @@ void world_preset(syn_params_t *p, int preset);
 /* Build the world from p (validated by the caller). Caller frees with world_free. */
 pcanbnn_status_t world_build(syn_world_t **out, const syn_params_t *p);
 void world_free(syn_world_t *w);
+/* (Re)build the ray-casting grid of w->obj[0 .. n_obj) around [−extent − 8, extent + 8)² (w->extent set; any
+ * old grid is freed). For worlds assembled by hand (tests). 0, or −1 when out of memory. */
+int world_index(syn_world_t *w);
 
 /* Oriented box: footprint centre, half length along angle a (radians), half width across, z range. */
 void world_make_box(syn_obj_t *b, double cx, double cy, double hl, double hw, double a, double z0, double z1);

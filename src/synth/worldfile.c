@@ -39,6 +39,7 @@ pcanbnn_status_t worldfile_write(const char *path, const syn_world_t *w)
                      "  \"generator\": %d,\n"
                      "  \"seed\": %" PRIu64 ",\n"
                      "  \"preset\": \"%s\",\n"
+                     "  \"repetition\": \"%s\",\n"
                      "  \"width\": %d,\n"
                      "  \"height\": %d,\n"
                      "  \"fov_deg\": %s,\n"
@@ -52,7 +53,8 @@ pcanbnn_status_t worldfile_write(const char *path, const syn_world_t *w)
                      "  \"objects\": %zu,\n"
                      "  \"extent_m\": %s,\n",
                      WORLDFILE_FORMAT, WORLDFILE_VERSION, SYN_GENERATOR_VERSION, p->seed,
-                     worldfile_preset_name(p->preset), p->width, p->height, fov, camz, sp,
+                     worldfile_preset_name(p->preset), p->repetition == PCANBNN_SYNTH_REPETITION_HIGH ? "high" : "low",
+                     p->width, p->height, fov, camz, sp,
                      SYN_PATHS, p->views_per_path, p->neighbours, p->ov_width, p->ov_height, w->n_obj, ext);
     uint32_t crc = fio_crc32c(0, buf, (size_t)n);
     n += snprintf(buf + n, sizeof buf - (size_t)n, "  \"checksum\": \"crc32c:%08x\"\n}\n", crc);
@@ -184,6 +186,7 @@ pcanbnn_status_t worldfile_read(const char *path, syn_params_t *p)
                                        "camera_height_m", "spacing_m", "views_per_path", "neighbours",
                                        "overlap_width", "overlap_height"};
     syn_params_t q = {0};
+    int generator = 0;
     for (size_t r = 0; r < sizeof need / sizeof need[0]; r++) {
         const member_t *e = NULL;
         for (int i = 0; i < nm; i++)
@@ -223,11 +226,14 @@ pcanbnn_status_t worldfile_read(const char *path, syn_params_t *p)
                 goto done;
             }
             if (!strcmp(key, "generator")) {
-                if (v != SYN_GENERATOR_VERSION) {
+                /* generator 1 built the world that generator 2 builds under repetition HIGH, object for object
+                 * and pixel for pixel, so its data sets still load (they have no 'repetition' member) */
+                if (v != SYN_GENERATOR_VERSION && v != 1) {
                     st = err_set(PCANBNN_ERR_VERSION, "%s:%zu: member 'generator': world generator %g, this library has %d",
                                  path, e->line, v, SYN_GENERATOR_VERSION);
                     goto done;
                 }
+                generator = (int)v;
             } else if (!strcmp(key, "width")) q.width = (int)v;
             else if (!strcmp(key, "height")) q.height = (int)v;
             else if (!strcmp(key, "fov_deg")) q.fov_deg = v;
@@ -241,6 +247,32 @@ pcanbnn_status_t worldfile_read(const char *path, syn_params_t *p)
         if (*end != '\0' || errno == ERANGE) {
             st = err_set(PCANBNN_ERR_FORMAT, "%s:%zu: member '%s': bad number '%s'", path, e->line, key, e->val);
             goto done;
+        }
+    }
+    {
+        const member_t *e = NULL;
+        for (int i = 0; i < nm; i++)
+            if (!strcmp(m[i].key, "repetition")) e = &m[i];
+        if (generator == 1) {
+            q.repetition = PCANBNN_SYNTH_REPETITION_HIGH;
+            if (e) {
+                st = err_set(PCANBNN_ERR_FORMAT, "%s:%zu: member 'repetition': not part of generator 1's files", path,
+                             e->line);
+                goto done;
+            }
+        } else {
+            int rp = !e ? -2 : !e->is_string ? -1 : !strcmp(e->val, "low") ? PCANBNN_SYNTH_REPETITION_LOW
+                     : !strcmp(e->val, "high") ? PCANBNN_SYNTH_REPETITION_HIGH : -1;
+            if (rp == -2) {
+                st = err_set(PCANBNN_ERR_FORMAT, "%s: member 'repetition' missing", path);
+                goto done;
+            }
+            if (rp < 0) {
+                st = err_set(PCANBNN_ERR_FORMAT, "%s:%zu: member 'repetition': expected \"low\" or \"high\", got '%s'",
+                             path, e->line, e->val);
+                goto done;
+            }
+            q.repetition = rp;
         }
     }
     if (q.width < 16 || q.height < 16 || q.width > 8192 || q.height > 8192 || !(q.fov_deg >= 5 && q.fov_deg <= 150) ||

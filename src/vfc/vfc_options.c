@@ -52,6 +52,7 @@ static const key_info_t KEYS[] = {
     {PCANBNN_VFC_OPT_MAX_KEYPOINTS, "max_keypoints", 0, 1e7, 1},
     {PCANBNN_VFC_OPT_RANSAC_THRESHOLD, "ransac_threshold", 1e-6, 1e6, 0},
     {PCANBNN_VFC_OPT_RANSAC_CONFIDENCE, "ransac_confidence", 1e-6, 0.999999, 0},
+    {PCANBNN_VFC_OPT_MATCHING, "matching", 0, 2, 1},
 };
 
 static const key_info_t *key_find(pcanbnn_vfc_option_t key)
@@ -95,6 +96,7 @@ void vfc_options_init(pcanbnn_vfc_options_t *o)
     memset(o, 0, sizeof *o);
     vfc_params_default(&o->prm);
     o->ratio = 1.5; /* vl_ubcmatch(d1, d2, 1.5) of the VFC demo, on squared distances */
+    o->matching = PCANBNN_MATCHING_UNIQUE; /* one-to-one: the ratio test alone lets many keypoints match one */
     o->verify = PCANBNN_VERIFY_VFC;
     o->max_keypoints = 0;
     o->ransac_threshold = 3.0;
@@ -163,6 +165,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_set(pcanbnn_vfc_options_t *opts
     case PCANBNN_VFC_OPT_MAX_KEYPOINTS: opts->max_keypoints = (int)value; break;
     case PCANBNN_VFC_OPT_RANSAC_THRESHOLD: opts->ransac_threshold = value; break;
     case PCANBNN_VFC_OPT_RANSAC_CONFIDENCE: opts->ransac_confidence = value; break;
+    case PCANBNN_VFC_OPT_MATCHING: opts->matching = (int)value; break;
     }
     return PCANBNN_OK;
 }
@@ -192,6 +195,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_get(const pcanbnn_vfc_options_t
     case PCANBNN_VFC_OPT_MAX_KEYPOINTS: *value = opts->max_keypoints; break;
     case PCANBNN_VFC_OPT_RANSAC_THRESHOLD: *value = opts->ransac_threshold; break;
     case PCANBNN_VFC_OPT_RANSAC_CONFIDENCE: *value = opts->ransac_confidence; break;
+    case PCANBNN_VFC_OPT_MATCHING: *value = (double)opts->matching; break;
     default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown VFC option key %d", (int)key);
     }
     return PCANBNN_OK;

@@ -1,5 +1,5 @@
 /* vfc_overlap.c — the overlap O of an image pair (ALGORITHMS.md §1.7): SIFT in both images, putative matches
- * a → b by the ratio test on squared distances, then VFC (or RANSAC, or nothing); O = the inlier count. */
+ * a → b by the ratio test on squared distances (one-to-one by default, PCANBNN_VFC_OPT_MATCHING), then VFC (or RANSAC, or nothing); O = the inlier count. */
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -35,7 +35,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_overlap(pcanbnn_vfc_result_t **out, pcanbnn
 
     uint32_t *pairs = NULL;
     size_t n = 0;
-    st = cvsift_match(ka, kb, opts->ratio, &pairs, &n);
+    st = cvsift_match_mode(ka, kb, opts->ratio, opts->matching, &pairs, &n);
     if (st != PCANBNN_OK) goto done;
     pcanbnn_vfc_result_t *r = NULL;
     st = vfc_result_new(&r, NULL, NULL, n);

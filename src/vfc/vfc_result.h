@@ -7,6 +7,7 @@
 struct pcanbnn_vfc_options {
     vfc_params_t prm;
     double ratio;         /* ratio test on squared distances */
+    int matching;         /* pcanbnn_matching_t: one-to-one rule after the ratio test */
     pcanbnn_verify_t verify;
     int max_keypoints;
     double ransac_threshold, ransac_confidence;
