@@ -151,6 +151,64 @@ static void test_detect_and_match_shift(void **state)
     assert_int_equal(ka.n, 0);
 }
 
+/* The one-to-one rules on hand-made descriptors: a's keypoints 0..3 are all closest to b's keypoint 0 (at
+ * distances 1, 2, 3, 4 along one axis) and far from b's others; a's keypoint 4 matches b's keypoint 1 alone. */
+static void test_matching_modes(void **state)
+{
+    (void)state;
+    enum { NA = 5, NB = 3 };
+    static float da[NA * 128], db[NB * 128], xa[NA * 2], xb[NB * 2];
+    memset(da, 0, sizeof da);
+    memset(db, 0, sizeof db);
+    db[0 * 128 + 0] = 100;                                 /* b0 */
+    db[1 * 128 + 1] = 100;                                 /* b1 */
+    db[2 * 128 + 2] = 100;                                 /* b2 */
+    for (int i = 0; i < 4; i++) da[i * 128 + 0] = 100, da[i * 128 + 5] = (float)(1 + i); /* a0..a3 → b0 */
+    da[4 * 128 + 1] = 100, da[4 * 128 + 6] = 2;             /* a4 → b1 */
+    cv_keypoints_t ka = {NA, xa, da}, kb = {NB, xb, db};
+    uint32_t *p = NULL;
+    size_t n = 0;
+    /* ratio alone: every a keypoint keeps its nearest neighbour, four of them the same b0 */
+    assert_int_equal(cvsift_match_mode(&ka, &kb, 1.5, PCANBNN_MATCHING_RATIO, &p, &n), PCANBNN_OK);
+    assert_int_equal(n, 5);
+    for (int i = 0; i < 4; i++) assert_int_equal(p[2 * i + 1], 0);
+    free(p);
+    /* unique: b0 keeps only its closest (a0), a4 → b1 stays; ordered by ia */
+    assert_int_equal(cvsift_match_mode(&ka, &kb, 1.5, PCANBNN_MATCHING_UNIQUE, &p, &n), PCANBNN_OK);
+    assert_int_equal(n, 2);
+    assert_int_equal(p[0], 0), assert_int_equal(p[1], 0);
+    assert_int_equal(p[2], 4), assert_int_equal(p[3], 1);
+    free(p);
+    /* mutual: b0's nearest neighbour in a is a0, b1's is a4 */
+    assert_int_equal(cvsift_match_mode(&ka, &kb, 1.5, PCANBNN_MATCHING_MUTUAL, &p, &n), PCANBNN_OK);
+    assert_int_equal(n, 2);
+    assert_int_equal(p[0], 0), assert_int_equal(p[1], 0);
+    assert_int_equal(p[2], 4), assert_int_equal(p[3], 1);
+    free(p);
+    /* the closest of b0's matches moves: a2 nearer than a0 → unique and mutual keep a2 */
+    da[2 * 128 + 5] = 0.5f;
+    assert_int_equal(cvsift_match_mode(&ka, &kb, 1.5, PCANBNN_MATCHING_UNIQUE, &p, &n), PCANBNN_OK);
+    assert_int_equal(n, 2);
+    assert_int_equal(p[0], 2), assert_int_equal(p[1], 0);
+    free(p);
+    assert_int_equal(cvsift_match_mode(&ka, &kb, 1.5, PCANBNN_MATCHING_MUTUAL, &p, &n), PCANBNN_OK);
+    assert_int_equal(n, 2);
+    assert_int_equal(p[0], 2), assert_int_equal(p[1], 0);
+    free(p);
+    /* unknown mode */
+    assert_int_equal(cvsift_match_mode(&ka, &kb, 1.5, 7, &p, &n), PCANBNN_ERR_INVALID_ARGUMENT);
+    /* the overlap pipeline's option: default unique, bounds 0..2 */
+    pcanbnn_vfc_options_t *o = NULL;
+    double v = -1;
+    assert_int_equal(pcanbnn_vfc_options_create(&o), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_MATCHING, &v), PCANBNN_OK);
+    assert_true(v == PCANBNN_MATCHING_UNIQUE);
+    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_MATCHING, 3), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_MATCHING, PCANBNN_MATCHING_MUTUAL), PCANBNN_OK);
+    assert_string_equal(pcanbnn_vfc_option_name(PCANBNN_VFC_OPT_MATCHING), "matching");
+    pcanbnn_vfc_options_destroy(o);
+}
+
 static void test_max_keypoints(void **state)
 {
     (void)state;
@@ -383,6 +441,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_detect_and_match_shift),
         cmocka_unit_test(test_max_keypoints),
+        cmocka_unit_test(test_matching_modes),
         cmocka_unit_test(test_ransac_and_draw),
         cmocka_unit_test(test_errors_name_the_path),
         cmocka_unit_test(test_flat_image_has_no_keypoints),
