@@ -1,5 +1,6 @@
 /* bench_synth.c — the synthetic campus: frames rendered per second at 640×480 (1 and 2 threads; target ≥ 20 fps
- * on 2 cores), PNG encoding + atomic write per frame, and the time to compute the overlap file of the paper preset
+ * on 2 cores) for repetition LOW (the default, world-unique appearance) and HIGH (generator 1's campus), with the
+ * LOW / HIGH time ratio measured in the same run; PNG encoding + atomic write per frame, and the time to compute the overlap file of the paper preset
  * (3 × 600 views, 2 nearest viewpoints on each other path; --quick: the first 60 views of each path).
  * Also reports CPU seconds per frame, which stays meaningful on a loaded, shared machine. */
 #define _GNU_SOURCE
@@ -66,11 +67,12 @@ static void run_overlap(void *arg)
     }
 }
 
-static syn_world_t *make_world(int preset, int views)
+static syn_world_t *make_world(int preset, int views, int repetition)
 {
     syn_params_t p = {0};
     world_preset(&p, preset);
     p.seed = 1;
+    p.repetition = repetition;
     if (views) p.views_per_path = views;
     syn_world_t *w = NULL;
     if (world_build(&w, &p) != PCANBNN_OK) {
@@ -85,27 +87,35 @@ int main(int argc, char **argv)
     bench_opts_t o;
     bench_parse(&o, argc, argv, NULL);
     bench_begin(&o);
-    syn_world_t *w = make_world(PCANBNN_SYNTH_MEDIUM, 0);
+    syn_world_t *w = make_world(PCANBNN_SYNTH_MEDIUM, 0, PCANBNN_SYNTH_REPETITION_LOW);
+    syn_world_t *wh = make_world(PCANBNN_SYNTH_MEDIUM, 0, PCANBNN_SYNTH_REPETITION_HIGH);
     size_t npx = (size_t)w->p.width * w->p.height * 3;
     uint8_t *rgb = malloc(npx);
     if (!rgb) return 1;
     const int thr[2] = {1, 2};
     for (int k = 0; k < 2; k++) {
-        render_case_t c = {w, thr[k], o.quick ? 4 : 12, rgb, 0};
-        double c0 = bench_cpu_now();
-        double med = bench_median(run_render, &c, o.runs) / c.frames;
-        double cpu = (bench_cpu_now() - c0) / (double)(c.frames * (o.runs + 1));
-        bench_result_begin("render", "host");
-        bench_kv_int("width", w->p.width);
-        bench_kv_int("height", w->p.height);
-        bench_kv_int("threads", thr[k]);
-        bench_kv_int("frames", c.frames);
-        bench_kv_num("median_s", med);
-        bench_kv_int("runs", o.runs);
-        bench_kv_num("images_per_s", 1.0 / med);
-        bench_kv_num("cpu_s_per_image", cpu);
-        bench_result_end();
+        double med_rep[2] = {0, 0};
+        for (int rep = 0; rep < 2; rep++) {
+            render_case_t c = {rep ? wh : w, thr[k], o.quick ? 4 : 12, rgb, 0};
+            double c0 = bench_cpu_now();
+            double med = bench_median(run_render, &c, o.runs) / c.frames;
+            double cpu = (bench_cpu_now() - c0) / (double)(c.frames * (o.runs + 1));
+            med_rep[rep] = med;
+            bench_result_begin("render", "host");
+            bench_kv_str("repetition", rep ? "high" : "low");
+            bench_kv_int("width", w->p.width);
+            bench_kv_int("height", w->p.height);
+            bench_kv_int("threads", thr[k]);
+            bench_kv_int("frames", c.frames);
+            bench_kv_num("median_s", med);
+            bench_kv_int("runs", o.runs);
+            bench_kv_num("images_per_s", 1.0 / med);
+            bench_kv_num("cpu_s_per_image", cpu);
+            if (rep) bench_kv_num("low_over_high_time", med_rep[0] / med_rep[1]);
+            bench_result_end();
+        }
     }
+    world_free(wh);
     char dir[] = "/tmp/pcanbnn_bench_synth_XXXXXX";
     if (!mkdtemp(dir)) return 1;
     char png[256];
@@ -123,7 +133,7 @@ int main(int argc, char **argv)
 
     /* overlap file of the paper preset */
     int views = o.quick ? 60 : 0;
-    syn_world_t *pw = make_world(PCANBNN_SYNTH_PAPER, views);
+    syn_world_t *pw = make_world(PCANBNN_SYNTH_PAPER, views, PCANBNN_SYNTH_REPETITION_LOW);
     ov_case_t oc = {pw, dir, 2};
     int runs = o.quick ? 5 : 5;
     med = bench_median(run_overlap, &oc, runs);

@@ -13,11 +13,13 @@
 #include <string.h>
 #include <unistd.h>
 #include <dirent.h>
+#include <sys/stat.h>
 
 #include <cmocka.h>
 
 #include "support.h"
 
+#include "core/fileio.h"
 #include "cv/image_io.h"
 #include "pcanbnn.h"
 #include "synth/raycast.h"
@@ -398,6 +400,96 @@ static void test_options(void **state)
     assert_true(o.views_per_path == 150 && o.width == 640);
 }
 
+/* Repetition LOW (the default) gives every building its own style and the furniture its own sizes and colours;
+ * HIGH shares ten styles and spaces identical poles evenly. Both are deterministic, they render differently, and
+ * a generator-1 world.json (no 'repetition' member) loads as HIGH. */
+static void test_repetition(void **state)
+{
+    (void)state;
+    syn_params_t p = {0};
+    world_preset(&p, PCANBNN_SYNTH_SMALL);
+    p.seed = 5;
+    syn_world_t *lo = NULL, *hi = NULL;
+    assert_int_equal(world_build(&lo, &p), PCANBNN_OK);
+    p.repetition = PCANBNN_SYNTH_REPETITION_HIGH;
+    assert_int_equal(world_build(&hi, &p), PCANBNN_OK);
+    assert_int_equal(hi->n_style, SYN_STYLES);
+    size_t nb = 0, same_neighbour = 0;
+    const syn_obj_t *prev = NULL;
+    for (size_t i = 0; i < lo->n_obj; i++) {
+        const syn_obj_t *b = &lo->obj[i];
+        if (b->mat != MAT_BUILDING) continue;
+        assert_int_equal(b->style, nb); /* its own */
+        if (prev) {
+            const syn_style_t *s1 = &lo->style[b->style], *s0 = &lo->style[prev->style];
+            same_neighbour += s1->win_dx == s0->win_dx && s1->col[0] == s0->col[0];
+        }
+        prev = b;
+        nb++;
+    }
+    assert_true(nb > 20);
+    assert_int_equal(lo->n_style, nb);
+    assert_int_equal(same_neighbour, 0);
+    /* HIGH: the lamp poles of one walkway side stand every 15 m; LOW: not evenly */
+    size_t poles_lo = 0, poles_hi = 0, h_lo = 0;
+    for (size_t i = 0; i < lo->n_obj; i++)
+        if (lo->obj[i].mat == MAT_POLE) poles_lo++, h_lo += fabsf(lo->obj[i].z1 - 5.2f) > 1e-3f;
+    for (size_t i = 0; i < hi->n_obj; i++)
+        if (hi->obj[i].mat == MAT_POLE) poles_hi++, assert_true(fabsf(hi->obj[i].z1 - 5.2f) < 1e-6f);
+    assert_true(poles_lo > 50 && poles_hi > 50);
+    assert_true(h_lo > poles_lo * 9 / 10); /* heights of their own */
+    /* the same view renders differently, and each deterministically */
+    size_t npx = (size_t)p.width * p.height * 3;
+    uint8_t *a = malloc(npx), *b = malloc(npx), *c = malloc(npx);
+    assert_true(a && b && c);
+    assert_int_equal(render_frame(lo, &lo->pose[3], p.width, p.height, 2, a), PCANBNN_OK);
+    assert_int_equal(render_frame(hi, &hi->pose[3], p.width, p.height, 2, b), PCANBNN_OK);
+    assert_int_equal(render_frame(lo, &lo->pose[3], p.width, p.height, 1, c), PCANBNN_OK);
+    assert_memory_equal(a, c, npx);
+    assert_true(memcmp(a, b, npx) != 0);
+    free(a), free(b), free(c);
+    world_free(lo);
+    world_free(hi);
+    /* options: an unknown repetition is refused */
+    pcanbnn_synth_options_t o;
+    pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_SMALL);
+    assert_int_equal(o.repetition, PCANBNN_SYNTH_REPETITION_LOW);
+    o.repetition = (pcanbnn_synth_repetition_t)7;
+    char q[512];
+    snprintf(q, sizeof q, "%s/rep", dir_b);
+    assert_int_equal(pcanbnn_synth(q, &o), PCANBNN_ERR_INVALID_ARGUMENT);
+    /* world.json: generator 2 names its repetition; generator 1's files (none named) load as HIGH */
+    char wp[600];
+    snprintf(wp, sizeof wp, "%s/world.json", dir_b);
+    size_t len;
+    char *text = test_slurp(wp, &len);
+    assert_non_null(text);
+    assert_non_null(strstr(text, "\"repetition\": \"low\""));
+    char *old = malloc(len + 64);
+    assert_non_null(old);
+    size_t k = 0;
+    for (const char *line = text; *line && strncmp(line, "  \"checksum\":", 13);) {
+        const char *nl = strchr(line, '\n');
+        size_t ll = (size_t)(nl - line) + 1;
+        if (!strncmp(line, "  \"generator\": 2,", 17)) k += (size_t)sprintf(old + k, "  \"generator\": 1,\n");
+        else if (strncmp(line, "  \"repetition\":", 15)) memcpy(old + k, line, ll), k += ll;
+        line = nl + 1;
+    }
+    k += (size_t)sprintf(old + k, "  \"checksum\": \"crc32c:%08x\"\n}\n", fio_crc32c(0, old, k));
+    snprintf(q, sizeof q, "%s/g1", dir_b);
+    assert_int_equal(mkdir(q, 0777), 0);
+    snprintf(wp, sizeof wp, "%s/g1/world.json", dir_b);
+    FILE *f = fopen(wp, "wb");
+    assert_non_null(f);
+    fwrite(old, 1, k, f);
+    fclose(f);
+    syn_params_t g1;
+    if (worldfile_read(wp, &g1) != PCANBNN_OK) fail_msg("%s\n%.*s", pcanbnn_last_error(), (int)k, old);
+    assert_int_equal(g1.repetition, PCANBNN_SYNTH_REPETITION_HIGH);
+    free(old);
+    free(text);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -405,6 +497,7 @@ int main(void)
         cmocka_unit_test(test_true_overlap),     cmocka_unit_test(test_overlap_csv),
         cmocka_unit_test(test_render_matches_files), cmocka_unit_test(test_world_file_checks),
         cmocka_unit_test(test_raycast_consistency), cmocka_unit_test(test_options),
+        cmocka_unit_test(test_repetition),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

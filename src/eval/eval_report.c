@@ -473,6 +473,17 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
                       "| measure | ρ |\n|---|---|\n| VFC | %.3f |\n| RANSAC | %.3f |\n| raw matches | %.3f |\n\n"
                       "![VFC vs true overlap](overlap_vs_true.png)\n\n",
                   ev->tasks.n, ev->rho[0], ev->rho[1], ev->rho[2]);
+        /* the low end, where the NO band comes from: pairs the renderer says share nothing */
+        size_t z = 0, z0 = 0, z3 = 0, o0 = 0, o0_true0 = 0;
+        for (size_t t = 0; t < ev->tasks.n; t++) {
+            int t0 = ev->o_true[t] == 0, v0 = ev->tasks.overlap[t] == 0;
+            z += t0, z0 += t0 && v0, z3 += t0 && ev->tasks.overlap[t] <= 3;
+            o0 += v0, o0_true0 += v0 && t0;
+        }
+        sb_printf(&b, "True overlap 0 (no surface of the query seen by the relevant view): %zu of %zu pairs; VFC keeps "
+                      "0 inliers on %zu of them and at most 3 on %zu. VFC O = 0 on %zu pairs, %zu of them of true "
+                      "overlap 0.\n\n",
+                  z, ev->tasks.n, z0, z3, o0, o0_true0);
     }
 
     sb_printf(&b, "## Recognition rate per band\n\n");
