@@ -77,11 +77,13 @@ static const float palette[12][3] = {
 /* Window pane content (relative coordinates a, b in [0, 1) across/up the pane). `emit` receives light that does
  * not depend on the sun (reflections, lit rooms). */
 static void window_pane(const syn_style_t *st, uint32_t h, float a, float b, float fpa, float fpb, float *alb,
-                        float *emit, const syn_light_t *L)
+                        float *emit, const syn_light_t *L, int low)
 {
     int variant = (int)(h % 7u);
     col3(alb, st->glass, 1.0f);
     float refl = 0.03f + 0.12f * nz_unit(nz_hash(h + 11u)) + 0.06f * b;
+    if (low) /* LOW: the reflection (of the opposite side of the street) differs from pane to pane */
+        refl *= 0.3f + 1.6f * nz_fbm(a * 2.0f + 0.37f * b, b * 2.0f, 1.5f, 3, nz_max(fpa, fpb) * 2.0f, h + 29u);
     emit[0] += L->sky_hor[0] * refl, emit[1] += L->sky_hor[1] * refl, emit[2] += L->sky_hor[2] * refl;
     if (variant == 1 || variant == 2) { /* curtains: a light cloth over the upper part, with folds */
         float cut = 0.35f + 0.4f * nz_unit(nz_hash(h + 3u));
@@ -170,7 +172,8 @@ static void facade(const shade_ctx_t *c, const syn_obj_t *b, int e, float u, flo
             float pane_alb[3], pane_emit[3] = {0, 0, 0};
             int door = (uh % 3u) == 0;
             float ga = (a - 0.5f) / (unit - 1.0f), gb = (z - 0.35f) / (sign_lo - 0.5f);
-            window_pane(st, uh, ga, gb, fp / (unit - 1.0f), fp / (sign_lo - 0.5f), pane_alb, pane_emit, c->L);
+            window_pane(st, uh, ga, gb, fp / (unit - 1.0f), fp / (sign_lo - 0.5f), pane_alb, pane_emit, c->L,
+                        c->w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH);
             /* shop display: coloured boxes on shelves */
             float shelf = nz_pulse(z, 0.55f, 0.45f, 0.2f, fp) * nz_pulse(a, 0.37f, 0.6f, 0.0f, fp);
             if (!door) mix3(pane_alb, palette[(uh >> 4) % 12u], 0.7f * shelf * (gb < 0.8f));
@@ -219,6 +222,10 @@ static void facade(const shade_ctx_t *c, const syn_obj_t *b, int e, float u, flo
         /* sill below the window */
         float sill = nz_box(a, -0.1f, st->win_w + 0.1f, fp) * nz_box(bz, -0.12f, 0.0f, fp);
         float sc[3] = {0.82f, 0.8f, 0.76f};
+        if (c->w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH) { /* sills of the building's own stone */
+            float sv = 0.35f + 0.55f * nz_unit(nz_hash(b->id * 7u + 3u));
+            sc[0] = sv, sc[1] = sv * 0.97f, sc[2] = sv * 0.9f;
+        }
         mix3(alb, sc, sill);
         if (c->w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH && bz < 0 && bz > -1.6f && a > 0 && a < st->win_w) {
             /* rain streaks under some windows, each its own length and darkness */
@@ -233,9 +240,11 @@ static void facade(const shade_ctx_t *c, const syn_obj_t *b, int e, float u, flo
     }
     uint32_t wh = nz_hash(bh ^ ((uint32_t)col * 7331u + (uint32_t)floor_i * 131071u));
     float pane_alb[3], pane_emit[3] = {0, 0, 0};
-    window_pane(st, wh, a / st->win_w, bz / st->win_h, fp / st->win_w, fp / st->win_h, pane_alb, pane_emit, c->L);
+    window_pane(st, wh, a / st->win_w, bz / st->win_h, fp / st->win_w, fp / st->win_h, pane_alb, pane_emit, c->L,
+                        c->w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH);
     /* frame and mullions */
-    float fw = 0.07f;
+    float fw = c->w->p.repetition != PCANBNN_SYNTH_REPETITION_HIGH ? 0.04f + 0.09f * nz_unit(nz_hash(b->id * 7u + 5u))
+                                                                     : 0.07f;
     float inner = nz_box(a, fw, st->win_w - fw, fp) * nz_box(bz, fw, st->win_h - fw, fp);
     float frame = 1.0f - inner;
     if (st->mullion == 1) {
@@ -306,13 +315,20 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
         }
         /* scattered marks (stains, gum, fallen leaves, small covers): world-anchored blobs of high contrast */
         {
-            float cs = 0.9f;
+            float cs = low ? 0.75f : 0.9f;
             float ci = floorf(x / cs), cj = floorf(y / cs);
             uint32_t mh = nz_hash3((uint32_t)(int32_t)ci, (uint32_t)(int32_t)cj, 4242u + ws);
-            if ((mh & 1u) == 0 && fp < 0.25f) {
+            /* LOW: three cells in four, elongated blobs of their own orientation (leaves, gum, stains) */
+            if ((low ? (mh & 3u) != 0 : (mh & 1u) == 0) && fp < 0.25f) {
                 float sx = (ci + 0.25f + 0.5f * nz_unit(mh)) * cs, sy = (cj + 0.25f + 0.5f * nz_unit(nz_hash(mh))) * cs;
                 float rad = 0.07f + 0.12f * nz_unit(nz_hash(mh + 1u));
-                float dd = sqrtf((x - sx) * (x - sx) + (y - sy) * (y - sy));
+                float ex = x - sx, ey = y - sy;
+                if (low) {
+                    float ang = 6.2831853f * nz_unit(nz_hash(mh + 2u)), el = 0.4f + 0.6f * nz_unit(nz_hash(mh + 3u));
+                    float ca = cosf(ang), sa = sinf(ang), rx = ca * ex + sa * ey, ry = (-sa * ex + ca * ey) / el;
+                    ex = rx, ey = ry;
+                }
+                float dd = sqrtf(ex * ex + ey * ey);
                 float cov = nz_clamp01((rad - dd) / nz_max(fp, 0.01f) + 0.5f) * (1.0f - fp * 4.0f);
                 float mk[3];
                 float lv = (mh >> 8) & 1u ? 0.9f : 0.05f;
@@ -320,8 +336,18 @@ static void ground(const shade_ctx_t *c, float x, float y, float fp, float *alb)
                 mix3(alb, mk, cov);
             }
         }
-        float kerb = nz_box(best, hw - 0.3f, hw, fp);
+        float kerb_w = 0.3f;
         float k[3] = {0.78f, 0.77f, 0.74f};
+        if (low) { /* kerbs of their own per stretch: width and stone colour, with joints every ~0.6–1.2 m */
+            uint32_t kh = nz_hash3((uint32_t)(int32_t)floorf(a / 7.0f), (uint32_t)(int32_t)floorf(b / 4.0f),
+                                   ws ^ 0x6b3au);
+            kerb_w = 0.15f + 0.3f * nz_unit(kh);
+            float kv = 0.45f + 0.45f * nz_unit(nz_hash(kh + 1u));
+            float kl = 0.6f + 0.6f * nz_unit(nz_hash(kh + 2u));
+            kv *= 0.8f + 0.4f * nz_cell((int32_t)floorf(a / kl), 0, kh);
+            k[0] = kv, k[1] = kv * 0.98f, k[2] = kv * 0.93f;
+        }
+        float kerb = nz_box(best, hw - kerb_w, hw, fp);
         mix3(alb, k, kerb);
         /* weathering: multi-octave mottling down to the pixel footprint, so every distance has detail */
         float stain = nz_fbm(x, y, 0.9f, 5, fp, 91u + ws);
