@@ -35,6 +35,7 @@ static void usage(FILE *f)
 {
     fprintf(f, "usage: bench_campus [--quick] [--json] [--dataset DIR | --preset small|medium --seed N]\n"
                "                    [--matching ratio|unique|mutual|all] [--per-band N] [--repetition low|high]\n"
+               "                    [--no-consecutive]   (skip the consecutive-view matches)\n"
                "                    [--candidates N]   (N^D; default the eval's 100, a quarter of the views on\n"
                "                    smaller campuses)\n");
 }
@@ -44,11 +45,12 @@ int main(int argc, char **argv)
     const char *dataset = NULL, *matching = "all", *preset_name = NULL, *repetition = NULL;
     unsigned long long seed = 1;
     size_t per_band = 100, candidates = 0;
-    int quick = 0, json = 0;
+    int quick = 0, json = 0, consecutive = 1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--quick")) quick = 1;
         else if (!strcmp(a, "--json")) json = 1;
+        else if (!strcmp(a, "--no-consecutive")) consecutive = 0;
         else if (!strcmp(a, "--dataset") && v) dataset = v, i++;
         else if (!strcmp(a, "--preset") && v) preset_name = v, i++;
         else if (!strcmp(a, "--seed") && v) seed = strtoull(v, NULL, 10), i++;
@@ -196,6 +198,10 @@ int main(int argc, char **argv)
         free(goff);
 
         /* consecutive views of each path */
+        if (!consecutive) {
+            pcanbnn_vfc_options_destroy(vo);
+            continue;
+        }
         double *cm = malloc(nv * sizeof *cm);
         size_t nc = 0;
         if (!cm) die("consecutive");
