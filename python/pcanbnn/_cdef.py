@@ -301,6 +301,10 @@ typedef enum pcanbnn_synth_preset {
     PCANBNN_SYNTH_MEDIUM = 1,
     PCANBNN_SYNTH_PAPER = 2
 } pcanbnn_synth_preset_t;
+typedef enum pcanbnn_synth_repetition {
+    PCANBNN_SYNTH_REPETITION_LOW = 0,
+    PCANBNN_SYNTH_REPETITION_HIGH = 1
+} pcanbnn_synth_repetition_t;
 typedef struct pcanbnn_synth_options {
     size_t size;
     uint64_t seed;
@@ -314,6 +318,7 @@ typedef struct pcanbnn_synth_options {
     int threads;
     pcanbnn_progress_fn progress;
     void *progress_user;
+    pcanbnn_synth_repetition_t repetition;
 } pcanbnn_synth_options_t;
 void pcanbnn_synth_options_init(pcanbnn_synth_options_t *opts, pcanbnn_synth_preset_t preset);
 pcanbnn_status_t pcanbnn_synth_preset_parse(pcanbnn_synth_preset_t *out,
@@ -343,6 +348,11 @@ typedef enum pcanbnn_verify {
     PCANBNN_VERIFY_RANSAC = 1,
     PCANBNN_VERIFY_NONE = 2
 } pcanbnn_verify_t;
+typedef enum pcanbnn_matching {
+    PCANBNN_MATCHING_RATIO = 0,
+    PCANBNN_MATCHING_UNIQUE = 1,
+    PCANBNN_MATCHING_MUTUAL = 2
+} pcanbnn_matching_t;
 typedef enum pcanbnn_vfc_option {
     PCANBNN_VFC_OPT_METHOD = 1,
     PCANBNN_VFC_OPT_MAX_ITER = 2,
@@ -362,7 +372,8 @@ typedef enum pcanbnn_vfc_option {
     PCANBNN_VFC_OPT_VERIFY = 21,
     PCANBNN_VFC_OPT_MAX_KEYPOINTS = 22,
     PCANBNN_VFC_OPT_RANSAC_THRESHOLD = 23,
-    PCANBNN_VFC_OPT_RANSAC_CONFIDENCE = 24
+    PCANBNN_VFC_OPT_RANSAC_CONFIDENCE = 24,
+    PCANBNN_VFC_OPT_MATCHING = 25
 } pcanbnn_vfc_option_t;
 typedef struct pcanbnn_vfc_options pcanbnn_vfc_options_t;
 pcanbnn_status_t pcanbnn_vfc_options_create(pcanbnn_vfc_options_t **out);
@@ -414,6 +425,7 @@ pcanbnn_status_t pcanbnn_overlap(pcanbnn_vfc_result_t **out,
 pcanbnn_status_t pcanbnn_vfc_result_draw(const pcanbnn_vfc_result_t *res, const char *image_a,
     const char *image_b, const char *out_png);
 pcanbnn_status_t pcanbnn_vfc_read_matches(const char *path, double **x1, double **x2, size_t *n);
+pcanbnn_status_t pcanbnn_vfc_result_write_matches(const pcanbnn_vfc_result_t *res, const char *path);
 typedef enum pcanbnn_proposer {
     PCANBNN_PROPOSER_EDGEBOXES = 0,
     PCANBNN_PROPOSER_SELECTIVE_SEARCH = 1,
