@@ -24,7 +24,8 @@ static void usage(FILE *f)
             "options:\n"
             "  --model M            feature model name or manifest (default efficientnet-lite0)\n"
             "  --features FILE      a feature file holding every image (instead of extracting)\n"
-            "  --methods LIST       comma-separated (dcnn,pca128,...,bodw20,bodf) or all (default)\n"
+            "  --methods LIST       comma-separated (dcnn,pca128,...,bodw20,bodf) or all (default); M+vfcK\n"
+            "                       (+ransacK, +noneK): M's top K re-ranked by verification, as localize --rerank\n"
             "  --distance D         positives within D metres (default 25)\n"
             "  --heading DEG        and within DEG degrees of heading (default: positions only)\n"
             "  --gt FILE            ground truth from a file: 'query_index ref_index ...' per line (0-based)\n"
@@ -212,7 +213,12 @@ static int run_recall(int argc, char **argv)
         if (o.ground_truth) printf(" in %s)\n", o.ground_truth);
         else if (o.heading_deg > 0) printf(" within %g m and %g deg)\n", o.distance_m, o.heading_deg);
         else printf(" within %g m)\n", o.distance_m);
-        printf("%-10s", "method");
+        int w = 10; /* as wide as the longest method name */
+        for (size_t m = 0; m < pcanbnn_recall_method_count(r); m++) {
+            int l = (int)strlen(pcanbnn_recall_method_name(r, m));
+            if (l > w) w = l;
+        }
+        printf("%-*s", w, "method");
         for (int j = 0; j < PCANBNN_RECALL_N_COUNT; j++) {
             char h[16];
             snprintf(h, sizeof h, "R@%zu", ns[j]);
@@ -220,7 +226,7 @@ static int run_recall(int argc, char **argv)
         }
         printf("\n");
         for (size_t m = 0; m < pcanbnn_recall_method_count(r); m++) {
-            printf("%-10s", pcanbnn_recall_method_name(r, m));
+            printf("%-*s", w, pcanbnn_recall_method_name(r, m));
             for (int j = 0; j < PCANBNN_RECALL_N_COUNT; j++) {
                 double v = NAN;
                 if (pcanbnn_recall_value(r, m, ns[j], &v)) v = NAN;

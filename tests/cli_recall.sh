@@ -24,7 +24,7 @@ if [ ! -f models/efficientnet-lite0/manifest ]; then
     exit 0
 fi
 "$P" --quiet synth --out "$t/ds" --preset small > /dev/null
-"$P" --quiet recall --dataset "$t/ds" --db-traversal 0 --query-traversal 1 --methods dcnn,bin16,bodw16,bodf \
+"$P" --quiet recall --dataset "$t/ds" --db-traversal 0 --query-traversal 1 --methods dcnn,bin16,bodw16,bodf,bodw16+vfc5 \
     --out "$t/rep" > "$t/out"
 cat "$t/out"
 grep -q '^method  *R@1  *R@5  *R@10  *R@20$' "$t/out"
@@ -32,6 +32,10 @@ for m in dcnn bin16 bodw16 bodf; do
     grep -Eq "^$m +[01]\.[0-9]{3} +[01]\.[0-9]{3} +[01]\.[0-9]{3} +1\.000$" "$t/out" || { echo "no $m row"; exit 1; }
     [ -s "$t/rep/recall_$m.png" ] || { echo "missing recall_$m.png"; exit 1; }
 done
+# re-ranked by verification (the top 5 by VFC inliers, as localize --rerank 5): a row, a plot, the CSV lines
+grep -Eq '^bodw16\+vfc5 +[01]\.[0-9]{3} +[01]\.[0-9]{3} +[01]\.[0-9]{3} +1\.000$' "$t/out" || { echo "no bodw16+vfc5 row"; exit 1; }
+[ -s "$t/rep/recall_bodw16+vfc5.png" ] || { echo "missing recall_bodw16+vfc5.png"; exit 1; }
+[ "$(grep -c '^bodw16+vfc5,' "$t/rep/recall.csv")" -eq 4 ]
 [ -s "$t/rep/recall.png" ]
 head -1 "$t/rep/recall.csv" | grep -q '^method,n,recall,queries,distance_m,heading_deg$'
 [ "$(grep -c '^bodw16,' "$t/rep/recall.csv")" -eq 4 ]
@@ -54,7 +58,8 @@ grep -q 'within 25 m and 90 deg' "$t/out2"
 grep -Eq '^dcnn +[01]\.[0-9]{3}' "$t/out2"
 # the same as two sets given apart, with positions only: dcnn's figures equal the poses.csv run's
 "$P" --quiet recall --database "$t/vpr/database" --queries "$t/vpr/queries" --methods dcnn --out "$t/rep3" > "$t/out3"
-[ "$(grep '^dcnn ' "$t/out3")" = "$(grep '^dcnn ' "$t/out")" ] || { echo "layout changed dcnn's figures"; exit 1; }
+# (the figures, not the spacing: the name column is as wide as the longest method name of each run)
+[ "$(grep '^dcnn ' "$t/out3" | tr -s ' ')" = "$(grep '^dcnn ' "$t/out" | tr -s ' ')" ] || { echo "layout changed dcnn's figures"; exit 1; }
 
 # explicit ground truth: each query's own index in the database (query i ~ database image i along the paths)
 awk 'BEGIN { for (i = 0; i < 20; i++) print i, i }' > "$t/gt.txt"

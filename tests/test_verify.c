@@ -76,7 +76,8 @@ static void test_rootsift_quantisation(void **state)
     for (int k = 0; k < 128; k++) assert_int_equal(q[k], 0);
 }
 
-/* The integer matcher keeps exactly the pairs OpenCV's float ratio-test matcher keeps on the same descriptors. */
+/* The integer matcher keeps exactly the pairs OpenCV's float matcher keeps on the same descriptors, under each
+ * one-to-one rule (ratio, unique, mutual). */
 static void test_matcher_twin(void **state)
 {
     (void)state;
@@ -102,13 +103,14 @@ static void test_matcher_twin(void **state)
     cv_keypoints_t fb = {nb, calloc(nb * 2, sizeof(float)), malloc(nb * 128 * sizeof(float))};
     for (size_t i = 0; i < na * 128; i++) fa.desc[i] = da[i];
     for (size_t i = 0; i < nb * 128; i++) fb.desc[i] = db[i];
+    for (int mode = 0; mode < 3; mode++)
     for (double ratio = 1.0; ratio <= 2.0; ratio += 0.5) {
         uint32_t *ref = NULL, *got = malloc(2 * na * sizeof *got);
         size_t nref = 0;
-        assert_int_equal(cvsift_match(&fa, &fb, ratio, &ref, &nref), PCANBNN_OK);
-        size_t n = verify_match(a, b, ratio, got);
-        print_message("ratio %.1f: %zu matches (OpenCV %zu)\n", ratio, n, nref);
-        assert_true(n > na / 4);
+        assert_int_equal(cvsift_match_mode(&fa, &fb, ratio, mode, &ref, &nref), PCANBNN_OK);
+        size_t n = verify_match(a, b, ratio, mode, got);
+        print_message("mode %d, ratio %.1f: %zu matches (OpenCV %zu)\n", mode, ratio, n, nref);
+        assert_true(n > na / 10);
         assert_int_equal(n, nref);
         for (size_t i = 0; i < 2 * n; i++) assert_int_equal(got[i], ref[i]);
         free(ref);

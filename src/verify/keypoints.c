@@ -118,10 +118,36 @@ static inline uint32_t dist2(const uint8_t *restrict a, const uint8_t *restrict 
     return (uint32_t)s;
 }
 
-size_t verify_match(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b, double ratio, uint32_t *pairs)
+size_t verify_match(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b, double ratio, int mode,
+                    uint32_t *pairs)
 {
     size_t cnt = 0;
     if (a->n == 0 || b->n == 0) return 0;
+    uint32_t *best_a = NULL, *best_d = NULL, *back = NULL;
+    if (mode == PCANBNN_MATCHING_UNIQUE) {
+        best_a = malloc(b->n * sizeof *best_a);
+        best_d = malloc(b->n * sizeof *best_d);
+        if (!best_a || !best_d) mode = -1;
+        for (size_t j = 0; best_a && best_d && j < b->n; j++) best_a[j] = UINT32_MAX, best_d[j] = UINT32_MAX;
+    } else if (mode == PCANBNN_MATCHING_MUTUAL) {
+        /* each b-keypoint's nearest neighbour in a (the lowest index among equal distances) */
+        back = malloc(b->n * sizeof *back);
+        if (!back) mode = -1;
+        for (size_t j = 0; back && j < b->n; j++) {
+            uint32_t bd = UINT32_MAX, bi = 0;
+            for (size_t i = 0; i < a->n; i++) {
+                uint32_t d = dist2(b->desc + VERIFY_DESC * j, a->desc + VERIFY_DESC * i);
+                if (d < bd) bd = d, bi = (uint32_t)i;
+            }
+            back[j] = bi;
+        }
+    }
+    if (mode < 0) { /* no memory for the one-to-one rule: nothing matched rather than a different rule */
+        free(best_a);
+        free(best_d);
+        free(back);
+        return 0;
+    }
     for (size_t i = 0; i < a->n; i++) {
         const uint8_t *qa = a->desc + VERIFY_DESC * i;
         uint32_t d1 = UINT32_MAX, d2 = UINT32_MAX, j1 = 0;
@@ -137,13 +163,34 @@ size_t verify_match(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b, 
                 }
             }
         }
-        int keep = b->n < 2 ? 1 : ratio * (double)d1 < (double)d2;
-        if (keep) {
-            pairs[2 * cnt] = (uint32_t)i;
-            pairs[2 * cnt + 1] = j1;
-            cnt++;
+        if (!(b->n < 2 || ratio * (double)d1 < (double)d2)) continue;
+        if (mode == PCANBNN_MATCHING_MUTUAL && back[j1] != (uint32_t)i) continue;
+        if (mode == PCANBNN_MATCHING_UNIQUE) { /* the closest a-keypoint of each b-keypoint stays */
+            if (d1 < best_d[j1]) best_d[j1] = d1, best_a[j1] = (uint32_t)i;
+            continue;
+        }
+        pairs[2 * cnt] = (uint32_t)i;
+        pairs[2 * cnt + 1] = j1;
+        cnt++;
+    }
+    if (mode == PCANBNN_MATCHING_UNIQUE) { /* in a's order, as the other rules give them */
+        uint32_t *of_a = malloc(a->n * sizeof *of_a);
+        if (of_a) {
+            for (size_t i = 0; i < a->n; i++) of_a[i] = UINT32_MAX;
+            for (size_t j = 0; j < b->n; j++)
+                if (best_a[j] != UINT32_MAX) of_a[best_a[j]] = (uint32_t)j;
+            for (size_t i = 0; i < a->n; i++)
+                if (of_a[i] != UINT32_MAX) {
+                    pairs[2 * cnt] = (uint32_t)i;
+                    pairs[2 * cnt + 1] = of_a[i];
+                    cnt++;
+                }
+            free(of_a);
         }
     }
+    free(best_a);
+    free(best_d);
+    free(back);
     return cnt;
 }
 
@@ -155,7 +202,7 @@ pcanbnn_status_t verify_pair(const pcanbnn_keypoints_t *a, const pcanbnn_keypoin
     if (a->n == 0 || b->n == 0) return PCANBNN_OK;
     uint32_t *pairs = malloc(2 * a->n * sizeof *pairs);
     if (!pairs) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "matches of %zu keypoints", a->n);
-    size_t n = verify_match(a, b, opts->ratio, pairs);
+    size_t n = verify_match(a, b, opts->ratio, opts->matching, pairs);
     pcanbnn_vfc_result_t *r = NULL;
     pcanbnn_status_t st = vfc_result_new(&r, NULL, NULL, n);
     if (st == PCANBNN_OK) {

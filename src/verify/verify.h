@@ -35,9 +35,12 @@ unsigned verify_rootsift_u8(const float *d, uint8_t *q);
 pcanbnn_status_t verify_keypoints_alloc(size_t n, pcanbnn_keypoints_t **out);
 
 /* Putative matches a → b by the ratio test on squared distances: for each keypoint ia of a, with d1 ≤ d2 the two
- * smallest squared distances to b (d2 = +∞ when b has one keypoint), keep (ia, ib1) when ratio·d1 < d2.
- * pairs (2 × a->n uint32, caller-owned) receives (ia, ib) ordered by ia; returns the count. */
-size_t verify_match(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b, double ratio, uint32_t *pairs);
+ * smallest squared distances to b (d2 = +∞ when b has one keypoint), keep (ia, ib1) when ratio·d1 < d2; then the
+ * one-to-one rule `mode` (pcanbnn_matching_t, as OpenCV's matcher in cv/sift.h applies it): RATIO none, UNIQUE the
+ * closest a-keypoint of each b-keypoint, MUTUAL only when ia is also ib1's nearest a-keypoint (lowest index among
+ * equal distances). pairs (2 × a->n uint32, caller-owned) receives (ia, ib) ordered by ia; returns the count. */
+size_t verify_match(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b, double ratio, int mode,
+                    uint32_t *pairs);
 
 /* Match and verify a against b with opts (never NULL): *inliers and *putative. */
 pcanbnn_status_t verify_pair(const pcanbnn_keypoints_t *a, const pcanbnn_keypoints_t *b,
