@@ -3,7 +3,7 @@
  *
  *   bench_core [--quick] [--json] [--runs N]
  *
- * Results (PERFORMANCE.md "Benchmark output"):
+ * Results (docs/benchmarks.md "Benchmark output"):
  *   footprint/static  the localize example linked statically with the core ($(BUILD)/examples/localize-static),
  *                     stripped (a copy, by `strip` or $STRIP): what a board carries
  *   footprint/shared  libpcanbnn_core.so (the symlink followed), as built and stripped

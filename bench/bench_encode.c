@@ -1,4 +1,4 @@
-/* bench_encode.c — training and running the PCA + binary-code codec (ALGORITHMS.md §2):
+/* bench_encode.c — training and running the PCA + binary-code codec (docs/algorithms.md §2):
  *   pca       PCA training (Eigen), covariance path (n ≥ D) and Gram path (n < D)
  *   itq       50 ITQ iterations on n × b PCA coordinates
  *   train     pcanbnn_codec_train end to end (PCA + ITQ)

@@ -1,5 +1,5 @@
-/* bench_eval.c — the evaluation protocol once features and overlaps exist (PERFORMANCE.md: "evaluation time for
- * the paper's 1,800 tasks", target ≤ 60 s on 2 cores):
+/* bench_eval.c — the evaluation protocol once features and overlaps exist (docs/benchmarks.md, "What is
+ * benchmarked": evaluation time for the paper's 1,800 tasks, aimed at ≤ 60 s on 2 cores):
  *   tasks    task generation over 3 × 600 poses (relevant search, distractor rules, draws), N^D = 100;
  *   methods  all 11 headline methods on random features (codec training on the database features, map build,
  *            1,800 queries each), one result per method and one for the whole stage;

@@ -1,5 +1,5 @@
 /* bench_vfc.c — VFC time per image pair against the number of putative matches (SparseVFC vs full vs FastVFC,
- * N = 500 and 2000 synthetic matches: smooth warp, 50 % outliers, ALGORITHMS.md §1.8), and the SIFT side of the
+ * N = 500 and 2000 synthetic matches: smooth warp, 50 % outliers, docs/algorithms.md §1.8), and the SIFT side of the
  * overlap on 640×480 images: detection per image and ratio-test matching per pair.
  * usage: bench_vfc [--quick] [--json] [--runs N]   (--quick: N = 500 only, fewer SIFT runs) */
 #include <math.h>

@@ -1,5 +1,5 @@
 /* common.h — shared support for bench programs: options, timing, medians, machine info, result output
- * following "Benchmark output" in PERFORMANCE.md: {"machine": {...}, "results": [ {...}, ... ]}. */
+ * following "Benchmark output" in docs/benchmarks.md: {"machine": {...}, "results": [ {...}, ... ]}. */
 #ifndef PCANBNN_BENCH_COMMON_H
 #define PCANBNN_BENCH_COMMON_H
 

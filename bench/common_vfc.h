@@ -9,7 +9,7 @@
 #include "pcanbnn.h"
 
 /* For each N in sizes and each method: N synthetic putative matches in 640×480 (inliers follow the smooth warp
- * of ALGORITHMS.md §1.8 plus N(0, 1 px²) noise, every other match a uniform outlier), VFC with the reference
+ * of docs/algorithms.md §1.8 plus N(0, 1 px²) noise, every other match a uniform outlier), VFC with the reference
  * defaults, one "vfc" result (stage em, method, N, inliers, iterations, median_s, latency_ms, pairs_per_s).
  * Full VFC above N = 1000 is O(N³) per iteration and gets 5 runs whatever o->runs says. Exits on failure. */
 void bench_vfc_pairs(const bench_opts_t *o, const size_t *sizes, int n_sizes, const pcanbnn_vfc_method_t *methods,

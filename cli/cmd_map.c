@@ -31,7 +31,7 @@ static void usage(FILE *f)
             "  --poses     the data set's poses CSV (or its folder): each image's pose, matched by image path\n"
             "  --traversal only the images of this traversal (needs --poses)\n"
             "  --radius    full-library place classes: Hamming balls of radius R (default 0)\n"
-            "  --class-size  N library codes per database code (partial balls, ALGORITHMS.md 3.3)\n"
+            "  --class-size  N library codes per database code (partial balls, docs/algorithms.md §3.3)\n"
             "  --library   an experience library: the codes of FEATS2 (another data set or traversal), each\n"
             "              database code's place class being its K nearest library codes (--k, default 1)\n"
             "  --no-inverted  no inverted file (smaller; brute-force search only)\n"

@@ -275,7 +275,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_result_write_matches(const pcanbnn_vfc_
 
 /* ==== section: parts ==== */
 
-/** Part proposers (ALGORITHMS.md §4.3). */
+/** Part proposers (docs/algorithms.md §4.3). */
 typedef enum pcanbnn_proposer {
     PCANBNN_PROPOSER_EDGEBOXES = 0,        /* EdgeBoxes on Sobel edges, model-free, deterministic (default) */
     PCANBNN_PROPOSER_SELECTIVE_SEARCH = 1, /* Selective Search, fast mode; its order is its score */
@@ -346,7 +346,7 @@ PCANBNN_API void pcanbnn_set_max_image_pixels(uint64_t max_pixels);
 /** The pixel cap in force (see pcanbnn_set_max_image_pixels). */
 PCANBNN_API uint64_t pcanbnn_max_image_pixels(void);
 
-/* ---- CNN feature models: an OpenCV dnn trunk + the dense stage on our kernel (ALGORITHMS.md §5) ----
+/* ---- CNN feature models: an OpenCV dnn trunk + the dense stage on our kernel (docs/algorithms.md §5) ----
  * A model is described by a manifest file next to its weights (format, input size, mean/scale, channel order,
  * trunk layer, dense layer). Per part: crop the box, warp it anisotropically to the input size, run the trunk up
  * to the trunk layer in OpenCV, then the model's first dense layer after it on pcanbnn_dense with the model's own
@@ -491,7 +491,7 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_derive(pcanbnn_code
 
 /* ==== section: eval ==== */
 
-/* The paper's experiment (ALGORITHMS.md §6): N^E self-localisation tasks of one query, its relevant image (the
+/* The paper's experiment (docs/algorithms.md §6): N^E self-localisation tasks of one query, its relevant image (the
  * nearest viewpoint with |Δheading| < T^θ, from another traversal) and N^D − 1 distractors (|Δheading| ≥ T^θ or
  * disjoint viewing areas); the difficulty index 1/O with O the VFC inlier count of (query, relevant); tasks sorted
  * by difficulty per traversal and sampled in the bands 0-20, 0-50, 0-100, 50-100, 80-100 % and NO (O = 0); per
@@ -517,7 +517,7 @@ typedef struct pcanbnn_eval_options {
     pcanbnn_progress_fn progress; /* stages "overlap", "features", "method <name>"; NULL for none */
     void *progress_user;
     unsigned pca_l2;              /* PCANBNN_PROJECT_L2_* flags of every PCA the methods train (default both:
-                                     fc6 → L2 → PCA → L2, ALGORITHMS.md §5.2; codes ignore L2_AFTER) */
+                                     fc6 → L2 → PCA → L2, docs/algorithms.md §5.2; codes ignore L2_AFTER) */
     pcanbnn_part_features_t part_features; /* crop (default) or roi (PCANBNN_MODEL_PART_FEATURES) */
     int roi_side;                 /* roi mode: the frame's longer side for the trunk; 0 = default (448) */
     int proposal_side;            /* proposals on a copy of this longer side; 0 = default (320), -1 = full size */

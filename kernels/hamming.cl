@@ -1,4 +1,4 @@
-/* hamming.cl — ADC minima on a bit-sliced code database (ALGORITHMS.md §3.3–3.5).
+/* hamming.cl — ADC minima on a bit-sliced code database (docs/algorithms.md §3.3–3.5).
  *
  * For every (query i, image j):  score[i][j] = Σ_a min_g max(0, popcount(q_a XOR g) − r)   (eq. (2) with
  * full-ball place classes of radius r; min_g max(0, h_g − r) = max(0, min_g h_g − r), so the radius is applied

@@ -1,4 +1,4 @@
-/* project.cl — linear projection Z = (X − μ) · P and binary codes sign(Z[:, :d'] · R) (ALGORITHMS.md §2.2–2.3).
+/* project.cl — linear projection Z = (X − μ) · P and binary codes sign(Z[:, :d'] · R) (docs/algorithms.md §2.2–2.3).
  *
  * Layout (prepared by src/cl/cl_project.c):
  *   Xc   n × D row-major floats: the rows already centred by the host while uploading, Xc = s_i · x_i − μ with

@@ -1,4 +1,4 @@
-/* test_cnn.c — the CNN module: manifest parsing and its errors, preprocessing oracles (ALGORITHMS.md §5.3), and
+/* test_cnn.c — the CNN module: manifest parsing and its errors, preprocessing oracles (docs/algorithms.md §5.3), and
  * the dense stage on our kernel against OpenCV's own forward of the same layer:
  *   - EfficientNet-Lite0 (models/efficientnet-lite0, from `make model`): our head (1×1 conv 320 → 1280 + ReLU6 +
  *     global mean over 7×7) = OpenCV's "pool" output, for 42 parts of two images in one batch;

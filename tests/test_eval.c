@@ -1,4 +1,4 @@
-/* test_eval.c — the evaluation protocol's oracles (ALGORITHMS.md §6.8): random, perfect, reversed and all-tie
+/* test_eval.c — the evaluation protocol's oracles (docs/algorithms.md §6.8): random, perfect, reversed and all-tie
  * rankers; tie rules; band sampling inside its interval; distractor and relevant-image rules on synthetic poses;
  * difficulty order; Spearman's ρ on known data. */
 #include <math.h>

@@ -99,7 +99,7 @@ static void test_round_trip_bit_identical(void **state)
     assert_sets_equal(&fs, &rd);
     /* descriptor rows are 64-byte aligned in the map */
     assert_int_equal((uintptr_t)rd.desc % 64, 0);
-    /* loaded-then-saved is bit-identical (ALGORITHMS.md §5.3) */
+    /* loaded-then-saved is bit-identical (docs/algorithms.md §5.3) */
     assert_int_equal(featfile_write(p2, &rd), PCANBNN_OK);
     size_t n1, n2;
     uint8_t *b1 = test_slurp(p1, &n1), *b2 = test_slurp(p2, &n2);

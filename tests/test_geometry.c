@@ -1,4 +1,4 @@
-/* test_geometry.c — viewing-area triangles, strict overlap (ALGORITHMS.md §6.8 oracle 4), heading difference. */
+/* test_geometry.c — viewing-area triangles, strict overlap (docs/algorithms.md §6.8 item 4), heading difference. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>

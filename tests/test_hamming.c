@@ -1,5 +1,5 @@
 /* test_hamming.c — ADC minima (pcanbnn_hamdb_*): host and OpenCL against a naive triple loop on random data and
- * edge shapes, the Hamming-ball identity by explicit enumeration (ALGORITHMS.md §3.6.2), the degenerate cases of
+ * edge shapes, the Hamming-ball identity by explicit enumeration (docs/algorithms.md §3.6.2), the degenerate cases of
  * §3.6.4, and argument checks. OpenCL cases are skipped with a message when no device works. */
 #include <pthread.h>
 #include <setjmp.h>

@@ -141,7 +141,7 @@ static uint64_t binom(unsigned n, unsigned k)
 static void test_ball_volume(void **state)
 {
     (void)state;
-    /* the table of ALGORITHMS.md §3.3 */
+    /* the table of docs/algorithms.md §3.3 */
     static const uint64_t t12[] = {1, 13, 79, 299, 794, 1586}, t16[] = {1, 17, 137, 697, 2517, 6885},
                           t20[] = {1, 21, 211, 1351, 6196, 21700};
     for (unsigned r = 0; r <= 5; r++) {
@@ -206,7 +206,7 @@ static void test_partial_ball(void **state)
     free(out);
 }
 
-/* ALGORITHMS.md §3.6 oracle 2: min over an explicitly enumerated ball = max(0, H − r). */
+/* docs/algorithms.md §3.6.2: min over an explicitly enumerated ball = max(0, H − r). */
 static void test_ball_identity(void **state)
 {
     (void)state;

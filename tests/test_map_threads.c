@@ -1,4 +1,4 @@
-/* test_map_threads.c — the thread-safety statement of ARCHITECTURE.md: many threads query one shared map, each with
+/* test_map_threads.c — the thread rules of docs/pipeline.md ("Threads"): many threads query one shared map, each with
  * its own session, and get exactly the answers of serial queries (binary maps on the brute-force and inverted
  * paths, a real-valued map on the kd-tree path, whose index is built lazily by whichever thread comes first).
  * Also run under SANITIZE=thread (build-thread/). */

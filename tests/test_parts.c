@@ -1,4 +1,4 @@
-/* test_parts.c — proposal oracles of ALGORITHMS.md §4.4: three rectangles found by EdgeBoxes (IoU ≥ 0.7 in
+/* test_parts.c — proposal oracles of docs/algorithms.md §4.4: three rectangles found by EdgeBoxes (IoU ≥ 0.7 in
  * the top 100), the part set (whole image first, ≤ 21, inside the image, size/aspect filters, monotone area
  * order, determinism), the orientation map on step edges, the selection rules on hand-made windows,
  * Selective Search determinism, BING's model-folder errors, and the public proposer object. */

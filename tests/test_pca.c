@@ -1,4 +1,4 @@
-/* test_pca.c — PCA and binariser oracles of ALGORITHMS.md §2.4: reconstruction error = sum of discarded
+/* test_pca.c — PCA and binariser oracles of docs/algorithms.md §2.4: reconstruction error = sum of discarded
  * eigenvalues (divisor n), WᵀW = I, diagonal projected covariance with non-increasing λ, sign convention, ITQ
  * (R orthogonal, loss non-increasing, b = 1 = PCA-sign up to sign), SRP collision probability = θ/π, bit
  * balance, determinism. */

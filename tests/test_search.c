@@ -1,6 +1,6 @@
 /* test_search.c — ADC-NBNN search: scores equal a brute-force loop (both search paths, all place-class kinds,
  * OpenCL and host), inverted file = brute force at R = b and with the cap below, the tie rule oracles, top-k order
- * and ranks, the real-valued baselines (exact and kd-tree), and NBNN on a toy problem (ALGORITHMS.md §3.6). */
+ * and ranks, the real-valued baselines (exact and kd-tree), and NBNN on a toy problem (docs/algorithms.md §3.6). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -387,7 +387,7 @@ static void test_opencl_equals_host(void **state)
     pcanbnn_context_destroy(cl);
 }
 
-/* §6.8 oracle 3 / §3.6 oracle 4: r = b makes every score 0; all tie. */
+/* §6.8 item 3 / §3.6.4: r = b makes every score 0; all tie. */
 static void test_ties(void **state)
 {
     (void)state;
@@ -585,7 +585,7 @@ static void test_bodf_exact_and_kdtree(void **state)
 
 static const uint32_t list_zero[1] = {0};
 
-/* §3.6 oracle 5: with one feature per image, bodf's NBNN ranks like dcnn's L2 (on the same normalised vectors). */
+/* §3.6.5: with one feature per image, bodf's NBNN ranks like dcnn's L2 (on the same normalised vectors). */
 static void test_bodf_equals_dcnn(void **state)
 {
     (void)state;
@@ -647,7 +647,7 @@ static void test_bodf_equals_dcnn(void **state)
     free(off);
 }
 
-/* §3.6 oracle 6: NBNN with real vectors on two Gaussian blobs 6σ apart classifies held-out points at ≥ 95 %. */
+/* §3.6.6: NBNN with real vectors on two Gaussian blobs 6σ apart classifies held-out points at ≥ 95 %. */
 static void test_nbnn_toy(void **state)
 {
     (void)state;

@@ -1,4 +1,4 @@
-/* test_vfc.c — Vector Field Consensus against the oracles of ALGORITHMS.md §1.8: the posterior's closed form,
+/* test_vfc.c — Vector Field Consensus against the oracles of docs/algorithms.md §1.8: the posterior's closed form,
  * sparse = full with all points as control points, invariances, clean data, the synthetic robustness generator
  * (smooth warp, 10–90 % outliers), degenerate inputs and the iteration cap; plus the options ABI. */
 #include <math.h>

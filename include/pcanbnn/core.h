@@ -347,7 +347,7 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_vpr(pcanbnn_
                                                                        const char *folder, unsigned flags,
                                                                        size_t *n_database, int *has_heading);
 
-/* ---- viewing-area geometry (ALGORITHMS.md §6.2) ----
+/* ---- viewing-area geometry (docs/algorithms.md §6.2) ----
  * The viewing area of a pose p with heading φ is the isosceles triangle p, p + L·(cos(φ ± A/2), sin(φ ± A/2))
  * with apex angle A (default 40°) and legs L (default 50 m). */
 
@@ -399,7 +399,7 @@ PCANBNN_API const char *pcanbnn_features_image_name(const pcanbnn_features_t *fe
 PCANBNN_API const char *pcanbnn_features_model(const pcanbnn_features_t *feats);
 PCANBNN_API const char *pcanbnn_features_proposer(const pcanbnn_features_t *feats);
 
-/* ---- codecs: PCA + binary codes (ALGORITHMS.md §2) ---- */
+/* ---- codecs: PCA + binary codes (docs/algorithms.md §2) ---- */
 
 /** Binarisers of the first PCA coordinates z (bit i = 1 when column i of z · R is ≥ 0). */
 typedef enum pcanbnn_binarizer {
@@ -448,7 +448,7 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_project(pcanbnn_cod
 
 /* ==== section: map ==== */
 
-/* Maps and localization (ALGORITHMS.md §3). A map holds, per database image, its name, its pose, its codes (or
+/* Maps and localization (docs/algorithms.md §3). A map holds, per database image, its name, its pose, its codes (or
  * real-valued vectors) and its place class; a session scores a query against every image of one map and returns
  * a ranked top-k. For binary methods score_j = Σ_q min_{c ∈ C_j} max(0, H(q, c) − r_c) (eq. (2), ADC: query codes
  * are never quantised to library ids); rank ascending by score.
@@ -459,7 +459,7 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_project(pcanbnn_cod
 typedef struct pcanbnn_map pcanbnn_map_t;
 typedef struct pcanbnn_session pcanbnn_session_t;
 
-/** Retrieval methods (ALGORITHMS.md §6.6). The parameter that goes with each is given in brackets. */
+/** Retrieval methods (docs/algorithms.md §6.6). The parameter that goes with each is given in brackets. */
 typedef enum pcanbnn_method {
     PCANBNN_METHOD_BIN = 1,  /* [bits 1..32] one code per image (the whole-image part), ADC-NBNN */
     PCANBNN_METHOD_BODW = 2, /* [bits 1..32] up to 32 codes per image (image + parts), ADC-NBNN */
@@ -615,7 +615,7 @@ typedef enum pcanbnn_search {
                                     asked for (pcanbnn_session_scores, _rank, _count_scores) */
 } pcanbnn_search_t;
 
-/** Tie rules for ranks (ALGORITHMS.md §6.5). */
+/** Tie rules for ranks (docs/algorithms.md §6.5). */
 typedef enum pcanbnn_ties {
     PCANBNN_TIES_EXPECTED = 0,   /* 1 + #better + #equal(excluding self)/2: expected rank, random tie breaking */
     PCANBNN_TIES_OPTIMISTIC = 1, /* 1 + #better */

@@ -1,4 +1,4 @@
-/* proposals.h — object proposal windows from OpenCV 4.6 + contrib, as C functions (ALGORITHMS.md §4.3).
+/* proposals.h — object proposal windows from OpenCV 4.6 + contrib, as C functions (docs/algorithms.md §4.3).
  *
  *  - EdgeBoxes (cv::ximgproc) on a model-free edge map: the per-channel maximum of the Sobel gradient magnitude
  *    of the image smoothed by a Gaussian (σ = CVP_EDGE_SIGMA), divided by its maximum, thinned by non-maximum

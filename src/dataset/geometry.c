@@ -1,7 +1,7 @@
-/* geometry.c — the paper's viewing area (ALGORITHMS.md §6.2): an isosceles triangle with its apex at the camera,
+/* geometry.c — the paper's viewing area (docs/algorithms.md §6.2): an isosceles triangle with its apex at the camera,
  * apex angle A and legs L along the heading, and a strict triangle–triangle overlap by the separating-axis
  * theorem. Touching (intervals that meet in one point, within a tolerance scaled to the triangles) counts as
- * separated, so two cameras back to back at one point do not overlap (§6.8 oracle 4). */
+ * separated, so two cameras back to back at one point do not overlap (§6.8 item 4). */
 #include <math.h>
 
 #include "core/error.h"

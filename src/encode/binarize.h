@@ -1,4 +1,4 @@
-/* binarize.h — the code rotations of ALGORITHMS.md §2.2 (internal; training: train/binarize_train.h). Every binariser reduces to a
+/* binarize.h — the code rotations of docs/algorithms.md §2.2 (internal; training: train/binarize_train.h). Every binariser reduces to a
  * matrix R applied to the first d' PCA coordinates, bit i = [ (z[:d'] · R)_i ≥ 0 ]:
  *   ITQ       d' = b, R b × b orthogonal, trained (Gong & Lazebnik)
  *   SRP       d' = d, R d × b with i.i.d. N(0, 1) entries

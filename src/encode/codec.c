@@ -1,4 +1,4 @@
-/* codec.c — save, load and run a PCA + binary-code codec (ALGORITHMS.md §2.2, §2.3). Training (PCA with Eigen,
+/* codec.c — save, load and run a PCA + binary-code codec (docs/algorithms.md §2.2, §2.3). Training (PCA with Eigen,
  * ITQ) is in the full library: train/codec_train.c. */
 #include "encode/codec.h"
 

@@ -1,4 +1,4 @@
-/* bands.c — difficulty order and band sampling (ALGORITHMS.md §6.3). The localisation difficulty index is
+/* bands.c — difficulty order and band sampling (docs/algorithms.md §6.3). The localisation difficulty index is
  * D = 1/O; tasks are sorted by ascending D (easiest first), stably and tie-broken by task id, so every O = 0 task
  * sits at the hard end. Bands are intervals of the normalised rank, sampled per traversal by default. */
 #include <math.h>

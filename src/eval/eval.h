@@ -23,7 +23,7 @@ extern "C" {
 #define EV_MAX_METHODS 32
 #define EV_N_BANDS 6
 
-/* Names of the headline methods, in report order (ALGORITHMS.md §6.6). */
+/* Names of the headline methods, in report order (docs/algorithms.md §6.6). */
 extern const char *const ev_all_methods[11];
 
 /* A method name "BASE" or "BASE+vfcK" / "BASE+ransacK" / "BASE+noneK" (the top K of BASE re-ranked by

@@ -1,4 +1,4 @@
-/* eval_methods.c — the 13-method comparison (ALGORITHMS.md §6.6 and §3.4): features once, PCA and codecs trained
+/* eval_methods.c — the method comparison (docs/algorithms.md §6.6 and §3.4): features once, PCA and codecs trained
  * on the database features, one map per method, every task scored through the public map/session API.
  *
  *   dcnn           part 0 (the whole image) descriptor, L2 on L2-normalised vectors
@@ -11,7 +11,7 @@
  *                  keypoints and theirs (+ransacK: RANSAC inliers; +noneK: putative matches), the verification
  *                  of localize --rerank (src/verify): 8-bit RootSIFT, at most 1000 keypoints per image
  * Every PCA L2-normalises the descriptors before and the projections after by default (opts.pca_l2; codes
- * are taken before the second normalisation), as ALGORITHMS.md §5.2 proposes.
+ * are taken before the second normalisation), as docs/algorithms.md §5.2 proposes.
  * The database is every view of the data set (every view is a distractor or relevant image of some task); the
  * query's own image is in the map but never among its candidates. A view whose features could not be made scores
  * NaN (ranked last); a query without features scores all candidates alike (chance). */

@@ -1,4 +1,4 @@
-/* eval_overlap.c — the overlap O of every task's (query, relevant) pair (ALGORITHMS.md §6.3). Only those pairs
+/* eval_overlap.c — the overlap O of every task's (query, relevant) pair (docs/algorithms.md §6.3). Only those pairs
  * are needed: the difficulty is a property of the task, not of its distractors. Per pair, SIFT keypoints (a
  * keypoint cache, so each image is detected once) and the ratio-test matches are computed once; the three
  * overlap measures then share them: VFC inliers (the paper's O), RANSAC fundamental-matrix inliers, and the raw

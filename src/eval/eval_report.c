@@ -424,7 +424,7 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
     const size_t nd = ev->tasks.nd, x5 = ev_top_x(0.05, nd), x10 = ev_top_x(0.10, nd);
     sbuf_t b = {0};
     sb_printf(&b, "# pcanbnn evaluation report\n\n");
-    sb_printf(&b, "The seed paper's protocol (ALGORITHMS.md §6) on `%s`.\n\n", ev->dataset_dir);
+    sb_printf(&b, "The seed paper's protocol (docs/algorithms.md §6) on `%s`.\n\n", ev->dataset_dir);
     sb_printf(&b, "| setting | value |\n|---|---|\n");
     sb_printf(&b, "| data set | `%s`: %zu views on %zu traversals%s |\n", ev->dataset_dir, ev->n_views,
               ev->n_traversals, ev->synthetic ? " (synthetic: true overlap known)" : "");

@@ -1,4 +1,4 @@
-/* metric.c — ranks with a tie rule, recognition-rate curves y(x) and Spearman's ρ (ALGORITHMS.md §6.4–6.5). */
+/* metric.c — ranks with a tie rule, recognition-rate curves y(x) and Spearman's ρ (docs/algorithms.md §6.4–6.5). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

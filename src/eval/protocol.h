@@ -1,4 +1,4 @@
-/* protocol.h — the paper's evaluation protocol, testable on its own (internal; ALGORITHMS.md §6).
+/* protocol.h — the paper's evaluation protocol, testable on its own (internal; docs/algorithms.md §6).
  *
  * Input: n views (pose + traversal id) and, later, one overlap O per task. Nothing here reads images or runs a
  * method: a method is a callback that scores the N^D candidate images of a task (lower = better).

@@ -1,4 +1,4 @@
-/* tasks.c — self-localisation tasks from posed views (ALGORITHMS.md §6.2): one query, its relevant image and
+/* tasks.c — self-localisation tasks from posed views (docs/algorithms.md §6.2): one query, its relevant image and
  * N^D − 1 distractors each. The viewing-area geometry is the dataset module's (dataset/geometry.c). */
 #include <math.h>
 #include <stdlib.h>

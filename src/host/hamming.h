@@ -1,4 +1,4 @@
-/* hamming.h — host twin of kernels/hamming.cl: ADC minima (ALGORITHMS.md §3.3–3.5) in C + OpenMP (internal).
+/* hamming.h — host twin of kernels/hamming.cl: ADC minima (docs/algorithms.md §3.3–3.5) in C + OpenMP (internal).
  *
  *   score[i][j] = Σ_a min_g max(0, popcount(q_a XOR g) − r)      (g over the codes of image j)
  *

@@ -1,5 +1,5 @@
 /* project.h — host twin of kernels/project.cl: Z = (X − μ) · P with optional L2 normalisation before / after, and
- * binary codes sign(Z[:, :d'] · R) packed LSB-first (ALGORITHMS.md §2.2–2.3), in C + OpenMP (internal).
+ * binary codes sign(Z[:, :d'] · R) packed LSB-first (docs/algorithms.md §2.2–2.3), in C + OpenMP (internal).
  *
  * Same scheme as the kernel: rows centred first (s_i · x_i − μ, s_i = 1/‖x_i‖ under L2-before), P packed once in
  * column panels of HOST_PROJ_NR contiguous along k, register tiles of MR × HOST_PROJ_NR per instruction-set level

@@ -1,4 +1,4 @@
-/* classes.c — place classes from a library (ALGORITHMS.md §3.2–3.3): Hamming-ball volumes, partial balls in the
+/* classes.c — place classes from a library (docs/algorithms.md §3.2–3.3): Hamming-ball volumes, partial balls in the
  * specified tie-break order, and exact Hamming k-nearest library codes. */
 #include <string.h>
 

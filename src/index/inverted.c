@@ -1,4 +1,4 @@
-/* inverted.c — the inverted file over scoring codes (ALGORITHMS.md §3.4): if_off[2^b + 1] and if_post[] hold, for
+/* inverted.c — the inverted file over scoring codes (docs/algorithms.md §3.4): if_off[2^b + 1] and if_post[] hold, for
  * every code value, the ascending ids of the images whose scoring codes contain it (once per image). Built from
  * scratch, extended by appended images, and filtered by removals, each in one pass over the offsets: the result of
  * every update is identical to a fresh build. */

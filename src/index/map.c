@@ -529,7 +529,7 @@ pcanbnn_status_t map_add_vectors(pcanbnn_map_t *m, const float *vecs, const uint
     float *dst = m->vecs + (size_t)c0 * dim;
     memcpy(dst, vecs, (size_t)off[n] * dim * sizeof *vecs);
     if (m->method == PCANBNN_METHOD_DCNN || m->method == PCANBNN_METHOD_PCA) {
-        /* L2 on L2-normalised vectors (§3.4): the same ranking as cosine similarity */
+        /* L2 on L2-normalised vectors (docs/algorithms.md §3.4): the same ranking as cosine similarity */
         for (size_t v = 0; v < off[n]; v++) {
             double s = 0;
             for (size_t d = 0; d < dim; d++) s += (double)dst[v * dim + d] * dst[v * dim + d];

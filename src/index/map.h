@@ -1,7 +1,7 @@
 /* map.h — the map: per database image its name, pose, codes (or vectors) and place class, in CSR arrays, with an
  * optional inverted file; incremental add/remove; file I/O (internal).
  *
- * Place classes (ALGORITHMS.md §3.2–3.3). For binary methods the score of image j is
+ * Place classes (docs/algorithms.md §3.2–3.3). For binary methods the score of image j is
  *     score_j = Σ_q min_{c ∈ S_j} max(0, H(q, c) − rs)
  * over its "scoring codes" S_j with a scoring radius rs:
  *   - full library, ball radius r:  S_j = F_j (the image's own codes), rs = r  (closed form max(0, H − r));

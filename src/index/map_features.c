@@ -1,5 +1,5 @@
 /* map_features.c — maps and queries from feature files: per method, which parts of an image are used and how
- * their descriptors become codes or vectors (ALGORITHMS.md §6.6):
+ * their descriptors become codes or vectors (docs/algorithms.md §6.6):
  *   bin<b>   the whole-image part (part 0), encoded with the codec (b bits);
  *   bodw<b>  every part (at most 32), encoded;
  *   dcnn     part 0's raw descriptor (L2-normalised by the map);

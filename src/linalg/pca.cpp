@@ -42,7 +42,7 @@ double orthonormalise_col(MatC &W, Eigen::Index j)
     return before > 0 ? nrm / before : 0.0;
 }
 
-/* The sign convention of §2.3: the largest-|·| entry (first one on ties) is positive. */
+/* The sign convention of docs/algorithms.md §2.3: the largest-|·| entry (first one on ties) is positive. */
 void fix_sign(MatC &W, Eigen::Index j)
 {
     Eigen::Index best = 0;

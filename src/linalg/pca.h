@@ -1,4 +1,4 @@
-/* pca.h — principal component analysis and small SVDs (Eigen), as C functions (ALGORITHMS.md §2.3).
+/* pca.h — principal component analysis and small SVDs (Eigen), as C functions (docs/algorithms.md §2.3).
  * Matrices are row-major doubles unless stated. No exception leaves these functions: Eigen and allocation
  * failures map to a status with a detail line. */
 #ifndef PCANBNN_PCA_H

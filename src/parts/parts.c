@@ -1,4 +1,4 @@
-/* parts.c — the part set of one image (ALGORITHMS.md §4.1): top windows by objectness, re-ranked by area, the
+/* parts.c — the part set of one image (docs/algorithms.md §4.1): top windows by objectness, re-ranked by area, the
  * first n_keep, the whole image as part 0. */
 #include "parts/parts.h"
 

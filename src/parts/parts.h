@@ -1,6 +1,6 @@
 /* parts.h — the scene parts of one image (internal interface of src/parts/).
  *
- * ALGORITHMS.md §4.1: take the top `n_candidates` (100) proposal windows by objectness score, re-rank them by box
+ * docs/algorithms.md §4.1: take the top `n_candidates` (100) proposal windows by objectness score, re-rank them by box
  * area (descending by default; ties go to the higher score, then the lower proposal index), keep the first
  * `n_keep` (20), and put the whole image in front as part 0: at most n_keep + 1 = 21 boxes, fewer when the
  * proposer yields fewer windows.

@@ -1,4 +1,4 @@
-/* rank.h — ranking by ascending score with a defined tie rule (ALGORITHMS.md §6.5), and top-k selection
+/* rank.h — ranking by ascending score with a defined tie rule (docs/algorithms.md §6.5), and top-k selection
  * (internal). Integer scores (binary maps, bounded by 32 codes × 32 bits) use a histogram: selection and every
  * rank are O(n + range). Real scores use a bounded heap and one counting pass. */
 #ifndef PCANBNN_SEARCH_RANK_H

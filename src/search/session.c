@@ -1,6 +1,6 @@
 /* session.c — query sessions: one thread's scratch for scoring queries against one (shared, read-only) map.
  *
- * Binary maps (ALGORITHMS.md §3.3–3.4), score_j = Σ_a min(min_{c ∈ S_j} max(0, H(q_a, c) − rs), cap) with
+ * Binary maps (docs/algorithms.md §3.3–3.4), score_j = Σ_a min(min_{c ∈ S_j} max(0, H(q_a, c) − rs), cap) with
  * cap = max(0, R + 1 − rs) for the probe radius R (no cap when R ≥ b − 1, the default R = b):
  *   - brute: the hamming kernel over every image (per-code minima from the kernel when the cap applies);
  *   - inverted: multi-probe of the Hamming ball around each query code, radius 0, 1, .., R; the first radius at

@@ -1,4 +1,4 @@
-/* binarize_train.c — training of ITQ, sign random projection, PCA + random rotation and PCA-sign (ALGORITHMS.md
+/* binarize_train.c — training of ITQ, sign random projection, PCA + random rotation and PCA-sign (docs/algorithms.md
  * §2.2). Applying a trained rotation is the project kernel's job (core). */
 #include "train/binarize_train.h"
 

@@ -1,4 +1,4 @@
-/* codec_train.c — train a PCA + binary-code codec (ALGORITHMS.md §2.2, §2.3): PCA with Eigen (linalg/pca.h), the
+/* codec_train.c — train a PCA + binary-code codec (docs/algorithms.md §2.2, §2.3): PCA with Eigen (linalg/pca.h), the
  * binariser's rotation (train/binarize_train.c); and derive narrower codecs from one trained PCA. The codec's
  * file format, load and encode are in the core library (encode/codec.c). */
 #include <stdlib.h>

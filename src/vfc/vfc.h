@@ -2,7 +2,7 @@
  *
  * Ma, Zhao, Tian, Yuille, Tu, "Robust Point Matching via Vector Field Consensus", IEEE TIP 2014, and the sparse
  * variant of Ma et al., Pattern Recognition 2013; equations and the reference schedule as restated in
- * ALGORITHMS.md §1. Given N putative matches (x_n, x'_n), each point set is normalised on its own (mean 0, RMS
+ * docs/algorithms.md §1. Given N putative matches (x_n, x'_n), each point set is normalised on its own (mean 0, RMS
  * radius 1); the field v is learned on X = x̃, Y = x̃' − x̃ as a mixture of a Gaussian-noise inlier field in a
  * Gaussian-kernel RKHS (k = exp(−β‖x − x'‖²)) and a uniform outlier density 1/a, by EM:
  *   E-step  p_n = e^{−r_n/2σ²} / (e^{−r_n/2σ²} + (2πσ²)^{D/2} (1−γ)/(γa)),   r_n = ‖y_n − v_n‖²

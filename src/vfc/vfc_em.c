@@ -1,4 +1,4 @@
-/* vfc_em.c — the EM of VFC (ALGORITHMS.md §1.3–1.6): E-step, the three M-step solvers, and the reference's
+/* vfc_em.c — the EM of VFC (docs/algorithms.md §1.3–1.6): E-step, the three M-step solvers, and the reference's
  * two-stage schedule. Works on normalised coordinates; see vfc.h for the equations. */
 #include "vfc/vfc.h"
 

@@ -1,4 +1,4 @@
-/* vfc_norm.c — per-set normalisation (reference norm2, ALGORITHMS.md §1.1): subtract the mean, divide by the
+/* vfc_norm.c — per-set normalisation (reference norm2, docs/algorithms.md §1.1): subtract the mean, divide by the
  * RMS radius, one isotropic scale per point set. */
 #include <math.h>
 

@@ -1,4 +1,4 @@
-/* vfc_options.c — parameters of VFC and of the overlap pipeline: defaults (VFC_init.m, ALGORITHMS.md §1.4),
+/* vfc_options.c — parameters of VFC and of the overlap pipeline: defaults (VFC_init.m, docs/algorithms.md §1.4),
  * range checks, and the public key/value options object. */
 #include <math.h>
 #include <stdlib.h>

@@ -1,4 +1,4 @@
-/* vfc_overlap.c — the overlap O of an image pair (ALGORITHMS.md §1.7): SIFT in both images, putative matches
+/* vfc_overlap.c — the overlap O of an image pair (docs/algorithms.md §1.7): SIFT in both images, putative matches
  * a → b by the ratio test on squared distances (one-to-one by default, PCANBNN_VFC_OPT_MATCHING), then VFC (or RANSAC, or nothing); O = the inlier count. */
 #include <stdio.h>
 #include <stdlib.h>
