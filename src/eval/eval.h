@@ -66,6 +66,23 @@ struct pcanbnn_eval {
     size_t missing_len;
 };
 
+/* A growable text buffer for the reports and the recall outputs: eval_sb_printf appends (printf-style); on a
+ * failed allocation oom is set and later calls do nothing. p is malloc'ed (free it), NUL-terminated once anything
+ * was written. */
+typedef struct sbuf {
+    char *p;
+    size_t n, cap;
+    int oom;
+} sbuf_t;
+void eval_sb_printf(sbuf_t *b, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* Create the folder `path` and its parents (as mkdir -p); IO naming the part that failed. */
+pcanbnn_status_t eval_make_dirs(const char *path);
+
 /* Append "what: reason" (printf-style) to ev->missing and log it as a warning. */
 void eval_note_missing(pcanbnn_eval_t *ev, const char *fmt, ...)
 #if defined(__GNUC__)

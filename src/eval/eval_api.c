@@ -63,7 +63,7 @@ void eval_curve(const pcanbnn_eval_t *ev, size_t m, size_t b, pcanbnn_ties_t tie
 }
 
 /* mkdir -p */
-static pcanbnn_status_t make_dirs(const char *path)
+pcanbnn_status_t eval_make_dirs(const char *path)
 {
     char buf[4096];
     size_t n = strlen(path);
@@ -250,7 +250,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_eval_run(pcanbnn_eval_t **out, pcanbnn_cont
         ev->dataset_dir[l - 1] = 0;
     if (!st) st = parse_methods(ev, o.methods);
     if (!st) st = load_views(ev);
-    if (!st) st = make_dirs(ev->out_dir);
+    if (!st) st = eval_make_dirs(ev->out_dir);
     if (!st) {
         char wp[4096];
         struct stat sb;

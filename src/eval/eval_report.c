@@ -15,20 +15,9 @@
 #include "cv/plot.h"
 #include "eval/eval.h"
 
-/* ---- a growable text buffer ---- */
+/* ---- a growable text buffer (eval.h) ---- */
 
-typedef struct sbuf {
-    char *p;
-    size_t n, cap;
-    int oom;
-} sbuf_t;
-
-static void sb_printf(sbuf_t *b, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static void sb_printf(sbuf_t *b, const char *fmt, ...)
+void eval_sb_printf(sbuf_t *b, const char *fmt, ...)
 {
     if (b->oom) return;
     for (;;) {
@@ -60,24 +49,24 @@ static void sb_printf(sbuf_t *b, const char *fmt, ...)
 static void sb_num(sbuf_t *b, double v)
 {
     if (isfinite(v))
-        sb_printf(b, "%.10g", v);
+        eval_sb_printf(b, "%.10g", v);
     else
-        sb_printf(b, "null");
+        eval_sb_printf(b, "null");
 }
 
 static void sb_json_str(sbuf_t *b, const char *s)
 {
-    sb_printf(b, "\"");
+    eval_sb_printf(b, "\"");
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
         if (c == '"' || c == '\\')
-            sb_printf(b, "\\%c", c);
+            eval_sb_printf(b, "\\%c", c);
         else if (c < 0x20)
-            sb_printf(b, "\\u%04x", c);
+            eval_sb_printf(b, "\\u%04x", c);
         else
-            sb_printf(b, "%c", c);
+            eval_sb_printf(b, "%c", c);
     }
-    sb_printf(b, "\"");
+    eval_sb_printf(b, "\"");
 }
 
 static pcanbnn_status_t sb_write(sbuf_t *b, const char *dir, const char *name)
@@ -167,43 +156,43 @@ static pcanbnn_status_t write_curves(const pcanbnn_eval_t *ev)
     double *y = malloc(3 * nd * sizeof *y);
     if (!y) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "curves");
     sbuf_t csv = {0}, js = {0};
-    sb_printf(&csv, "band,method,x,y_expected,y_optimistic,y_pessimistic,chance,tasks\n");
-    sb_printf(&js, "{\n  \"candidates\": %zu,\n  \"tasks\": %zu,\n  \"tie_rule\": \"%s\",\n", nd, ev->tasks.n,
+    eval_sb_printf(&csv, "band,method,x,y_expected,y_optimistic,y_pessimistic,chance,tasks\n");
+    eval_sb_printf(&js, "{\n  \"candidates\": %zu,\n  \"tasks\": %zu,\n  \"tie_rule\": \"%s\",\n", nd, ev->tasks.n,
               tie_name(ev->opts.ties));
-    sb_printf(&js, "  \"overlap_rho_vs_true\": {\"vfc\": ");
+    eval_sb_printf(&js, "  \"overlap_rho_vs_true\": {\"vfc\": ");
     sb_num(&js, ev->rho[0]);
-    sb_printf(&js, ", \"ransac\": ");
+    eval_sb_printf(&js, ", \"ransac\": ");
     sb_num(&js, ev->rho[1]);
-    sb_printf(&js, ", \"raw\": ");
+    eval_sb_printf(&js, ", \"raw\": ");
     sb_num(&js, ev->rho[2]);
-    sb_printf(&js, "},\n  \"bands\": [\n");
+    eval_sb_printf(&js, "},\n  \"bands\": [\n");
     for (size_t b = 0; b < EV_N_BANDS; b++) {
-        sb_printf(&js, "    {\"band\": \"%s\", \"tasks\": %zu, \"chance\": [", ev_paper_bands[b].name, ev->band_n[b]);
+        eval_sb_printf(&js, "    {\"band\": \"%s\", \"tasks\": %zu, \"chance\": [", ev_paper_bands[b].name, ev->band_n[b]);
         for (size_t x = 1; x <= nd; x++) {
             sb_num(&js, (double)x / (double)nd);
-            sb_printf(&js, x < nd ? ", " : "");
+            eval_sb_printf(&js, x < nd ? ", " : "");
         }
-        sb_printf(&js, "],\n     \"methods\": {");
+        eval_sb_printf(&js, "],\n     \"methods\": {");
         for (size_t m = 0; m < ev->n_methods; m++) {
             for (int r = 0; r < 3; r++) eval_curve(ev, m, b, (pcanbnn_ties_t)r, y + (size_t)r * nd);
             for (size_t x = 1; x <= nd; x++)
-                sb_printf(&csv, "%s,%s,%zu,%.10g,%.10g,%.10g,%.10g,%zu\n", ev_paper_bands[b].name, ev->methods[m].name,
+                eval_sb_printf(&csv, "%s,%s,%zu,%.10g,%.10g,%.10g,%.10g,%zu\n", ev_paper_bands[b].name, ev->methods[m].name,
                           x, y[x - 1], y[nd + x - 1], y[2 * nd + x - 1], (double)x / (double)nd, ev->band_n[b]);
-            sb_printf(&js, "%s\n       \"%s\": {", m ? "," : "", ev->methods[m].name);
+            eval_sb_printf(&js, "%s\n       \"%s\": {", m ? "," : "", ev->methods[m].name);
             static const char *const rn[3] = {"expected", "optimistic", "pessimistic"};
             for (int r = 0; r < 3; r++) {
-                sb_printf(&js, "%s\"%s\": [", r ? ", " : "", rn[r]);
+                eval_sb_printf(&js, "%s\"%s\": [", r ? ", " : "", rn[r]);
                 for (size_t x = 1; x <= nd; x++) {
                     sb_num(&js, y[(size_t)r * nd + x - 1]);
-                    sb_printf(&js, x < nd ? ", " : "");
+                    eval_sb_printf(&js, x < nd ? ", " : "");
                 }
-                sb_printf(&js, "]");
+                eval_sb_printf(&js, "]");
             }
-            sb_printf(&js, "}");
+            eval_sb_printf(&js, "}");
         }
-        sb_printf(&js, "}}%s\n", b + 1 < EV_N_BANDS ? "," : "");
+        eval_sb_printf(&js, "}}%s\n", b + 1 < EV_N_BANDS ? "," : "");
     }
-    sb_printf(&js, "  ],\n  \"missing\": [");
+    eval_sb_printf(&js, "  ],\n  \"missing\": [");
     const char *p = ev->missing ? ev->missing : "";
     int first = 1;
     while (*p) {
@@ -211,12 +200,12 @@ static pcanbnn_status_t write_curves(const pcanbnn_eval_t *ev)
         size_t l = e ? (size_t)(e - p) : strlen(p);
         char line[1100];
         snprintf(line, sizeof line, "%.*s", (int)(l < 1000 ? l : 1000), p);
-        sb_printf(&js, first ? "" : ", ");
+        eval_sb_printf(&js, first ? "" : ", ");
         sb_json_str(&js, line);
         first = 0;
         p += l + (e ? 1 : 0);
     }
-    sb_printf(&js, "]\n}\n");
+    eval_sb_printf(&js, "]\n}\n");
     free(y);
     pcanbnn_status_t st = sb_write(&csv, ev->out_dir, "curves.csv");
     pcanbnn_status_t st2 = sb_write(&js, ev->out_dir, "curves.json");
@@ -226,17 +215,17 @@ static pcanbnn_status_t write_curves(const pcanbnn_eval_t *ev)
 static pcanbnn_status_t write_tasks_csv(const pcanbnn_eval_t *ev)
 {
     sbuf_t b = {0};
-    sb_printf(&b, "task,traversal,query,relevant,query_image,relevant_image,o_vfc,o_ransac,o_raw,reason,true_overlap");
-    for (size_t m = 0; m < ev->n_methods; m++) sb_printf(&b, ",rank_%s", ev->methods[m].name);
-    sb_printf(&b, "\n");
+    eval_sb_printf(&b, "task,traversal,query,relevant,query_image,relevant_image,o_vfc,o_ransac,o_raw,reason,true_overlap");
+    for (size_t m = 0; m < ev->n_methods; m++) eval_sb_printf(&b, ",rank_%s", ev->methods[m].name);
+    eval_sb_printf(&b, "\n");
     for (size_t t = 0; t < ev->tasks.n; t++) {
-        sb_printf(&b, "%zu,%d,%u,%u,\"%s\",\"%s\",%.0f,%.0f,%.0f,%u,", t, ev->tasks.path[t], ev->tasks.query[t],
+        eval_sb_printf(&b, "%zu,%d,%u,%u,\"%s\",\"%s\",%.0f,%.0f,%.0f,%u,", t, ev->tasks.path[t], ev->tasks.query[t],
                   ev->tasks.relevant[t], ev->images[ev->tasks.query[t]], ev->images[ev->tasks.relevant[t]],
                   ev->tasks.overlap[t], ev->o_ransac[t], ev->o_raw[t], ev->reason[t]);
-        if (isfinite(ev->o_true[t])) sb_printf(&b, "%.6f", ev->o_true[t]);
+        if (isfinite(ev->o_true[t])) eval_sb_printf(&b, "%.6f", ev->o_true[t]);
         for (size_t m = 0; m < ev->n_methods; m++)
-            sb_printf(&b, ",%.1f", ev_rank_value(ev->methods[m].ranks[t], ev->opts.ties));
-        sb_printf(&b, "\n");
+            eval_sb_printf(&b, ",%.1f", ev_rank_value(ev->methods[m].ranks[t], ev->opts.ties));
+        eval_sb_printf(&b, "\n");
     }
     return sb_write(&b, ev->out_dir, "tasks.csv");
 }
@@ -244,17 +233,17 @@ static pcanbnn_status_t write_tasks_csv(const pcanbnn_eval_t *ev)
 static pcanbnn_status_t write_overlap_csv(const pcanbnn_eval_t *ev)
 {
     sbuf_t b = {0};
-    sb_printf(&b, "method,overlap_bin,o_lo,tasks,mean_o");
-    for (int d = 0; d < 10; d++) sb_printf(&b, ",rank_%d0_%d0", d, d + 1);
-    sb_printf(&b, "\n");
+    eval_sb_printf(&b, "method,overlap_bin,o_lo,tasks,mean_o");
+    for (int d = 0; d < 10; d++) eval_sb_printf(&b, ",rank_%d0_%d0", d, d + 1);
+    eval_sb_printf(&b, "\n");
     for (size_t m = 0; m < ev->n_methods; m++) {
         double share[N_OBINS][10], mo[N_OBINS];
         size_t cnt[N_OBINS];
         overlap_deciles(ev, m, share, cnt, mo);
         for (int o = 0; o < N_OBINS; o++) {
-            sb_printf(&b, "%s,%s,%.0f,%zu,%.4g", ev->methods[m].name, obin_name[o], obin_lo[o], cnt[o], mo[o]);
-            for (int d = 0; d < 10; d++) sb_printf(&b, ",%.6f", share[o][d]);
-            sb_printf(&b, "\n");
+            eval_sb_printf(&b, "%s,%s,%.0f,%zu,%.4g", ev->methods[m].name, obin_name[o], obin_lo[o], cnt[o], mo[o]);
+            for (int d = 0; d < 10; d++) eval_sb_printf(&b, ",%.6f", share[o][d]);
+            eval_sb_printf(&b, "\n");
         }
     }
     return sb_write(&b, ev->out_dir, "overlap_vs_rank.csv");
@@ -415,7 +404,7 @@ static void stats_line(sbuf_t *b, const char *what, const double *v, size_t n)
         sum += s[i];
         zeros += s[i] == 0;
     }
-    sb_printf(b, "| %s | %.1f | %.0f | %.0f | %.0f | %zu |\n", what, sum / (double)n, s[n / 2], s[0], s[n - 1], zeros);
+    eval_sb_printf(b, "| %s | %.1f | %.0f | %.0f | %.0f | %zu |\n", what, sum / (double)n, s[n / 2], s[0], s[n - 1], zeros);
     free(s);
 }
 
@@ -423,53 +412,53 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
 {
     const size_t nd = ev->tasks.nd, x5 = ev_top_x(0.05, nd), x10 = ev_top_x(0.10, nd);
     sbuf_t b = {0};
-    sb_printf(&b, "# pcanbnn evaluation report\n\n");
-    sb_printf(&b, "The seed paper's protocol (docs/algorithms.md §6) on `%s`.\n\n", ev->dataset_dir);
-    sb_printf(&b, "| setting | value |\n|---|---|\n");
-    sb_printf(&b, "| data set | `%s`: %zu views on %zu traversals%s |\n", ev->dataset_dir, ev->n_views,
+    eval_sb_printf(&b, "# pcanbnn evaluation report\n\n");
+    eval_sb_printf(&b, "The seed paper's protocol (docs/algorithms.md §6) on `%s`.\n\n", ev->dataset_dir);
+    eval_sb_printf(&b, "| setting | value |\n|---|---|\n");
+    eval_sb_printf(&b, "| data set | `%s`: %zu views on %zu traversals%s |\n", ev->dataset_dir, ev->n_views,
               ev->n_traversals, ev->synthetic ? " (synthetic: true overlap known)" : "");
-    sb_printf(&b, "| feature model | `%s` |\n", ev->model);
+    eval_sb_printf(&b, "| feature model | `%s` |\n", ev->model);
     {
         const int roi = ev->opts.part_features == PCANBNN_PART_FEATURES_ROI;
         const int side = ev->opts.roi_side ? ev->opts.roi_side : 448;
         const int ps = ev->opts.proposal_side < 0 ? 0 : ev->opts.proposal_side ? ev->opts.proposal_side : 320;
         char what[64] = "crop (each part through the network)";
         if (roi) snprintf(what, sizeof what, "roi (trunk once per frame, longer side %d)", side);
-        if (ps) sb_printf(&b, "| part features | %s; proposals on a copy of longer side %d |\n", what, ps);
-        else sb_printf(&b, "| part features | %s; proposals at full resolution |\n", what);
+        if (ps) eval_sb_printf(&b, "| part features | %s; proposals on a copy of longer side %d |\n", what, ps);
+        else eval_sb_printf(&b, "| part features | %s; proposals at full resolution |\n", what);
     }
-    sb_printf(&b, "| tasks N^E | %zu made of %zu asked (%zu views have no relevant image, %zu too few distractors) |\n",
+    eval_sb_printf(&b, "| tasks N^E | %zu made of %zu asked (%zu views have no relevant image, %zu too few distractors) |\n",
               ev->tasks.n, ev->opts.tasks, ev->tasks.n_no_relevant, ev->tasks.n_few_distract);
-    sb_printf(&b, "| candidates N^D | %zu per task: the relevant image + %zu distractors; chance y(x) = x/%zu |\n", nd,
+    eval_sb_printf(&b, "| candidates N^D | %zu per task: the relevant image + %zu distractors; chance y(x) = x/%zu |\n", nd,
               nd - 1, nd);
-    sb_printf(&b, "| relevant image | nearest viewpoint with abs(Δheading) < %g°, %s |\n", ev->opts.heading_deg,
+    eval_sb_printf(&b, "| relevant image | nearest viewpoint with abs(Δheading) < %g°, %s |\n", ev->opts.heading_deg,
               ev->opts.same_traversal ? "any traversal" : "from another traversal");
-    sb_printf(&b, "| distractors | %s, abs(Δheading) ≥ %g° or viewing areas (40°, 50 m) disjoint; seed %llu |\n",
+    eval_sb_printf(&b, "| distractors | %s, abs(Δheading) ≥ %g° or viewing areas (40°, 50 m) disjoint; seed %llu |\n",
               ev->opts.same_traversal ? "any view but the query" : "views of the other traversals",
               ev->opts.heading_deg, (unsigned long long)ev->opts.seed);
-    sb_printf(&b, "| difficulty | LDI = 1/O, O = VFC inliers of (query, relevant); sorted %s, stable, ties by task id |\n",
+    eval_sb_printf(&b, "| difficulty | LDI = 1/O, O = VFC inliers of (query, relevant); sorted %s, stable, ties by task id |\n",
               ev->opts.global_sort ? "over all tasks" : "per traversal");
-    sb_printf(&b, "| bands | up to %zu tasks per band%s |\n", ev->opts.per_band,
+    eval_sb_printf(&b, "| bands | up to %zu tasks per band%s |\n", ev->opts.per_band,
               ev->opts.global_sort ? " × traversals" : " and traversal");
     static const char *const l2[4] = {"none", "descriptors L2-normalised before PCA",
                                       "projections L2-normalised after PCA",
                                       "descriptors L2-normalised before PCA, projections after"};
-    sb_printf(&b, "| PCA | trained on the database features; %s |\n", l2[ev->opts.pca_l2 & 3]);
-    sb_printf(&b, "| tie rule | %s rank (CSV/JSON hold all three rules) |\n\n", tie_name(ev->opts.ties));
+    eval_sb_printf(&b, "| PCA | trained on the database features; %s |\n", l2[ev->opts.pca_l2 & 3]);
+    eval_sb_printf(&b, "| tie rule | %s rank (CSV/JSON hold all three rules) |\n\n", tie_name(ev->opts.ties));
 
-    sb_printf(&b, "## Overlap of the task pairs\n\n");
-    sb_printf(&b, "| measure | mean | median | min | max | tasks with 0 |\n|---|---|---|---|---|---|\n");
+    eval_sb_printf(&b, "## Overlap of the task pairs\n\n");
+    eval_sb_printf(&b, "| measure | mean | median | min | max | tasks with 0 |\n|---|---|---|---|---|---|\n");
     stats_line(&b, "VFC inliers (O)", ev->tasks.overlap, ev->tasks.n);
     stats_line(&b, "RANSAC inliers", ev->o_ransac, ev->tasks.n);
     stats_line(&b, "putative matches", ev->o_raw, ev->tasks.n);
     size_t why[4] = {0, 0, 0, 0};
     for (size_t t = 0; t < ev->tasks.n; t++)
         if (ev->reason[t] < 4) why[ev->reason[t]]++;
-    sb_printf(&b, "\nO = 0 without VFC running: %zu tasks with too few putative matches, %zu degenerate, %zu without "
+    eval_sb_printf(&b, "\nO = 0 without VFC running: %zu tasks with too few putative matches, %zu degenerate, %zu without "
                   "keypoints. %zu of %zu pairs came from the cache (overlaps.tsv); overlap stage %.1f s.\n\n",
               why[1], why[2], why[3], ev->overlap_cached, ev->tasks.n, ev->seconds_overlap);
     if (ev->synthetic) {
-        sb_printf(&b, "Does the overlap measure predict the renderer's true overlap? Spearman's ρ over all %zu tasks:\n\n"
+        eval_sb_printf(&b, "Does the overlap measure predict the renderer's true overlap? Spearman's ρ over all %zu tasks:\n\n"
                       "| measure | ρ |\n|---|---|\n| VFC | %.3f |\n| RANSAC | %.3f |\n| raw matches | %.3f |\n\n"
                       "![VFC vs true overlap](overlap_vs_true.png)\n\n",
                   ev->tasks.n, ev->rho[0], ev->rho[1], ev->rho[2]);
@@ -480,70 +469,70 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
             z += t0, z0 += t0 && v0, z3 += t0 && ev->tasks.overlap[t] <= 3;
             o0 += v0, o0_true0 += v0 && t0;
         }
-        sb_printf(&b, "True overlap 0 (no surface of the query seen by the relevant view): %zu of %zu pairs; VFC keeps "
+        eval_sb_printf(&b, "True overlap 0 (no surface of the query seen by the relevant view): %zu of %zu pairs; VFC keeps "
                       "0 inliers on %zu of them and at most 3 on %zu. VFC O = 0 on %zu pairs, %zu of them of true "
                       "overlap 0.\n\n",
                   z, ev->tasks.n, z0, z3, o0, o0_true0);
     }
 
-    sb_printf(&b, "## Recognition rate per band\n\n");
-    sb_printf(&b, "y(x) = share of tasks whose relevant image is within the top x of the %zu candidates; top-5 %% is "
+    eval_sb_printf(&b, "## Recognition rate per band\n\n");
+    eval_sb_printf(&b, "y(x) = share of tasks whose relevant image is within the top x of the %zu candidates; top-5 %% is "
                   "x = %zu and top-10 %% is x = %zu.\n\n",
               nd, x5, x10);
-    if (!ev->n_methods) sb_printf(&b, "**No method could be evaluated** (see Missing below); only chance is shown.\n\n");
+    if (!ev->n_methods) eval_sb_printf(&b, "**No method could be evaluated** (see Missing below); only chance is shown.\n\n");
     double *y = malloc(nd * sizeof *y);
     if (!y) b.oom = 1;
     for (size_t bi = 0; y && bi < EV_N_BANDS; bi++) {
         const ev_band_t *bd = &ev_paper_bands[bi];
         if (bd->kind == EV_BAND_NO_OVERLAP)
-            sb_printf(&b, "### No overlap (O = 0): %zu tasks\n\n", ev->band_n[bi]);
+            eval_sb_printf(&b, "### No overlap (O = 0): %zu tasks\n\n", ev->band_n[bi]);
         else
-            sb_printf(&b, "### Band %s %%: %zu tasks\n\n", bd->name, ev->band_n[bi]);
+            eval_sb_printf(&b, "### Band %s %%: %zu tasks\n\n", bd->name, ev->band_n[bi]);
         if (!ev->band_n[bi]) {
-            sb_printf(&b, "No task falls into this band.\n\n");
+            eval_sb_printf(&b, "No task falls into this band.\n\n");
             continue;
         }
-        sb_printf(&b, "| method | top-1 | top-5 %% | top-10 %% | mean rank |\n|---|---|---|---|---|\n");
+        eval_sb_printf(&b, "| method | top-1 | top-5 %% | top-10 %% | mean rank |\n|---|---|---|---|---|\n");
         for (size_t m = 0; m < ev->n_methods; m++) {
             eval_curve(ev, m, bi, ev->opts.ties, y);
-            sb_printf(&b, "| %s | %.3f | %.3f | %.3f | %.1f |\n", ev->methods[m].name, y[0], y[x5 - 1], y[x10 - 1],
+            eval_sb_printf(&b, "| %s | %.3f | %.3f | %.3f | %.1f |\n", ev->methods[m].name, y[0], y[x5 - 1], y[x10 - 1],
                       mean_rank(ev, m, bi));
         }
-        sb_printf(&b, "| *chance* | %.3f | %.3f | %.3f | %.1f |\n\n", 1.0 / (double)nd, (double)x5 / (double)nd,
+        eval_sb_printf(&b, "| *chance* | %.3f | %.3f | %.3f | %.1f |\n\n", 1.0 / (double)nd, (double)x5 / (double)nd,
                   (double)x10 / (double)nd, 0.5 * (double)(nd + 1));
-        sb_printf(&b, "![band %s](band_%s.png)\n\n", bd->name, bd->name);
+        eval_sb_printf(&b, "![band %s](band_%s.png)\n\n", bd->name, bd->name);
     }
     free(y);
 
-    sb_printf(&b, "## Performance against overlap\n\n");
+    eval_sb_printf(&b, "## Performance against overlap\n\n");
     if (ev->n_methods) {
         size_t m = headline_method(ev);
-        sb_printf(&b, "Share of all %zu tasks whose relevant image falls in each rank decile, per VFC-overlap bin, for "
+        eval_sb_printf(&b, "Share of all %zu tasks whose relevant image falls in each rank decile, per VFC-overlap bin, for "
                       "%s (all methods: overlap_vs_rank.csv).\n\n",
                   ev->tasks.n, ev->methods[m].name);
     }
-    sb_printf(&b, "![performance vs overlap](overlap_vs_rank.png)\n\n");
-    sb_printf(&b, "## Sample tasks\n\n%zu tasks spread over the difficulty order.\n\n![sample tasks](montage.png)\n\n",
+    eval_sb_printf(&b, "![performance vs overlap](overlap_vs_rank.png)\n\n");
+    eval_sb_printf(&b, "## Sample tasks\n\n%zu tasks spread over the difficulty order.\n\n![sample tasks](montage.png)\n\n",
               montage_n);
 
-    sb_printf(&b, "## Missing\n\n");
-    if ((!ev->missing || !*ev->missing) && !*plot_errors) sb_printf(&b, "Nothing: every method and output was made.\n");
+    eval_sb_printf(&b, "## Missing\n\n");
+    if ((!ev->missing || !*ev->missing) && !*plot_errors) eval_sb_printf(&b, "Nothing: every method and output was made.\n");
     const char *p = ev->missing ? ev->missing : "";
     while (*p) {
         const char *e = strchr(p, '\n');
         size_t l = e ? (size_t)(e - p) : strlen(p);
-        sb_printf(&b, "* %.*s\n", (int)l, p);
+        eval_sb_printf(&b, "* %.*s\n", (int)l, p);
         p += l + (e ? 1 : 0);
     }
-    if (*plot_errors) sb_printf(&b, "%s", plot_errors);
+    if (*plot_errors) eval_sb_printf(&b, "%s", plot_errors);
 
-    sb_printf(&b, "\n## Timings\n\n| stage | seconds |\n|---|---|\n| overlap (SIFT + VFC/RANSAC) | %.1f |\n"
+    eval_sb_printf(&b, "\n## Timings\n\n| stage | seconds |\n|---|---|\n| overlap (SIFT + VFC/RANSAC) | %.1f |\n"
                   "| features | %.1f |\n",
               ev->seconds_overlap, ev->seconds_features);
     for (size_t m = 0; m < ev->n_methods; m++)
-        sb_printf(&b, "| %s (codec, map, %zu queries) | %.2f |\n", ev->methods[m].name, ev->tasks.n,
+        eval_sb_printf(&b, "| %s (codec, map, %zu queries) | %.2f |\n", ev->methods[m].name, ev->tasks.n,
                   ev->methods[m].seconds);
-    sb_printf(&b, "\n## Files\n\n* `curves.csv`, `curves.json`: y(x) for x = 1..%zu per band and method, all tie "
+    eval_sb_printf(&b, "\n## Files\n\n* `curves.csv`, `curves.json`: y(x) for x = 1..%zu per band and method, all tie "
                   "rules\n* `tasks.csv`: every task with its overlaps and ranks\n* `overlap_vs_rank.csv`: rank deciles "
                   "per overlap bin, every method\n* `overlaps.tsv`, `features.pcf`: caches reused by a rerun\n",
               nd);

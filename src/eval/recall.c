@@ -121,75 +121,17 @@ PCANBNN_API pcanbnn_status_t pcanbnn_recall_query(const pcanbnn_recall_t *r, siz
 
 /* ---- helpers ---- */
 
-static pcanbnn_status_t make_dirs(const char *path)
-{
-    char buf[4096];
-    size_t n = strlen(path);
-    if (n == 0 || n >= sizeof buf) return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "output folder '%s': bad path", path);
-    memcpy(buf, path, n + 1);
-    for (size_t i = 1; i <= n; i++) {
-        if (buf[i] != '/' && buf[i] != 0) continue;
-        char c = buf[i];
-        buf[i] = 0;
-        if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-            return err_set(PCANBNN_ERR_IO, "output folder %s: cannot create %s: %s", path, buf, strerror(errno));
-        buf[i] = c;
-    }
-    struct stat sb;
-    if (stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode))
-        return err_set(PCANBNN_ERR_IO, "output folder %s: not a folder", path);
-    return PCANBNN_OK;
-}
-
-typedef struct sbuf {
-    char *p;
-    size_t n, cap;
-    int oom;
-} sbuf_t;
-
-static void sb_printf(sbuf_t *b, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static void sb_printf(sbuf_t *b, const char *fmt, ...)
-{
-    if (b->oom) return;
-    for (;;) {
-        va_list ap;
-        va_start(ap, fmt);
-        int k = vsnprintf(b->p ? b->p + b->n : NULL, b->p ? b->cap - b->n : 0, fmt, ap);
-        va_end(ap);
-        if (k < 0) {
-            b->oom = 1;
-            return;
-        }
-        if (b->p && b->n + (size_t)k < b->cap) {
-            b->n += (size_t)k;
-            return;
-        }
-        size_t cap = b->cap ? b->cap * 2 : 4096;
-        while (cap < b->n + (size_t)k + 1) cap *= 2;
-        char *g = realloc(b->p, cap);
-        if (!g) {
-            b->oom = 1;
-            return;
-        }
-        b->p = g;
-        b->cap = cap;
-    }
-}
 
 /* a CSV field, quoted when needed */
 static void sb_csv(sbuf_t *b, const char *s)
 {
     if (!strpbrk(s, ",\"\n\r")) {
-        sb_printf(b, "%s", s);
+        eval_sb_printf(b, "%s", s);
         return;
     }
-    sb_printf(b, "\"");
-    for (; *s; s++) sb_printf(b, *s == '"' ? "\"\"" : "%c", *s);
-    sb_printf(b, "\"");
+    eval_sb_printf(b, "\"");
+    for (; *s; s++) eval_sb_printf(b, *s == '"' ? "\"\"" : "%c", *s);
+    eval_sb_printf(b, "\"");
 }
 
 static pcanbnn_status_t sb_write(sbuf_t *b, const char *dir, const char *name)
@@ -502,14 +444,14 @@ static pcanbnn_status_t write_outputs(const pcanbnn_recall_t *r, const pcanbnn_d
 {
     static const size_t ns[PCANBNN_RECALL_N_COUNT] = {1, 5, 10, 20};
     sbuf_t b = {0};
-    sb_printf(&b, "method,n,recall,queries,distance_m,heading_deg\n");
+    eval_sb_printf(&b, "method,n,recall,queries,distance_m,heading_deg\n");
     for (size_t m = 0; m < r->n_m; m++)
         for (size_t j = 0; j < PCANBNN_RECALL_N_COUNT; j++)
-            sb_printf(&b, "%s,%zu,%.6f,%zu,%g,%g\n", r->m[m].name, ns[j], r->m[m].recall[ns[j] - 1], r->evaluated,
+            eval_sb_printf(&b, "%s,%zu,%.6f,%zu,%g,%g\n", r->m[m].name, ns[j], r->m[m].recall[ns[j] - 1], r->evaluated,
                       o->distance_m, o->heading_deg);
     pcanbnn_status_t st = sb_write(&b, dir, "recall.csv");
     if (st) return st;
-    sb_printf(&b, "method,query,query_image,positives,first_positive_rank,first_positive_image,"
+    eval_sb_printf(&b, "method,query,query_image,positives,first_positive_rank,first_positive_image,"
                   "first_positive_distance_m,top1_image,top1_distance_m\n");
     for (size_t m = 0; m < r->n_m; m++)
         for (size_t q = 0; q < r->n_q; q++) {
@@ -518,20 +460,20 @@ static pcanbnn_status_t write_outputs(const pcanbnn_recall_t *r, const pcanbnn_d
             pcanbnn_recall_gt_positives(gt, q, &pos, &np);
             uint32_t fr = r->m[m].first[q];
             const uint32_t *top = r->m[m].top + q * r->k;
-            sb_printf(&b, "%s,%zu,", r->m[m].name, q);
+            eval_sb_printf(&b, "%s,%zu,", r->m[m].name, q);
             sb_csv(&b, qs->v[q].image);
-            sb_printf(&b, ",%zu,%u,", np, fr);
+            eval_sb_printf(&b, ",%zu,%u,", np, fr);
             if (fr) {
                 sb_csv(&b, db->v[top[fr - 1]].image);
-                sb_printf(&b, ",%.3f,", view_dist(qs, q, db, top[fr - 1]));
+                eval_sb_printf(&b, ",%.3f,", view_dist(qs, q, db, top[fr - 1]));
             } else {
-                sb_printf(&b, ",,");
+                eval_sb_printf(&b, ",,");
             }
             if (r->k && top[0] != UINT32_MAX) {
                 sb_csv(&b, db->v[top[0]].image);
-                sb_printf(&b, ",%.3f\n", view_dist(qs, q, db, top[0]));
+                eval_sb_printf(&b, ",%.3f\n", view_dist(qs, q, db, top[0]));
             } else {
-                sb_printf(&b, ",\n");
+                eval_sb_printf(&b, ",\n");
             }
         }
     if ((st = sb_write(&b, dir, "queries.csv"))) return st;
@@ -631,7 +573,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_recall_run(pcanbnn_recall_t **out, pcanbnn_
     r->n_db = database->n;
     r->n_q = queries->n;
     r->k = r->n_db < PCANBNN_RECALL_N_MAX ? r->n_db : PCANBNN_RECALL_N_MAX;
-    if (!st) st = make_dirs(out_dir);
+    if (!st) st = eval_make_dirs(out_dir);
     if (!st)
         st = o.ground_truth ? pcanbnn_recall_gt_read(&gt, o.ground_truth, r->n_q, r->n_db)
                             : pcanbnn_recall_gt_from_poses(&gt, database, queries, o.distance_m, o.heading_deg);
