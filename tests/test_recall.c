@@ -177,7 +177,6 @@ static void make_feature_file(const char *path, size_t n, uint32_t dim)
         s = s * 6364136223846793005ull + 1442695040888963407ull;
         base[i] = (float)((double)(s >> 11) * 0x1.0p-53 - 0.5);
     }
-    fs.names = calloc(2 * n, sizeof *fs.names);
     for (size_t v = 0; v < 2 * n; v++) {
         size_t place = v % n;
         fs.off[v] = (uint32_t)(v * per);
