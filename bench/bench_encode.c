@@ -38,8 +38,8 @@ typedef struct itq_case {
 static void run_itq(void *arg)
 {
     itq_case_t *c = arg;
-    enc_rng_t r;
-    enc_rng_seed(&r, 1, 1);
+    rng_xoshiro_t r;
+    rng_xoshiro_seed(&r, 1, 1);
     if (enc_itq(c->V, c->n, c->b, ENC_ITQ_ITERS, &r, c->R, NULL))
         fprintf(stderr, "bench_encode: enc_itq: %s\n", pcanbnn_last_error());
 }

@@ -20,7 +20,7 @@
 #include "core/fileio.h"
 #include "encode/codec.h"
 #include "features/featset.h"
-#include "encode/rng.h"
+#include "core/rng.h"
 #include "pcanbnn.h"
 
 static char dir[256];
@@ -38,17 +38,17 @@ static const char *tmp_path(const char *name)
 /* Non-negative, correlated "DCNN-like" rows: ReLU of a low-rank Gaussian model plus noise. n × D. */
 static float *make_features(size_t n, size_t D, uint64_t seed)
 {
-    enc_rng_t r;
-    enc_rng_seed(&r, seed, 5);
+    rng_xoshiro_t r;
+    rng_xoshiro_seed(&r, seed, 5);
     const size_t k = 24;
     double *B = malloc(k * D * sizeof *B);
-    for (size_t i = 0; i < k * D; i++) B[i] = enc_rng_normal(&r);
+    for (size_t i = 0; i < k * D; i++) B[i] = rng_xoshiro_normal(&r);
     float *X = malloc(n * D * sizeof *X);
     double g[24];
     for (size_t i = 0; i < n; i++) {
-        for (size_t j = 0; j < k; j++) g[j] = enc_rng_normal(&r) * pow(0.85, (double)j);
+        for (size_t j = 0; j < k; j++) g[j] = rng_xoshiro_normal(&r) * pow(0.85, (double)j);
         for (size_t c = 0; c < D; c++) {
-            double s = 0.3 * enc_rng_normal(&r);
+            double s = 0.3 * rng_xoshiro_normal(&r);
             for (size_t j = 0; j < k; j++) s += g[j] * B[j * D + c];
             X[i * D + c] = (float)(s > 0 ? s : 0);
         }
@@ -327,11 +327,11 @@ static void test_determinism_and_balance(void **state)
     (void)state;
     /* Gaussian training data: ITQ and PCA-RR bits are 1 on 50 ± 5 % of the rows */
     const size_t n = 3000, D = 64, d = 32;
-    enc_rng_t r;
-    enc_rng_seed(&r, 77, 0);
+    rng_xoshiro_t r;
+    rng_xoshiro_seed(&r, 77, 0);
     float *X = malloc(n * D * sizeof *X);
     for (size_t i = 0; i < n; i++)
-        for (size_t k = 0; k < D; k++) X[i * D + k] = (float)(enc_rng_normal(&r) * (1.0 + 3.0 / (1.0 + (double)k)));
+        for (size_t k = 0; k < D; k++) X[i * D + k] = (float)(rng_xoshiro_normal(&r) * (1.0 + 3.0 / (1.0 + (double)k)));
     const pcanbnn_binarizer_t kinds[] = {PCANBNN_BINARIZER_ITQ, PCANBNN_BINARIZER_PCA_RR, PCANBNN_BINARIZER_SRP};
     for (int t = 0; t < 3; t++) {
         pcanbnn_codec_t *a = NULL, *b = NULL, *c = NULL;

@@ -15,7 +15,7 @@
 #include <cmocka.h>
 
 #include "train/binarize_train.h"
-#include "encode/rng.h"
+#include "core/rng.h"
 #include "linalg/pca.h"
 #include "pcanbnn.h"
 
@@ -23,14 +23,14 @@
  * with distinct, decaying eigenvalues in random directions. n × D floats, malloc'ed. */
 static float *make_data(size_t n, size_t D, uint64_t seed)
 {
-    enc_rng_t r;
-    enc_rng_seed(&r, seed, 99);
+    rng_xoshiro_t r;
+    rng_xoshiro_seed(&r, seed, 99);
     double *Q = malloc(D * D * sizeof *Q);
     assert_int_equal(enc_random_orthogonal(&r, D, Q), PCANBNN_OK);
     float *X = malloc(n * D * sizeof *X);
     double *g = malloc(D * sizeof *g);
     for (size_t i = 0; i < n; i++) {
-        for (size_t j = 0; j < D; j++) g[j] = enc_rng_normal(&r) * 3.0 * pow(0.8, (double)j);
+        for (size_t j = 0; j < D; j++) g[j] = rng_xoshiro_normal(&r) * 3.0 * pow(0.8, (double)j);
         for (size_t k = 0; k < D; k++) {
             double s = 0.5 + 0.01 * (double)k;
             for (size_t j = 0; j < D; j++) s += g[j] * Q[j * D + k];
@@ -232,10 +232,10 @@ static void test_pca_l2_before_and_errors(void **state)
 static void test_svd_square(void **state)
 {
     (void)state;
-    enc_rng_t r;
-    enc_rng_seed(&r, 7, 0);
+    rng_xoshiro_t r;
+    rng_xoshiro_seed(&r, 7, 0);
     double A[36], U[36], S[6], V[36];
-    for (int i = 0; i < 36; i++) A[i] = enc_rng_normal(&r);
+    for (int i = 0; i < 36; i++) A[i] = rng_xoshiro_normal(&r);
     assert_int_equal(pca_svd_square(A, 6, U, S, V), PCANBNN_OK);
     for (int i = 0; i < 6; i++)
         for (int j = 0; j < 6; j++) {
@@ -265,8 +265,8 @@ static void test_itq_oracles(void **state)
     run_pca(X, n, D, d, 0, &o);
     double *V = malloc(n * b * sizeof *V);
     for (size_t i = 0; i < n; i++) memcpy(V + i * b, o.Z + i * d, b * sizeof *V);
-    enc_rng_t r;
-    enc_rng_seed(&r, 42, 1);
+    rng_xoshiro_t r;
+    rng_xoshiro_seed(&r, 42, 1);
     double R[16 * 16], loss[2 * ENC_ITQ_ITERS + 1];
     assert_int_equal(enc_itq(V, n, b, ENC_ITQ_ITERS, &r, R, loss), PCANBNN_OK);
     check_orthogonal(R, b, 1e-9);
@@ -277,7 +277,7 @@ static void test_itq_oracles(void **state)
     assert_true(fabs(enc_itq_loss(V, n, b, R) - loss[2 * ENC_ITQ_ITERS]) <= 1e-9 * loss[0]);
     /* ITQ beats a random rotation and the identity (PCA-sign) on its own objective */
     double Q[16 * 16], I[16 * 16];
-    enc_rng_seed(&r, 43, 3);
+    rng_xoshiro_seed(&r, 43, 3);
     assert_int_equal(enc_random_orthogonal(&r, b, Q), PCANBNN_OK);
     check_orthogonal(Q, b, 1e-12);
     for (size_t i = 0; i < b * b; i++) I[i] = (i % (b + 1)) == 0;
@@ -319,11 +319,11 @@ static void test_srp_collision_probability(void **state)
     /* Pr[a bit differs] = θ/π for sign random projections; 200k planes drawn as 3125 SRP matrices of 64 bits */
     const size_t d = 128, b = 64, reps = 3125;
     double z1[128], z2[128];
-    enc_rng_t r;
-    enc_rng_seed(&r, 11, 0);
+    rng_xoshiro_t r;
+    rng_xoshiro_seed(&r, 11, 0);
     for (size_t k = 0; k < d; k++) {
-        z1[k] = enc_rng_normal(&r);
-        z2[k] = 0.75 * z1[k] + 0.5 * enc_rng_normal(&r);
+        z1[k] = rng_xoshiro_normal(&r);
+        z2[k] = 0.75 * z1[k] + 0.5 * rng_xoshiro_normal(&r);
     }
     double p = angle(z1, z2, d) / M_PI;
     double *R = malloc(d * b * sizeof *R);
@@ -420,16 +420,16 @@ static void test_rng_golden(void **state)
                                          0xf5e1923178abc8ddull};
     static const double want_n[4] = {-0.013431445750121812, -0.30065291930077542, 1.9649860298577309,
                                      -0.49830005716940795};
-    enc_rng_t r;
-    enc_rng_seed(&r, 42, 2);
-    for (int i = 0; i < 4; i++) assert_true(enc_rng_u64(&r) == want_u64[i]);
-    enc_rng_seed(&r, 42, 2);
-    for (int i = 0; i < 4; i++) assert_true(fabs(enc_rng_normal(&r) - want_n[i]) < 1e-12);
+    rng_xoshiro_t r;
+    rng_xoshiro_seed(&r, 42, 2);
+    for (int i = 0; i < 4; i++) assert_true(rng_xoshiro_u64(&r) == want_u64[i]);
+    rng_xoshiro_seed(&r, 42, 2);
+    for (int i = 0; i < 4; i++) assert_true(fabs(rng_xoshiro_normal(&r) - want_n[i]) < 1e-12);
     /* streams of one seed differ */
-    enc_rng_t a, b;
-    enc_rng_seed(&a, 42, 1);
-    enc_rng_seed(&b, 42, 2);
-    assert_true(enc_rng_u64(&a) != enc_rng_u64(&b));
+    rng_xoshiro_t a, b;
+    rng_xoshiro_seed(&a, 42, 1);
+    rng_xoshiro_seed(&b, 42, 2);
+    assert_true(rng_xoshiro_u64(&a) != rng_xoshiro_u64(&b));
 }
 
 int main(void)

@@ -251,13 +251,7 @@ typedef struct scorer {
 
 /* A fixed pseudo-random order of views, to choose among candidates of equal score without favouring the
  * relevant one (candidate 0) or any position. */
-static uint64_t view_hash(uint32_t v)
-{
-    uint64_t z = (uint64_t)v + 0x9e3779b97f4a7c15ull;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
+static uint64_t view_hash(uint32_t v) { return splitmix64_mix(v); }
 
 typedef struct cand_ord {
     double score;

@@ -22,6 +22,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "core/rng.h"
 #include "pcanbnn.h"
 
 #ifdef __cplusplus
@@ -30,25 +31,13 @@ extern "C" {
 
 /* ---- deterministic random numbers ---- */
 
-static inline uint64_t ev_mix64(uint64_t z)
-{
-    z += 0x9e3779b97f4a7c15ull;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
+/* splitmix64 (core/rng.h): ev_mix64 its mixer, ev_next one step of a stream */
+static inline uint64_t ev_mix64(uint64_t z) { return splitmix64_mix(z); }
+static inline uint64_t ev_next(uint64_t *state) { return splitmix64_next(state); }
 /* A stream keyed by (seed, purpose, index). */
 static inline uint64_t ev_stream(uint64_t seed, uint64_t purpose, uint64_t index)
 {
     return ev_mix64(ev_mix64(seed ^ ev_mix64(purpose)) ^ index);
-}
-static inline uint64_t ev_next(uint64_t *state)
-{
-    *state += 0x9e3779b97f4a7c15ull;
-    uint64_t z = *state;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
 }
 /* Uniform integer in [0, n) (n ≥ 1), unbiased by rejection. */
 static inline uint64_t ev_below(uint64_t *state, uint64_t n)

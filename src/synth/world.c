@@ -11,28 +11,23 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "core/rng.h"
 #include "synth/noise.h"
 
 #define PI_F 3.14159265358979323846
 
-/* ---- seeded generator (splitmix64) ---- */
+/* ---- seeded generator (splitmix64, core/rng.h) ---- */
 typedef struct rng {
     uint64_t s;
 } rng_t;
 
-static uint64_t rng_next(rng_t *r)
-{
-    uint64_t z = (r->s += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
+static uint64_t rng_next(rng_t *r) { return splitmix64_next(&r->s); }
 static double rng_u(rng_t *r) { return (double)(rng_next(r) >> 11) * (1.0 / 9007199254740992.0); }
 static double rng_range(rng_t *r, double a, double b) { return a + (b - a) * rng_u(r); }
 static int rng_int(rng_t *r, int n) { return (int)(rng_u(r) * n); }
 static rng_t rng_sub(uint64_t seed, uint64_t stream)
 {
-    rng_t r = {seed * 0x2545f4914f6cdd1dull + stream * 0x9e3779b97f4a7c15ull + 0x1234567ull};
+    rng_t r = {seed * 0x2545f4914f6cdd1dull + stream * RNG_GOLDEN + 0x1234567ull};
     rng_next(&r);
     return r;
 }

@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "linalg/pca.h"
 
-pcanbnn_status_t enc_random_orthogonal(enc_rng_t *rng, size_t b, double *Q)
+pcanbnn_status_t enc_random_orthogonal(rng_xoshiro_t *rng, size_t b, double *Q)
 {
     ARG_CHECK(rng && Q && b >= 1, "enc_random_orthogonal: NULL argument or b = 0");
     /* columns are drawn one at a time and orthogonalised against the previous ones; a Gaussian column is
@@ -19,7 +19,7 @@ pcanbnn_status_t enc_random_orthogonal(enc_rng_t *rng, size_t b, double *Q)
             if (tries == 100) return err_set(PCANBNN_ERR_INTERNAL, "enc_random_orthogonal: degenerate draws");
             double n0 = 0;
             for (size_t i = 0; i < b; i++) {
-                Q[i * b + j] = enc_rng_normal(rng);
+                Q[i * b + j] = rng_xoshiro_normal(rng);
                 n0 += Q[i * b + j] * Q[i * b + j];
             }
             for (int pass = 0; pass < 2; pass++)
@@ -86,7 +86,7 @@ double enc_itq_loss(const double *V, size_t n, size_t b, const double *R)
     return s;
 }
 
-pcanbnn_status_t enc_itq(const double *V, size_t n, size_t b, int iters, enc_rng_t *rng, double *R, double *loss)
+pcanbnn_status_t enc_itq(const double *V, size_t n, size_t b, int iters, rng_xoshiro_t *rng, double *R, double *loss)
 {
     ARG_CHECK(V && rng && R && n >= 1 && b >= 1 && iters >= 0, "enc_itq: bad arguments");
     double *P = malloc(n * b * sizeof *P);
@@ -157,25 +157,25 @@ pcanbnn_status_t enc_binarizer_train(pcanbnn_binarizer_t kind, const double *Z, 
     size_t rows = enc_binarizer_rows(kind, d, b);
     ARG_CHECK(rows > 0, "enc_binarizer_train: binarizer '%s' needs bits <= PCA dims (got %u bits, %zu dims)",
               pcanbnn_binarizer_name(kind) ? pcanbnn_binarizer_name(kind) : "?", b, d);
-    enc_rng_t rng;
+    rng_xoshiro_t rng;
     switch (kind) {
     case PCANBNN_BINARIZER_ITQ: {
         ARG_CHECK(Z && n >= 1, "enc_binarizer_train: ITQ needs the projected training data");
         double *V = malloc(n * b * sizeof *V);
         if (!V) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "ITQ: out of memory");
         for (size_t i = 0; i < n; i++) memcpy(V + i * b, Z + i * d, b * sizeof *V);
-        enc_rng_seed(&rng, seed, STREAM_ITQ);
+        rng_xoshiro_seed(&rng, seed, STREAM_ITQ);
         pcanbnn_status_t st = enc_itq(V, n, b, ENC_ITQ_ITERS, &rng, R, NULL);
         free(V);
         if (st) return st;
         break;
     }
     case PCANBNN_BINARIZER_SRP:
-        enc_rng_seed(&rng, seed, STREAM_SRP);
-        for (size_t i = 0; i < d * b; i++) R[i] = enc_rng_normal(&rng);
+        rng_xoshiro_seed(&rng, seed, STREAM_SRP);
+        for (size_t i = 0; i < d * b; i++) R[i] = rng_xoshiro_normal(&rng);
         break;
     case PCANBNN_BINARIZER_PCA_RR: {
-        enc_rng_seed(&rng, seed, STREAM_RR);
+        rng_xoshiro_seed(&rng, seed, STREAM_RR);
         pcanbnn_status_t st = enc_random_orthogonal(&rng, b, R);
         if (st) return st;
         break;

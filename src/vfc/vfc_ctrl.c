@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/rng.h"
 #include "vfc/vfc.h"
 
 typedef struct row_ref {
@@ -25,15 +26,6 @@ static int u32_cmp(const void *pa, const void *pb)
 {
     uint32_t a = *(const uint32_t *)pa, b = *(const uint32_t *)pb;
     return (a > b) - (a < b);
-}
-
-/* splitmix64: small, fast, and good enough to pick control points */
-static uint64_t splitmix64(uint64_t *s)
-{
-    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
 }
 
 size_t vfc_choose_ctrl(const double *X, size_t n, size_t d, size_t m, uint64_t seed, uint32_t *idx)
@@ -68,7 +60,7 @@ size_t vfc_choose_ctrl(const double *X, size_t n, size_t d, size_t m, uint64_t s
     size_t k = m < u ? m : u;
     /* partial Fisher–Yates over the unique rows */
     for (size_t i = 0; i < k; i++) {
-        size_t j = i + (size_t)(splitmix64(&s) % (uint64_t)(u - i));
+        size_t j = i + (size_t)(splitmix64_next(&s) % (uint64_t)(u - i));
         uint32_t t = uniq[i];
         uniq[i] = uniq[j];
         uniq[j] = t;
