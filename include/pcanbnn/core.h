@@ -15,8 +15,8 @@
  *  - Arrays are row-major with their shapes stated; "borrowed" pointers stay owned by the caller and are only
  *    read during the call unless the declaration says otherwise; "copied" data may be freed right after.
  *  - Threading: a context and the objects made from it may be used from several threads; calls on one context
- *    are serialised internally. Read-only objects (a built map) are shareable; scratch objects (sessions) are
- *    per thread. The library never changes OpenMP's global state.
+ *    are serialised internally. Read-only objects (a built map, a loaded or trained codec, a feature file) are
+ *    shareable; scratch objects (sessions) are per thread. The library never changes OpenMP's global state.
  *
  * Sections below are owned by modules; each is delimited by "section:" / "end:" comments.
  */
@@ -437,11 +437,13 @@ PCANBNN_API pcanbnn_status_t pcanbnn_codec_eigenvalues(const pcanbnn_codec_t *co
  *  number of training rows. Either pointer may be NULL. */
 PCANBNN_API void pcanbnn_codec_training(const pcanbnn_codec_t *codec, double *variance_kept, uint64_t *n_train);
 /** codes (n words, caller-owned; uint32_t when bits ≤ 32, else uint64_t, bit i LSB first) of X (n × D,
- *  borrowed). Not thread-safe on one codec (it owns a projector); use one codec per thread. */
-PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_encode(pcanbnn_codec_t *codec, void *codes,
+ *  borrowed). Thread-safe: a codec is complete when load or training returns it and never changes, so one codec
+ *  may be shared by any number of threads encoding at once (each gets the same codes as a lone caller). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_encode(const pcanbnn_codec_t *codec, void *codes,
                                                                    const float *X, size_t n);
-/** Z (n × pca_dims, caller-owned) = PCA projection of X (n × D, borrowed), with the codec's L2 flags. */
-PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_project(pcanbnn_codec_t *codec, float *Z,
+/** Z (n × pca_dims, caller-owned) = PCA projection of X (n × D, borrowed), with the codec's L2 flags.
+ *  Thread-safe, as pcanbnn_codec_encode. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_project(const pcanbnn_codec_t *codec, float *Z,
                                                                     const float *X, size_t n);
 
 /* ==== end: features ==== */
@@ -584,14 +586,14 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **
  *  poses: one per added image, or NULL. codec (borrowed; may be NULL for dcnn) must take the file's descriptor
  *  length and, for binary maps, make the map's bits. Images are added in batches of 512; a failure keeps the
  *  batches already added. */
-PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, pcanbnn_codec_t *codec,
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, const pcanbnn_codec_t *codec,
                                                                        const pcanbnn_features_t *feats,
                                                                        const uint32_t *images, size_t n,
                                                                        const pcanbnn_map_pose_t *poses);
 /** Experience library from a feature file (a second data set or a held-out traversal): the codes of part 0 of
  *  each image (bin) or of every part (bodw), encoded with codec; then as pcanbnn_map_set_library. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map,
-                                                                               pcanbnn_codec_t *codec,
+                                                                               const pcanbnn_codec_t *codec,
                                                                                const pcanbnn_features_t *feats);
 
 /* ---- query sessions ---- */
@@ -683,9 +685,9 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_vectors(pca
                                                                             size_t n_vectors, size_t dim);
 /** Localize from precomputed features: desc is one image's n_parts × dim descriptors (part 0 the whole image;
  *  borrowed), prepared as pcanbnn_map_add_features prepares an image, then queried as by query_codes or
- *  query_vectors. The codec is not thread-safe: use one per thread. */
+ *  query_vectors. The codec (borrowed) may be shared with other threads' sessions. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session,
-                                                                             pcanbnn_codec_t *codec,
+                                                                             const pcanbnn_codec_t *codec,
                                                                              pcanbnn_result_t *results, size_t k,
                                                                              size_t *n_results, const float *desc,
                                                                              size_t n_parts, size_t dim);
@@ -694,7 +696,7 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features(pc
  *  answered as pcanbnn_session_query_codes_batch (binary maps; results, n_results, rank_images and ranks as
  *  there) or one at a time (real-valued maps). */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features_batch(
-    pcanbnn_session_t *session, pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k, size_t *n_results,
+    pcanbnn_session_t *session, const pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k, size_t *n_results,
     const float *desc, const uint32_t *part_off, size_t n_queries, size_t dim, const uint32_t *rank_images,
     double *ranks);
 /** Score one query against a shortlist of map images only (a prior from odometry, an evaluation's candidates):

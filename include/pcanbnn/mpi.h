@@ -52,7 +52,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_mpi_set_option(pcanbnn_mpi_map_t *mm, pcanb
  *  image id), with global ranks and poses; pcanbnn_mpi_result_name names them. A query error on any rank is
  *  returned on every rank (detail: the rank and its message). */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_mpi_query_features(pcanbnn_mpi_map_t *mm,
-                                                                         pcanbnn_codec_t *codec,
+                                                                         const pcanbnn_codec_t *codec,
                                                                          pcanbnn_result_t *results, size_t k,
                                                                          size_t *n_results, const float *desc,
                                                                          size_t n_parts, size_t dim, int all);

@@ -5,7 +5,7 @@ C destroy functions), NumPy arrays are passed without copies where the C ABI rea
 shapes are checked before each call (TypeError / ValueError naming the argument), and a failing C call raises
 pcanbnn.Error with the status name and the library's detail line. cffi releases the GIL during every C call, so
 long calls (feature extraction, training, queries) let other Python threads run. Thread rules are the C
-header's: a Context, Model, Map may be shared by threads; use one Session and one Codec per thread.
+header's: a Context, Model, Map, Codec may be shared by threads; use one Session per thread.
 
     import numpy as np, pcanbnn
     with pcanbnn.Context() as ctx:
@@ -322,7 +322,7 @@ _L2 = {"none": 0, "before": 1, "after": 2, "both": 3}
 
 class Codec(_Handle):
     """PCA + binary codes. Codec.train(ctx, X, ...) or Codec.load(ctx, path); encode(X) → codes, project(X) → Z.
-    Not thread-safe: one codec per thread."""
+    Immutable once loaded or trained: one codec may be shared by threads encoding at once."""
 
     def __init__(self, ptr, ctx):
         self._ctx_ref = ctx

@@ -145,9 +145,9 @@ void pcanbnn_codec_info(const pcanbnn_codec_t *codec, size_t *D, size_t *pca_dim
     pcanbnn_binarizer_t *binarizer, unsigned *flags);
 pcanbnn_status_t pcanbnn_codec_eigenvalues(const pcanbnn_codec_t *codec, double *out, size_t count);
 void pcanbnn_codec_training(const pcanbnn_codec_t *codec, double *variance_kept, uint64_t *n_train);
-pcanbnn_status_t pcanbnn_codec_encode(pcanbnn_codec_t *codec, void *codes,
+pcanbnn_status_t pcanbnn_codec_encode(const pcanbnn_codec_t *codec, void *codes,
     const float *X, size_t n);
-pcanbnn_status_t pcanbnn_codec_project(pcanbnn_codec_t *codec, float *Z,
+pcanbnn_status_t pcanbnn_codec_project(const pcanbnn_codec_t *codec, float *Z,
     const float *X, size_t n);
 typedef struct pcanbnn_map pcanbnn_map_t;
 typedef struct pcanbnn_session pcanbnn_session_t;
@@ -219,12 +219,12 @@ pcanbnn_status_t pcanbnn_map_codec(const pcanbnn_map_t *map, const void **data, 
 pcanbnn_status_t pcanbnn_map_save(const pcanbnn_map_t *map, const char *path);
 pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
     const char *path);
-pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, pcanbnn_codec_t *codec,
+pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, const pcanbnn_codec_t *codec,
     const pcanbnn_features_t *feats,
     const uint32_t *images, size_t n,
     const pcanbnn_map_pose_t *poses);
 pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map,
-    pcanbnn_codec_t *codec,
+    const pcanbnn_codec_t *codec,
     const pcanbnn_features_t *feats);
 typedef enum pcanbnn_search {
     PCANBNN_SEARCH_AUTO = 0,
@@ -276,12 +276,12 @@ pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *session,
     const float *vectors,
     size_t n_vectors, size_t dim);
 pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session,
-    pcanbnn_codec_t *codec,
+    const pcanbnn_codec_t *codec,
     pcanbnn_result_t *results, size_t k,
     size_t *n_results, const float *desc,
     size_t n_parts, size_t dim);
 pcanbnn_status_t pcanbnn_session_query_features_batch(
-    pcanbnn_session_t *session, pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k, size_t *n_results,
+    pcanbnn_session_t *session, const pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k, size_t *n_results,
     const float *desc, const uint32_t *part_off, size_t n_queries, size_t dim, const uint32_t *rank_images,
     double *ranks);
 pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *session,

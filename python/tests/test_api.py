@@ -128,7 +128,7 @@ def test_sessions_per_thread(ctx, places):
     got = {}
 
     def work(t):
-        s = pcanbnn.Session(m)  # one session and one codec per thread
+        s = pcanbnn.Session(m)  # one session per thread; map and codec shared
         got[t] = s.query(q, k=1).ids[:, 0]
 
     ts = [threading.Thread(target=work, args=(t,)) for t in range(3)]

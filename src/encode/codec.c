@@ -1,5 +1,6 @@
 /* codec.c — save, load and run a PCA + binary-code codec (docs/algorithms.md §2.2, §2.3). Training (PCA with Eigen,
- * ITQ) is in the full library: train/codec_train.c. */
+ * ITQ) is in the full library: train/codec_train.c. A codec is complete when load or training returns it (its
+ * projector included, codec_ready) and never changes afterwards, so encode/project may run on many threads. */
 #include "encode/codec.h"
 
 #include <inttypes.h>
@@ -176,6 +177,8 @@ static pcanbnn_status_t codec_parse(pcanbnn_codec_t **out, pcanbnn_context_t *ct
     c->n_train = get_u64(h + 56);
     uint64_t tv = get_u64(h + 64);
     memcpy(&c->total_var, &tv, 8);
+    st = codec_ready(c);
+    if (st) goto fail;
 #undef FAIL
     *out = c;
     return PCANBNN_OK;
@@ -226,29 +229,29 @@ PCANBNN_API pcanbnn_status_t pcanbnn_codec_eigenvalues(const pcanbnn_codec_t *co
     return PCANBNN_OK;
 }
 
-static pcanbnn_status_t ensure_projector(pcanbnn_codec_t *c)
+pcanbnn_status_t codec_ready(pcanbnn_codec_t *c)
 {
     if (c->proj) return PCANBNN_OK;
-    return pcanbnn_projector_create(&c->proj, c->ctx, c->mean, c->W, c->D, c->d, c->R, c->d_prime, c->bits, c->flags);
+    pcanbnn_status_t st =
+        pcanbnn_projector_create(&c->proj, c->ctx, c->mean, c->W, c->D, c->d, c->R, c->d_prime, c->bits, c->flags);
+    return st ? err_prefix(st, "codec") : st;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_codec_encode(pcanbnn_codec_t *codec, void *codes, const float *X, size_t n)
+PCANBNN_API pcanbnn_status_t pcanbnn_codec_encode(const pcanbnn_codec_t *codec, void *codes, const float *X,
+                                                  size_t n)
 {
     ARG_CHECK(codec, "pcanbnn_codec_encode: codec is NULL");
     ARG_CHECK((codes && X) || n == 0, "pcanbnn_codec_encode: NULL codes or X");
     if (n == 0) return PCANBNN_OK;
-    pcanbnn_status_t st = ensure_projector(codec);
-    if (st) return err_prefix(st, "codec");
     return pcanbnn_projector_encode(codec->proj, codes, X, n);
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_codec_project(pcanbnn_codec_t *codec, float *Z, const float *X, size_t n)
+PCANBNN_API pcanbnn_status_t pcanbnn_codec_project(const pcanbnn_codec_t *codec, float *Z, const float *X,
+                                                   size_t n)
 {
     ARG_CHECK(codec, "pcanbnn_codec_project: codec is NULL");
     ARG_CHECK((Z && X) || n == 0, "pcanbnn_codec_project: NULL Z or X");
     if (n == 0) return PCANBNN_OK;
-    pcanbnn_status_t st = ensure_projector(codec);
-    if (st) return err_prefix(st, "codec");
     return pcanbnn_projector_project(codec->proj, Z, X, n);
 }
 

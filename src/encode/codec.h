@@ -36,12 +36,16 @@ struct pcanbnn_codec {
     float *W;                   /* D × d */
     float *R;                   /* d' × bits */
     double *lambda;             /* d */
-    pcanbnn_projector_t *proj;  /* made on first encode/project */
+    pcanbnn_projector_t *proj;  /* made by codec_ready, before the codec is handed out; thread-safe */
 };
 
 /* A codec of that shape with its arrays allocated (contents unset; binarizer settings zero), or NULL when out of
  * memory. Free with pcanbnn_codec_destroy. */
 pcanbnn_codec_t *codec_new(pcanbnn_context_t *ctx, uint32_t D, uint32_t d, uint32_t bits, uint32_t d_prime);
+
+/* Make the codec's projector from its arrays (mean, W, R, flags): the last step of every path that hands out a
+ * codec (load, train, derive), after which the codec is immutable. Failure leaves c without a projector. */
+pcanbnn_status_t codec_ready(pcanbnn_codec_t *c);
 
 /* Bytes of the codec file of `c` (header + payload). */
 size_t codec_file_size(const pcanbnn_codec_t *c);

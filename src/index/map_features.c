@@ -48,7 +48,7 @@ uint32_t mapf_rows_of(const pcanbnn_map_t *m, uint32_t parts)
     return parts ? 1 : 0;
 }
 
-pcanbnn_status_t mapf_prepare_rows(const pcanbnn_map_t *m, pcanbnn_codec_t *codec, const float *rows, size_t total,
+pcanbnn_status_t mapf_prepare_rows(const pcanbnn_map_t *m, const pcanbnn_codec_t *codec, const float *rows, size_t total,
                                    size_t D, unsigned d, uint32_t *codes, float *vecs, float *scratch)
 {
     if (map_is_binary(m)) return pcanbnn_codec_encode(codec, codes, rows, total);
@@ -64,7 +64,7 @@ pcanbnn_status_t mapf_prepare_rows(const pcanbnn_map_t *m, pcanbnn_codec_t *code
     return PCANBNN_OK;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, pcanbnn_codec_t *codec,
+PCANBNN_API pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, const pcanbnn_codec_t *codec,
                                                       const pcanbnn_features_t *feats, const uint32_t *images,
                                                       size_t n, const pcanbnn_map_pose_t *poses)
 {
@@ -127,7 +127,7 @@ done:
     return st;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map, pcanbnn_codec_t *codec,
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map, const pcanbnn_codec_t *codec,
                                                               const pcanbnn_features_t *feats)
 {
     ARG_CHECK(map && codec && feats, "pcanbnn_map_set_library_features: NULL argument");

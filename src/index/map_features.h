@@ -12,7 +12,7 @@ pcanbnn_status_t mapf_check_codec(const pcanbnn_map_t *m, const pcanbnn_codec_t 
 uint32_t mapf_rows_of(const pcanbnn_map_t *m, uint32_t parts);
 /* Turn `total` descriptor rows (D floats each) into codes (binary maps) or d-dimensional vectors; `scratch` holds
  * total × the codec's PCA dims floats for projecting methods. */
-pcanbnn_status_t mapf_prepare_rows(const pcanbnn_map_t *m, pcanbnn_codec_t *codec, const float *rows, size_t total,
+pcanbnn_status_t mapf_prepare_rows(const pcanbnn_map_t *m, const pcanbnn_codec_t *codec, const float *rows, size_t total,
                                    size_t D, unsigned d, uint32_t *codes, float *vecs, float *scratch);
 
 #endif

@@ -332,7 +332,7 @@ static int owner_of(const pcanbnn_mpi_map_t *mm, uint32_t id, size_t *shard)
 }
 
 /* Local part of a query: this rank's shards (share lo .. hi − 1) into one list in *buf; error into buf->err. */
-static void local_query(pcanbnn_mpi_map_t *mm, topk_t *buf, size_t k, pcanbnn_codec_t *codec, const float *desc,
+static void local_query(pcanbnn_mpi_map_t *mm, topk_t *buf, size_t k, const pcanbnn_codec_t *codec, const float *desc,
                         size_t n_parts, size_t dim, const uint32_t *codes, size_t n_codes, size_t lo, size_t hi)
 {
     size_t ns = hi - lo;
@@ -348,7 +348,7 @@ static void local_query(pcanbnn_mpi_map_t *mm, topk_t *buf, size_t k, pcanbnn_co
         if (codes) {
             st = pcanbnn_session_query_codes(mm->ses[s], lists + at, k, &counts[s - lo], codes, n_codes);
         } else {
-            pcanbnn_codec_t *c = codec;
+            const pcanbnn_codec_t *c = codec;
             if (!c) {
                 const void *data;
                 size_t size;
@@ -480,7 +480,7 @@ static pcanbnn_status_t finish(pcanbnn_mpi_map_t *mm, topk_t *m, int all, pcanbn
     return st;
 }
 
-static pcanbnn_status_t query(pcanbnn_mpi_map_t *mm, pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k,
+static pcanbnn_status_t query(pcanbnn_mpi_map_t *mm, const pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k,
                               size_t *n_results, const float *desc, size_t n_parts, size_t dim, const uint32_t *codes,
                               size_t n_codes, int all)
 {
@@ -547,7 +547,7 @@ static pcanbnn_status_t query(pcanbnn_mpi_map_t *mm, pcanbnn_codec_t *codec, pca
     return st;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_mpi_query_features(pcanbnn_mpi_map_t *mm, pcanbnn_codec_t *codec,
+PCANBNN_API pcanbnn_status_t pcanbnn_mpi_query_features(pcanbnn_mpi_map_t *mm, const pcanbnn_codec_t *codec,
                                                         pcanbnn_result_t *results, size_t k, size_t *n_results,
                                                         const float *desc, size_t n_parts, size_t dim, int all)
 {

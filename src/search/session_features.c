@@ -8,7 +8,7 @@
 #include "index/map_features.h"
 #include "search/session.h"
 
-PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session, pcanbnn_codec_t *codec,
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session, const pcanbnn_codec_t *codec,
                                                             pcanbnn_result_t *results, size_t k, size_t *n_results,
                                                             const float *desc, size_t n_parts, size_t dim)
 {
@@ -38,7 +38,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *s
     return st;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features_batch(pcanbnn_session_t *session, pcanbnn_codec_t *codec,
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features_batch(pcanbnn_session_t *session, const pcanbnn_codec_t *codec,
                                                                   pcanbnn_result_t *results, size_t k,
                                                                   size_t *n_results, const float *desc,
                                                                   const uint32_t *part_off, size_t n_queries,

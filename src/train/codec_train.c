@@ -36,6 +36,7 @@ static void codec_set_binarizer(pcanbnn_codec_t *c, const double *R, pcanbnn_bin
 /* Hand over c (or free it on failure). */
 static pcanbnn_status_t codec_finish(pcanbnn_status_t st, pcanbnn_codec_t *c, pcanbnn_codec_t **out)
 {
+    if (!st) st = codec_ready(c); /* complete before it is handed out: immutable from here on */
     if (st) {
         pcanbnn_codec_destroy(c);
         return st;
