@@ -1,9 +1,9 @@
-/* dense_api.c — public dense layer calls: argument checks and dispatch to the OpenCL or the host path. */
+/* dense_api.c — public dense layer calls: argument checks and dispatch to the OpenCL or the host path
+ * (capi/backend.h). The OpenCL dense object holds no lock of its own: its calls run under the context's. */
 #include <stdint.h>
 #include <stdlib.h>
 
-#include "core/error.h"
-#include "core/context.h"
+#include "capi/backend.h"
 #include "host/dense.h"
 #ifndef PCANBNN_NO_OPENCL
 #include "cl/cl_dense.h"
@@ -39,19 +39,12 @@ PCANBNN_API pcanbnn_status_t pcanbnn_dense_create(pcanbnn_dense_t **out, pcanbnn
     d->N = N;
     d->K = K;
     d->act = act;
-    pcanbnn_status_t st;
-#ifndef PCANBNN_NO_OPENCL
-    if (ctx->backend == PCANBNN_BACKEND_OPENCL) {
-        pthread_mutex_lock(&ctx->lock);
-        st = cl_dense_create(&d->cl, ctx->cl, W, bias, N, K, act, ctx_threads(ctx));
-        pthread_mutex_unlock(&ctx->lock);
-    } else
-#endif
-        st = host_dense_init(&d->host, W, bias, N, K, act, ctx_threads(ctx));
-    if (st != PCANBNN_OK) {
-        free(d);
-        return err_prefix(st, "pcanbnn_dense_create(%zu × %zu)", N, K);
-    }
+    const int dev = capi_on_device(ctx);
+    if (dev) pthread_mutex_lock(&ctx->lock);
+    pcanbnn_status_t st = CAPI_BACKEND(dev, cl_dense_create(&d->cl, ctx->cl, W, bias, N, K, act, ctx_threads(ctx)),
+                                       host_dense_init(&d->host, W, bias, N, K, act, ctx_threads(ctx)));
+    if (dev) pthread_mutex_unlock(&ctx->lock);
+    if (st) return capi_failed(st, d, "pcanbnn_dense_create(%zu × %zu)", N, K);
     *out = d;
     return PCANBNN_OK;
 }
@@ -59,13 +52,11 @@ PCANBNN_API pcanbnn_status_t pcanbnn_dense_create(pcanbnn_dense_t **out, pcanbnn
 PCANBNN_API void pcanbnn_dense_destroy(pcanbnn_dense_t *dense)
 {
     if (!dense) return;
-#ifndef PCANBNN_NO_OPENCL
-    if (dense->cl) {
+    if (CAPI_HAS_DEVICE(dense)) {
         pthread_mutex_lock(&dense->ctx->lock);
-        cl_dense_destroy(dense->cl);
+        CAPI_DEVICE_ONLY(cl_dense_destroy(dense->cl));
         pthread_mutex_unlock(&dense->ctx->lock);
     }
-#endif
     host_dense_release(&dense->host);
     free(dense);
 }
@@ -83,14 +74,10 @@ PCANBNN_API pcanbnn_status_t pcanbnn_dense_forward(pcanbnn_dense_t *dense, float
               dense->K);
     ARG_CHECK(B <= DENSE_MAX_ELEMS / dense->N, "pcanbnn_dense_forward: B × N = %zu × %zu exceeds 2^31 outputs", B,
               dense->N);
-    pcanbnn_status_t st;
-#ifndef PCANBNN_NO_OPENCL
-    if (dense->cl) {
-        pthread_mutex_lock(&dense->ctx->lock);
-        st = cl_dense_forward(dense->cl, Y, X, B, pool);
-        pthread_mutex_unlock(&dense->ctx->lock);
-    } else
-#endif
-        st = host_dense_forward(&dense->host, Y, X, B, pool, ctx_threads(dense->ctx));
+    const int dev = CAPI_HAS_DEVICE(dense);
+    if (dev) pthread_mutex_lock(&dense->ctx->lock);
+    pcanbnn_status_t st = CAPI_BACKEND(dev, cl_dense_forward(dense->cl, Y, X, B, pool),
+                                       host_dense_forward(&dense->host, Y, X, B, pool, ctx_threads(dense->ctx)));
+    if (dev) pthread_mutex_unlock(&dense->ctx->lock);
     return st == PCANBNN_OK ? st : err_prefix(st, "pcanbnn_dense_forward(B = %zu)", B);
 }

@@ -1,13 +1,12 @@
 /* hamming_api.c — public ADC-minima calls (pcanbnn_hamdb_*): argument checks and dispatch to the OpenCL or the
- * host path. Both paths compute the same exact integers (src/host/hamming.h, kernels/hamming.cl).
+ * host path (capi/backend.h). Both paths compute the same exact integers (src/host/hamming.h, kernels/hamming.cl).
  *
  * One rule the header leaves open: when a query has no codes and image j has none either, the score is
  * PCANBNN_SCORE_EMPTY (an empty image is never scored, whatever the query). */
 #include <stdint.h>
 #include <stdlib.h>
 
-#include "core/error.h"
-#include "core/context.h"
+#include "capi/backend.h"
 #include "capi/hamdb.h"
 #include "host/hamming.h"
 #ifndef PCANBNN_NO_OPENCL
@@ -85,18 +84,11 @@ static pcanbnn_status_t hamdb_make(pcanbnn_hamdb_t **out, pcanbnn_context_t *ctx
     db->bits = bits;
     db->n_images = n_images;
     db->n_codes = n_codes;
-    pcanbnn_status_t st;
-#ifndef PCANBNN_NO_OPENCL
-    if (ctx->backend == PCANBNN_BACKEND_OPENCL)
-        st = cl_hamming_create_sliced(&db->cl, ctx->cl, &ctx->lock, lay, codes, off, n_images, bits,
-                                      ctx_threads(ctx));
-    else
-#endif
-        st = host_hamming_init_sliced(&db->host, lay, codes, off, n_images, bits, ctx_threads(ctx));
-    if (st != PCANBNN_OK) {
-        free(db);
-        return err_prefix(st, "pcanbnn_hamdb_create(%zu images, %u bits)", n_images, bits);
-    }
+    pcanbnn_status_t st = CAPI_BACKEND(
+        capi_on_device(ctx),
+        cl_hamming_create_sliced(&db->cl, ctx->cl, &ctx->lock, lay, codes, off, n_images, bits, ctx_threads(ctx)),
+        host_hamming_init_sliced(&db->host, lay, codes, off, n_images, bits, ctx_threads(ctx)));
+    if (st) return capi_failed(st, db, "pcanbnn_hamdb_create(%zu images, %u bits)", n_images, bits);
     *out = db;
     return PCANBNN_OK;
 }
@@ -104,9 +96,7 @@ static pcanbnn_status_t hamdb_make(pcanbnn_hamdb_t **out, pcanbnn_context_t *ctx
 PCANBNN_API void pcanbnn_hamdb_destroy(pcanbnn_hamdb_t *db)
 {
     if (!db) return;
-#ifndef PCANBNN_NO_OPENCL
-    cl_hamming_destroy(db->cl);
-#endif
+    CAPI_DEVICE_ONLY(cl_hamming_destroy(db->cl));
     host_hamming_release(&db->host);
     free(db);
 }
@@ -140,12 +130,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_hamdb_scores(pcanbnn_hamdb_t *db, uint32_t 
     size_t bad = a1 > a0 ? first_overwide(q_codes, db->bits, a0, a1) : SIZE_MAX;
     ARG_CHECK(bad == SIZE_MAX, "pcanbnn_hamdb_scores: q_codes[%zu] = 0x%llx has bits set above bit %u", bad,
               bad == SIZE_MAX ? 0ull : (unsigned long long)word_at(q_codes, db->bits, bad), db->bits - 1);
-#ifndef PCANBNN_NO_OPENCL
-    if (db->cl) {
-        pcanbnn_status_t st = cl_hamming_scores(db->cl, scores, minima, q_codes, q_off, nq, radius);
-        return st ? err_prefix(st, "pcanbnn_hamdb_scores(%zu queries × %zu images)", nq, db->n_images) : st;
-    }
-#endif
-    host_hamming_scores(&db->host, scores, minima, q_codes, q_off, nq, radius, ctx_threads(db->ctx));
-    return PCANBNN_OK;
+    pcanbnn_status_t st = CAPI_BACKEND(
+        CAPI_HAS_DEVICE(db), cl_hamming_scores(db->cl, scores, minima, q_codes, q_off, nq, radius),
+        (host_hamming_scores(&db->host, scores, minima, q_codes, q_off, nq, radius, ctx_threads(db->ctx)), PCANBNN_OK));
+    return st ? err_prefix(st, "pcanbnn_hamdb_scores(%zu queries × %zu images)", nq, db->n_images) : st;
 }

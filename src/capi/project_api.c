@@ -1,11 +1,10 @@
 /* project_api.c — public projector calls (pcanbnn_projector_*): argument checks and dispatch to the OpenCL or the
- * host path (src/cl/cl_project.c, src/host/project.c). */
+ * host path (capi/backend.h; src/cl/cl_project.c, src/host/project.c). */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 
-#include "core/error.h"
-#include "core/context.h"
+#include "capi/backend.h"
 #include "host/project.h"
 #ifndef PCANBNN_NO_OPENCL
 #include "cl/cl_project.h"
@@ -70,17 +69,11 @@ PCANBNN_API pcanbnn_status_t pcanbnn_projector_create(pcanbnn_projector_t **out,
     p->dp = bits ? d_prime : 0;
     p->bits = bits;
     p->flags = flags;
-    pcanbnn_status_t st;
-#ifndef PCANBNN_NO_OPENCL
-    if (ctx->backend == PCANBNN_BACKEND_OPENCL)
-        st = cl_project_create(&p->cl, ctx->cl, &ctx->lock, mean, P, D, d, R, p->dp, bits, flags, ctx_threads(ctx));
-    else
-#endif
-        st = host_project_init(&p->host, mean, P, D, d, R, p->dp, bits, flags, ctx_threads(ctx));
-    if (st != PCANBNN_OK) {
-        free(p);
-        return err_prefix(st, "pcanbnn_projector_create(%zu → %zu)", D, d);
-    }
+    pcanbnn_status_t st = CAPI_BACKEND(
+        capi_on_device(ctx),
+        cl_project_create(&p->cl, ctx->cl, &ctx->lock, mean, P, D, d, R, p->dp, bits, flags, ctx_threads(ctx)),
+        host_project_init(&p->host, mean, P, D, d, R, p->dp, bits, flags, ctx_threads(ctx)));
+    if (st) return capi_failed(st, p, "pcanbnn_projector_create(%zu → %zu)", D, d);
     *out = p;
     return PCANBNN_OK;
 }
@@ -88,9 +81,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_projector_create(pcanbnn_projector_t **out,
 PCANBNN_API void pcanbnn_projector_destroy(pcanbnn_projector_t *proj)
 {
     if (!proj) return;
-#ifndef PCANBNN_NO_OPENCL
-    cl_project_destroy(proj->cl);
-#endif
+    CAPI_DEVICE_ONLY(cl_project_destroy(proj->cl));
     host_project_release(&proj->host);
     free(proj);
 }
@@ -110,12 +101,20 @@ PCANBNN_API pcanbnn_status_t pcanbnn_projector_project(pcanbnn_projector_t *proj
     ARG_CHECK(Z, "pcanbnn_projector_project: Z is NULL");
     pcanbnn_status_t st = check_rows(proj, X, n, "pcanbnn_projector_project");
     if (st) return st;
-#ifndef PCANBNN_NO_OPENCL
-    if (proj->cl) st = cl_project_run(proj->cl, Z, NULL, X, n, ctx_threads(proj->ctx));
-    else
-#endif
-        st = host_project_run(&proj->host, Z, X, n, ctx_threads(proj->ctx));
+    st = CAPI_BACKEND(CAPI_HAS_DEVICE(proj), cl_project_run(proj->cl, Z, NULL, X, n, ctx_threads(proj->ctx)),
+                      host_project_run(&proj->host, Z, X, n, ctx_threads(proj->ctx)));
     return st ? err_prefix(st, "pcanbnn_projector_project(%zu rows)", n) : st;
+}
+
+/* The host path of encode: the projection, then the signs of its first d' coordinates rotated by R. */
+static pcanbnn_status_t host_encode(pcanbnn_projector_t *proj, void *codes, const float *X, size_t n)
+{
+    float *Z = malloc(n * proj->d * sizeof *Z);
+    if (!Z) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "out of memory for %zu rows", n);
+    pcanbnn_status_t st = host_project_run(&proj->host, Z, X, n, ctx_threads(proj->ctx));
+    if (!st) host_project_codes(&proj->host, codes, Z, n, ctx_threads(proj->ctx));
+    free(Z);
+    return st;
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_projector_encode(pcanbnn_projector_t *proj, void *codes, const float *X,
@@ -126,16 +125,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_projector_encode(pcanbnn_projector_t *proj,
     ARG_CHECK(proj->bits, "pcanbnn_projector_encode: this projector makes no codes (created with bits = 0)");
     pcanbnn_status_t st = check_rows(proj, X, n, "pcanbnn_projector_encode");
     if (st) return st;
-#ifndef PCANBNN_NO_OPENCL
-    if (proj->cl) {
-        st = cl_project_run(proj->cl, NULL, codes, X, n, ctx_threads(proj->ctx));
-        return st ? err_prefix(st, "pcanbnn_projector_encode(%zu rows)", n) : st;
-    }
-#endif
-    float *Z = malloc(n * proj->d * sizeof *Z);
-    if (!Z) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "pcanbnn_projector_encode: out of memory for %zu rows", n);
-    st = host_project_run(&proj->host, Z, X, n, ctx_threads(proj->ctx));
-    if (!st) host_project_codes(&proj->host, codes, Z, n, ctx_threads(proj->ctx));
-    free(Z);
+    st = CAPI_BACKEND(CAPI_HAS_DEVICE(proj), cl_project_run(proj->cl, NULL, codes, X, n, ctx_threads(proj->ctx)),
+                      host_encode(proj, codes, X, n));
     return st ? err_prefix(st, "pcanbnn_projector_encode(%zu rows)", n) : st;
 }
