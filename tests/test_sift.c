@@ -276,7 +276,7 @@ static void test_errors_name_the_path(void **state)
     assert_non_null(f);
     fputs("this is not an image", f);
     fclose(f);
-    assert_int_equal(cvsift_detect(junk, 0, &k), PCANBNN_ERR_IO);
+    assert_int_equal(cvsift_detect(junk, 0, &k), PCANBNN_ERR_FORMAT); /* not an image (cv/image_io.h) */
     assert_non_null(strstr(pcanbnn_last_error(), junk));
     unlink(junk);
 

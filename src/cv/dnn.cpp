@@ -233,20 +233,15 @@ pcanbnn_status_t cv_image_read(const char *path, cv_image_t *out)
 {
     ARG_CHECK(path && out, "cv_image_read: path or out is NULL");
     return dnn_guard("cv_image_read", [&]() -> pcanbnn_status_t {
-        pcanbnn_status_t st = check_file(path, "image");
-        if (!st) st = cvio_check_image(path);
+        cv::Mat img;
+        uint8_t *data = NULL;
+        pcanbnn_status_t st = cvio_decode(path, 3, img);
+        if (!st) st = cvio_copy_pixels(img, path, &data);
         if (st) return st;
-        cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
-        if (img.empty() || img.type() != CV_8UC3)
-            return err_set(PCANBNN_ERR_FORMAT, "%s: cannot decode the image", path);
-        size_t stride = (size_t)img.cols * 3;
-        uint8_t *data = (uint8_t *)malloc(stride * (size_t)img.rows);
-        if (!data) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: %d×%d image", path, img.cols, img.rows);
-        for (int r = 0; r < img.rows; r++) memcpy(data + r * stride, img.ptr<uint8_t>(r), stride);
         out->data = data;
         out->width = img.cols;
         out->height = img.rows;
-        out->stride = stride;
+        out->stride = (size_t)img.cols * 3;
         return PCANBNN_OK;
     });
 }

@@ -1,4 +1,13 @@
-/* image_io.h — 8-bit image files through OpenCV imgcodecs (internal C interface over C++). */
+/* image_io.h — 8-bit image files through OpenCV imgcodecs (internal C interface over C++), and the one image-decode
+ * adapter every reader of image files goes through (cvio_decode, C++ only).
+ *
+ * One error mapping for images, each detail naming the file:
+ *   missing       PCANBNN_ERR_NOT_FOUND  "F: no such image file"
+ *   unreadable    PCANBNN_ERR_IO         "F: cannot read the image file: <reason>" (permissions, I/O error), or
+ *                                        "F: is a <kind>, not a regular file (refusing to read it)"
+ *   too large     PCANBNN_ERR_FORMAT     "F: the header says W x H pixels, more than the limit of N (...)"
+ *   not an image  PCANBNN_ERR_FORMAT     "F: not an image (no decoder of OpenCV reads it)"
+ *   out of memory PCANBNN_ERR_OUT_OF_MEMORY, and any other OpenCV failure PCANBNN_ERR_BACKEND with its text. */
 #ifndef PCANBNN_CV_IMAGE_IO_H
 #define PCANBNN_CV_IMAGE_IO_H
 
@@ -28,6 +37,16 @@ int cvio_header_size(const uint8_t *b, size_t n, uint64_t *width, uint64_t *heig
 
 #ifdef __cplusplus
 }
+
+#include <opencv2/core.hpp>
+
+/* Decode an image file as 8-bit gray (channels = 1, CV_8UC1) or BGR (channels = 3, CV_8UC3) into img, with the
+ * checks and error mapping above (the pixel cap is checked from the header before the decoder runs). Catches all
+ * exceptions; img is left empty on failure. */
+pcanbnn_status_t cvio_decode(const char *path, int channels, cv::Mat &img);
+
+/* Copy img's rows (8-bit, any channel count) into one malloc'ed buffer of rows × cols × channels bytes. */
+pcanbnn_status_t cvio_copy_pixels(const cv::Mat &img, const char *path, uint8_t **pix);
 #endif
 
 #endif

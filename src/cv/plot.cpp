@@ -3,7 +3,6 @@
 #include "core/cxx_guard.hpp"
 #include "cv/plot.h"
 
-#include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
@@ -19,6 +18,7 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "cv/image_io.h"
 
 namespace {
 
@@ -302,11 +302,8 @@ pcanbnn_status_t draw_montage(const char *path, const char *title, const char *c
     for (size_t i = 0; i < n; i++) {
         int r = (int)(i / cols), c = (int)(i % cols);
         cv::Rect cell(pad + c * (cw + pad), top + pad + r * (cell_h + pad), cw, ch);
-        cv::Mat im;
-        if (images[i]) {
-            struct stat stt;
-            if (stat(images[i], &stt) == 0) im = cv::imread(images[i], cv::IMREAD_COLOR);
-        }
+        cv::Mat im; /* a missing or unreadable image gets a grey "missing" cell, not an error */
+        if (images[i] && cvio_decode(images[i], 3, im) != PCANBNN_OK) pcanbnn_clear_error();
         if (im.empty()) {
             img(cell) = cv::Scalar(200, 200, 200);
             text(img, "missing", cv::Point(cell.x + 8, cell.y + ch / 2), fs, 1, cv::Scalar(0, 0, 160));
@@ -353,10 +350,8 @@ extern "C" pcanbnn_status_t plot_png_stats(const char *png_path, int *width, int
 {
     ARG_CHECK(png_path && width && height && variance, "plot_png_stats: NULL argument");
     return plot_guard(png_path, [&] {
-        struct stat stt;
-        if (stat(png_path, &stt) != 0) return err_set(PCANBNN_ERR_NOT_FOUND, "%s: no such file", png_path);
-        cv::Mat g = cv::imread(png_path, cv::IMREAD_GRAYSCALE);
-        if (g.empty()) return err_set(PCANBNN_ERR_FORMAT, "%s: not a readable image", png_path);
+        cv::Mat g;
+        if (pcanbnn_status_t st = cvio_decode(png_path, 1, g)) return st;
         cv::Scalar mean, sd;
         cv::meanStdDev(g, mean, sd);
         *width = g.cols;

@@ -9,7 +9,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -395,21 +394,10 @@ extern "C" pcanbnn_status_t cvp_read_bgr(const char *path, uint8_t **bgr, int *w
 {
     ARG_CHECK(path && bgr && w && h, "cvp_read_bgr: NULL argument");
     return cvp_guard(path, [&]() -> pcanbnn_status_t {
-        struct stat st;
-        if (stat(path, &st) != 0) {
-            if (errno == ENOENT || errno == ENOTDIR)
-                return err_set(PCANBNN_ERR_NOT_FOUND, "%s: no such image file", path);
-            return err_set(PCANBNN_ERR_IO, "%s: cannot access image: %s", path, strerror(errno));
-        }
-        if (!S_ISREG(st.st_mode)) return err_set(PCANBNN_ERR_IO, "%s: not a regular file", path);
-        if (pcanbnn_status_t pst = cvio_check_image(path)) return pst;
-        cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
-        if (img.empty()) return err_set(PCANBNN_ERR_FORMAT, "%s: cannot decode the image", path);
-        size_t row = (size_t)img.cols * 3;
-        uint8_t *buf = (uint8_t *)std::malloc(row * (size_t)img.rows);
-        if (!buf) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-        for (int y = 0; y < img.rows; y++) std::memcpy(buf + row * (size_t)y, img.ptr<uint8_t>(y), row);
-        *bgr = buf;
+        cv::Mat img;
+        pcanbnn_status_t st = cvio_decode(path, 3, img);
+        if (!st) st = cvio_copy_pixels(img, path, bgr);
+        if (st) return st;
         *w = img.cols;
         *h = img.rows;
         return PCANBNN_OK;

@@ -3,9 +3,7 @@
 #include "core/cxx_guard.hpp"
 #include "cv/sift.h"
 
-#include <sys/stat.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -28,22 +26,6 @@ namespace {
 template <typename F> pcanbnn_status_t cvsift_guard(const char *what, F &&body)
 {
     return cxx_guard("OpenCV", what, std::forward<F>(body));
-}
-
-/* Read an image, telling "missing" from "present but not decodable". */
-pcanbnn_status_t read_image(const char *path, int flags, cv::Mat &img)
-{
-    struct stat st;
-    if (stat(path, &st) != 0) {
-        if (errno == ENOENT || errno == ENOTDIR)
-            return err_set(PCANBNN_ERR_NOT_FOUND, "%s: no such image file", path);
-        return err_set(PCANBNN_ERR_IO, "%s: cannot access image: %s", path, strerror(errno));
-    }
-    if (!S_ISREG(st.st_mode)) return err_set(PCANBNN_ERR_IO, "%s: not a regular file", path);
-    if (pcanbnn_status_t pst = cvio_check_image(path)) return pst;
-    img = cv::imread(path, flags);
-    if (img.empty()) return err_set(PCANBNN_ERR_IO, "%s: cannot read or decode the image", path);
-    return PCANBNN_OK;
 }
 
 pcanbnn_status_t detect_mat(const cv::Mat &gray, int max_keypoints, cv_keypoints_t *out)
@@ -86,7 +68,7 @@ extern "C" pcanbnn_status_t cvsift_detect(const char *image_path, int max_keypoi
     ARG_CHECK(max_keypoints >= 0, "cvsift_detect: max_keypoints must be >= 0, got %d", max_keypoints);
     return cvsift_guard(image_path, [&]() -> pcanbnn_status_t {
         cv::Mat gray;
-        pcanbnn_status_t st = read_image(image_path, cv::IMREAD_GRAYSCALE, gray);
+        pcanbnn_status_t st = cvio_decode(image_path, 1, gray);
         if (st != PCANBNN_OK) return st;
         st = detect_mat(gray, max_keypoints, out);
         if (st != PCANBNN_OK) return err_prefix(st, "%s", image_path);
@@ -234,9 +216,9 @@ extern "C" pcanbnn_status_t cvsift_draw_matches(const char *image_a, const char 
     ARG_CHECK(n == 0 || (x1 && x2), "cvsift_draw_matches: NULL coordinates");
     return cvsift_guard(out_png, [&]() -> pcanbnn_status_t {
         cv::Mat a, b;
-        pcanbnn_status_t st = read_image(image_a, cv::IMREAD_COLOR, a);
+        pcanbnn_status_t st = cvio_decode(image_a, 3, a);
         if (st != PCANBNN_OK) return st;
-        st = read_image(image_b, cv::IMREAD_COLOR, b);
+        st = cvio_decode(image_b, 3, b);
         if (st != PCANBNN_OK) return st;
         cv::Mat canvas(std::max(a.rows, b.rows), a.cols + b.cols, CV_8UC3, cv::Scalar(0, 0, 0));
         a.copyTo(canvas(cv::Rect(0, 0, a.cols, a.rows)));
