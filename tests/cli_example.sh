@@ -2,13 +2,18 @@
 # The portable fixture and the localize example: make_fixture writes a fixture, check_fixture verifies it with
 # the core alone, and examples/localize (shared and static builds) must rank each query as expected.txt says,
 # on the host backend and on the default (AUTO) one; bad input must fail with one line naming file and line.
+# examples/quickstart (the README's "Using the library" program) must find each map image of the fixture's
+# feature file at rank 1 with score 0, and the README's C block must still be its code.
 set -e
 BUILD=${BUILD:-build}
 MAKE_FIXTURE="$BUILD/tests/portable/make_fixture"
 CHECK_FIXTURE="$BUILD/tests/portable/check_fixture"
 LOCALIZE="$BUILD/examples/localize"
 LOCALIZE_STATIC="$BUILD/examples/localize-static"
-for b in "$MAKE_FIXTURE" "$CHECK_FIXTURE" "$LOCALIZE" "$LOCALIZE_STATIC"; do
+QUICKSTART="$BUILD/examples/quickstart"
+QUICKSTART_STATIC="$BUILD/examples/quickstart-static"
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+for b in "$MAKE_FIXTURE" "$CHECK_FIXTURE" "$LOCALIZE" "$LOCALIZE_STATIC" "$QUICKSTART" "$QUICKSTART_STATIC"; do
     [ -x "$b" ] || { echo "missing $b (make tests examples)"; exit 1; }
 done
 
@@ -80,4 +85,39 @@ set +e
 set -e
 [ "$rc" -eq 2 ] || fail "no arguments: exit $rc, expected 2"
 expect_error "-k" "$LOCALIZE" "$FX/fixture.map" -k 0
+
+# ---- quickstart: the README's program ----
+# the README's block = the file's lines between its markers, less their 4 spaces of indent
+awk '/^## Using the library/ { s = 1 } s && /^```c$/ { b = 1; next } b && /^```$/ { exit } b' "$ROOT/README.md" \
+    > "$T/readme_block.c"
+awk '/README end/ { b = 0 } b { sub(/^    /, ""); print } /README begin/ { b = 1 }' "$ROOT/examples/quickstart.c" \
+    > "$T/file_block.c"
+[ -s "$T/file_block.c" ] || fail "examples/quickstart.c has no README begin/end markers"
+cmp -s "$T/readme_block.c" "$T/file_block.c" ||
+    fail "README.md's 'Using the library' block is not examples/quickstart.c's code: $(diff "$T/readme_block.c" "$T/file_block.c" | head -5)"
+for frame in 0 17 123 199; do
+    for bin in "$QUICKSTART" "$QUICKSTART_STATIC"; do
+        "$bin" "$FX/fixture.map" "$FX/fixture.codec" "$FX/fixture.feat" "$frame" > "$T/out.txt" 2> "$T/err.txt" ||
+            fail "$bin frame $frame: $(cat "$T/err.txt")"
+        [ "$(wc -l < "$T/out.txt")" -eq 5 ] || fail "$bin frame $frame: not 5 places: $(cat "$T/out.txt")"
+        # a map image's own parts are in its class: distance 0, alone at rank 1
+        first=$(head -n 1 "$T/out.txt")
+        case "$first" in
+        "#1: image $frame at ("*"), score 0") ;;
+        *) fail "$bin frame $frame: first line '$first'" ;;
+        esac
+        awk -F'score ' 'NR > 1 && $2 <= 0 { exit 1 }' "$T/out.txt" || fail "$bin frame $frame: a second place at score 0"
+    done
+done
+expect_error "$T/no-such.map" "$QUICKSTART" "$T/no-such.map" "$FX/fixture.codec" "$FX/fixture.feat" 0
+expect_error "not a pcanbnn codec" "$QUICKSTART" "$FX/fixture.map" "$FX/fixture.map" "$FX/fixture.feat" 0
+expect_error "fixture.feat: frame 200, the file has 200" "$QUICKSTART" "$FX/fixture.map" "$FX/fixture.codec" \
+    "$FX/fixture.feat" 200
+for args in "" "a b c" "$FX/fixture.map $FX/fixture.codec $FX/fixture.feat x"; do
+    set +e
+    # shellcheck disable=SC2086
+    "$QUICKSTART" $args > /dev/null 2>&1; rc=$?
+    set -e
+    [ "$rc" -eq 2 ] || fail "quickstart '$args': exit $rc, expected 2"
+done
 echo "cli example ok"
