@@ -139,7 +139,7 @@ CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/obj/%.o)
 
 # Tests of the core: they link only libpcanbnn_core.a, so they also run on the aarch64 build.
 CORE_TEST_NAMES := test_core test_dense test_project test_hamming test_host_dispatch test_featfile test_dataset \
-                   test_hardening_core \
+                   test_hardening_core test_container \
                    test_geometry test_map test_map_file test_map_threads test_search test_shards
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 CORE_TEST_SRC := $(filter $(addprefix tests/,$(addsuffix .c,$(CORE_TEST_NAMES))),$(TEST_SRC))

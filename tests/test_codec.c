@@ -17,6 +17,7 @@
 
 #include "support.h"
 
+#include "core/bytes.h"
 #include "core/fileio.h"
 #include "encode/codec.h"
 #include "features/featset.h"
@@ -128,6 +129,81 @@ static void spit(const char *path, const uint8_t *data, size_t len)
     assert_non_null(f);
     assert_int_equal(fwrite(data, 1, len, f), len);
     fclose(f);
+}
+
+/* The version 1 file of a codec (the fixed 128-byte header and one payload, before the container; still read, e.g.
+ * embedded in older maps), at path. */
+static void write_v1(const char *path, const pcanbnn_codec_t *c)
+{
+    size_t parts[4] = {(size_t)c->D * 4, (size_t)c->D * c->d * 4, (size_t)c->d_prime * c->bits * 4, (size_t)c->d * 8};
+    const void *data[4] = {c->mean, c->W, c->R, c->lambda};
+    size_t len = 128 + parts[0] + parts[1] + parts[2] + parts[3];
+    uint8_t *b = calloc(1, len);
+    memcpy(b, "PCNBCODC", 8);
+    put_u32(b + 8, 1);
+    put_u32(b + 12, 128);
+    put_u32(b + 16, c->D);
+    put_u32(b + 20, c->d);
+    put_u32(b + 24, c->bits);
+    put_u32(b + 28, c->d_prime);
+    put_u32(b + 32, (uint32_t)c->binarizer);
+    put_u32(b + 36, c->flags);
+    put_u64(b + 40, c->seed);
+    put_u32(b + 48, c->itq_iters);
+    put_u64(b + 56, c->n_train);
+    memcpy(b + 64, &c->total_var, 8);
+    put_u64(b + 72, len);
+    size_t at = 128;
+    for (int k = 0; k < 4; k++) {
+        memcpy(b + at, data[k], parts[k]);
+        at += parts[k];
+    }
+    put_u32(b + 80, fio_crc32c(0, b + 128, len - 128));
+    put_u32(b + 124, fio_crc32c(0, b, 124));
+    spit(path, b, len);
+    free(b);
+}
+
+/* A version 1 codec loads with the same contents and codes, and is saved as version 2, from a file and from
+ * memory. */
+static void test_version1_still_read(void **state)
+{
+    (void)state;
+    const size_t n = 300, D = 32, d = 12;
+    float *X = make_features(n, D, 5);
+    pcanbnn_codec_t *c = NULL, *l = NULL, *m = NULL;
+    assert_int_equal(pcanbnn_codec_train(&c, ctx, X, n, D, d, 10, PCANBNN_BINARIZER_ITQ, 3, PCANBNN_PROJECT_L2_BEFORE),
+                     PCANBNN_OK);
+    const char *p1 = tmp_path("v1.codec"), *p2 = tmp_path("v2.codec"), *p3 = tmp_path("v1to2.codec");
+    write_v1(p1, c);
+    assert_int_equal(pcanbnn_codec_save(c, p2), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_load(&l, ctx, p1), PCANBNN_OK);
+    size_t len;
+    uint8_t *b = test_slurp(p1, &len);
+    assert_int_equal(pcanbnn_codec_load_memory(&m, ctx, b, len), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_save(l, p3), PCANBNN_OK);
+    test_files_equal(p2, p3);
+    uint32_t *c1 = malloc(n * 4), *c2 = malloc(n * 4), *c3 = malloc(n * 4);
+    assert_int_equal(pcanbnn_codec_encode(c, c1, X, n), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_encode(l, c2, X, n), PCANBNN_OK);
+    assert_int_equal(pcanbnn_codec_encode(m, c3, X, n), PCANBNN_OK);
+    assert_memory_equal(c1, c2, n * 4);
+    assert_memory_equal(c1, c3, n * 4);
+    assert_int_equal(l->seed, c->seed);
+    assert_int_equal(l->n_train, c->n_train);
+    assert_memory_equal(&l->total_var, &c->total_var, 8);
+    free(b);
+    b = test_slurp(p2, &len);
+    assert_int_equal(get_u32(b + 8), 2);
+    assert_int_equal(get_u32(b + 20), 4); /* mean, projection, rotation, eigenvalues */
+    free(b);
+    free(c1);
+    free(c2);
+    free(c3);
+    pcanbnn_codec_destroy(c);
+    pcanbnn_codec_destroy(l);
+    pcanbnn_codec_destroy(m);
+    free(X);
 }
 
 static void test_save_load_encode_identical(void **state)
@@ -374,8 +450,12 @@ static void test_damaged_codec_refused(void **state)
     float *X = make_features(n, D, 3);
     pcanbnn_codec_t *c = NULL, *l = (pcanbnn_codec_t *)(uintptr_t)1;
     assert_int_equal(pcanbnn_codec_train(&c, ctx, X, n, D, d, 6, PCANBNN_BINARIZER_PCA_RR, 1, 0), PCANBNN_OK);
-    const char *p = tmp_path("dmg.codec"), *q = tmp_path("dmg_bad.codec");
-    assert_int_equal(pcanbnn_codec_save(c, p), PCANBNN_OK);
+    char p[512], q[512]; /* tmp_path's buffers are reused */
+    snprintf(p, sizeof p, "%s", tmp_path("dmg.codec"));
+    snprintf(q, sizeof q, "%s", tmp_path("dmg_bad.codec"));
+    for (int v = 1; v <= 2; v++) {
+    if (v == 1) write_v1(p, c);
+    else assert_int_equal(pcanbnn_codec_save(c, p), PCANBNN_OK);
     size_t len;
     uint8_t *b = test_slurp(p, &len);
     uint8_t *m = malloc(len + 4);
@@ -397,16 +477,17 @@ static void test_damaged_codec_refused(void **state)
     /* wrong version with a valid header checksum */
     memcpy(m, b, len);
     m[8] = 9;
-    uint32_t crc = fio_crc32c(0, m, 124);
-    for (int i = 0; i < 4; i++) m[124 + i] = (uint8_t)(crc >> (8 * i));
+    put_u32(m + 124, v == 1 ? fio_crc32c(0, m, 124)
+                            : fio_crc32c(fio_crc32c(0, m, 124), m + 128, (size_t)get_u32(m + 20) * 24));
     spit(q, m, len);
     assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_VERSION);
-    /* a payload flip names the payload */
+    assert_non_null(strstr(pcanbnn_last_error(), "version 9"));
+    /* a payload flip names the payload (version 1) or the section (2: the eigenvalues come last) */
     memcpy(m, b, len);
     m[len - 3] ^= 1;
     spit(q, m, len);
     assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_CHECKSUM);
-    assert_non_null(strstr(pcanbnn_last_error(), "payload"));
+    assert_non_null(strstr(pcanbnn_last_error(), v == 1 ? "payload" : "section 4 (eigenvalues)"));
     /* a feature file is not a codec */
     memcpy(m, b, len);
     memcpy(m, "PCNBFEAT", 8);
@@ -414,6 +495,11 @@ static void test_damaged_codec_refused(void **state)
     assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_FORMAT);
     assert_int_equal(pcanbnn_codec_load(&l, ctx, tmp_path("none.codec")), PCANBNN_ERR_NOT_FOUND);
     assert_true(l == (pcanbnn_codec_t *)(uintptr_t)1); /* untouched on failure */
+    free(m);
+    free(b);
+    }
+    size_t len;
+    uint8_t *b = test_slurp(p, &len);
     /* a failed save leaves nothing behind and an existing file intact */
     assert_int_equal(pcanbnn_codec_save(c, tmp_path("no/dir/x.codec")), PCANBNN_ERR_IO);
     size_t len2;
@@ -421,7 +507,6 @@ static void test_damaged_codec_refused(void **state)
     assert_int_equal(len, len2);
     assert_memory_equal(b, b2, len);
     free(b2);
-    free(m);
     free(b);
     pcanbnn_codec_destroy(c);
     free(X);
@@ -530,7 +615,7 @@ int main(void)
     printf("backend: %s\n", pcanbnn_backend_name(pcanbnn_context_backend(ctx)));
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_save_load_encode_identical), cmocka_unit_test(test_all_binarizers_and_widths),
-        cmocka_unit_test(test_determinism_and_balance),    cmocka_unit_test(test_damaged_codec_refused),
+        cmocka_unit_test(test_determinism_and_balance),    cmocka_unit_test(test_damaged_codec_refused), cmocka_unit_test(test_version1_still_read),
         cmocka_unit_test(test_train_argument_errors),     cmocka_unit_test(test_cli_train),
         cmocka_unit_test(test_derive_from_base),
     };

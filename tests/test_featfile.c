@@ -14,7 +14,9 @@
 
 #include "support.h"
 
+#include "core/bytes.h"
 #include "core/error.h"
+#include "core/fileio.h"
 #include "features/featset.h"
 #include "pcanbnn.h"
 
@@ -72,6 +74,54 @@ static void spit(const char *path, const uint8_t *data, size_t len)
     fclose(f);
 }
 
+/* The version 1 file of a feature set (the layout before the container, which is still read), at path: a
+ * 192-byte header with its own table of the six sections. */
+static void write_v1(const char *path, const feat_set_t *fs)
+{
+    uint64_t P = fs->off[fs->n_images];
+    size_t names_len = 0;
+    for (uint32_t i = 0; i < fs->n_images; i++) names_len += strlen(fs->names[i]) + 1;
+    char *names = malloc(names_len + 1);
+    for (size_t i = 0, at = 0; i < fs->n_images; i++) {
+        memcpy(names + at, fs->names[i], strlen(fs->names[i]) + 1);
+        at += strlen(fs->names[i]) + 1;
+    }
+    const void *data[6] = {fs->off, fs->boxes, fs->desc, names, fs->model, fs->proposer};
+    uint64_t size[6] = {((uint64_t)fs->n_images + 1) * 4, P * 16, P * fs->dim * 4, names_len,
+                        strlen(fs->model) + 1, strlen(fs->proposer) + 1};
+    uint64_t off[6], pos = 192;
+    for (int k = 0; k < 6; k++) {
+        pos = (pos + 63) / 64 * 64;
+        off[k] = pos;
+        pos += size[k];
+    }
+    uint8_t *b = calloc(1, pos);
+    memcpy(b, "PCNBFEAT", 8);
+    put_u32(b + 8, 1);
+    put_u32(b + 12, 192);
+    put_u32(b + 16, fs->n_images);
+    put_u32(b + 20, fs->dim);
+    put_u64(b + 24, P);
+    put_u64(b + 32, pos);
+    for (int k = 0; k < 6; k++) {
+        put_u64(b + 40 + 24 * k, off[k]);
+        put_u64(b + 48 + 24 * k, size[k]);
+        put_u32(b + 56 + 24 * k, fio_crc32c(0, data[k], (size_t)size[k]));
+        memcpy(b + off[k], data[k], (size_t)size[k]);
+    }
+    put_u32(b + 188, fio_crc32c(0, b, 188));
+    spit(path, b, (size_t)pos);
+    free(b);
+    free(names);
+}
+
+/* The set's file in version `v`: 2 as featfile_write writes it, 1 as write_v1 does. */
+static void write_version(const char *path, const feat_set_t *fs, int v)
+{
+    if (v == 1) write_v1(path, fs);
+    else assert_int_equal(featfile_write(path, fs), PCANBNN_OK);
+}
+
 static void assert_sets_equal(const feat_set_t *a, const feat_set_t *b)
 {
     assert_int_equal(a->n_images, b->n_images);
@@ -116,6 +166,30 @@ static void test_round_trip_bit_identical(void **state)
     featset_free(NULL);
 }
 
+/* Version 1 files (before the container) still load, with the same contents; saved again they are version 2 and
+ * identical to the set saved directly. */
+static void test_version1_still_read(void **state)
+{
+    (void)state;
+    feat_set_t fs, rd;
+    make_set(&fs, 11, 24);
+    const char *p1 = tmp_path("v1.feat"), *p2 = tmp_path("v2.feat"), *p3 = tmp_path("v1to2.feat");
+    write_v1(p1, &fs);
+    assert_int_equal(featfile_write(p2, &fs), PCANBNN_OK);
+    assert_int_equal(featfile_open(p1, &rd), PCANBNN_OK);
+    assert_sets_equal(&fs, &rd);
+    assert_int_equal((uintptr_t)rd.desc % 64, 0);
+    assert_int_equal(featfile_write(p3, &rd), PCANBNN_OK);
+    test_files_equal(p2, p3);
+    featset_free(&rd);
+    size_t n;
+    uint8_t *b = test_slurp(p2, &n);
+    assert_int_equal(get_u32(b + 8), 2);
+    assert_int_equal(get_u32(b + 20), 6); /* six sections in the container's table */
+    free(b);
+    featset_free(&fs);
+}
+
 static void test_empty_and_missing_strings(void **state)
 {
     (void)state;
@@ -146,7 +220,8 @@ static void test_truncated_refused(void **state)
     feat_set_t fs, rd;
     make_set(&fs, 9, 64);
     const char *p = tmp_path("t.feat"), *q = tmp_path("t_cut.feat");
-    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
+    for (int v = 1; v <= 2; v++) {
+    write_version(p, &fs, v);
     size_t n;
     uint8_t *b = test_slurp(p, &n);
     size_t cuts[] = {0, 5, 11, 100, 191, 192, 300, n / 2, n - 4, n - 1};
@@ -167,6 +242,7 @@ static void test_truncated_refused(void **state)
     assert_int_equal(featfile_open(q, &rd), PCANBNN_ERR_FORMAT);
     free(longer);
     free(b);
+    }
     featset_free(&fs);
 }
 
@@ -176,7 +252,8 @@ static void test_bit_flips_refused(void **state)
     feat_set_t fs, rd;
     make_set(&fs, 5, 16);
     const char *p = tmp_path("f.feat"), *q = tmp_path("f_bad.feat");
-    assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
+    for (int v = 1; v <= 2; v++) {
+    write_version(p, &fs, v);
     size_t n;
     uint8_t *b = test_slurp(p, &n);
     uint8_t *c = malloc(n);
@@ -194,9 +271,10 @@ static void test_bit_flips_refused(void **state)
     c[n / 2] ^= 0x10;
     spit(q, c, n);
     assert_int_equal(featfile_open(q, &rd), PCANBNN_ERR_CHECKSUM);
-    assert_non_null(strstr(pcanbnn_last_error(), "section"));
+    assert_non_null(strstr(pcanbnn_last_error(), v == 1 ? "section 2 (descriptors)" : "section 3 (descriptors)"));
     free(c);
     free(b);
+    }
     featset_free(&fs);
 }
 
@@ -209,12 +287,14 @@ static void test_wrong_version_refused(void **state)
     assert_int_equal(featfile_write(p, &fs), PCANBNN_OK);
     size_t n;
     uint8_t *b = test_slurp(p, &n);
-    b[8] = 2; /* version 2, with a correct header checksum */
-    uint32_t crc = fio_crc32c(0, b, 188);
-    for (int i = 0; i < 4; i++) b[188 + i] = (uint8_t)(crc >> (8 * i));
+    b[8] = 3; /* version 3, with a correct header checksum */
+    put_u32(b + 124, fio_crc32c(fio_crc32c(0, b, 124), b + 128, (size_t)get_u32(b + 20) * 24));
     spit(p, b, n);
     assert_int_equal(featfile_open(p, &rd), PCANBNN_ERR_VERSION);
-    assert_non_null(strstr(pcanbnn_last_error(), "version 2"));
+    assert_non_null(strstr(pcanbnn_last_error(), "version 3"));
+    b[8] = 0;
+    spit(p, b, n);
+    assert_int_equal(featfile_open(p, &rd), PCANBNN_ERR_VERSION);
     memcpy(b, "PCNBCODC", 8); /* another file type */
     spit(p, b, n);
     assert_int_equal(featfile_open(p, &rd), PCANBNN_ERR_FORMAT);
@@ -294,7 +374,7 @@ int main(void)
         cmocka_unit_test(test_round_trip_bit_identical), cmocka_unit_test(test_empty_and_missing_strings),
         cmocka_unit_test(test_truncated_refused),        cmocka_unit_test(test_bit_flips_refused),
         cmocka_unit_test(test_wrong_version_refused),    cmocka_unit_test(test_failed_write_keeps_old_file),
-        cmocka_unit_test(test_public_accessors),
+        cmocka_unit_test(test_public_accessors),         cmocka_unit_test(test_version1_still_read),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     if (test_rm_rf(dir)) return 1;

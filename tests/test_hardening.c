@@ -43,6 +43,12 @@ static void put_file(const char *path, const void *data, size_t n)
 }
 
 static void put_u32(uint8_t *p, uint32_t v) { memcpy(p, &v, 4); }
+static uint32_t get_u32(const uint8_t *p)
+{
+    uint32_t v;
+    memcpy(&v, p, 4);
+    return v;
+}
 
 #define ASSERT_DETAIL(s) \
     do { \
@@ -104,10 +110,11 @@ static void test_codec_size_sum_wraps(void **state)
     pcanbnn_codec_destroy(c);
     size_t n;
     uint8_t *b = test_slurp(p, &n);
-    /* D = d = 2^31: D·d·4 = 2^64 wrapped to 0 in the expected size */
-    put_u32(b + 16, 1u << 31);
-    put_u32(b + 20, 1u << 31);
-    put_u32(b + 124, fio_crc32c(0, b, 124));
+    /* D = d = 2^31 (fixed block of the container: D at byte 32, d at 36): D·d·4 = 2^64 wrapped to 0 in the expected
+     * size */
+    put_u32(b + 32, 1u << 31);
+    put_u32(b + 36, 1u << 31);
+    put_u32(b + 124, fio_crc32c(fio_crc32c(0, b, 124), b + 128, (size_t)get_u32(b + 20) * 24));
     assert_int_equal(pcanbnn_codec_load_memory(&c, ctx, b, n), PCANBNN_ERR_FORMAT);
     ASSERT_DETAIL("the shape needs more than the");
     free(b);

@@ -85,14 +85,15 @@ static void write_feat(const char *path)
     featset_free(&fs);
 }
 
+/* the feature file is a sectioned container (core/container.h): its table entries follow the 128-byte header */
 static void fix_feat_crc(uint8_t *b, size_t n)
 {
     for (int k = 0; k < 6; k++) {
-        uint8_t *e = b + 40 + 24 * k;
-        uint64_t off = get_u64(e), sz = get_u64(e + 8);
-        if (off <= n && sz <= n - off) put_u32(e + 16, fio_crc32c(0, b + off, (size_t)sz));
+        uint8_t *e = b + 128 + 24 * k;
+        uint64_t off = get_u64(e + 8), sz = get_u64(e + 16);
+        if (off <= n && sz <= n - off) put_u32(e + 4, fio_crc32c(0, b + off, (size_t)sz));
     }
-    put_u32(b + 188, fio_crc32c(0, b, 188));
+    put_u32(b + 124, fio_crc32c(fio_crc32c(0, b, 124), b + 128, 6 * 24));
 }
 
 static void test_featfile_error_after_unmap(void **state)
@@ -103,7 +104,7 @@ static void test_featfile_error_after_unmap(void **state)
     size_t n;
     uint8_t *b = test_slurp(p, &n);
     /* header size 200 with a valid checksum: the message names the field and its value */
-    put_u32(b + 12, 200);
+    put_u32(b + 16, 200);
     fix_feat_crc(b, n);
     put_file(p, b, n);
     feat_set_t fs;
@@ -113,7 +114,7 @@ static void test_featfile_error_after_unmap(void **state)
     write_feat(p);
     free(b);
     b = test_slurp(p, &n);
-    uint64_t off0 = get_u64(b + 40);
+    uint64_t off0 = get_u64(b + 128 + 8); /* section 1, offsets */
     put_u32(b + off0 + 4, 3); /* off = {0, 3, 2}: decreasing */
     put_u32(b + off0 + 8, 2);
     fix_feat_crc(b, n);
@@ -124,7 +125,7 @@ static void test_featfile_error_after_unmap(void **state)
     write_feat(p);
     free(b);
     b = test_slurp(p, &n);
-    uint64_t off2 = get_u64(b + 40 + 48);
+    uint64_t off2 = get_u64(b + 128 + 48 + 8); /* section 3, descriptors */
     float nan = NAN;
     memcpy(b + off2 + 4, &nan, 4);
     fix_feat_crc(b, n);

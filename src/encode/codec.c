@@ -9,12 +9,20 @@
 
 #include "core/error.h"
 #include "core/bytes.h"
+#include "core/container.h"
 #include "core/fileio.h"
 #include "encode/binarize.h"
 
 #define CODEC_MAGIC "PCNBCODC"
-#define CODEC_VERSION 1u
-#define CODEC_HEADER 128u
+#define CODEC_VERSION 2u   /* the sectioned container (codec.h) */
+#define CODEC_VERSION_1 1u /* the fixed 128-byte header and one payload, still read */
+#define CODEC_HEADER 128u  /* version 1 */
+
+enum { CSEC_MEAN = 1, CSEC_W = 2, CSEC_R = 3, CSEC_LAMBDA = 4, CSEC_COUNT = 4 };
+static const char *const csec_names[CSEC_COUNT + 1] = {NULL, "mean", "projection", "rotation", "eigenvalues"};
+/* versions 1 .. 2 are read; version 1 files go to their own reader (parse_v1) before the container's checks */
+static const ctr_format_t codec_format = {CODEC_MAGIC, "codec", CODEC_VERSION_1, CODEC_VERSION, csec_names,
+                                          CSEC_COUNT};
 
 pcanbnn_codec_t *codec_new(pcanbnn_context_t *ctx, uint32_t D, uint32_t d, uint32_t bits, uint32_t d_prime)
 {
@@ -47,53 +55,44 @@ PCANBNN_API void pcanbnn_codec_destroy(pcanbnn_codec_t *codec)
     free(codec);
 }
 
+/* The codec's four arrays as container sections. */
+static void codec_sections(const pcanbnn_codec_t *c, ctr_section_t s[CSEC_COUNT])
+{
+    s[0] = (ctr_section_t){CSEC_MEAN, c->mean, (uint64_t)c->D * 4};
+    s[1] = (ctr_section_t){CSEC_W, c->W, (uint64_t)c->D * c->d * 4};
+    s[2] = (ctr_section_t){CSEC_R, c->R, (uint64_t)c->d_prime * c->bits * 4};
+    s[3] = (ctr_section_t){CSEC_LAMBDA, c->lambda, (uint64_t)c->d * 8};
+}
+
 size_t codec_file_size(const pcanbnn_codec_t *c)
 {
-    return CODEC_HEADER + (size_t)c->D * 4 + (size_t)c->D * c->d * 4 + (size_t)c->d_prime * c->bits * 4 +
-           (size_t)c->d * 8;
+    ctr_section_t s[CSEC_COUNT];
+    codec_sections(c, s);
+    return (size_t)ctr_file_size(s, CSEC_COUNT);
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_codec_save(const pcanbnn_codec_t *codec, const char *path)
 {
     ARG_CHECK(codec, "pcanbnn_codec_save: codec is NULL");
     ARG_CHECK(path, "pcanbnn_codec_save: path is NULL");
-    if (!host_is_little_endian())
-        return err_set(PCANBNN_ERR_UNSUPPORTED, "%s: big-endian hosts are not supported", path);
     const pcanbnn_codec_t *c = codec;
-    const void *part[4] = {c->mean, c->W, c->R, c->lambda};
-    size_t len[4] = {(size_t)c->D * 4, (size_t)c->D * c->d * 4, (size_t)c->d_prime * c->bits * 4, (size_t)c->d * 8};
-    uint32_t crc = 0;
-    for (int k = 0; k < 4; k++) crc = fio_crc32c(crc, part[k], len[k]);
-    uint8_t h[CODEC_HEADER];
-    memset(h, 0, sizeof h);
-    memcpy(h, CODEC_MAGIC, 8);
-    put_u32(h + 8, CODEC_VERSION);
-    put_u32(h + 12, CODEC_HEADER);
-    put_u32(h + 16, c->D);
-    put_u32(h + 20, c->d);
-    put_u32(h + 24, c->bits);
-    put_u32(h + 28, c->d_prime);
-    put_u32(h + 32, (uint32_t)c->binarizer);
-    put_u32(h + 36, c->flags);
-    put_u64(h + 40, c->seed);
-    put_u32(h + 48, c->itq_iters);
-    put_u64(h + 56, c->n_train);
+    uint8_t fx[CTR_FIXED_BYTES]; /* the fixed block, file bytes 32 .. 123 (codec.h) */
+    memset(fx, 0, sizeof fx);
+    put_u32(fx + 0, c->D);
+    put_u32(fx + 4, c->d);
+    put_u32(fx + 8, c->bits);
+    put_u32(fx + 12, c->d_prime);
+    put_u32(fx + 16, (uint32_t)c->binarizer);
+    put_u32(fx + 20, c->flags);
+    put_u64(fx + 24, c->seed);
+    put_u32(fx + 32, c->itq_iters);
+    put_u64(fx + 40, c->n_train);
     uint64_t tv;
     memcpy(&tv, &c->total_var, 8);
-    put_u64(h + 64, tv);
-    put_u64(h + 72, codec_file_size(c));
-    put_u32(h + 80, crc);
-    put_u32(h + 124, fio_crc32c(0, h, 124));
-    fio_writer_t *w = NULL;
-    pcanbnn_status_t st = fio_writer_open(&w, path);
-    if (st) return st;
-    st = fio_writer_write(w, h, sizeof h);
-    for (int k = 0; k < 4 && !st; k++) st = fio_writer_write(w, part[k], len[k]);
-    if (st) {
-        fio_writer_abort(w);
-        return st;
-    }
-    return fio_writer_commit(w);
+    put_u64(fx + 48, tv);
+    ctr_section_t s[CSEC_COUNT];
+    codec_sections(c, s);
+    return ctr_save(path, &codec_format, CODEC_VERSION, fx, s, CSEC_COUNT);
 }
 
 static int all_finite_f(const float *x, size_t n)
@@ -103,79 +102,129 @@ static int all_finite_f(const float *x, size_t n)
     return 1;
 }
 
-/* Parse and validate a codec file's bytes; `path` names the source in messages. */
+/* What a codec file holds, either version: the settings and the four arrays (pointing into the file's bytes). */
+typedef struct codec_fields {
+    uint32_t D, d, bits, dp, kind, flags, itq_iters;
+    uint64_t seed, n_train, total_var;
+    const uint8_t *mean, *W, *R, *lambda;
+} codec_fields_t;
+
+/* The settings' rules, common to both versions. */
+static pcanbnn_status_t check_settings(const char *path, const codec_fields_t *k)
+{
+    if (k->D == 0) return err_set(PCANBNN_ERR_FORMAT, "%s: header field 'D' is 0", path);
+    if (k->d == 0 || k->d > k->D)
+        return err_set(PCANBNN_ERR_FORMAT, "%s: header field 'd' = %u, must be 1..D (D = %u)", path, k->d, k->D);
+    if (k->bits < 1 || k->bits > 64)
+        return err_set(PCANBNN_ERR_FORMAT, "%s: header field 'bits' = %u, must be 1..64", path, k->bits);
+    if (!pcanbnn_binarizer_name((pcanbnn_binarizer_t)k->kind))
+        return err_set(PCANBNN_ERR_FORMAT, "%s: header field 'binarizer' = %u is unknown", path, k->kind);
+    if (k->dp != enc_binarizer_rows((pcanbnn_binarizer_t)k->kind, k->d, k->bits))
+        return err_set(PCANBNN_ERR_FORMAT, "%s: header field 'd_prime' = %u does not fit binarizer %s with d = %u, "
+                       "bits = %u", path, k->dp, pcanbnn_binarizer_name((pcanbnn_binarizer_t)k->kind), k->d, k->bits);
+    if (k->flags & ~(PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER))
+        return err_set(PCANBNN_ERR_FORMAT, "%s: header field 'flags' = 0x%x has unknown bits", path, k->flags);
+    return PCANBNN_OK;
+}
+
+/* Bytes of the projection W (D × d floats) in checked 64-bit arithmetic: D * d alone can reach 2^64. */
+static pcanbnn_status_t w_bytes(const char *path, const codec_fields_t *k, uint64_t *out)
+{
+    uint64_t t = 0;
+    if (__builtin_mul_overflow((uint64_t)k->D, (uint64_t)k->d, &t) || __builtin_mul_overflow(t, (uint64_t)4, &t) ||
+        t > (uint64_t)FIO_READ_MAX)
+        return err_set(PCANBNN_ERR_FORMAT, "%s: header fields D = %u, d = %u: the shape needs more than the %zu bytes "
+                       "a codec may have", path, k->D, k->d, FIO_READ_MAX);
+    *out = t;
+    return PCANBNN_OK;
+}
+
+/* Version 1: a 128-byte header (codec.h) and the payload right after it. */
+static pcanbnn_status_t parse_v1(codec_fields_t *k, const char *path, const uint8_t *h, size_t size)
+{
+    pcanbnn_status_t st = ctr_legacy_header(path, h, size, CODEC_HEADER, 124);
+    if (st) return st;
+    *k = (codec_fields_t){get_u32(h + 16), get_u32(h + 20), get_u32(h + 24), get_u32(h + 28), get_u32(h + 32),
+                          get_u32(h + 36), get_u32(h + 48), get_u64(h + 40), get_u64(h + 56), get_u64(h + 64),
+                          NULL, NULL, NULL, NULL};
+    uint64_t wb = 0;
+    st = check_settings(path, k);
+    if (!st) st = w_bytes(path, k, &wb);
+    if (st) return st;
+    uint64_t want = CODEC_HEADER + (uint64_t)k->D * 4 + (uint64_t)k->dp * k->bits * 4 + (uint64_t)k->d * 8 + wb;
+    if (want > (uint64_t)FIO_READ_MAX)
+        return err_set(PCANBNN_ERR_FORMAT, "%s: header fields D = %u, d = %u: the shape needs more than the %zu bytes "
+                       "a codec may have", path, k->D, k->d, FIO_READ_MAX);
+    if (get_u64(h + 72) != want)
+        return err_set(PCANBNN_ERR_FORMAT, "%s: header field 'file_size' = %" PRIu64 ", the shape needs %" PRIu64, path,
+                       get_u64(h + 72), want);
+    if (size != want)
+        return err_set(PCANBNN_ERR_FORMAT, "%s: %s: the header says %" PRIu64 " bytes, file has %zu", path,
+                       size < want ? "truncated" : "trailing bytes", want, size);
+    if (get_u32(h + 80) != fio_crc32c(0, h + CODEC_HEADER, size - CODEC_HEADER))
+        return err_set(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in the payload (mean, projection, rotation)", path);
+    k->mean = h + CODEC_HEADER;
+    k->W = k->mean + (size_t)k->D * 4;
+    k->R = k->W + wb;
+    k->lambda = k->R + (size_t)k->dp * k->bits * 4;
+    return PCANBNN_OK;
+}
+
+/* Version 2: the sectioned container; the fixed block holds the settings (codec.h). */
+static pcanbnn_status_t parse_v2(codec_fields_t *k, const char *path, const uint8_t *data, size_t size)
+{
+    ctr_view_t v;
+    pcanbnn_status_t st = ctr_open(&v, &codec_format, path, data, size, NULL);
+    if (st) return st;
+    const uint8_t *fx = v.fixed;
+    *k = (codec_fields_t){get_u32(fx + 0), get_u32(fx + 4), get_u32(fx + 8), get_u32(fx + 12), get_u32(fx + 16),
+                          get_u32(fx + 20), get_u32(fx + 32), get_u64(fx + 24), get_u64(fx + 40), get_u64(fx + 48),
+                          NULL, NULL, NULL, NULL};
+    uint64_t wb = 0;
+    st = check_settings(path, k);
+    if (!st) st = w_bytes(path, k, &wb);
+    if (!st) st = ctr_require(&v, CSEC_MEAN, (uint64_t)k->D * 4, &k->mean);
+    if (!st) st = ctr_require(&v, CSEC_W, wb, &k->W);
+    if (!st) st = ctr_require(&v, CSEC_R, (uint64_t)k->dp * k->bits * 4, &k->R);
+    if (!st) st = ctr_require(&v, CSEC_LAMBDA, (uint64_t)k->d * 8, &k->lambda);
+    return st;
+}
+
+/* Parse and validate a codec file's bytes, version 1 or 2; `path` names the source in messages. */
 static pcanbnn_status_t codec_parse(pcanbnn_codec_t **out, pcanbnn_context_t *ctx, const char *path,
                                     const void *data, size_t size)
 {
     if (!host_is_little_endian())
         return err_set(PCANBNN_ERR_UNSUPPORTED, "%s: big-endian hosts are not supported", path);
     pcanbnn_status_t st = PCANBNN_OK;
-    const uint8_t *h = (const uint8_t *)data;
     pcanbnn_codec_t *c = NULL;
 #define FAIL(code, ...)                        \
     do {                                       \
         st = err_set(code, __VA_ARGS__);       \
         goto fail;                             \
     } while (0)
-    if (size < 12 || memcmp(h, CODEC_MAGIC, 8) != 0)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: not a pcanbnn codec file (bad magic)", path);
-    if (get_u32(h + 8) != CODEC_VERSION)
-        FAIL(PCANBNN_ERR_VERSION, "%s: codec file format version %u is not supported (this build reads %u)", path,
-             get_u32(h + 8), CODEC_VERSION);
-    if (size < CODEC_HEADER)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: truncated: %zu bytes, shorter than the %u-byte header", path, size,
-             CODEC_HEADER);
-    if (get_u32(h + 124) != fio_crc32c(0, h, 124)) FAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in the header", path);
-    if (get_u32(h + 12) != CODEC_HEADER)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'header_size' = %u, expected %u", path, get_u32(h + 12),
-             CODEC_HEADER);
-    uint32_t D = get_u32(h + 16), d = get_u32(h + 20), bits = get_u32(h + 24), dp = get_u32(h + 28);
-    uint32_t kind = get_u32(h + 32), flags = get_u32(h + 36);
-    if (D == 0) FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'D' is 0", path);
-    if (d == 0 || d > D) FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'd' = %u, must be 1..D (D = %u)", path, d, D);
-    if (bits < 1 || bits > 64) FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'bits' = %u, must be 1..64", path, bits);
-    if (!pcanbnn_binarizer_name((pcanbnn_binarizer_t)kind))
-        FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'binarizer' = %u is unknown", path, kind);
-    if (dp != enc_binarizer_rows((pcanbnn_binarizer_t)kind, d, bits))
-        FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'd_prime' = %u does not fit binarizer %s with d = %u, bits = %u",
-             path, dp, pcanbnn_binarizer_name((pcanbnn_binarizer_t)kind), d, bits);
-    if (flags & ~(PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER))
-        FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'flags' = 0x%x has unknown bits", path, flags);
-    /* the expected size in checked 64-bit arithmetic: D * d alone can reach 2^64 */
-    uint64_t want = 0, t = 0;
-    int wrap = __builtin_mul_overflow((uint64_t)D, (uint64_t)d, &t) || __builtin_mul_overflow(t, (uint64_t)4, &t);
-    want = CODEC_HEADER + (uint64_t)D * 4 + (uint64_t)dp * bits * 4 + (uint64_t)d * 8; /* < 2^40 */
-    wrap = wrap || __builtin_add_overflow(want, t, &want);
-    if (wrap || want > (uint64_t)FIO_READ_MAX)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: header fields D = %u, d = %u: the shape needs more than the %zu bytes a codec "
-             "may have", path, D, d, FIO_READ_MAX);
-    if (get_u64(h + 72) != want)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'file_size' = %" PRIu64 ", the shape needs %" PRIu64, path,
-             get_u64(h + 72), want);
-    if (size != want)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: %s: the header says %" PRIu64 " bytes, file has %zu", path,
-             size < want ? "truncated" : "trailing bytes", want, size);
-    if (get_u32(h + 80) != fio_crc32c(0, h + CODEC_HEADER, size - CODEC_HEADER))
-        FAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in the payload (mean, projection, rotation)", path);
+    uint32_t version = 0;
+    codec_fields_t k;
+    if (ctr_peek_version(&codec_format, data, size, &version) && version == CODEC_VERSION_1)
+        st = parse_v1(&k, path, (const uint8_t *)data, size);
+    else
+        st = parse_v2(&k, path, (const uint8_t *)data, size);
+    if (st) return st;
+    uint32_t D = k.D, d = k.d, bits = k.bits, dp = k.dp;
     c = codec_new(ctx, D, d, bits, dp);
     if (!c) FAIL(PCANBNN_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-    const uint8_t *p = h + CODEC_HEADER;
-    memcpy(c->mean, p, (size_t)D * 4);
-    p += (size_t)D * 4;
-    memcpy(c->W, p, (size_t)D * d * 4);
-    p += (size_t)D * d * 4;
-    memcpy(c->R, p, (size_t)dp * bits * 4);
-    p += (size_t)dp * bits * 4;
-    memcpy(c->lambda, p, (size_t)d * 8);
+    memcpy(c->mean, k.mean, (size_t)D * 4);
+    memcpy(c->W, k.W, (size_t)D * d * 4);
+    memcpy(c->R, k.R, (size_t)dp * bits * 4);
+    memcpy(c->lambda, k.lambda, (size_t)d * 8);
     if (!all_finite_f(c->mean, D) || !all_finite_f(c->W, (size_t)D * d) || !all_finite_f(c->R, (size_t)dp * bits))
         FAIL(PCANBNN_ERR_FORMAT, "%s: the payload has NaN or infinite values", path);
-    c->binarizer = (pcanbnn_binarizer_t)kind;
-    c->flags = flags;
-    c->seed = get_u64(h + 40);
-    c->itq_iters = get_u32(h + 48);
-    c->n_train = get_u64(h + 56);
-    uint64_t tv = get_u64(h + 64);
-    memcpy(&c->total_var, &tv, 8);
+    c->binarizer = (pcanbnn_binarizer_t)k.kind;
+    c->flags = k.flags;
+    c->seed = k.seed;
+    c->itq_iters = k.itq_iters;
+    c->n_train = k.n_train;
+    memcpy(&c->total_var, &k.total_var, 8);
 #undef FAIL
     *out = c;
     return PCANBNN_OK;

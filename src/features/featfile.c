@@ -1,27 +1,21 @@
 /* featfile.c — the feature file: per image its part boxes and one descriptor per part.
  *
- * Layout, version 1 (all integers little-endian; sections start on 64-byte boundaries so that a memory map
- * gives aligned float rows):
+ * Version 2 (written): a sectioned container (core/container.h) with magic "PCNBFEAT"; its fixed block (file
+ * bytes 32 .. 123, little-endian): 32 u32 n_images, 36 u32 dim (descriptor length), 40 u64 n_parts
+ * (= off[n_images]), 48 .. 123 zero; sections (ids):
+ *     1 offsets     u32 × (n_images + 1), off[0] = 0, non-decreasing
+ *     2 boxes       i32 × n_parts × 4 (x, y, w, h)
+ *     3 descriptors f32 × n_parts × dim, row-major
+ *     4 names       n_images NUL-terminated strings, back to back
+ *     5 model       one NUL-terminated string
+ *     6 proposer    one NUL-terminated string
  *
- *   offset 0, 192 bytes: header
- *     0   char[8]  magic "PCNBFEAT"
- *     8   u32      format version (1)
- *     12  u32      header size (192)
- *     16  u32      n_images
- *     20  u32      dim (descriptor length)
- *     24  u64      n_parts (= off[n_images])
- *     32  u64      file size
+ * Version 1 (still read): a 192-byte header with its own section table, the same six sections in that order:
+ *     0   char[8]  magic "PCNBFEAT"      8   u32 format version (1)   12  u32 header size (192)
+ *     16  u32 n_images   20 u32 dim      24  u64 n_parts              32  u64 file size
  *     40  6 × {u64 offset, u64 size, u32 crc32c, u32 zero}: section table (24 bytes each, 144 bytes)
- *     184 u32      zero
- *     188 u32      CRC-32C of bytes 0 .. 187
- *   sections, in this order:
- *     0 offsets     u32 × (n_images + 1), off[0] = 0, non-decreasing
- *     1 boxes       i32 × n_parts × 4 (x, y, w, h)
- *     2 descriptors f32 × n_parts × dim, row-major
- *     3 names       n_images NUL-terminated strings, back to back
- *     4 model       one NUL-terminated string
- *     5 proposer    one NUL-terminated string
- *   zero padding between sections; the file ends right after section 5.
+ *     184 u32 zero       188 u32 CRC-32C of bytes 0 .. 187
+ *   sections at multiples of 64 bytes, zero padding between them; the file ends right after section 5.
  *
  * Each section has its own checksum so that a damaged file names the damaged part. */
 #include "features/featset.h"
@@ -33,16 +27,21 @@
 
 #include "core/error.h"
 #include "core/bytes.h"
+#include "core/container.h"
 
 #define FEAT_MAGIC "PCNBFEAT"
-#define FEAT_VERSION 1u
-#define FEAT_HEADER 192u
+#define FEAT_VERSION 2u   /* the sectioned container */
+#define FEAT_VERSION_1 1u /* the 192-byte header with its own table, still read */
+#define FEAT_HEADER 192u  /* version 1 */
 #define FEAT_ALIGN 64u
 #define FEAT_NSEC 6
 
+/* section k of the file (0 .. 5) has container id k + 1 */
 static const char *const sec_name[FEAT_NSEC] = {"offsets", "boxes", "descriptors", "names", "model", "proposer"};
-
-static uint64_t align_up(uint64_t x) { return (x + FEAT_ALIGN - 1) / FEAT_ALIGN * FEAT_ALIGN; }
+static const char *const sec_ids[FEAT_NSEC + 1] = {NULL, "offsets", "boxes", "descriptors", "names", "model",
+                                                   "proposer"};
+/* versions 1 .. 2 are read; version 1 files go to their own reader (legacy_table) before the container's checks */
+static const ctr_format_t feat_format = {FEAT_MAGIC, "feature", FEAT_VERSION_1, FEAT_VERSION, sec_ids, FEAT_NSEC};
 
 pcanbnn_status_t featset_alloc(feat_set_t *fs, uint32_t n_images, uint32_t total_parts, uint32_t dim)
 {
@@ -91,33 +90,11 @@ void featset_free(feat_set_t *fs)
 
 /* ---- writing ---------------------------------------------------------------------------------------- */
 
-typedef struct sec {
-    const void *data; /* NULL for the string sections, which are streamed */
-    uint64_t size;
-    uint32_t crc;
-} sec_t;
-
-static const char *str_or_empty(const char *s) { return s ? s : ""; }
-
-static pcanbnn_status_t write_pad(fio_writer_t *w, uint64_t to)
-{
-    static const uint8_t zeros[FEAT_ALIGN];
-    while (fio_writer_offset(w) < to) {
-        uint64_t k = to - fio_writer_offset(w);
-        if (k > FEAT_ALIGN) k = FEAT_ALIGN;
-        pcanbnn_status_t st = fio_writer_write(w, zeros, (size_t)k);
-        if (st) return st;
-    }
-    return PCANBNN_OK;
-}
-
 pcanbnn_status_t featfile_write(const char *path, const feat_set_t *fs)
 {
     ARG_CHECK(path && fs, "featfile_write: NULL argument");
     ARG_CHECK(fs->off && fs->boxes && fs->desc, "featfile_write: %s: feature set has no arrays", path);
     ARG_CHECK(fs->dim >= 1, "featfile_write: %s: dim is 0", path);
-    if (!host_is_little_endian())
-        return err_set(PCANBNN_ERR_UNSUPPORTED, "featfile_write: %s: big-endian hosts are not supported", path);
     if (fs->off[0] != 0)
         return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "featfile_write: %s: off[0] = %u, expected 0", path,
                        fs->off[0]);
@@ -126,81 +103,92 @@ pcanbnn_status_t featfile_write(const char *path, const feat_set_t *fs)
             return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "featfile_write: %s: off[%u] = %u < off[%u] = %u", path,
                            i + 1, fs->off[i + 1], i, fs->off[i]);
     uint64_t P = fs->off[fs->n_images];
-
-    sec_t s[FEAT_NSEC];
-    s[0].data = fs->off;
-    s[0].size = ((uint64_t)fs->n_images + 1) * 4;
-    s[1].data = fs->boxes;
-    s[1].size = P * 16;
-    s[2].data = fs->desc;
-    s[2].size = P * fs->dim * 4;
-    for (int k = 0; k < 3; k++) s[k].crc = fio_crc32c(0, s[k].data, (size_t)s[k].size);
-    s[3].data = NULL;
-    s[3].size = 0;
-    s[3].crc = 0;
-    for (uint32_t i = 0; i < fs->n_images; i++) {
-        const char *nm = str_or_empty(fs->names ? fs->names[i] : NULL);
+    /* the names, back to back (NULL names are stored as "") */
+    size_t names_len = 0;
+    for (uint32_t i = 0; i < fs->n_images; i++)
+        names_len += strlen(fs->names && fs->names[i] ? fs->names[i] : "") + 1;
+    char *names = malloc(names_len ? names_len : 1);
+    if (!names) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "featfile_write: %s: out of memory for the names", path);
+    for (size_t i = 0, at = 0; i < fs->n_images; i++) {
+        const char *nm = fs->names && fs->names[i] ? fs->names[i] : "";
         size_t len = strlen(nm) + 1;
-        s[3].crc = fio_crc32c(s[3].crc, nm, len);
-        s[3].size += len;
+        memcpy(names + at, nm, len);
+        at += len;
     }
-    const char *model = str_or_empty(fs->model), *prop = str_or_empty(fs->proposer);
-    s[4].data = model;
-    s[4].size = strlen(model) + 1;
-    s[4].crc = fio_crc32c(0, model, (size_t)s[4].size);
-    s[5].data = prop;
-    s[5].size = strlen(prop) + 1;
-    s[5].crc = fio_crc32c(0, prop, (size_t)s[5].size);
-
-    uint64_t offs[FEAT_NSEC], pos = FEAT_HEADER;
-    for (int k = 0; k < FEAT_NSEC; k++) {
-        pos = align_up(pos);
-        offs[k] = pos;
-        pos += s[k].size;
-    }
-    uint64_t file_size = pos;
-
-    uint8_t hdr[FEAT_HEADER];
-    memset(hdr, 0, sizeof hdr);
-    memcpy(hdr, FEAT_MAGIC, 8);
-    put_u32(hdr + 8, FEAT_VERSION);
-    put_u32(hdr + 12, FEAT_HEADER);
-    put_u32(hdr + 16, fs->n_images);
-    put_u32(hdr + 20, fs->dim);
-    put_u64(hdr + 24, P);
-    put_u64(hdr + 32, file_size);
-    for (int k = 0; k < FEAT_NSEC; k++) {
-        uint8_t *e = hdr + 40 + 24 * k;
-        put_u64(e, offs[k]);
-        put_u64(e + 8, s[k].size);
-        put_u32(e + 16, s[k].crc);
-    }
-    put_u32(hdr + 188, fio_crc32c(0, hdr, 188));
-
-    fio_writer_t *w = NULL;
-    pcanbnn_status_t st = fio_writer_open(&w, path);
-    if (st) return st;
-    st = fio_writer_write(w, hdr, sizeof hdr);
-    for (int k = 0; k < FEAT_NSEC && !st; k++) {
-        st = write_pad(w, offs[k]);
-        if (st) break;
-        if (k == 3) {
-            for (uint32_t i = 0; i < fs->n_images && !st; i++) {
-                const char *nm = str_or_empty(fs->names ? fs->names[i] : NULL);
-                st = fio_writer_write(w, nm, strlen(nm) + 1);
-            }
-        } else {
-            st = fio_writer_write(w, s[k].data, (size_t)s[k].size);
-        }
-    }
-    if (st) {
-        fio_writer_abort(w);
-        return st;
-    }
-    return fio_writer_commit(w);
+    const char *model = fs->model ? fs->model : "", *prop = fs->proposer ? fs->proposer : "";
+    ctr_section_t s[FEAT_NSEC] = {
+        {1, fs->off, ((uint64_t)fs->n_images + 1) * 4}, {2, fs->boxes, P * 16},
+        {3, fs->desc, P * fs->dim * 4},                 {4, names, names_len},
+        {5, model, strlen(model) + 1},                  {6, prop, strlen(prop) + 1}};
+    uint8_t fx[CTR_FIXED_BYTES];
+    memset(fx, 0, sizeof fx);
+    put_u32(fx + 0, fs->n_images);
+    put_u32(fx + 4, fs->dim);
+    put_u64(fx + 8, P);
+    pcanbnn_status_t st = ctr_save(path, &feat_format, FEAT_VERSION, fx, s, FEAT_NSEC);
+    free(names);
+    return st;
 }
 
 /* ---- reading ---------------------------------------------------------------------------------------- */
+
+/* Version 1's header and section table: the shape and where each of the six sections lies. */
+static pcanbnn_status_t legacy_table(const char *path, const uint8_t *d, size_t size, uint32_t *n_images_out,
+                                     uint32_t *dim_out, uint64_t *P_out, uint64_t soff[FEAT_NSEC],
+                                     uint64_t ssize[FEAT_NSEC])
+{
+#define LFAIL(code, ...) return err_set(code, __VA_ARGS__)
+    pcanbnn_status_t st = ctr_legacy_header(path, d, size, FEAT_HEADER, 188);
+    if (st) return st;
+    uint32_t n_images = get_u32(d + 16), dim = get_u32(d + 20);
+    uint64_t P = get_u64(d + 24), fsize = get_u64(d + 32);
+    if (fsize != size)
+        LFAIL(PCANBNN_ERR_FORMAT, "%s: %s: header says %" PRIu64 " bytes, file has %zu", path,
+              size < fsize ? "truncated" : "trailing bytes", fsize, size);
+    uint64_t prev_end = FEAT_HEADER;
+    for (int k = 0; k < FEAT_NSEC; k++) {
+        const uint8_t *e = d + 40 + 24 * k;
+        soff[k] = get_u64(e);
+        ssize[k] = get_u64(e + 8);
+        if (soff[k] % FEAT_ALIGN || soff[k] < prev_end || soff[k] - prev_end >= FEAT_ALIGN || soff[k] > size ||
+            ssize[k] > size - soff[k])
+            LFAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s): offset %" PRIu64 " size %" PRIu64 " outside the file",
+                  path, k, sec_name[k], soff[k], ssize[k]);
+        for (uint64_t q = prev_end; q < soff[k]; q++)
+            if (d[q] != 0)
+                LFAIL(PCANBNN_ERR_FORMAT, "%s: non-zero padding byte at offset %" PRIu64 " before section %d (%s)",
+                      path, q, k, sec_name[k]);
+        if (fio_crc32c(0, d + soff[k], (size_t)ssize[k]) != get_u32(e + 16))
+            LFAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in section %d (%s)", path, k, sec_name[k]);
+        prev_end = soff[k] + ssize[k];
+    }
+    if (prev_end != size) LFAIL(PCANBNN_ERR_FORMAT, "%s: %zu bytes after the last section", path, size - prev_end);
+#undef LFAIL
+    *n_images_out = n_images;
+    *dim_out = dim;
+    *P_out = P;
+    return PCANBNN_OK;
+}
+
+/* Version 2: the container's checks, then the shape from its fixed block. */
+static pcanbnn_status_t container_table(const char *path, const uint8_t *d, size_t size, uint32_t *n_images,
+                                        uint32_t *dim, uint64_t *P, uint64_t soff[FEAT_NSEC],
+                                        uint64_t ssize[FEAT_NSEC])
+{
+    ctr_view_t v;
+    pcanbnn_status_t st = ctr_open(&v, &feat_format, path, d, size, NULL);
+    if (st) return st;
+    *n_images = get_u32(v.fixed);
+    *dim = get_u32(v.fixed + 4);
+    *P = get_u64(v.fixed + 8);
+    static const uint32_t ids[FEAT_NSEC] = {1, 2, 3, 4, 5, 6};
+    st = ctr_expect_only(&v, ids, FEAT_NSEC);
+    for (int k = 0; k < FEAT_NSEC && !st; k++) {
+        const uint8_t *p = ctr_find(&v, ids[k], &ssize[k]);
+        soff[k] = (uint64_t)(p - d);
+    }
+    return st;
+}
 
 pcanbnn_status_t featfile_open(const char *path, feat_set_t *out)
 {
@@ -220,52 +208,27 @@ pcanbnn_status_t featfile_open(const char *path, feat_set_t *out)
         return fail_st_;                                       \
     } while (0)
 
-    if (size < 12 || memcmp(d, FEAT_MAGIC, 8) != 0)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: not a pcanbnn feature file (bad magic)", path);
-    uint32_t version = get_u32(d + 8);
-    if (version != FEAT_VERSION)
-        FAIL(PCANBNN_ERR_VERSION, "%s: feature file format version %u is not supported (this build reads %u)", path,
-             version, FEAT_VERSION);
-    if (size < FEAT_HEADER)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: truncated: %zu bytes, shorter than the %u-byte header", path, size,
-             FEAT_HEADER);
-    if (get_u32(d + 188) != fio_crc32c(0, d, 188))
-        FAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in the header", path);
-    if (get_u32(d + 12) != FEAT_HEADER)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'header_size' = %u, expected %u", path, get_u32(d + 12),
-             FEAT_HEADER);
-    uint32_t n_images = get_u32(d + 16), dim = get_u32(d + 20);
-    uint64_t P = get_u64(d + 24), fsize = get_u64(d + 32);
-    if (fsize != size)
-        FAIL(PCANBNN_ERR_FORMAT, "%s: %s: header says %" PRIu64 " bytes, file has %zu", path,
-             size < fsize ? "truncated" : "trailing bytes", fsize, size);
+    uint32_t version = 0, n_images = 0, dim = 0;
+    uint64_t P = 0, soff[FEAT_NSEC], ssize[FEAT_NSEC];
+    if (ctr_peek_version(&feat_format, d, size, &version) && version == FEAT_VERSION_1)
+        st = legacy_table(path, d, size, &n_images, &dim, &P, soff, ssize);
+    else
+        st = container_table(path, d, size, &n_images, &dim, &P, soff, ssize);
+    if (st) {
+        fio_map_close(&m);
+        return st;
+    }
+    int base = version == FEAT_VERSION_1 ? 0 : 1; /* sections are numbered 0 .. 5 in version 1, ids 1 .. 6 after */
     if (dim == 0) FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'dim' is 0", path);
     if (P > UINT32_MAX) FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'n_parts' = %" PRIu64 " is too large", path, P);
-    uint64_t want[FEAT_NSEC] = {((uint64_t)n_images + 1) * 4, P * 16, P * (uint64_t)dim * 4, 0, 0, 0};
-    uint64_t soff[FEAT_NSEC], ssize[FEAT_NSEC];
-    uint64_t prev_end = FEAT_HEADER;
+    uint64_t want[3] = {((uint64_t)n_images + 1) * 4, P * 16, P * (uint64_t)dim * 4};
     for (int k = 0; k < FEAT_NSEC; k++) {
-        const uint8_t *e = d + 40 + 24 * k;
-        soff[k] = get_u64(e);
-        ssize[k] = get_u64(e + 8);
-        if (soff[k] % FEAT_ALIGN || soff[k] < prev_end || soff[k] - prev_end >= FEAT_ALIGN || soff[k] > size ||
-            ssize[k] > size - soff[k])
-            FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s): offset %" PRIu64 " size %" PRIu64 " outside the file",
-                 path, k, sec_name[k], soff[k], ssize[k]);
         if (k < 3 && ssize[k] != want[k])
             FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s): size %" PRIu64 ", expected %" PRIu64 " for the shape",
-                 path, k, sec_name[k], ssize[k], want[k]);
+                 path, k + base, sec_name[k], ssize[k], want[k]);
         if (k >= 4 && ssize[k] == 0)
-            FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s) is empty", path, k, sec_name[k]);
-        for (uint64_t q = prev_end; q < soff[k]; q++)
-            if (d[q] != 0)
-                FAIL(PCANBNN_ERR_FORMAT, "%s: non-zero padding byte at offset %" PRIu64 " before section %d (%s)",
-                     path, q, k, sec_name[k]);
-        if (fio_crc32c(0, d + soff[k], (size_t)ssize[k]) != get_u32(e + 16))
-            FAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in section %d (%s)", path, k, sec_name[k]);
-        prev_end = soff[k] + ssize[k];
+            FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s) is empty", path, k + base, sec_name[k]);
     }
-    if (prev_end != size) FAIL(PCANBNN_ERR_FORMAT, "%s: %zu bytes after the last section", path, size - prev_end);
 
     const uint32_t *off = (const uint32_t *)(d + soff[0]);
     if (off[0] != 0) FAIL(PCANBNN_ERR_FORMAT, "%s: offsets: off[0] = %u, expected 0", path, off[0]);
@@ -278,7 +241,7 @@ pcanbnn_status_t featfile_open(const char *path, feat_set_t *out)
     for (int k = 4; k < FEAT_NSEC; k++)
         if (ssize[k] == 0 || d[soff[k] + ssize[k] - 1] != 0 || memchr(d + soff[k], 0, (size_t)ssize[k]) !=
                                                                    d + soff[k] + ssize[k] - 1)
-            FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s): not one NUL-terminated string", path, k, sec_name[k]);
+            FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s): not one NUL-terminated string", path, k + base, sec_name[k]);
 
     {
         const float *desc = (const float *)(d + soff[2]);
@@ -294,14 +257,14 @@ pcanbnn_status_t featfile_open(const char *path, feat_set_t *out)
         const char *z = p < end ? memchr(p, 0, (size_t)(end - p)) : NULL;
         if (!z) {
             free(names);
-            FAIL(PCANBNN_ERR_FORMAT, "%s: section 3 (names): image %u has no NUL-terminated name", path, i);
+            FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (names): image %u has no NUL-terminated name", path, 3 + base, i);
         }
         names[i] = (char *)p;
         p = z + 1;
     }
     if (p != end) {
         free(names);
-        FAIL(PCANBNN_ERR_FORMAT, "%s: section 3 (names): %td bytes after the last of %u names", path, end - p,
+        FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (names): %td bytes after the last of %u names", path, 3 + base, end - p,
              n_images);
     }
 #undef FAIL

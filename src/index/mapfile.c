@@ -1,11 +1,7 @@
 /* mapfile.c — the map file, format version 2 (little-endian; version 1, the same without the search layout, is
- * still read: the layout is then built at load, see map_refresh_loaded):
- *
- *   header   128 bytes: magic "PCNBNMAP", u32 version, u32 endian mark 0x01020304, u32 header bytes, u32 sections,
- *            u64 file size, then the map's settings and counts (see struct file_header), and last a u32 CRC-32C of
- *            the header's first 124 bytes followed by the section table.
- *   table    one entry per section: u32 id, u32 CRC-32C of the section's bytes, u64 offset, u64 size.
- *   sections the map's arrays, each starting at a multiple of 64 bytes (zero padding), in id order.
+ * still read: the layout is then built at load, see map_refresh_loaded). A sectioned container (core/container.h:
+ * header, section table, 64-byte-aligned sections, CRC-32C each) with magic "PCNBNMAP", whose fixed block holds
+ * the map's settings and counts (struct file_header); the sections are the map's arrays, in id order.
  *
  * Binary maps with images also store the search layout (version 2): the scoring codes bit-sliced as the kernels
  * read them (host/hamming.h, ham_slices_t with vw = HAM_STORE_VW): slot offsets per block, empty-image masks and
@@ -22,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/container.h"
 #include "core/error.h"
 #include "core/context.h"
 #include "index/map.h"
@@ -29,9 +26,7 @@
 #define MAPFILE_MAGIC "PCNBNMAP"
 #define MAPFILE_VERSION 2u
 #define MAPFILE_VERSION_OLDEST 1u
-#define MAPFILE_ENDIAN 0x01020304u
-#define MAPFILE_ALIGN 64u
-#define HEADER_BYTES 128u
+#define HEADER_BYTES CTR_HEADER_BYTES
 
 enum {
     SEC_OFF = 1,
@@ -57,6 +52,9 @@ static const char *const sec_names[SEC_COUNT + 1] = {
     "poses", "inverted offsets", "inverted postings", "codec", "layout slot offsets", "layout empty masks",
     "layout bit planes"};
 
+static const ctr_format_t map_format = {MAPFILE_MAGIC, "map", MAPFILE_VERSION_OLDEST, MAPFILE_VERSION, sec_names,
+                                        SEC_COUNT};
+
 typedef struct file_header {
     char magic[8];
     uint32_t version, endian, header_bytes, n_sections;
@@ -69,18 +67,10 @@ typedef struct file_header {
     uint32_t crc;
 } file_header_t;
 _Static_assert(sizeof(file_header_t) == HEADER_BYTES, "map file header must be 128 bytes");
+_Static_assert(offsetof(file_header_t, method) == CTR_FIXED_AT, "the map's fixed block starts at byte 32");
+_Static_assert(offsetof(file_header_t, crc) == CTR_FIXED_AT + CTR_FIXED_BYTES, "the header CRC is at byte 124");
 
-typedef struct sec_entry {
-    uint32_t id, crc;
-    uint64_t offset, size;
-} sec_entry_t;
-_Static_assert(sizeof(sec_entry_t) == 24, "section entry must be 24 bytes");
-
-typedef struct sec_src {
-    uint32_t id;
-    const void *data;
-    uint64_t size;
-} sec_src_t;
+typedef ctr_section_t sec_src_t;
 
 /* The sections a map has, with their expected sizes from the counts (used by save and by load's checks). */
 static int map_sections(const file_header_t *h, sec_src_t *s, const pcanbnn_map_t *m)
@@ -117,10 +107,6 @@ static int map_sections(const file_header_t *h, sec_src_t *s, const pcanbnn_map_
 static void fill_header(file_header_t *h, const pcanbnn_map_t *m)
 {
     memset(h, 0, sizeof *h);
-    memcpy(h->magic, MAPFILE_MAGIC, 8);
-    h->version = MAPFILE_VERSION;
-    h->endian = MAPFILE_ENDIAN;
-    h->header_bytes = HEADER_BYTES;
     h->method = (uint32_t)m->method;
     h->bits = m->bits;
     h->dim = m->dim;
@@ -144,8 +130,6 @@ static void fill_header(file_header_t *h, const pcanbnn_map_t *m)
     }
 }
 
-static uint64_t align_up(uint64_t x) { return (x + MAPFILE_ALIGN - 1) / MAPFILE_ALIGN * MAPFILE_ALIGN; }
-
 pcanbnn_status_t map_file_save(const pcanbnn_map_t *m, const char *path)
 {
     /* the search layout goes into the file (built now if the map has none yet, and kept as the map's own) */
@@ -159,36 +143,7 @@ pcanbnn_status_t map_file_save(const pcanbnn_map_t *m, const char *path)
     static const uint32_t zero_off[1] = {0};
     for (int i = 0; i < ns; i++) /* an explicit-class map without images has no class offsets array yet */
         if (!src[i].data && src[i].size == sizeof zero_off) src[i].data = zero_off;
-    sec_entry_t table[SEC_COUNT];
-    uint64_t pos = align_up(HEADER_BYTES + (uint64_t)ns * sizeof(sec_entry_t));
-    for (int i = 0; i < ns; i++) {
-        table[i].id = src[i].id;
-        table[i].crc = fio_crc32c(0, src[i].data, src[i].size);
-        table[i].offset = pos;
-        table[i].size = src[i].size;
-        pos = align_up(pos + src[i].size);
-    }
-    h.n_sections = (uint32_t)ns;
-    h.file_size = pos;
-    h.crc = fio_crc32c(fio_crc32c(0, &h, offsetof(file_header_t, crc)), table, ns * sizeof(sec_entry_t));
-    static const uint8_t zeros[MAPFILE_ALIGN];
-    fio_writer_t *w;
-    pcanbnn_status_t st = fio_writer_open(&w, path);
-    if (st) return st;
-    st = fio_writer_write(w, &h, sizeof h);
-    if (!st) st = fio_writer_write(w, table, ns * sizeof(sec_entry_t));
-    for (int i = 0; i < ns && !st; i++) {
-        uint64_t at = fio_writer_offset(w);
-        if (at < table[i].offset) st = fio_writer_write(w, zeros, (size_t)(table[i].offset - at));
-        if (!st && src[i].size) st = fio_writer_write(w, src[i].data, (size_t)src[i].size);
-    }
-    if (!st && fio_writer_offset(w) < h.file_size)
-        st = fio_writer_write(w, zeros, (size_t)(h.file_size - fio_writer_offset(w)));
-    if (st) {
-        fio_writer_abort(w);
-        return err_prefix(st, "%s: saving the map", path);
-    }
-    return fio_writer_commit(w);
+    return ctr_save(path, &map_format, MAPFILE_VERSION, (const uint8_t *)&h + CTR_FIXED_AT, src, (uint32_t)ns);
 }
 
 /* ---- load ------------------------------------------------------------------------------------------------ */
@@ -271,31 +226,14 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
     fio_map_t f;
     pcanbnn_status_t st = fio_map_open(&f, path);
     if (st) return st;
+    ctr_view_t v;
+    st = ctr_open(&v, &map_format, path, f.data, f.size, m->ctx);
+    if (st) {
+        fio_map_close(&f);
+        return st;
+    }
     file_header_t h;
-    sec_entry_t table[SEC_COUNT];
-    if (f.size < sizeof h)
-        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: truncated: %zu bytes, a map file has at least %u", path, f.size,
-                  HEADER_BYTES);
-    memcpy(&h, f.data, sizeof h);
-    if (memcmp(h.magic, MAPFILE_MAGIC, 8) != 0)
-        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: not a pcanbnn map file (bad magic)", path);
-    if (h.endian != MAPFILE_ENDIAN)
-        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: written with another byte order", path);
-    if (h.version < MAPFILE_VERSION_OLDEST || h.version > MAPFILE_VERSION)
-        LOAD_FAIL(PCANBNN_ERR_VERSION, "%s: map format version %u, this library reads versions %u to %u", path,
-                  h.version, MAPFILE_VERSION_OLDEST, MAPFILE_VERSION);
-    if (h.header_bytes != HEADER_BYTES || h.n_sections == 0 || h.n_sections > SEC_COUNT ||
-        f.size < HEADER_BYTES + h.n_sections * sizeof(sec_entry_t))
-        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: damaged header (size %u, %u sections)", path, h.header_bytes,
-                  h.n_sections);
-    memcpy(table, f.data + HEADER_BYTES, h.n_sections * sizeof(sec_entry_t));
-    uint32_t crc = fio_crc32c(fio_crc32c(0, &h, offsetof(file_header_t, crc)), table,
-                              h.n_sections * sizeof(sec_entry_t));
-    if (crc != h.crc)
-        LOAD_FAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in the header", path);
-    if (h.file_size != f.size)
-        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: %s: %zu bytes, the header says %llu", path,
-                  f.size < h.file_size ? "truncated" : "trailing bytes", f.size, (unsigned long long)h.file_size);
+    memcpy(&h, f.data, sizeof h); /* ctr_open checked the magic, the version and the CRC; the host is little-endian */
     /* settings: the rule the API applies (map_settings_check), then what the file's layout adds */
     map_settings_t hs = {(pcanbnn_method_t)h.method, h.bits, h.dim, h.radius, h.class_size, h.library_k, h.n_lib,
                          (int)h.inverted};
@@ -326,38 +264,18 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
     }
     sec_src_t want[SEC_COUNT];
     int nw = map_sections(&h, want, NULL);
-    if ((uint32_t)nw != h.n_sections)
-        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: %u sections, the settings call for %d", path, h.n_sections, nw);
+    uint32_t want_ids[SEC_COUNT];
     const void *ptr[SEC_COUNT + 1] = {0};
-    for (int i = 0; i < nw; i++) {
-        const sec_entry_t *e = &table[i];
-        const char *name = e->id >= 1 && e->id <= SEC_COUNT ? sec_names[e->id] : "?";
-        if (e->id != want[i].id || e->size != want[i].size || e->offset % MAPFILE_ALIGN || e->offset > f.size ||
-            e->size > f.size - e->offset)
-            LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (%s): wrong id, size or place", path, i, name);
-        ptr[e->id] = f.data + e->offset;
+    for (int i = 0; i < nw && !st; i++) {
+        const uint8_t *p = NULL;
+        want_ids[i] = want[i].id;
+        st = ctr_require(&v, want[i].id, want[i].size, &p);
+        ptr[want[i].id] = p;
     }
-    /* checksums, one section per thread (the codes and the postings are the two big ones) */
-    int bad = -1;
-#pragma omp parallel for num_threads(ctx_threads(m->ctx)) schedule(dynamic, 1)
-    for (int i = 0; i < nw; i++) {
-        if (fio_crc32c(0, f.data + table[i].offset, table[i].size) != table[i].crc) {
-#pragma omp critical(mapfile_bad)
-            if (bad < 0 || i < bad) bad = i;
-        }
-    }
-    if (bad >= 0)
-        LOAD_FAIL(PCANBNN_ERR_CHECKSUM, "%s: checksum mismatch in section %d (%s)", path, bad, sec_names[table[bad].id]);
-    /* the bytes no checksum covers (padding before each section and at the end) must be zero */
-    uint64_t at = HEADER_BYTES + (uint64_t)nw * sizeof(sec_entry_t);
-    for (int i = 0; i <= nw; i++) {
-        uint64_t end = i < nw ? table[i].offset : f.size;
-        if (end < at)
-            LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: section %d overlaps the one before it", path, i);
-        for (uint64_t p = at; p < end; p++)
-            if (f.data[p])
-                LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: damaged padding at byte %llu", path, (unsigned long long)p);
-        if (i < nw) at = table[i].offset + table[i].size;
+    if (!st) st = ctr_expect_only(&v, want_ids, (uint32_t)nw);
+    if (st) {
+        fio_map_close(&f);
+        return st;
     }
     m->method = (pcanbnn_method_t)h.method;
     m->bits = h.bits;

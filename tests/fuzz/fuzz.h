@@ -83,13 +83,14 @@ static inline uint64_t fuzz_get_u64(const uint8_t *p)
 }
 static inline void fuzz_put_u32(uint8_t *p, uint32_t v) { memcpy(p, &v, 4); }
 
-/* The *_crc targets of the sectioned files (map, keypoint store): a 128-byte header whose u32 at offset 24 is the
- * section count (at most max_sections used) and whose last u32 is the CRC-32C of its first 124 bytes and the table;
- * the table (24-byte entries: id, CRC-32C, offset, size) follows. Recompute every CRC the bytes allow. */
+/* The *_crc targets of the sectioned files (map, codec and feature files: core/container.h; keypoint store): a
+ * 128-byte header whose u32 at offset 20 is the section count (at most max_sections used) and whose last u32 is the
+ * CRC-32C of its first 124 bytes and the table; the table (24-byte entries: id, CRC-32C, offset, size) follows.
+ * Recompute every CRC the bytes allow. */
 static inline void fuzz_fix_sectioned(uint8_t *b, size_t n, uint32_t max_sections)
 {
     if (n < 128) return;
-    uint32_t ns = fuzz_get_u32(b + 24);
+    uint32_t ns = fuzz_get_u32(b + 20);
     if (ns > max_sections) ns = max_sections;
     if (n < 128 + (size_t)ns * 24) return;
     for (uint32_t i = 0; i < ns; i++) {

@@ -1,10 +1,14 @@
-/* fuzz_codec.c — the codec file, from memory, then one vector encoded (fuzz_codec_crc: header and payload
- * checksums recomputed). */
+/* fuzz_codec.c — the codec file, from memory, then one vector encoded (fuzz_codec_crc: the checksums recomputed,
+ * of a version 1 file's header and payload, else of a container's header and sections). */
 #include "fuzz.h"
 
 static void fix_crc(uint8_t *b, size_t n)
 {
     if (n < 128) return;
+    if (fuzz_get_u32(b + 8) != 1) {
+        fuzz_fix_sectioned(b, n, 4);
+        return;
+    }
     fuzz_put_u32(b + 80, fio_crc32c(0, b + 128, n - 128));
     fuzz_put_u32(b + 124, fio_crc32c(0, b, 124));
 }

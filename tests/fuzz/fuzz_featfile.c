@@ -1,10 +1,15 @@
-/* fuzz_featfile.c — the feature file (fuzz_featfile_crc: header and section checksums recomputed). */
+/* fuzz_featfile.c — the feature file (fuzz_featfile_crc: header and section checksums recomputed, of a version 1
+ * file's own table or of a container's). */
 #include "fuzz.h"
 
 #include "features/featset.h"
 
 static void fix_crc(uint8_t *b, size_t n)
 {
+    if (n >= 12 && fuzz_get_u32(b + 8) != 1) {
+        fuzz_fix_sectioned(b, n, 6);
+        return;
+    }
     if (n < 192) return;
     for (int k = 0; k < 6; k++) {
         uint8_t *e = b + 40 + 24 * k;

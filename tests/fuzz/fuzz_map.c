@@ -8,7 +8,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!ctx && pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL)) abort();
     uint8_t *b = fuzz_copy(data, size);
 #ifdef FUZZ_FIX_CRC
-    fuzz_fix_sectioned(b, size, 12);
+    fuzz_fix_sectioned(b, size, 16);
 #endif
     const char *path = fuzz_file("in.map", b, size);
     free(b);
