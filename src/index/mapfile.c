@@ -28,6 +28,8 @@
 #define MAPFILE_VERSION_OLDEST 1u
 #define HEADER_BYTES CTR_HEADER_BYTES
 
+/* The sections, by id. Adding one: an id here (SEC_COUNT the highest), its name in sec_names, and one SEC line in
+ * map_sections (which both save and load use); the container module does the rest. */
 enum {
     SEC_OFF = 1,
     SEC_CODES = 2,
