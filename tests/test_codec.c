@@ -454,17 +454,17 @@ static void test_damaged_codec_refused(void **state)
     snprintf(p, sizeof p, "%s", tmp_path("dmg.codec"));
     snprintf(q, sizeof q, "%s", tmp_path("dmg_bad.codec"));
     for (int v = 1; v <= 2; v++) {
-    if (v == 1) write_v1(p, c);
-    else assert_int_equal(pcanbnn_codec_save(c, p), PCANBNN_OK);
-    size_t len;
-    uint8_t *b = test_slurp(p, &len);
-    uint8_t *m = malloc(len + 4);
-    /* truncated anywhere */
-    size_t cuts[] = {0, 7, 100, 127, 128, 200, len - 1};
-    for (size_t i = 0; i < sizeof cuts / sizeof cuts[0]; i++) {
-        spit(q, b, cuts[i]);
-        assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_FORMAT);
-        assert_non_null(strstr(pcanbnn_last_error(), q));
+        if (v == 1) write_v1(p, c);
+        else assert_int_equal(pcanbnn_codec_save(c, p), PCANBNN_OK);
+        size_t len;
+        uint8_t *b = test_slurp(p, &len);
+        uint8_t *m = malloc(len + 4);
+        /* truncated anywhere */
+        size_t cuts[] = {0, 7, 100, 127, 128, 200, len - 1};
+        for (size_t i = 0; i < sizeof cuts / sizeof cuts[0]; i++) {
+            spit(q, b, cuts[i]);
+            assert_int_equal(pcanbnn_codec_load(&l, ctx, q), PCANBNN_ERR_FORMAT);
+            assert_non_null(strstr(pcanbnn_last_error(), q));
     }
     /* every single-bit flip is refused */
     for (size_t i = 0; i < len; i++) {

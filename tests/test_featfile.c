@@ -221,16 +221,16 @@ static void test_truncated_refused(void **state)
     make_set(&fs, 9, 64);
     const char *p = tmp_path("t.feat"), *q = tmp_path("t_cut.feat");
     for (int v = 1; v <= 2; v++) {
-    write_version(p, &fs, v);
-    size_t n;
-    uint8_t *b = test_slurp(p, &n);
-    size_t cuts[] = {0, 5, 11, 100, 191, 192, 300, n / 2, n - 4, n - 1};
-    for (size_t c = 0; c < sizeof cuts / sizeof cuts[0]; c++) {
-        spit(q, b, cuts[c]);
-        pcanbnn_clear_error();
-        pcanbnn_status_t st = featfile_open(q, &rd);
-        assert_int_equal(st, PCANBNN_ERR_FORMAT);
-        assert_non_null(strstr(pcanbnn_last_error(), q)); /* the detail names the file */
+        write_version(p, &fs, v);
+        size_t n;
+        uint8_t *b = test_slurp(p, &n);
+        size_t cuts[] = {0, 5, 11, 100, 191, 192, 300, n / 2, n - 4, n - 1};
+        for (size_t c = 0; c < sizeof cuts / sizeof cuts[0]; c++) {
+            spit(q, b, cuts[c]);
+            pcanbnn_clear_error();
+            pcanbnn_status_t st = featfile_open(q, &rd);
+            assert_int_equal(st, PCANBNN_ERR_FORMAT);
+            assert_non_null(strstr(pcanbnn_last_error(), q)); /* the detail names the file */
     }
     spit(q, b, n - 1);
     assert_int_equal(featfile_open(q, &rd), PCANBNN_ERR_FORMAT);
@@ -253,18 +253,18 @@ static void test_bit_flips_refused(void **state)
     make_set(&fs, 5, 16);
     const char *p = tmp_path("f.feat"), *q = tmp_path("f_bad.feat");
     for (int v = 1; v <= 2; v++) {
-    write_version(p, &fs, v);
-    size_t n;
-    uint8_t *b = test_slurp(p, &n);
-    uint8_t *c = malloc(n);
-    /* one bit in every header byte and in every 5th byte after it: all refused, none crash */
-    for (size_t i = 0; i < n; i += i < 192 ? 1 : 5) {
-        memcpy(c, b, n);
-        c[i] ^= (uint8_t)(1u << (i % 8));
-        spit(q, c, n);
-        pcanbnn_status_t st = featfile_open(q, &rd);
-        if (st == PCANBNN_OK) fail_msg("bit flip at byte %zu of %zu was accepted", i, n);
-        assert_true(st == PCANBNN_ERR_FORMAT || st == PCANBNN_ERR_CHECKSUM || st == PCANBNN_ERR_VERSION);
+        write_version(p, &fs, v);
+        size_t n;
+        uint8_t *b = test_slurp(p, &n);
+        uint8_t *c = malloc(n);
+        /* one bit in every header byte and in every 5th byte after it: all refused, none crash */
+        for (size_t i = 0; i < n; i += i < 192 ? 1 : 5) {
+            memcpy(c, b, n);
+            c[i] ^= (uint8_t)(1u << (i % 8));
+            spit(q, c, n);
+            pcanbnn_status_t st = featfile_open(q, &rd);
+            if (st == PCANBNN_OK) fail_msg("bit flip at byte %zu of %zu was accepted", i, n);
+            assert_true(st == PCANBNN_ERR_FORMAT || st == PCANBNN_ERR_CHECKSUM || st == PCANBNN_ERR_VERSION);
     }
     /* a flip inside the descriptors names the section */
     memcpy(c, b, n);

@@ -168,8 +168,8 @@ pcanbnn_status_t ctr_open(ctr_view_t *v, const ctr_format_t *fmt, const char *na
     }
     for (uint64_t p = at; p < size; p++)
         if (d[p])
-            return BAD(PCANBNN_ERR_FORMAT, "%s: non-zero padding byte at offset %" PRIu64 " after the last section", name,
-                       p);
+            return BAD(PCANBNN_ERR_FORMAT, "%s: non-zero padding byte at offset %" PRIu64 " after the last section",
+                       name, p);
     /* checksums, one section per thread (the arrays of a map can be large) */
     int bad = -1;
     int threads = ctx ? ctx_threads(ctx) : 1;

@@ -264,8 +264,8 @@ pcanbnn_status_t featfile_open(const char *path, feat_set_t *out)
     }
     if (p != end) {
         free(names);
-        FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (names): %td bytes after the last of %u names", path, 3 + base, end - p,
-             n_images);
+        FAIL(PCANBNN_ERR_FORMAT, "%s: section %d (names): %td bytes after the last of %u names", path, 3 + base,
+             end - p, n_images);
     }
 #undef FAIL
     memset(out, 0, sizeof *out);
