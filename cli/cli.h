@@ -55,4 +55,24 @@ void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_m
                          const pcanbnn_result_t *res, size_t got, long top, double latency_s, double features_s,
                          const pcanbnn_verified_t *ver, size_t k_verified, cli_result_name_fn name, void *user);
 
+/* ---- image selection by poses (select.c), shared by map, localize and the MPI front end ---- */
+/* Images to use of the n `names` and their poses: with poses_arg (a CSV or a folder with poses.csv), every image
+ * must have a pose, matched by its path; traversal ≥ 0 keeps that traversal only. Without poses_arg every image is
+ * used and *poses is NULL. Caller frees *sel and *poses. */
+pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *names, size_t n, int traversal,
+                                     uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
+/* The same for the images of a feature file. */
+pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
+                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
+
+/* ---- the query images of `localize --images` (image_list.c): a folder's image files (sorted), a poses CSV's
+ * images, or a list file (one path per line; blank and '#' lines skipped). 0, or the exit status after a message
+ * naming cmd. Caller frees each (*out)[i] and *out. ---- */
+int cli_list_images(const char *cmd, const char *arg, char ***out, size_t *n_out);
+
+/* ---- localize on a sharded map (localize_shards.c; the MPI front end cli/mpi/localize_mpi.c, linked into
+ * build/pcanbnn-mpi only, defines cli_mpi_localize: weak here, NULL in build/pcanbnn) ---- */
+int cli_localize_shards(int argc, char **argv);
+int cli_mpi_localize(int argc, char **argv) __attribute__((weak));
+
 #endif

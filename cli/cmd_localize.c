@@ -1,34 +1,21 @@
 /* cmd_localize.c — `pcanbnn localize`: each query image against a map; the top-k map images with scores and poses,
  * one CSV line or JSON record per query; per-query latency statistics; with query poses, how the nearest-viewpoint
- * map image ranks (against chance). */
+ * map image ranks (against chance). The queries go through the library's localizer (pcanbnn_localizer_*): image
+ * files through the whole pipeline, or a feature file's descriptors (answered in batches). */
 #define _GNU_SOURCE
-#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <time.h>
-#include <unistd.h>
 
 #include "cli.h"
 #include "localize_verify.h"
 #include "map_keypoints.h"
 
-/* from cmd_map.c */
-pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *names, size_t n, int traversal,
-                                     uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
-pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
-                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
-pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pcanbnn_map_t *map,
-                              pcanbnn_codec_t **out);
-/* from localize_shards.c: `localize --shards DIR` (a sharded map, on MPI) */
-int cli_localize_shards(int argc, char **argv);
-
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: pcanbnn localize --map MAP (--features FEATS | --images DIR|LIST|CSV --model MODEL)\n"
+            "usage: pcanbnn localize --map MAP (--features FEATS | --images DIR|LIST|CSV [--model MODEL])\n"
             "       [mpirun -np N] pcanbnn localize --shards DIR --features FEATS ...  (a sharded map, on MPI)\n"
             "                        [--poses CSV|DIR] [--traversal T] [--top K] [--format csv|json] [--out FILE]\n"
             "                        [--codec CODEC] [--proposer edgeboxes|selective-search|none]\n"
@@ -39,9 +26,11 @@ static void usage(FILE *f)
             "                        [--pairs FILE]\n"
             "  Queries are the images of a feature file (--features), or image files run through the whole\n"
             "  pipeline frame by frame (--images: a folder, a text file with one path per line, or a poses CSV;\n"
-            "  needs --model and --part-features as the map's features were made; each query's latency then\n"
-            "  includes its features). One CSV line (query,image_1,score_1,rank_1,x_1,y_1,\n"
-            "  heading_1,...) or JSON record per query. With --poses (the queries' poses) the summary also gives\n"
+            "  the model, part mode, trunk side and proposer are the map's (recorded by `map build`), or --model,\n"
+            "  --part-features, --roi-side and --proposer for a map without a record; a model or part mode other\n"
+            "  than the map's is refused; each query's latency then includes its features). One CSV line\n"
+            "  (query,image_1,score_1,rank_1,x_1,y_1,heading_1,...) or JSON record per query. With --poses (the\n"
+            "  queries' poses) the summary also gives\n"
             "  the rank of each query's nearest-viewpoint map image against chance.\n"
             "  --top K        results per query (default 10)\n"
             "  --traversal T  only the queries of traversal T (needs --poses)\n"
@@ -62,119 +51,288 @@ static void usage(FILE *f)
             "  Exit status: 0 all queries answered, 3 some queries skipped (reported), 1 error, 2 usage.\n");
 }
 
-static int cmp_double(const void *a, const void *b)
+
+/* ---- arguments ---- */
+
+static const char *const searches[] = {"auto", "brute", "inverted", "kdtree", "early"};
+static const char *const tie_names[] = {"expected", "optimistic", "pessimistic"};
+
+typedef struct loc_args {
+    const char *map_path, *feats_path, *images_arg, *model_arg, *poses_arg, *format, *out_path, *codec_path;
+    const char *proposer, *search, *ties, *pairs_path, *part_features, *verify_arg, *kps_path, *image_root;
+    long rerank, top, roi_side, proposal_side;
+    int traversal, probe, part_features_given, proposer_given, search_i, ties_i, json;
+    pcanbnn_verify_t verify;
+} loc_args_t;
+
+static int name_index(const char *name, const char *const *names, int n)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
+    for (int i = 0; i < n; i++)
+        if (!strcmp(name, names[i])) return i;
+    return -1;
 }
 
-
-
-static int has_image_ext(const char *n)
+/* -1: go on; else the exit status (usage, --help) */
+static int parse_args(loc_args_t *a, int argc, char **argv)
 {
-    const char *e = strrchr(n, '.');
-    if (!e) return 0;
-    static const char *ext[] = {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".bmp", ".tif", ".tiff"};
-    for (size_t i = 0; i < sizeof ext / sizeof ext[0]; i++)
-        if (!strcasecmp(e, ext[i])) return 1;
-    return 0;
-}
-
-static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
-
-/* Image paths from a folder (sorted), a poses CSV, or a list file (one path per line). */
-static int list_images(const char *arg, char ***out, size_t *n_out)
-{
-    size_t n = 0, cap = 64;
-    char **v = malloc(cap * sizeof *v);
-    struct stat sb;
-    if (!v) return -1;
-    size_t la = strlen(arg);
-    if (stat(arg, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-        DIR *d = opendir(arg);
-        struct dirent *e;
-        while (d && (e = readdir(d))) {
-            if (e->d_name[0] == '.' || !has_image_ext(e->d_name)) continue;
-            if (n == cap) v = realloc(v, (cap *= 2) * sizeof *v);
-            if (!v) break;
-            v[n] = malloc(la + strlen(e->d_name) + 2);
-            sprintf(v[n++], "%s/%s", arg, e->d_name);
+    memset(a, 0, sizeof *a);
+    a->format = "csv";
+    a->proposer = "edgeboxes";
+    a->search = "auto";
+    a->ties = "expected";
+    a->part_features = "roi";
+    a->verify_arg = "vfc";
+    a->traversal = -1;
+    a->probe = -1;
+    a->top = 10;
+    a->roi_side = a->proposal_side = -1;
+    for (int i = 1; i < argc; i++) {
+        const char *s = argv[i];
+        if (!strcmp(s, "--help") || !strcmp(s, "-h")) {
+            usage(stdout);
+            return 0;
         }
-        if (d) closedir(d);
-        if (v) qsort(v, n, sizeof *v, cmp_str);
-    } else if (la > 4 && !strcasecmp(arg + la - 4, ".csv")) {
-        pcanbnn_dataset_t *ds;
-        pcanbnn_status_t st = pcanbnn_dataset_read_csv(&ds, arg, PCANBNN_DATASET_NO_IMAGE_CHECK);
-        if (st) {
-            free(v);
-            return cli_fail("localize", "--images", st);
+        const char *v = cli_value("localize", argc, argv, &i);
+        if (!v) return 2;
+        char *end = NULL;
+        if (!strcmp(s, "--map")) a->map_path = v;
+        else if (!strcmp(s, "--features")) a->feats_path = v;
+        else if (!strcmp(s, "--images")) a->images_arg = v;
+        else if (!strcmp(s, "--model")) a->model_arg = v;
+        else if (!strcmp(s, "--poses")) a->poses_arg = v;
+        else if (!strcmp(s, "--format")) a->format = v;
+        else if (!strcmp(s, "--out")) a->out_path = v;
+        else if (!strcmp(s, "--codec")) a->codec_path = v;
+        else if (!strcmp(s, "--pairs")) a->pairs_path = v;
+        else if (!strcmp(s, "--proposer")) a->proposer = v, a->proposer_given = 1;
+        else if (!strcmp(s, "--search")) a->search = v;
+        else if (!strcmp(s, "--ties")) a->ties = v;
+        else if (!strcmp(s, "--traversal")) a->traversal = (int)strtol(v, &end, 10);
+        else if (!strcmp(s, "--probe")) a->probe = (int)strtol(v, &end, 10);
+        else if (!strcmp(s, "--top")) a->top = strtol(v, &end, 10);
+        else if (!strcmp(s, "--part-features")) a->part_features = v, a->part_features_given = 1;
+        else if (!strcmp(s, "--roi-side")) a->roi_side = strtol(v, &end, 10);
+        else if (!strcmp(s, "--proposal-side")) a->proposal_side = strtol(v, &end, 10);
+        else if (!strcmp(s, "--rerank")) a->rerank = strtol(v, &end, 10);
+        else if (!strcmp(s, "--verify")) a->verify_arg = v;
+        else if (!strcmp(s, "--keypoints")) a->kps_path = v;
+        else if (!strcmp(s, "--image-root")) a->image_root = v;
+        else {
+            fprintf(stderr, "pcanbnn localize: unknown argument '%s'\n", s);
+            return 2;
         }
-        for (size_t i = 0; i < pcanbnn_dataset_size(ds) && v; i++) {
-            pcanbnn_view_t view;
-            if (pcanbnn_dataset_view(ds, i, &view)) continue;
-            if (n == cap) v = realloc(v, (cap *= 2) * sizeof *v);
-            if (v) v[n++] = strdup(view.image);
+        if (end && (*end || end == v)) {
+            fprintf(stderr, "pcanbnn localize: %s: '%s' is not a number\n", s, v);
+            return 2;
         }
-        pcanbnn_dataset_destroy(ds);
-    } else {
-        char *text = NULL;
-        pcanbnn_status_t st = pcanbnn_file_read(arg, (size_t)256 << 20, 1, &text, NULL);
-        if (st) {
-            free(v);
-            return cli_fail("localize", "--images", st);
-        }
-        for (char *line = text, *next; v && line && *line; line = next) {
-            next = strchr(line, '\n');
-            if (next) *next++ = '\0';
-            line[strcspn(line, "\r")] = 0;
-            if (!line[0] || line[0] == '#') continue;
-            if (n == cap) v = realloc(v, (cap *= 2) * sizeof *v);
-            if (v) v[n++] = strdup(line);
-        }
-        free(text);
     }
-    if (!v) return cli_fail("localize", "--images", PCANBNN_ERR_OUT_OF_MEMORY);
-    if (n == 0) {
-        fprintf(stderr, "pcanbnn localize: no images in %s\n", arg);
-        free(v);
+    if (!a->map_path || (!a->feats_path == !a->images_arg) || a->top < 1 || a->top > 100000 ||
+        (strcmp(a->format, "csv") && strcmp(a->format, "json"))) {
+        fprintf(stderr, "pcanbnn localize: need --map and one of --features or --images; "
+                        "--top 1..100000; --format csv or json\n");
+        usage(stderr);
+        return 2;
+    }
+    a->json = !strcmp(a->format, "json");
+    a->search_i = name_index(a->search, searches, 5);
+    a->ties_i = name_index(a->ties, tie_names, 3);
+    if (a->search_i < 0 || a->ties_i < 0) {
+        fprintf(stderr,
+                "pcanbnn localize: --search auto|brute|inverted|kdtree|early, --ties expected|optimistic|pessimistic\n");
+        return 2;
+    }
+    if (a->rerank < 0 || a->rerank > 1000) {
+        fprintf(stderr, "pcanbnn localize: --rerank K: 0..1000, got %ld\n", a->rerank);
+        return 2;
+    }
+    a->verify = PCANBNN_VERIFY_VFC;
+    if (locv_parse_verify(a->verify_arg, &a->verify)) return 2;
+    if (a->part_features_given && !a->images_arg) {
+        fprintf(stderr, "pcanbnn localize: --part-features applies to --images (a feature file's mode is fixed)\n");
+        return 2;
+    }
+    return -1;
+}
+
+/* ---- the run's objects ---- */
+
+typedef struct loc_run {
+    pcanbnn_context_t *ctx;
+    pcanbnn_map_t *map;
+    pcanbnn_codec_t *codec; /* --codec (else the localizer uses the map's) */
+    pcanbnn_model_t *model; /* --images */
+    pcanbnn_parts_t *parts;
+    pcanbnn_localizer_t *loc;
+    pcanbnn_features_t *feats; /* --features */
+    char **images;             /* --images */
+    size_t n_images;
+    uint32_t *sel; /* the queries: indices into the features or images */
+    size_t n_sel;
+    pcanbnn_map_pose_t *qposes; /* NULL without --poses */
+    pcanbnn_view_t *map_views;  /* the map images' poses, for the nearest-viewpoint rule (with --poses) */
+    size_t n_map;
+    FILE *out, *pairs_out;
+    locv_t lv;
+} loc_run_t;
+
+static void run_close(loc_run_t *r)
+{
+    if (r->out && r->out != stdout) fclose(r->out);
+    locv_close(&r->lv);
+    pcanbnn_localizer_destroy(r->loc);
+    pcanbnn_parts_destroy(r->parts);
+    pcanbnn_model_destroy(r->model);
+    for (size_t i = 0; i < r->n_images; i++) free(r->images[i]);
+    free(r->images);
+    free(r->sel);
+    free(r->qposes);
+    free(r->map_views);
+    pcanbnn_features_destroy(r->feats);
+    pcanbnn_codec_destroy(r->codec);
+    pcanbnn_map_destroy(r->map);
+    pcanbnn_context_destroy(r->ctx);
+}
+
+/* The model for --images: --model, else the one the map records (found by name in the models folder), in the
+ * map's part mode and trunk side unless --part-features / --roi-side say otherwise (the localizer refuses a model
+ * or mode other than the map's); the proposer likewise. */
+static int open_pipeline(loc_run_t *r, const loc_args_t *a)
+{
+    pcanbnn_model_identity_t rec;
+    int has_rec = pcanbnn_map_model(r->map, &rec) == PCANBNN_OK;
+    if (!a->model_arg && !has_rec) {
+        fprintf(stderr, "pcanbnn localize: %s records no model (a map of an older version, or built from features "
+                        "without one): give --model\n", a->map_path);
+        return 2;
+    }
+    const char *part_features = a->part_features_given || !has_rec ? a->part_features
+                                : rec.part_features                ? "roi"
+                                                                   : "crop";
+    long roi_side = a->roi_side >= 0 || !has_rec || !rec.part_features ? a->roi_side : (long)rec.roi_side;
+    const char *proposer = a->proposer;
+    pcanbnn_proposer_t kind = PCANBNN_PROPOSER_EDGEBOXES;
+    if (!a->proposer_given && has_rec && rec.proposer[0])
+        proposer = !strcmp(rec.proposer, "whole-image") ? "none" : rec.proposer;
+    pcanbnn_map_info_t info;
+    pcanbnn_map_info(r->map, &info);
+    int use_parts =
+        (info.method == PCANBNN_METHOD_BODW || info.method == PCANBNN_METHOD_BODF) && strcmp(proposer, "none") != 0;
+    pcanbnn_part_features_t pf = PCANBNN_PART_FEATURES_CROP;
+    pcanbnn_status_t st;
+    if ((st = pcanbnn_part_features_from_name(part_features, &pf))) return cli_fail("localize", "--part-features", st);
+    if (use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind))) return cli_fail("localize", "--proposer", st);
+    if ((st = pcanbnn_model_open(&r->model, r->ctx, a->model_arg ? a->model_arg : rec.name))) {
+        if (a->model_arg) return cli_fail("localize", "--model", st);
+        fprintf(stderr, "pcanbnn localize: %s records model '%s', which is not in the models folder (PCANBNN_MODELS): "
+                        "%s; give --model\n", a->map_path, rec.name, pcanbnn_last_error());
         return 1;
     }
-    *out = v;
-    *n_out = n;
+    pcanbnn_model_identity_t got;
+    if (has_rec && strcmp(pcanbnn_model_name(r->model), rec.name) != 0) { /* before its part mode is set */
+        if (!(st = pcanbnn_model_identity(r->model, NULL, &got))) st = pcanbnn_model_identity_check(&rec, &got);
+        return cli_fail("localize", a->map_path, st);
+    }
+    if ((st = pcanbnn_model_set_option(r->model, PCANBNN_MODEL_PART_FEATURES, pf)))
+        return cli_fail("localize", "--part-features", st);
+    if (roi_side >= 0 && (st = pcanbnn_model_set_option(r->model, PCANBNN_MODEL_ROI_SIDE, roi_side)))
+        return cli_fail("localize", "--roi-side", st);
+    if (use_parts && (st = pcanbnn_parts_create(&r->parts, kind, NULL))) return cli_fail("localize", "proposer", st);
+    if (r->parts && a->proposal_side >= 0 &&
+        (st = pcanbnn_parts_set_option(r->parts, PCANBNN_PARTS_PROPOSAL_SIDE, a->proposal_side)))
+        return cli_fail("localize", "--proposal-side", st);
     return 0;
 }
 
-/* Index of the map image nearest to pose q (position, heading within 90°), or −1. */
-static long nearest_view(const pcanbnn_map_t *map, const pcanbnn_map_pose_t *q)
+/* The queries: a feature file (checked against the map's model), or image files through the pipeline. */
+static int open_queries(loc_run_t *r, const loc_args_t *a)
 {
-    long best = -1;
-    double bd = INFINITY;
-    for (size_t j = 0; j < pcanbnn_map_images(map); j++) {
-        pcanbnn_map_pose_t p;
-        if (pcanbnn_map_image(map, j, NULL, &p)) continue;
-        double dh = fabs(fmod(fabs(p.heading - q->heading), 360.0));
-        if (dh > 180) dh = 360 - dh;
-        if (dh >= 90) continue;
-        double d = hypot(p.x - q->x, p.y - q->y);
-        if (d < bd) {
-            bd = d;
-            best = (long)j;
-        }
+    pcanbnn_status_t st;
+    if (a->images_arg) {
+        int rc = cli_list_images("localize", a->images_arg, &r->images, &r->n_images);
+        if (!rc) rc = open_pipeline(r, a);
+        if (rc) return rc;
+        if ((st = mapcli_select_names(a->poses_arg, (const char *const *)r->images, r->n_images, a->traversal,
+                                      &r->sel, &r->n_sel, &r->qposes)))
+            return cli_fail("localize", "--poses", st);
+        return 0;
     }
-    return best;
+    if ((st = pcanbnn_features_open(&r->feats, a->feats_path))) return cli_fail("localize", "query features", st);
+    pcanbnn_model_identity_t rec, fid;
+    if (pcanbnn_map_model(r->map, &rec) == PCANBNN_OK && pcanbnn_features_identity(r->feats, &fid) == PCANBNN_OK &&
+        (st = pcanbnn_model_identity_check(&rec, &fid)))
+        return cli_fail("localize", a->map_path, st);
+    if ((st = mapcli_select(a->poses_arg, r->feats, a->traversal, &r->sel, &r->n_sel, &r->qposes)))
+        return cli_fail("localize", "--poses", st);
+    return 0;
 }
 
-static const char *map_name(void *user, size_t r, const pcanbnn_result_t *res)
+static int run_open(loc_run_t *r, const loc_args_t *a)
 {
-    (void)r;
+    pcanbnn_status_t st;
+    int rc;
+    memset(r, 0, sizeof *r);
+    r->out = stdout;
+    if ((st = cli_context(&r->ctx))) return cli_fail("localize", "context", st);
+    if ((st = pcanbnn_map_load(&r->map, r->ctx, a->map_path))) return cli_fail("localize", "--map", st);
+    r->n_map = pcanbnn_map_images(r->map);
+    if (a->codec_path && (st = pcanbnn_codec_load(&r->codec, r->ctx, a->codec_path)))
+        return cli_fail("localize", "codec", st);
+    if ((rc = open_queries(r, a))) return rc;
+    if ((st = pcanbnn_localizer_create(&r->loc, r->map, r->model, r->parts, r->codec)))
+        return cli_fail("localize", a->map_path, st);
+    pcanbnn_session_t *ses = pcanbnn_localizer_session(r->loc);
+    if ((st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, a->search_i)))
+        return cli_fail("localize", "--search", st);
+    if (a->probe >= 0 && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_PROBE_RADIUS, a->probe)))
+        return cli_fail("localize", "--probe", st);
+    if ((st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_TIES, a->ties_i)))
+        return cli_fail("localize", "--ties", st);
+    if (r->qposes) {
+        r->map_views = malloc((r->n_map ? r->n_map : 1) * sizeof *r->map_views);
+        if (!r->map_views) return cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
+        for (size_t j = 0; j < r->n_map; j++) {
+            pcanbnn_map_pose_t p = {0};
+            pcanbnn_map_image(r->map, j, NULL, &p);
+            r->map_views[j] = (pcanbnn_view_t){NULL, p.x, p.y, p.heading, p.traversal};
+        }
+    }
+    if (a->out_path && !(r->out = fopen(a->out_path, "w"))) {
+        fprintf(stderr, "pcanbnn localize: cannot write %s\n", a->out_path);
+        return 1;
+    }
+    if (a->pairs_path && !(r->pairs_out = fopen(a->pairs_path, "w"))) {
+        fprintf(stderr, "pcanbnn localize: --pairs: cannot write %s\n", a->pairs_path);
+        return 1;
+    }
+    char root_buf[4096];
+    const char *image_root = a->image_root;
+    if (!a->images_arg) image_root = mapkp_root(image_root, a->poses_arg, root_buf, sizeof root_buf);
+    return locv_open(&r->lv, a->rerank, a->verify, a->map_path, a->kps_path, r->map, r->n_sel, image_root);
+}
+
+/* The map image nearest to query pose q (pcanbnn_nearest_viewpoint, |Δheading| < 90°), or −1. */
+static long nearest_view(const loc_run_t *r, const pcanbnn_map_pose_t *q)
+{
+    pcanbnn_view_t qv = {NULL, q->x, q->y, q->heading, q->traversal};
+    size_t j = SIZE_MAX;
+    if (pcanbnn_nearest_viewpoint(&j, &qv, r->map_views, r->n_map, NULL, 90.0) || j == SIZE_MAX) return -1;
+    return (long)j;
+}
+
+static const char *map_name(void *user, size_t rk, const pcanbnn_result_t *res)
+{
+    (void)rk;
     const char *name = "";
     pcanbnn_map_image((const pcanbnn_map_t *)user, res->image, &name, NULL);
     return name;
 }
 
+/* ---- a feature file's queries, in batches ---- */
+
 /* Precomputed features: the queries answered in batches (pcanbnn_session_query_features_batch, one pass over the
- * map per batch). localize_chunk answers selected queries first .. first + LOC_BATCH − 1 that have parts; a
- * query it could not answer (ok[i] = 0) is answered alone by the caller, with its own message. */
+ * map per batch, with the localizer's session and codec). localize_chunk answers selected queries first .. first +
+ * LOC_BATCH − 1 that have parts; a query it could not answer (ok[i] = 0) is answered alone by the caller, with its
+ * own message. */
 #define LOC_BATCH 64
 typedef struct {
     pcanbnn_result_t *res; /* LOC_BATCH × top */
@@ -183,29 +341,25 @@ typedef struct {
     char ok[LOC_BATCH];
 } loc_batch_t;
 
-static long nearest_view(const pcanbnn_map_t *map, const pcanbnn_map_pose_t *q);
-
-static void localize_chunk(loc_batch_t *b, pcanbnn_session_t *ses, pcanbnn_codec_t *codec,
-                           const pcanbnn_features_t *feats, const pcanbnn_map_t *map, const uint32_t *sel,
-                           size_t n_sel, size_t first, const pcanbnn_map_pose_t *qposes, long top)
+static void localize_chunk(loc_batch_t *b, const loc_run_t *r, size_t first, long top)
 {
     size_t dim = 0, m = 0;
-    pcanbnn_features_info(feats, NULL, NULL, &dim);
-    const uint32_t *off = pcanbnn_features_offsets(feats);
-    const float *desc = pcanbnn_features_descriptors(feats);
+    pcanbnn_features_info(r->feats, NULL, NULL, &dim);
+    const uint32_t *off = pcanbnn_features_offsets(r->feats);
+    const float *desc = pcanbnn_features_descriptors(r->feats);
     uint32_t part_off[LOC_BATCH + 1], rank_images[LOC_BATCH];
     size_t slot[LOC_BATCH];
     float *rows = NULL;
     memset(b->ok, 0, sizeof b->ok);
     part_off[0] = 0;
-    for (size_t q = first; q < n_sel && q < first + LOC_BATCH; q++) { /* the queries with parts, in order */
-        uint32_t i = sel[q], np = off[i + 1] - off[i];
+    for (size_t q = first; q < r->n_sel && q < first + LOC_BATCH; q++) { /* the queries with parts, in order */
+        uint32_t i = r->sel[q], np = off[i + 1] - off[i];
         if (!np) continue;
         float *r2 = realloc(rows, ((size_t)part_off[m] + np) * dim * sizeof *rows);
         if (!r2) break;
         rows = r2;
         memcpy(rows + (size_t)part_off[m] * dim, desc + (size_t)off[i] * dim, (size_t)np * dim * sizeof *rows);
-        long nv = qposes ? nearest_view(map, &qposes[q]) : -1;
+        long nv = r->qposes ? nearest_view(r, &r->qposes[q]) : -1;
         rank_images[m] = nv >= 0 ? (uint32_t)nv : UINT32_MAX;
         slot[m] = q - first;
         part_off[m + 1] = part_off[m] + np;
@@ -214,8 +368,9 @@ static void localize_chunk(loc_batch_t *b, pcanbnn_session_t *ses, pcanbnn_codec
     pcanbnn_result_t *res = m ? malloc(m * (size_t)top * sizeof *res) : NULL;
     size_t got[LOC_BATCH];
     double rank[LOC_BATCH], t0 = cli_now_s();
-    if (res && !pcanbnn_session_query_features_batch(ses, codec, res, (size_t)top, got, rows, part_off, m, dim,
-                                                      rank_images, rank)) {
+    if (res && !pcanbnn_session_query_features_batch(pcanbnn_localizer_session(r->loc), pcanbnn_localizer_codec(r->loc),
+                                                      res, (size_t)top, got, rows, part_off, m, dim, rank_images,
+                                                      rank)) {
         b->t = (cli_now_s() - t0) / (double)m;
         for (size_t i = 0; i < m; i++) {
             memcpy(b->res + slot[i] * (size_t)top, res + i * (size_t)top, got[i] * sizeof *res);
@@ -228,307 +383,173 @@ static void localize_chunk(loc_batch_t *b, pcanbnn_session_t *ses, pcanbnn_codec
     free(rows);
 }
 
+/* ---- answering the queries ---- */
+
+typedef struct loc_tally {
+    double *lat, *flat; /* per answered query: seconds in all, seconds of features (--images) */
+    size_t answered, failed, gt_n, gt_top;
+    double gt_rank_sum;
+} loc_tally_t;
+
+/* One query alone: its results into res[0 .. *got) (want entries); *tf: seconds of its features (--images). */
+static pcanbnn_status_t answer_one(const loc_run_t *r, size_t q, pcanbnn_result_t *res, long want, size_t *got,
+                                   double *tf)
+{
+    uint32_t i = r->sel[q];
+    *tf = 0;
+    if (!r->feats) {
+        pcanbnn_status_t st = pcanbnn_localizer_query_image(r->loc, res, (size_t)want, got, r->images[i]);
+        pcanbnn_localize_stats_t s;
+        if (!st && !pcanbnn_localizer_stats(r->loc, &s)) *tf = s.seconds_features;
+        return st;
+    }
+    size_t dim = 0;
+    pcanbnn_features_info(r->feats, NULL, NULL, &dim);
+    const uint32_t *off = pcanbnn_features_offsets(r->feats);
+    const float *desc = pcanbnn_features_descriptors(r->feats) + (size_t)off[i] * dim;
+    return pcanbnn_localizer_query_descriptors(r->loc, res, (size_t)want, got, desc, off[i + 1] - off[i], dim);
+}
+
+static void answer_queries(loc_run_t *r, const loc_args_t *a, loc_tally_t *t, pcanbnn_result_t *res, long want)
+{
+    const long top = a->top;
+    const uint32_t *off = r->feats ? pcanbnn_features_offsets(r->feats) : NULL;
+    cli_localize_header(r->out, a->json, r->qposes != NULL, top, a->rerank > 0);
+    loc_batch_t lb;
+    lb.res = r->feats ? malloc(LOC_BATCH * (size_t)want * sizeof *lb.res) : NULL;
+    for (size_t q = 0; q < r->n_sel; q++) {
+        int batched = 0;
+        if (lb.res) {
+            if (q % LOC_BATCH == 0) localize_chunk(&lb, r, q, want);
+            batched = lb.ok[q % LOC_BATCH];
+        }
+        uint32_t i = r->sel[q];
+        const char *qname = r->feats ? pcanbnn_features_image_name(r->feats, i) : r->images[i];
+        if (r->feats && off[i + 1] == off[i]) {
+            fprintf(stderr, "pcanbnn localize: query '%s' skipped: no parts\n", qname);
+            t->failed++;
+            continue;
+        }
+        size_t got = 0;
+        double t0 = cli_now_s(), tf = 0;
+        pcanbnn_status_t st = PCANBNN_OK;
+        if (batched) { /* answered in its batch: the latency is its share of the batch's time */
+            got = lb.got[q % LOC_BATCH];
+            memcpy(res, lb.res + (q % LOC_BATCH) * (size_t)want, got * sizeof *res);
+        } else {
+            st = answer_one(r, q, res, want, &got, &tf);
+        }
+        /* re-ranking (--rerank K) runs per query, after its search; its time is added to the query's */
+        double tv = cli_now_s();
+        if (st == PCANBNN_OK && locv_query(&r->lv, qname, res, got, r->map)) st = PCANBNN_ERR_BACKEND;
+        tv = cli_now_s() - tv;
+        if (got > (size_t)top) got = (size_t)top;
+        double lat = batched ? lb.t + (r->lv.k > 0 ? tv : 0.0) : cli_now_s() - t0;
+        cli_progress(NULL, "localize", q + 1, r->n_sel);
+        if (st) {
+            fprintf(stderr, "pcanbnn localize: query '%s' skipped: %s: %s\n", qname, pcanbnn_status_string(st),
+                    pcanbnn_last_error());
+            t->failed++;
+            continue;
+        }
+        t->flat[t->answered] = tf;
+        t->lat[t->answered++] = lat;
+        cli_localize_record(r->out, a->json, qname, r->qposes ? &r->qposes[q] : NULL, res, got, top, lat,
+                            r->feats ? -1.0 : tf, a->rerank > 0 ? r->lv.ver : NULL, r->lv.n_ver, map_name, r->map);
+        for (size_t k = 0; r->pairs_out && k < got; k++)
+            fprintf(r->pairs_out, "%s %s\n", qname, map_name(r->map, k, &res[k]));
+        if (r->qposes) { /* where the nearest-viewpoint map image ranks */
+            long nv = nearest_view(r, &r->qposes[q]);
+            double rk = NAN;
+            if (batched) rk = nv >= 0 ? lb.rank[q % LOC_BATCH] : NAN;
+            if (nv >= 0 &&
+                (batched ? !isnan(rk) : !pcanbnn_session_rank(pcanbnn_localizer_session(r->loc), (size_t)nv, &rk))) {
+                t->gt_n++;
+                t->gt_rank_sum += rk;
+                t->gt_top += rk <= (double)top;
+            }
+        }
+    }
+    cli_progress_done();
+    free(lb.res);
+}
+
+static int cmp_double(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return (a > b) - (a < b);
+}
+
+static double median(const double *v, size_t n) { return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]); }
+
+static void print_summary(const loc_run_t *r, const loc_args_t *a, loc_tally_t *t)
+{
+    size_t n = t->answered;
+    qsort(t->lat, n, sizeof *t->lat, cmp_double);
+    qsort(t->flat, n, sizeof *t->flat, cmp_double);
+    double med = median(t->lat, n), fmed = median(t->flat, n);
+    size_t i90 = (size_t)(0.90 * (n - 1) + 0.5), i99 = (size_t)(0.99 * (n - 1) + 0.5);
+    int64_t path = 0;
+    pcanbnn_session_get_option(pcanbnn_localizer_session(r->loc), PCANBNN_SESSION_LAST_PATH, &path);
+    fprintf(stderr,
+            "localize: %zu queries answered, %zu skipped, against %zu map images (%s search); latency "
+            "median %.3f ms, p90 %.3f ms, p99 %.3f ms, max %.3f ms\n",
+            n, t->failed, r->n_map, searches[path >= 0 && path < 5 ? path : 0], 1e3 * med, 1e3 * t->lat[i90],
+            1e3 * t->lat[i99], 1e3 * t->lat[n - 1]);
+    if (!r->feats) {
+        int64_t pf = 0;
+        pcanbnn_model_get_option(r->model, PCANBNN_MODEL_PART_FEATURES, &pf);
+        fprintf(stderr,
+                "localize: the latency includes each query's features (%s part features, %s): median %.1f ms, "
+                "%.2f frames/s end to end\n",
+                pcanbnn_part_features_name((pcanbnn_part_features_t)pf), pcanbnn_model_feature_id(r->model),
+                1e3 * fmed, med > 0 ? 1.0 / med : 0.0);
+    }
+    if (t->gt_n)
+        fprintf(stderr,
+                "localize: nearest-viewpoint map image: mean rank %.1f of %zu; in the top %ld for %.1f%% of "
+                "queries (chance %.1f%%)\n",
+                t->gt_rank_sum / (double)t->gt_n, r->n_map, a->top, 100.0 * (double)t->gt_top / (double)t->gt_n,
+                100.0 * (double)(a->top < (long)r->n_map ? (size_t)a->top : r->n_map) /
+                    (double)(r->n_map ? r->n_map : 1));
+}
+
 static int run_localize(int argc, char **argv)
 {
-    const char *map_path = NULL, *feats_path = NULL, *images_arg = NULL, *model_arg = NULL, *poses_arg = NULL;
-    const char *format = "csv", *out_path = NULL, *codec_path = NULL, *proposer = "edgeboxes", *search = "auto";
-    const char *ties = "expected";
-    const char *pairs_path = NULL; /* --pairs: hloc-style retrieval pairs */
-    const char *part_features = "roi";
-    const char *verify_arg = "vfc", *kps_path = NULL, *image_root = NULL;
-    long rerank = 0;
-    int traversal = -1, probe = -1, part_features_given = 0;
-    long top = 10, roi_side = -1, proposal_side = -1;
     for (int i = 1; i < argc; i++)
         if (!strcmp(argv[i], "--shards")) return cli_localize_shards(argc, argv);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        const char *v = cli_value("localize", argc, argv, &i);
-        if (!v) return 2;
-        char *end = NULL;
-        if (!strcmp(a, "--map")) map_path = v;
-        else if (!strcmp(a, "--features")) feats_path = v;
-        else if (!strcmp(a, "--images")) images_arg = v;
-        else if (!strcmp(a, "--model")) model_arg = v;
-        else if (!strcmp(a, "--poses")) poses_arg = v;
-        else if (!strcmp(a, "--format")) format = v;
-        else if (!strcmp(a, "--out")) out_path = v;
-        else if (!strcmp(a, "--codec")) codec_path = v;
-        else if (!strcmp(a, "--pairs")) pairs_path = v;
-        else if (!strcmp(a, "--proposer")) proposer = v;
-        else if (!strcmp(a, "--search")) search = v;
-        else if (!strcmp(a, "--ties")) ties = v;
-        else if (!strcmp(a, "--traversal")) traversal = (int)strtol(v, &end, 10);
-        else if (!strcmp(a, "--probe")) probe = (int)strtol(v, &end, 10);
-        else if (!strcmp(a, "--top")) top = strtol(v, &end, 10);
-        else if (!strcmp(a, "--part-features")) part_features = v, part_features_given = 1;
-        else if (!strcmp(a, "--roi-side")) roi_side = strtol(v, &end, 10);
-        else if (!strcmp(a, "--proposal-side")) proposal_side = strtol(v, &end, 10);
-        else if (!strcmp(a, "--rerank")) rerank = strtol(v, &end, 10);
-        else if (!strcmp(a, "--verify")) verify_arg = v;
-        else if (!strcmp(a, "--keypoints")) kps_path = v;
-        else if (!strcmp(a, "--image-root")) image_root = v;
-        else {
-            fprintf(stderr, "pcanbnn localize: unknown argument '%s'\n", a);
-            return 2;
-        }
-        if (end && (*end || end == v)) {
-            fprintf(stderr, "pcanbnn localize: %s: '%s' is not a number\n", a, v);
-            return 2;
-        }
-    }
-    if (!map_path || (!feats_path == !images_arg) || (images_arg && !model_arg) || top < 1 || top > 100000 ||
-        (strcmp(format, "csv") && strcmp(format, "json"))) {
-        fprintf(stderr, "pcanbnn localize: need --map and one of --features or --images (with --model); "
-                        "--top 1..100000; --format csv or json\n");
-        usage(stderr);
-        return 2;
-    }
-    static const char *searches[] = {"auto", "brute", "inverted", "kdtree", "early"};
-    static const char *tie_names[] = {"expected", "optimistic", "pessimistic"};
-    int search_i = -1, ties_i = -1;
-    for (int i = 0; i < 5; i++)
-        if (!strcmp(search, searches[i])) search_i = i;
-    for (int i = 0; i < 3; i++)
-        if (!strcmp(ties, tie_names[i])) ties_i = i;
-    if (search_i < 0 || ties_i < 0) {
-        fprintf(stderr,
-                "pcanbnn localize: --search auto|brute|inverted|kdtree|early, --ties expected|optimistic|pessimistic\n");
-        return 2;
-    }
-    pcanbnn_verify_t verify = PCANBNN_VERIFY_VFC;
-    if (rerank < 0 || rerank > 1000) {
-        fprintf(stderr, "pcanbnn localize: --rerank K: 0..1000, got %ld\n", rerank);
-        return 2;
-    }
-    if (locv_parse_verify(verify_arg, &verify)) return 2;
+    loc_args_t a;
+    int rc = parse_args(&a, argc, argv);
+    if (rc >= 0) return rc;
     /* the search returns enough results to re-rank */
-    long want = top > rerank ? top : rerank;
-    locv_t lv = {0};
-
-    pcanbnn_context_t *ctx = NULL;
-    pcanbnn_map_t *map = NULL;
-    pcanbnn_codec_t *codec = NULL;
-    pcanbnn_features_t *feats = NULL;
-    pcanbnn_session_t *ses = NULL;
-    uint32_t *sel = NULL;
-    pcanbnn_map_pose_t *qposes = NULL;
-    size_t n_sel = 0;
-    FILE *out = stdout, *pairs_out = NULL;
-    int rc = 0;
-    pcanbnn_status_t st;
-    if (part_features_given && !images_arg) {
-        fprintf(stderr, "pcanbnn localize: --part-features applies to --images (a feature file's mode is fixed)\n");
-        return 2;
-    }
-    if ((st = cli_context(&ctx))) return cli_fail("localize", "context", st);
-    if ((st = pcanbnn_map_load(&map, ctx, map_path))) rc = cli_fail("localize", "--map", st);
-    pcanbnn_map_info_t info;
-    if (!rc) pcanbnn_map_info(map, &info);
-    if (!rc && (st = mapcli_codec(ctx, codec_path, map, &codec))) rc = cli_fail("localize", "codec", st);
-    if (!rc && !codec && info.method != PCANBNN_METHOD_DCNN) {
-        fprintf(stderr, "pcanbnn localize: the map has no embedded codec: give --codec\n");
-        rc = 1;
-    }
-    /* the queries: a feature file, or image files run through the whole pipeline frame by frame (in memory;
-     * each query's latency then includes its features) */
-    char **images = NULL;
-    size_t n_images = 0, part_cap = 1;
-    pcanbnn_model_t *model = NULL;
-    pcanbnn_parts_t *parts = NULL;
-    float *qdesc = NULL;
-    int32_t *qboxes = NULL;
-    if (!rc && images_arg) {
-        rc = list_images(images_arg, &images, &n_images);
-        int use_parts = (info.method == PCANBNN_METHOD_BODW || info.method == PCANBNN_METHOD_BODF) &&
-                        strcmp(proposer, "none") != 0;
-        pcanbnn_proposer_t kind = PCANBNN_PROPOSER_EDGEBOXES;
-        pcanbnn_part_features_t pf = PCANBNN_PART_FEATURES_CROP;
-        if (!rc && (st = pcanbnn_part_features_from_name(part_features, &pf)))
-            rc = cli_fail("localize", "--part-features", st);
-        if (!rc && use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind)))
-            rc = cli_fail("localize", "--proposer", st);
-        if (!rc && (st = pcanbnn_model_open(&model, ctx, model_arg))) rc = cli_fail("localize", "--model", st);
-        if (!rc && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, pf)))
-            rc = cli_fail("localize", "--part-features", st);
-        if (!rc && roi_side >= 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_ROI_SIDE, roi_side)))
-            rc = cli_fail("localize", "--roi-side", st);
-        if (!rc && use_parts && (st = pcanbnn_parts_create(&parts, kind, NULL)))
-            rc = cli_fail("localize", "proposer", st);
-        if (!rc && parts && proposal_side >= 0 &&
-            (st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_PROPOSAL_SIDE, proposal_side)))
-            rc = cli_fail("localize", "--proposal-side", st);
-        if (!rc) {
-            part_cap = parts ? pcanbnn_parts_max(parts) : 1;
-            qdesc = malloc(part_cap * pcanbnn_model_dim(model) * sizeof *qdesc);
-            qboxes = malloc(part_cap * 4 * sizeof *qboxes);
-            if (!qdesc || !qboxes) rc = cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
-        }
-        if (!rc && (st = mapcli_select_names(poses_arg, (const char *const *)images, n_images, traversal, &sel,
-                                             &n_sel, &qposes)))
-            rc = cli_fail("localize", "--poses", st);
-    } else if (!rc) {
-        if ((st = pcanbnn_features_open(&feats, feats_path))) rc = cli_fail("localize", "query features", st);
-        if (!rc && (st = mapcli_select(poses_arg, feats, traversal, &sel, &n_sel, &qposes)))
-            rc = cli_fail("localize", "--poses", st);
-    }
-    if (!rc && (st = pcanbnn_session_create(&ses, map))) rc = cli_fail("localize", "session", st);
-    if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, search_i)))
-        rc = cli_fail("localize", "--search", st);
-    if (!rc && probe >= 0 && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_PROBE_RADIUS, probe)))
-        rc = cli_fail("localize", "--probe", st);
-    if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_TIES, ties_i)))
-        rc = cli_fail("localize", "--ties", st);
-    if (!rc && out_path && !(out = fopen(out_path, "w"))) {
-        fprintf(stderr, "pcanbnn localize: cannot write %s\n", out_path);
-        rc = 1;
-    }
-    if (!rc && pairs_path && !(pairs_out = fopen(pairs_path, "w"))) {
-        fprintf(stderr, "pcanbnn localize: --pairs: cannot write %s\n", pairs_path);
-        rc = 1;
-    }
-    size_t dim = 0, n_map = pcanbnn_map_images(map ? map : NULL);
-    const int json = !strcmp(format, "json");
-    char root_buf[4096];
-    if (!images_arg) image_root = mapkp_root(image_root, poses_arg, root_buf, sizeof root_buf);
-    if (!rc) rc = locv_open(&lv, rerank, verify, map_path, kps_path, map, n_sel, image_root);
-    pcanbnn_result_t *res = rc ? NULL : malloc((size_t)want * sizeof *res);
-    double *lat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *lat);
-    double *flat = rc ? NULL : malloc((n_sel ? n_sel : 1) * sizeof *flat);
-    if (!rc && (!res || !lat || !flat)) rc = cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
-    size_t answered = 0, failed = 0, gt_n = 0, gt_top = 0;
-    double gt_rank_sum = 0;
+    long want = a.top > a.rerank ? a.top : a.rerank;
+    loc_run_t r;
+    loc_tally_t t = {0};
+    pcanbnn_result_t *res = NULL;
+    rc = run_open(&r, &a);
     if (!rc) {
-        const uint32_t *off = NULL;
-        const float *desc = NULL;
-        if (feats) {
-            pcanbnn_features_info(feats, NULL, NULL, &dim);
-            off = pcanbnn_features_offsets(feats);
-            desc = pcanbnn_features_descriptors(feats);
-        } else {
-            dim = pcanbnn_model_dim(model);
-        }
-        cli_localize_header(out, json, qposes != NULL, top, rerank > 0);
-        loc_batch_t lb;
-        lb.res = feats ? malloc(LOC_BATCH * (size_t)want * sizeof *lb.res) : NULL;
-        for (size_t q = 0; q < n_sel; q++) {
-            int batched = 0;
-            if (lb.res) {
-                if (q % LOC_BATCH == 0) localize_chunk(&lb, ses, codec, feats, map, sel, n_sel, q, qposes, want);
-                batched = lb.ok[q % LOC_BATCH];
-            }
-            uint32_t i = sel[q];
-            const char *qname = feats ? pcanbnn_features_image_name(feats, i) : images[i];
-            size_t got = 0, n_parts = 0;
-            const float *qd = NULL;
-            double t0 = cli_now_s(), tf = 0;
-            if (feats) {
-                n_parts = off[i + 1] - off[i];
-                qd = desc + (size_t)off[i] * dim;
-                if (!n_parts) {
-                    fprintf(stderr, "pcanbnn localize: query '%s' skipped: no parts\n", qname);
-                    failed++;
-                    continue;
-                }
-                st = PCANBNN_OK;
-            } else {
-                st = pcanbnn_extract_image(model, parts, qname, qdesc, qboxes, part_cap, &n_parts, NULL);
-                qd = qdesc;
-                tf = cli_now_s() - t0;
-            }
-            if (batched) { /* answered in its batch: the latency is its share of the batch's time */
-                got = lb.got[q % LOC_BATCH];
-                memcpy(res, lb.res + (q % LOC_BATCH) * (size_t)want, got * sizeof *res);
-            } else if (st == PCANBNN_OK) {
-                st = pcanbnn_session_query_features(ses, codec, res, (size_t)want, &got, qd, n_parts, dim);
-            }
-            /* re-ranking (--rerank K) runs per query, after its search; its time is added to the query's */
-            double tv = cli_now_s();
-            if (st == PCANBNN_OK && locv_query(&lv, qname, res, got, map)) st = PCANBNN_ERR_BACKEND;
-            tv = cli_now_s() - tv;
-            if (got > (size_t)top) got = (size_t)top;
-            double t = batched ? lb.t + (lv.k > 0 ? tv : 0.0) : cli_now_s() - t0;
-            cli_progress(NULL, "localize", q + 1, n_sel);
-            if (st) {
-                fprintf(stderr, "pcanbnn localize: query '%s' skipped: %s: %s\n", qname, pcanbnn_status_string(st),
-                        pcanbnn_last_error());
-                failed++;
-                continue;
-            }
-            flat[answered] = tf;
-            lat[answered++] = t;
-            cli_localize_record(out, json, qname, qposes ? &qposes[q] : NULL, res, got, top, t, feats ? -1.0 : tf,
-                                rerank > 0 ? lv.ver : NULL, lv.n_ver, map_name, map);
-            for (size_t r = 0; pairs_out && r < got; r++) fprintf(pairs_out, "%s %s\n", qname, map_name(map, r, &res[r]));
-            if (qposes) { /* where the nearest-viewpoint map image ranks */
-                long nv = nearest_view(map, &qposes[q]);
-                double rk;
-                if (batched) rk = nv >= 0 ? lb.rank[q % LOC_BATCH] : NAN;
-                if (nv >= 0 && (batched ? !isnan(rk) : !pcanbnn_session_rank(ses, (size_t)nv, &rk))) {
-                    gt_n++;
-                    gt_rank_sum += rk;
-                    gt_top += rk <= (double)top;
-                }
-            }
-        }
-        cli_progress_done();
-        free(lb.res);
+        res = malloc((size_t)want * sizeof *res);
+        t.lat = malloc((r.n_sel ? r.n_sel : 1) * sizeof *t.lat);
+        t.flat = malloc((r.n_sel ? r.n_sel : 1) * sizeof *t.flat);
+        if (!res || !t.lat || !t.flat) rc = cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
     }
-    if (!rc && answered) {
-        qsort(lat, answered, sizeof *lat, cmp_double);
-        qsort(flat, answered, sizeof *flat, cmp_double);
-        double med = answered % 2 ? lat[answered / 2] : 0.5 * (lat[answered / 2 - 1] + lat[answered / 2]);
-        double fmed = answered % 2 ? flat[answered / 2] : 0.5 * (flat[answered / 2 - 1] + flat[answered / 2]);
-        size_t i90 = (size_t)(0.90 * (answered - 1) + 0.5), i99 = (size_t)(0.99 * (answered - 1) + 0.5);
-        int64_t path = 0;
-        pcanbnn_session_get_option(ses, PCANBNN_SESSION_LAST_PATH, &path);
-        fprintf(stderr,
-                "localize: %zu queries answered, %zu skipped, against %zu map images (%s search); latency "
-                "median %.3f ms, p90 %.3f ms, p99 %.3f ms, max %.3f ms\n",
-                answered, failed, n_map, searches[path >= 0 && path < 5 ? path : 0], 1e3 * med, 1e3 * lat[i90],
-                1e3 * lat[i99], 1e3 * lat[answered - 1]);
-        if (!feats)
-            fprintf(stderr,
-                    "localize: the latency includes each query's features (%s part features, %s): median %.1f ms, "
-                    "%.2f frames/s end to end\n",
-                    part_features,
-                    pcanbnn_model_feature_id(model), 1e3 * fmed, med > 0 ? 1.0 / med : 0.0);
-        if (gt_n)
-            fprintf(stderr,
-                    "localize: nearest-viewpoint map image: mean rank %.1f of %zu; in the top %ld for %.1f%% of "
-                    "queries (chance %.1f%%)\n",
-                    gt_rank_sum / (double)gt_n, n_map, top, 100.0 * (double)gt_top / (double)gt_n,
-                    100.0 * (double)(top < (long)n_map ? (size_t)top : n_map) / (double)(n_map ? n_map : 1));
+    if (!rc) answer_queries(&r, &a, &t, res, want);
+    if (!rc && t.answered) {
+        print_summary(&r, &a, &t);
+        locv_summary(&r.lv);
     }
-    if (!rc && answered) locv_summary(&lv);
-    if (!rc && failed) fprintf(stderr, "pcanbnn localize: %zu of %zu queries skipped (see above)\n", failed, n_sel);
-    if (out && out != stdout) fclose(out);
-    locv_close(&lv);
+    if (!rc && t.failed) fprintf(stderr, "pcanbnn localize: %zu of %zu queries skipped (see above)\n", t.failed, r.n_sel);
+    FILE *pairs_out = r.pairs_out;
+    r.pairs_out = NULL;
+    run_close(&r);
     if (pairs_out && fclose(pairs_out) != 0 && !rc) {
-        fprintf(stderr, "pcanbnn localize: --pairs: writing %s failed\n", pairs_path);
+        fprintf(stderr, "pcanbnn localize: --pairs: writing %s failed\n", a.pairs_path);
         rc = 1;
     }
-    pcanbnn_parts_destroy(parts);
-    pcanbnn_model_destroy(model);
-    for (size_t i = 0; i < n_images; i++) free(images[i]);
-    free(images);
-    free(qdesc);
-    free(qboxes);
-    free(flat);
     free(res);
-    free(lat);
-    free(sel);
-    free(qposes);
-    pcanbnn_session_destroy(ses);
-    pcanbnn_features_destroy(feats);
-    pcanbnn_codec_destroy(codec);
-    pcanbnn_map_destroy(map);
-    pcanbnn_context_destroy(ctx);
-    if (!rc && failed) rc = 3;
+    free(t.lat);
+    free(t.flat);
+    if (!rc && t.failed) rc = 3;
     return rc;
 }
 

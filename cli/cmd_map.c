@@ -1,5 +1,5 @@
 /* cmd_map.c — `pcanbnn map build|add|remove|info`: maps from feature files, incremental changes, a description.
- * Also the two helpers `pcanbnn localize` shares (poses for a feature file's images; the codec of a map). */
+ * The image selection by poses, which `pcanbnn localize` shares, is in select.c. */
 #define _GNU_SOURCE
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,11 +13,11 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: pcanbnn map build --features FEATS --method METHOD --out MAP [--codec CODEC]\n"
+            "usage: pcanbnn map build --features FEATS --method METHOD --out MAP [--codec CODEC] [--model MODEL]\n"
             "                         [--poses CSV|DIR] [--traversal T] [--radius R] [--class-size N]\n"
             "                         [--library FEATS2 --k K] [--no-inverted]\n"
-            "       pcanbnn map add --map MAP --features FEATS [--codec CODEC] [--poses CSV|DIR] [--traversal T]\n"
-            "                       [--out MAP2]\n"
+            "       pcanbnn map add --map MAP --features FEATS [--codec CODEC] [--model MODEL] [--poses CSV|DIR]\n"
+            "                       [--traversal T] [--out MAP2]\n"
             "       pcanbnn map remove --map MAP (--name IMAGE ... | --names FILE | --traversal T) [--out MAP2]\n"
             "       pcanbnn map info --map MAP|SHARDS_DIR [--json]\n"
             "       pcanbnn map keypoints --map MAP [--image-root DIR] [--keypoint-cap N] [--skip-missing]\n"
@@ -28,6 +28,11 @@ static void usage(FILE *f)
             "  METHOD: bin12/16/20, bodw12/16/20 (any 1-32 bits), dcnn, pca128/256/512, bodf (bodf128 ...).\n"
             "  --codec     the codec made by `pcanbnn train` (needed except for dcnn); it is embedded in the map, so\n"
             "              add and localize find it there\n"
+            "  --model     (build, add) the model that made FEATS (a name in the models folder, PCANBNN_MODELS, or a\n"
+            "              manifest): its manifest checksum is recorded with the model's name and part mode, which the\n"
+            "              feature file records; `localize --images` then finds the model from the map and refuses\n"
+            "              another. Without it the name and part mode are recorded (no checksum). add refuses\n"
+            "              features of another model than the map records\n"
             "  --poses     the data set's poses CSV (or its folder): each image's pose, matched by image path\n"
             "  --traversal only the images of this traversal (needs --poses)\n"
             "  --radius    full-library place classes: Hamming balls of radius R (default 0)\n"
@@ -45,95 +50,9 @@ static void usage(FILE *f)
             "  Changes are written atomically to --out (default: over MAP).\n");
 }
 
-/* ---- helpers shared with cmd_localize.c ---- */
-
-typedef struct {
-    const char *image;
-    size_t index;
-} name_ref_t;
-
-static int cmp_ref(const void *a, const void *b)
-{
-    return strcmp(((const name_ref_t *)a)->image, ((const name_ref_t *)b)->image);
-}
-
-/* Images of `feats` to use and their poses: with poses_arg (a CSV or a folder with poses.csv), every image must
- * have a pose, matched by its path; traversal ≥ 0 keeps that traversal only. Without poses_arg every image is
- * used and *poses is NULL. Caller frees *sel and *poses. */
-pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *names, size_t n, int traversal,
-                                     uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses)
-{
-    *sel = malloc((n ? n : 1) * sizeof **sel);
-    *poses = NULL;
-    *n_sel = 0;
-    if (!*sel) return PCANBNN_ERR_OUT_OF_MEMORY;
-    if (!poses_arg) {
-        if (traversal >= 0) {
-            fprintf(stderr, "pcanbnn: --traversal needs --poses (traversals come from the data set)\n");
-            return PCANBNN_ERR_INVALID_ARGUMENT;
-        }
-        for (size_t i = 0; i < n; i++) (*sel)[i] = (uint32_t)i;
-        *n_sel = n;
-        return PCANBNN_OK;
-    }
-    char csv[4096];
-    struct stat sb;
-    if (stat(poses_arg, &sb) == 0 && S_ISDIR(sb.st_mode)) snprintf(csv, sizeof csv, "%s/poses.csv", poses_arg);
-    else snprintf(csv, sizeof csv, "%s", poses_arg);
-    pcanbnn_dataset_t *ds;
-    pcanbnn_status_t st = pcanbnn_dataset_read_csv(&ds, csv, PCANBNN_DATASET_NO_IMAGE_CHECK);
-    if (st) return st;
-    size_t nv = pcanbnn_dataset_size(ds);
-    name_ref_t *refs = malloc((nv ? nv : 1) * sizeof *refs);
-    *poses = malloc((n ? n : 1) * sizeof **poses);
-    if (!refs || !*poses) {
-        free(refs);
-        pcanbnn_dataset_destroy(ds);
-        return PCANBNN_ERR_OUT_OF_MEMORY;
-    }
-    for (size_t i = 0; i < nv && !st; i++) {
-        pcanbnn_view_t v;
-        st = pcanbnn_dataset_view(ds, i, &v);
-        refs[i].image = v.image;
-        refs[i].index = i;
-    }
-    qsort(refs, nv, sizeof *refs, cmp_ref);
-    for (size_t i = 0; i < n && !st; i++) {
-        name_ref_t key = {names[i], 0};
-        name_ref_t *hit = bsearch(&key, refs, nv, sizeof *refs, cmp_ref);
-        if (!hit) {
-            fprintf(stderr, "pcanbnn: image '%s' has no pose in %s\n", key.image, csv);
-            st = PCANBNN_ERR_NOT_FOUND;
-            break;
-        }
-        pcanbnn_view_t v;
-        st = pcanbnn_dataset_view(ds, hit->index, &v);
-        if (st || (traversal >= 0 && v.traversal != traversal)) continue;
-        (*sel)[*n_sel] = (uint32_t)i;
-        (*poses)[*n_sel] = (pcanbnn_map_pose_t){v.x, v.y, v.heading_deg, v.traversal, 0};
-        (*n_sel)++;
-    }
-    free(refs);
-    pcanbnn_dataset_destroy(ds);
-    return st;
-}
-
-pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
-                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses)
-{
-    size_t n = 0;
-    pcanbnn_features_info(feats, &n, NULL, NULL);
-    const char **names = malloc((n ? n : 1) * sizeof *names);
-    if (!names) return PCANBNN_ERR_OUT_OF_MEMORY;
-    for (size_t i = 0; i < n; i++) names[i] = pcanbnn_features_image_name(feats, i);
-    pcanbnn_status_t st = mapcli_select_names(poses_arg, names, n, traversal, sel, n_sel, poses);
-    free(names);
-    return st;
-}
-
 /* The codec to encode with: the file given, else the one embedded in the map, else NULL (dcnn needs none). */
-pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pcanbnn_map_t *map,
-                              pcanbnn_codec_t **out)
+static pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pcanbnn_map_t *map,
+                                     pcanbnn_codec_t **out)
 {
     *out = NULL;
     if (path) return pcanbnn_codec_load(out, ctx, path);
@@ -147,10 +66,25 @@ pcanbnn_status_t mapcli_codec(pcanbnn_context_t *ctx, const char *path, const pc
     return pcanbnn_codec_load_memory(out, ctx, data, size);
 }
 
+/* The model identity of the features (with --model: its manifest checksum too) into *id; 1 when known, 0 when
+ * the features record no model (nothing to record), -1 after a message. */
+static int features_model(const char *cmd, const pcanbnn_features_t *feats, const char *model,
+                          pcanbnn_model_identity_t *id)
+{
+    pcanbnn_status_t st = pcanbnn_features_identity(feats, id);
+    if (st == PCANBNN_ERR_NOT_FOUND) {
+        if (model) fprintf(stderr, "pcanbnn %s: --model: the feature file records no model; nothing recorded\n", cmd);
+        return 0;
+    }
+    if (st) return cli_fail(cmd, "--features", st), -1;
+    if (model && (st = pcanbnn_model_identity_resolve(id, model))) return cli_fail(cmd, "--model", st), -1;
+    return 1;
+}
+
 /* ---- subcommands ---- */
 
 typedef struct {
-    const char *features, *method, *out, *codec, *poses, *library, *map, *names_file;
+    const char *features, *method, *out, *codec, *poses, *library, *map, *names_file, *model;
     int traversal, radius, class_size, k, no_inverted, json, shards, keypoints;
     mapkp_opts_t kp;
     const char *names[256];
@@ -191,6 +125,7 @@ static int parse(args_t *a, int argc, char **argv)
         else if (!strcmp(s, "--method")) a->method = v;
         else if (!strcmp(s, "--out")) a->out = v;
         else if (!strcmp(s, "--codec")) a->codec = v;
+        else if (!strcmp(s, "--model")) a->model = v;
         else if (!strcmp(s, "--poses")) a->poses = v;
         else if (!strcmp(s, "--library")) a->library = v;
         else if (!strcmp(s, "--map")) a->map = v;
@@ -230,11 +165,23 @@ static void print_info(const pcanbnn_map_t *m, const char *path, int json)
     if (json) {
         printf("{\"map\": \"%s\", \"method\": \"%s\", \"images\": %llu, \"codes\": %llu, \"place_classes\": \"%s\", "
                "\"radius\": %u, \"class_size\": %u, \"library_k\": %u, \"library_codes\": %llu, "
-               "\"class_codes\": %llu, \"inverted\": %s, \"postings\": %llu, \"bytes\": %llu, \"codec_bytes\": %llu}\n",
+               "\"class_codes\": %llu, \"inverted\": %s, \"postings\": %llu, \"bytes\": %llu, \"codec_bytes\": %llu, "
+               "\"model\": ",
                path, method, (unsigned long long)in.images, (unsigned long long)in.codes, classes, in.radius,
                in.class_size, in.library_k, (unsigned long long)in.library_codes, (unsigned long long)in.class_codes,
                in.inverted ? "true" : "false", (unsigned long long)in.postings, (unsigned long long)in.bytes,
                (unsigned long long)in.codec_bytes);
+        pcanbnn_model_identity_t id;
+        if (pcanbnn_map_model(m, &id) == PCANBNN_OK) {
+            printf("{\"name\": ");
+            cli_json_string(stdout, id.name);
+            printf(", \"part_features\": \"%s\", \"roi_side\": %u, \"manifest_crc32c\": \"0x%08x\", \"proposer\": ",
+                   id.part_features ? "roi" : "crop", id.roi_side, id.manifest_crc32c);
+            cli_json_string(stdout, id.proposer);
+            printf("}}\n");
+        } else {
+            printf("null}\n");
+        }
         return;
     }
     printf("map:           %s\n", path);
@@ -257,6 +204,10 @@ static void print_info(const pcanbnn_map_t *m, const char *path, int json)
     printf("memory:        %llu bytes (%.1f per image)\n", (unsigned long long)in.bytes,
            in.images ? (double)in.bytes / (double)in.images : 0.0);
     printf("codec:         %s\n", in.codec_bytes ? "embedded" : "none");
+    pcanbnn_model_identity_t id;
+    char idt[256] = "no model recorded";
+    if (pcanbnn_map_model(m, &id) == PCANBNN_OK) pcanbnn_model_identity_format(&id, idt, sizeof idt);
+    printf("model:         %s\n", idt);
     if (in.images) {
         const char *name;
         pcanbnn_map_pose_t p;
@@ -382,6 +333,10 @@ static int cmd_build(args_t *a)
     }
     if (!rc && (st = pcanbnn_map_add_features(map, codec, feats, sel, n_sel, poses)))
         rc = cli_fail("map build", "adding images", st);
+    pcanbnn_model_identity_t id;
+    int known = rc ? 0 : features_model("map build", feats, a->model, &id);
+    if (known < 0) rc = 1;
+    if (known > 0 && (st = pcanbnn_map_set_model(map, &id))) rc = cli_fail("map build", "recording the model", st);
     if (!rc && a->codec) {
         char *bytes;
         size_t size;
@@ -437,6 +392,18 @@ static int cmd_add(args_t *a)
     pcanbnn_kpstore_t *kps = NULL;
     if (!rc) rc = mapkp_prepare("map add", a->map, map, &a->kp, &kps);
     if (!rc) before = pcanbnn_map_images(map);
+    /* features of another model than the map records are refused; a map without a record gets one when it was
+     * empty (its images are then all of this model) */
+    pcanbnn_model_identity_t id, rec;
+    int known = rc ? 0 : features_model("map add", feats, a->model, &id);
+    if (known < 0) rc = 1;
+    if (known > 0 && pcanbnn_map_model(map, &rec) == PCANBNN_OK) {
+        if ((st = pcanbnn_model_identity_check(&rec, &id))) rc = cli_fail("map add", a->map, st);
+        else if (!rec.manifest_crc32c && id.manifest_crc32c) rec.manifest_crc32c = id.manifest_crc32c;
+        if (!rc && (st = pcanbnn_map_set_model(map, &rec))) rc = cli_fail("map add", "recording the model", st);
+    } else if (known > 0 && before == 0 && (st = pcanbnn_map_set_model(map, &id))) {
+        rc = cli_fail("map add", "recording the model", st);
+    }
     if (!rc && (st = pcanbnn_map_add_features(map, codec, feats, sel, n_sel, poses)))
         rc = cli_fail("map add", "adding images", st);
     /* the store is brought in step before anything is saved, so a failure there leaves both files as they were */

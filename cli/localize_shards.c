@@ -13,10 +13,6 @@
 
 #include "cli.h"
 
-int cli_localize_shards(int argc, char **argv);
-/* defined in pcanbnn-mpi only (cli/mpi/localize_mpi.c) */
-extern int cli_mpi_localize(int argc, char **argv) __attribute__((weak));
-
 int cli_localize_shards(int argc, char **argv)
 {
     if (cli_mpi_localize) return cli_mpi_localize(argc, argv);

@@ -772,6 +772,110 @@ PCANBNN_API const char *pcanbnn_recall_missing(const pcanbnn_recall_t *r);
 
 /* ==== end: recall ==== */
 
+/* ==== section: localize ==== */
+
+/* The localize layer (docs/pipeline.md): one call from an image (a file, or a pixel buffer) to ranked map
+ * images, through the model, the part proposer, the codec and a session; one call from descriptors; the identity
+ * of the model a map was built with; and the two pose rules that the CLI and the evaluation share. */
+
+/** The nearest-viewpoint rule: among the n views (used as poses; `image` may be NULL) with eligible == NULL or
+ *  eligible[j] != 0, those whose heading differs from q's by less than max_heading_deg (pcanbnn_heading_diff;
+ *  90 in the evaluation protocol and in `localize --poses`), the one whose position is nearest to q's (squared
+ *  Euclidean distance; ties: the lower index). *index = that index, or SIZE_MAX when no view qualifies. Views
+ *  borrowed. This is the relevant image of an evaluation task and the ground truth `localize --poses` ranks. */
+PCANBNN_API pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcanbnn_view_t *q,
+                                                       const pcanbnn_view_t *views, size_t n,
+                                                       const uint8_t *eligible, double max_heading_deg);
+/** The relevance rule of recall@N: 1 when view b is within distance_m metres of view a (squared distance ≤
+ *  distance_m²) and, when max_heading_deg > 0, pcanbnn_heading_diff(a, b) ≤ max_heading_deg; else 0 (also for
+ *  NULL or non-finite input). */
+PCANBNN_API int pcanbnn_view_relevant(const pcanbnn_view_t *a, const pcanbnn_view_t *b, double distance_m,
+                                      double max_heading_deg);
+
+/** The identity of an open model in its current part mode (name, manifest checksum, part mode, roi side) made
+ *  with the proposer called `proposer` (pcanbnn_proposer_name; NULL: "whole-image", no parts), into *id. */
+PCANBNN_API pcanbnn_status_t pcanbnn_model_identity(const pcanbnn_model_t *model, const char *proposer,
+                                                    pcanbnn_model_identity_t *id);
+/** What a feature file knows of its model: the name, part mode and roi side from its model id ("NAME" in crop
+ *  mode, "NAME+roiSIDE" in roi mode, pcanbnn_model_feature_id) and its proposer; manifest_crc32c = 0 (feature
+ *  files do not record the manifest). A file without a model name fails with PCANBNN_ERR_NOT_FOUND. */
+PCANBNN_API pcanbnn_status_t pcanbnn_features_identity(const pcanbnn_features_t *feats,
+                                                       pcanbnn_model_identity_t *id);
+/** The manifest checksum of `model` (a manifest file, a folder with one, or a model name, as pcanbnn_model_open
+ *  resolves it) into id->manifest_crc32c, reading only the manifest (no weights are loaded). id->name must be
+ *  the manifest's model name (e.g. from pcanbnn_features_identity), else PCANBNN_ERR_INVALID_ARGUMENT naming
+ *  both; the other fields are kept. A missing model is PCANBNN_ERR_NOT_FOUND naming what was tried. */
+PCANBNN_API pcanbnn_status_t pcanbnn_model_identity_resolve(pcanbnn_model_identity_t *id, const char *model);
+/** Whether `given` describes the same model as `recorded`: the names, part modes and roi sides are equal, and so
+ *  are the manifest checksums where both are known (non-zero); proposers are not compared. PCANBNN_OK, or
+ *  PCANBNN_ERR_INVALID_ARGUMENT with a detail that names both ("the map records model 'A' (roi part features,
+ *  side 448, manifest CRC-32C 0x...); the model given is 'B' (...)"). */
+PCANBNN_API pcanbnn_status_t pcanbnn_model_identity_check(const pcanbnn_model_identity_t *recorded,
+                                                          const pcanbnn_model_identity_t *given);
+/** Text of an identity ("efficientnet-lite0 (roi part features, side 448, manifest CRC-32C 0x1a2b3c4d,
+ *  edgeboxes parts)") into buf (NUL-terminated, truncated to size). */
+PCANBNN_API pcanbnn_status_t pcanbnn_model_identity_format(const pcanbnn_model_identity_t *id, char *buf,
+                                                           size_t size);
+
+typedef struct pcanbnn_localizer pcanbnn_localizer_t;
+
+/** Create a localizer: queries of `map` (borrowed; must outlive the localizer and stay unchanged). model
+ *  (borrowed; NULL: descriptors only) makes each image's descriptors in its part mode, with the parts of `parts`
+ *  (borrowed; NULL: the whole image only). codec (borrowed) encodes them; NULL uses the codec embedded in the map
+ *  (loaded from the map's bytes, owned by the localizer); a dcnn map needs none. Refused with
+ *  PCANBNN_ERR_INVALID_ARGUMENT: a map that records a model (pcanbnn_map_model) other than `model` (as
+ *  pcanbnn_model_identity_check says), a binary or PCA map without any codec, a codec or model whose descriptor
+ *  length differs. The localizer owns a session (pcanbnn_localizer_session) and its scratch: use one localizer per
+ *  thread. The caller owns *out (pcanbnn_localizer_destroy). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_localizer_create(pcanbnn_localizer_t **out,
+                                                                       const pcanbnn_map_t *map,
+                                                                       pcanbnn_model_t *model,
+                                                                       const pcanbnn_parts_t *parts,
+                                                                       pcanbnn_codec_t *codec);
+/** Destroy a localizer; NULL is a no-op. */
+PCANBNN_API void pcanbnn_localizer_destroy(pcanbnn_localizer_t *loc);
+/** The localizer's session (borrowed, valid until pcanbnn_localizer_destroy): set its options (search path,
+ *  probe radius, ties) before querying; after a query, pcanbnn_session_rank / _scores describe it. */
+PCANBNN_API pcanbnn_session_t *pcanbnn_localizer_session(pcanbnn_localizer_t *loc);
+/** The codec the localizer encodes with (borrowed: the one given, or the map's embedded one; NULL for dcnn),
+ *  e.g. for pcanbnn_session_query_features_batch on the localizer's session. */
+PCANBNN_API pcanbnn_codec_t *pcanbnn_localizer_codec(pcanbnn_localizer_t *loc);
+
+/** What the last query of a localizer did. Plain data. */
+typedef struct pcanbnn_localize_stats {
+    uint64_t parts;          /* descriptors the query had (part 0 the whole image) */
+    double seconds_features; /* decoding, parts and descriptors (0 for a descriptors query) */
+    double seconds_search;   /* encoding and the session's search */
+} pcanbnn_localize_stats_t;
+/** Statistics of the last successful query into *stats (zeros before any). */
+PCANBNN_API pcanbnn_status_t pcanbnn_localizer_stats(const pcanbnn_localizer_t *loc,
+                                                     pcanbnn_localize_stats_t *stats);
+
+/** Localize one image file (any format OpenCV reads): its parts, descriptors (pcanbnn_extract_image), then the
+ *  ranked top k map images as pcanbnn_session_query_features gives for the same descriptors: results[0 ..
+ *  *n_results) (caller-owned, k ≥ 1 entries). Needs a model; an unreadable image fails with
+ *  PCANBNN_ERR_NOT_FOUND / _FORMAT naming it. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_localizer_query_image(pcanbnn_localizer_t *loc,
+                                                                            pcanbnn_result_t *results, size_t k,
+                                                                            size_t *n_results,
+                                                                            const char *path);
+/** The same for an 8-bit BGR frame in memory: width × height pixels, rows `stride` ≥ 3·width bytes apart
+ *  (borrowed; pcanbnn_extract_frame). */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_localizer_query_frame(pcanbnn_localizer_t *loc,
+                                                                            pcanbnn_result_t *results, size_t k,
+                                                                            size_t *n_results,
+                                                                            const uint8_t *bgr, int width,
+                                                                            int height, size_t stride);
+/** Localize from one image's descriptors: desc is n_parts × dim floats (part 0 the whole image; borrowed), as
+ *  pcanbnn_session_query_features takes them with the localizer's codec. Needs no model. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_localizer_query_descriptors(pcanbnn_localizer_t *loc,
+                                                                                  pcanbnn_result_t *results,
+                                                                                  size_t k, size_t *n_results,
+                                                                                  const float *desc,
+                                                                                  size_t n_parts, size_t dim);
+
+/* ==== end: localize ==== */
+
 #ifdef __cplusplus
 }
 #endif

@@ -59,6 +59,37 @@ grep -q "includes each query's features (roi" "$t/err" || { echo "localize --ima
 sed 's/.*"results": \[{"image": "\([^"]*\)".*/\1/' "$t/roi.json" > "$t/top_images"
 sed 's/.*"results": \[{"image": "\([^"]*\)".*/\1/' "$t/roi_f.json" > "$t/top_feats"
 diff "$t/top_images" "$t/top_feats" || { echo "localize --images and --features disagree"; exit 1; }
+# the map records its model: name and part mode from the feature file, the manifest's checksum with --model;
+# localize --images then needs no --model (the map's model, part mode and side) and answers as with it
+"$P" map info --map "$t/roi.map" | grep -q "^model: *'efficientnet-lite0' (roi part features, side 448, edgeboxes parts)" ||
+    { echo "map build did not record the model"; "$P" map info --map "$t/roi.map"; exit 1; }
+"$P" --quiet map build --features "$t/roi.feat" --codec "$t/roi.codec" --method bodw12 --poses "$t/a/sub.csv" \
+    --traversal 0 --model efficientnet-lite0 --out "$t/roi2.map"
+"$P" map info --map "$t/roi2.map" | grep -q "^model: .*side 448, manifest CRC-32C 0x[0-9a-f]\{8\}" ||
+    { echo "map build --model: no manifest checksum"; "$P" map info --map "$t/roi2.map"; exit 1; }
+"$P" map info --map "$t/roi2.map" --json | grep -q '"model": {"name": "efficientnet-lite0", "part_features": "roi"'
+"$P" --quiet localize --map "$t/roi2.map" --images "$t/queries.txt" --top 3 --format json --out "$t/roi2.json"
+sed 's/.*"results": \[{"image": "\([^"]*\)".*/\1/' "$t/roi2.json" > "$t/top_images2"
+diff "$t/top_images" "$t/top_images2" || { echo "localize --images: the map's model answers otherwise"; exit 1; }
+# another part mode than the map's is refused, naming the map, the model and what the map expects
+set +e
+"$P" --quiet localize --map "$t/roi2.map" --images "$t/queries.txt" --part-features crop > /dev/null 2> "$t/err"; rc=$?
+set -e
+[ "$rc" -eq 1 ] && grep -q "roi2.map: .*the map records model 'efficientnet-lite0' (roi part features, side 448" "$t/err" &&
+    grep -q "the model given is 'efficientnet-lite0' (crop part features" "$t/err" ||
+    { echo "another part mode not refused (exit $rc)"; cat "$t/err"; exit 1; }
+# features of another part mode against the map: refused too
+set +e
+"$P" --quiet localize --map "$t/roi2.map" --features "$t/f.feat" > /dev/null 2> "$t/err"; rc=$?
+set -e
+[ "$rc" -eq 1 ] && grep -q "another part mode" "$t/err" || { echo "crop features not refused (exit $rc)"; cat "$t/err"; exit 1; }
+# map add: features of another model are refused, the map left as it was
+cp "$t/roi2.map" "$t/roi3.map"
+set +e
+"$P" --quiet map add --map "$t/roi3.map" --features "$t/f.feat" > /dev/null 2> "$t/err"; rc=$?
+set -e
+[ "$rc" -eq 1 ] && grep -q "another part mode" "$t/err" && cmp -s "$t/roi2.map" "$t/roi3.map" ||
+    { echo "map add of another model's features (exit $rc)"; cat "$t/err"; exit 1; }
 # a model that cannot take a whole frame is refused, naming the layer
 if [ -f models/alexnet-test/manifest ]; then
     set +e
@@ -67,6 +98,13 @@ if [ -f models/alexnet-test/manifest ]; then
     set -e
     [ "$rc" -ne 0 ] && grep -q "layer 'n15' (Reshape)" "$t/err" || { echo "alexnet roi not refused"; cat "$t/err"; exit 1; }
     [ ! -e "$t/x.feat" ] || { echo "a refused extraction wrote a file"; exit 1; }
+    # another model than the map's is refused before anything runs, naming both
+    set +e
+    "$P" --quiet localize --map "$t/roi2.map" --images "$t/queries.txt" --model alexnet-test > /dev/null 2> "$t/err"
+    rc=$?
+    set -e
+    [ "$rc" -eq 1 ] && grep -q "roi2.map: .*the map records model 'efficientnet-lite0'.*; the model given is '.*another model" "$t/err" ||
+        { echo "another model not refused (exit $rc)"; cat "$t/err"; exit 1; }
 fi
 # a damaged map is refused with a message naming the file
 head -c 100 "$t/m.map" > "$t/trunc.map"

@@ -1,7 +1,9 @@
 /* test_localize.c — end to end on the `small` synthetic preset: render the campus, extract whole-image features
  * with the default model, train a codec, build maps from traversal 0 and localize traversal 1's views; the
  * nearest-viewpoint map image must rank near the top far more often than chance. Also checks that a map built
- * from the feature file equals one built from the same vectors by hand, and survives save/load.
+ * from the feature file equals one built from the same vectors by hand, and survives save/load; that the
+ * localizer's image, frame and descriptor calls rank as the session does with the same descriptors; that a map
+ * recording another model is refused; and the two pose rules (nearest viewpoint, relevance) on hand-made poses.
  * The model is $PCANBNN_TEST_MODEL or models/efficientnet-lite0 (`make model`); without it the test is skipped. */
 #include <math.h>
 #include <setjmp.h>
@@ -18,6 +20,7 @@
 
 #include "support.h"
 
+#include "cv/image_io.h"
 #include "pcanbnn.h"
 
 static pcanbnn_context_t *ctx;
@@ -40,23 +43,124 @@ static int teardown(void **state)
     return test_rm_rf(dir);
 }
 
-/* Index of the map image nearest to pose q (heading within 90°), as cmd_localize does. */
+/* Index of the map image nearest to pose q (the library's rule, heading within 90°, as `localize --poses`). */
 static size_t nearest(const pcanbnn_map_t *m, const pcanbnn_map_pose_t *q)
 {
-    size_t best = 0;
-    double bd = INFINITY;
-    for (size_t j = 0; j < pcanbnn_map_images(m); j++) {
+    size_t n = pcanbnn_map_images(m), best = SIZE_MAX;
+    pcanbnn_view_t *v = malloc(n * sizeof *v);
+    assert_non_null(v);
+    for (size_t j = 0; j < n; j++) {
         pcanbnn_map_pose_t p;
         assert_int_equal(pcanbnn_map_image(m, j, NULL, &p), PCANBNN_OK);
-        double dh = fabs(fmod(fabs(p.heading - q->heading), 360.0));
-        if (dh > 180) dh = 360 - dh;
-        double d = hypot(p.x - q->x, p.y - q->y);
-        if (dh < 90 && d < bd) {
-            bd = d;
-            best = j;
-        }
+        v[j] = (pcanbnn_view_t){NULL, p.x, p.y, p.heading, p.traversal};
     }
+    pcanbnn_view_t qv = {NULL, q->x, q->y, q->heading, q->traversal};
+    assert_int_equal(pcanbnn_nearest_viewpoint(&best, &qv, v, n, NULL, 90.0), PCANBNN_OK);
+    assert_true(best < n);
+    free(v);
     return best;
+}
+
+static void assert_same_results(const pcanbnn_result_t *a, size_t na, const pcanbnn_result_t *b, size_t nb)
+{
+    assert_int_equal(na, nb);
+    for (size_t r = 0; r < na; r++) {
+        assert_int_equal(a[r].image, b[r].image);
+        assert_true(a[r].score == b[r].score);
+        assert_true(a[r].rank == b[r].rank);
+    }
+}
+
+/* The localizer on a binary map (model without parts, the map's embedded codec): image file, frame and
+ * descriptors give what the session gives for the descriptors pcanbnn_extract_image makes of the same image. */
+static void check_localizer(pcanbnn_map_t *map, pcanbnn_codec_t *codec, const char *const *images,
+                            const uint32_t *queries, size_t n_queries)
+{
+    pcanbnn_model_t *mdl;
+    assert_int_equal(pcanbnn_model_open(&mdl, ctx, model), PCANBNN_OK);
+    pcanbnn_localizer_t *loc;
+    assert_int_equal(pcanbnn_localizer_create(&loc, map, mdl, NULL, NULL), PCANBNN_OK);
+    assert_non_null(pcanbnn_localizer_codec(loc)); /* the map's own */
+    pcanbnn_session_t *ref;
+    assert_int_equal(pcanbnn_session_create(&ref, map), PCANBNN_OK);
+    size_t dim = pcanbnn_model_dim(mdl);
+    float *desc = malloc(dim * sizeof *desc);
+    for (size_t q = 0; q < n_queries && q < 4; q++) {
+        const char *img = images[queries[q]];
+        pcanbnn_result_t a[5], b[5], c[5], d[5];
+        size_t na, nb, nc, nd, np;
+        int32_t box[4];
+        assert_int_equal(pcanbnn_extract_image(mdl, NULL, img, desc, box, 1, &np, NULL), PCANBNN_OK);
+        assert_int_equal(np, 1);
+        assert_int_equal(pcanbnn_session_query_features(ref, codec, a, 5, &na, desc, np, dim), PCANBNN_OK);
+        assert_int_equal(pcanbnn_localizer_query_image(loc, b, 5, &nb, img), PCANBNN_OK);
+        assert_same_results(a, na, b, nb);
+        pcanbnn_localize_stats_t st;
+        assert_int_equal(pcanbnn_localizer_stats(loc, &st), PCANBNN_OK);
+        assert_int_equal(st.parts, 1);
+        assert_true(st.seconds_features > 0);
+        double r1, r2;
+        assert_int_equal(pcanbnn_session_rank(ref, a[0].image, &r1), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_rank(pcanbnn_localizer_session(loc), a[0].image, &r2), PCANBNN_OK);
+        assert_true(r1 == r2);
+        assert_int_equal(pcanbnn_localizer_query_descriptors(loc, c, 5, &nc, desc, np, dim), PCANBNN_OK);
+        assert_same_results(a, na, c, nc);
+        /* the same pixels as a BGR frame */
+        uint8_t *rgb;
+        int w, h;
+        assert_int_equal(cvio_read_image(img, 3, &rgb, &w, &h), PCANBNN_OK);
+        for (size_t p = 0; p < (size_t)w * h; p++) {
+            uint8_t t = rgb[3 * p];
+            rgb[3 * p] = rgb[3 * p + 2];
+            rgb[3 * p + 2] = t;
+        }
+        assert_int_equal(pcanbnn_localizer_query_frame(loc, d, 5, &nd, rgb, w, h, (size_t)w * 3), PCANBNN_OK);
+        assert_same_results(a, na, d, nd);
+        free(rgb);
+    }
+    /* an unreadable image fails naming it; the localizer stays usable */
+    pcanbnn_result_t r[5];
+    size_t nr;
+    assert_int_not_equal(pcanbnn_localizer_query_image(loc, r, 5, &nr, "/nonexistent/x.png"), PCANBNN_OK);
+    assert_non_null(strstr(pcanbnn_last_error(), "/nonexistent/x.png"));
+    pcanbnn_localizer_destroy(loc);
+    /* descriptors only: no model, image calls refused */
+    assert_int_equal(pcanbnn_localizer_create(&loc, map, NULL, NULL, codec), PCANBNN_OK);
+    assert_int_equal(pcanbnn_localizer_query_image(loc, r, 5, &nr, images[queries[0]]), PCANBNN_ERR_INVALID_ARGUMENT);
+    pcanbnn_localizer_destroy(loc);
+
+    /* the map records the model: accepted; another part mode or manifest: refused, naming both */
+    pcanbnn_model_identity_t id, other;
+    assert_int_equal(pcanbnn_model_identity(mdl, NULL, &id), PCANBNN_OK);
+    assert_true(id.manifest_crc32c != 0);
+    assert_int_equal(id.part_features, 0);
+    assert_string_equal(id.proposer, "whole-image");
+    assert_int_equal(pcanbnn_map_set_model(map, &id), PCANBNN_OK);
+    assert_int_equal(pcanbnn_localizer_create(&loc, map, mdl, NULL, NULL), PCANBNN_OK);
+    pcanbnn_localizer_destroy(loc);
+    other = id;
+    other.part_features = 1;
+    other.roi_side = 448;
+    assert_int_equal(pcanbnn_map_set_model(map, &other), PCANBNN_OK);
+    assert_int_equal(pcanbnn_localizer_create(&loc, map, mdl, NULL, NULL), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "roi part features, side 448"));
+    assert_non_null(strstr(pcanbnn_last_error(), "another part mode"));
+    other = id;
+    other.manifest_crc32c ^= 1;
+    assert_int_equal(pcanbnn_map_set_model(map, &other), PCANBNN_OK);
+    assert_int_equal(pcanbnn_localizer_create(&loc, map, mdl, NULL, NULL), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "another manifest"));
+    /* the manifest checksum without loading the model, from a name */
+    pcanbnn_model_identity_t res = id;
+    res.manifest_crc32c = 0;
+    assert_int_equal(pcanbnn_model_identity_resolve(&res, model), PCANBNN_OK);
+    assert_int_equal(res.manifest_crc32c, id.manifest_crc32c);
+    snprintf(res.name, sizeof res.name, "some-other-model");
+    assert_int_equal(pcanbnn_model_identity_resolve(&res, model), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_map_set_model(map, NULL), PCANBNN_OK);
+    free(desc);
+    pcanbnn_session_destroy(ref);
+    pcanbnn_model_destroy(mdl);
 }
 
 static void test_end_to_end(void **state)
@@ -96,6 +200,13 @@ static void test_end_to_end(void **state)
     assert_int_equal(pcanbnn_features_open(&feats, feats_path), PCANBNN_OK);
     size_t D;
     pcanbnn_features_info(feats, NULL, NULL, &D);
+    /* what the feature file knows of its model: the name and the part mode, no manifest checksum */
+    pcanbnn_model_identity_t fid;
+    assert_int_equal(pcanbnn_features_identity(feats, &fid), PCANBNN_OK);
+    assert_int_equal(fid.part_features, 0);
+    assert_int_equal(fid.roi_side, 0);
+    assert_int_equal(fid.manifest_crc32c, 0);
+    assert_string_equal(fid.proposer, "whole-image");
     /* codec trained on the map traversal's features */
     const float *desc = pcanbnn_features_descriptors(feats);
     const uint32_t *off = pcanbnn_features_offsets(feats);
@@ -150,6 +261,22 @@ static void test_end_to_end(void **state)
         assert_true(mean < 0.75 * chance);
         assert_true(top3 >= 1.5 * 3.0 * nsel[1] / nsel[0]);
         pcanbnn_session_destroy(s);
+        if (methods[mi].method == PCANBNN_METHOD_BIN) {
+            /* the localizer finds the codec in the map */
+            pcanbnn_map_destroy(map);
+            assert_int_equal(pcanbnn_map_load(&map, ctx, mpath), PCANBNN_OK);
+            pcanbnn_localizer_t *none;
+            assert_int_equal(pcanbnn_localizer_create(&none, map, NULL, NULL, NULL), PCANBNN_ERR_INVALID_ARGUMENT);
+            assert_non_null(strstr(pcanbnn_last_error(), "needs a codec"));
+            void *cbytes = NULL;
+            size_t csize = 0;
+            snprintf(mpath, sizeof mpath, "%s/c.codec", dir);
+            assert_int_equal(pcanbnn_codec_save(codec, mpath), PCANBNN_OK);
+            cbytes = test_slurp(mpath, &csize);
+            assert_int_equal(pcanbnn_map_set_codec(map, cbytes, csize), PCANBNN_OK);
+            free(cbytes);
+            check_localizer(map, codec, images, sel[1], nsel[1]);
+        }
         pcanbnn_map_destroy(map);
     }
     pcanbnn_codec_destroy(codec);
@@ -160,9 +287,50 @@ static void test_end_to_end(void **state)
     pcanbnn_dataset_destroy(ds);
 }
 
+/* The two pose rules on hand-made poses. */
+static void test_rules(void **state)
+{
+    (void)state;
+    const pcanbnn_view_t v[] = {
+        {NULL, 10, 0, 0, 0},   /* 0: 10 m east, same heading */
+        {NULL, 1, 0, 120, 0},  /* 1: nearest, but turned by 120° */
+        {NULL, 0, 5, 80, 1},   /* 2: 5 m, turned by 80° (< 90) */
+        {NULL, 0, -5, -80, 1}, /* 3: 5 m too (a tie with 2: the lower index wins) */
+        {NULL, 3, 4, 359, 0},  /* 4: 5 m, heading 359 = -1°: but index 2 comes first */
+    };
+    const pcanbnn_view_t q = {NULL, 0, 0, 0, 0};
+    size_t j = 99;
+    assert_int_equal(pcanbnn_nearest_viewpoint(&j, &q, v, 5, NULL, 90.0), PCANBNN_OK);
+    assert_int_equal(j, 2);
+    const uint8_t not2[] = {1, 1, 0, 1, 1};
+    assert_int_equal(pcanbnn_nearest_viewpoint(&j, &q, v, 5, not2, 90.0), PCANBNN_OK);
+    assert_int_equal(j, 3);
+    assert_int_equal(pcanbnn_nearest_viewpoint(&j, &q, v, 5, NULL, 30.0), PCANBNN_OK);
+    assert_int_equal(j, 4); /* only 0 and 4 within 30°; 4 is nearer */
+    assert_int_equal(pcanbnn_nearest_viewpoint(&j, &q, v, 5, NULL, 150.0), PCANBNN_OK);
+    assert_int_equal(j, 1);
+    const uint8_t only1[] = {0, 1, 0, 0, 0};
+    assert_int_equal(pcanbnn_nearest_viewpoint(&j, &q, v, 5, only1, 90.0), PCANBNN_OK);
+    assert_true(j == SIZE_MAX); /* none qualifies */
+    assert_int_equal(pcanbnn_nearest_viewpoint(&j, &q, v, 0, NULL, 90.0), PCANBNN_OK);
+    assert_true(j == SIZE_MAX);
+    assert_int_equal(pcanbnn_nearest_viewpoint(&j, &q, v, 5, NULL, 0.0), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_nearest_viewpoint(NULL, &q, v, 5, NULL, 90.0), PCANBNN_ERR_INVALID_ARGUMENT);
+    /* relevance: within the distance (inclusive), and the heading when a tolerance is given */
+    assert_int_equal(pcanbnn_view_relevant(&q, &v[2], 5.0, 0), 1);
+    assert_int_equal(pcanbnn_view_relevant(&q, &v[2], 4.99, 0), 0);
+    assert_int_equal(pcanbnn_view_relevant(&q, &v[2], 5.0, 80.0), 1);
+    assert_int_equal(pcanbnn_view_relevant(&q, &v[2], 5.0, 79.0), 0);
+    assert_int_equal(pcanbnn_view_relevant(&q, &v[4], 5.0, 1.0), 1); /* 359° is 1° away */
+    assert_int_equal(pcanbnn_view_relevant(&q, &v[1], 25.0, 90.0), 0);
+    assert_int_equal(pcanbnn_view_relevant(&q, &v[1], 25.0, -1.0), 1); /* positions only */
+    assert_int_equal(pcanbnn_view_relevant(NULL, &v[1], 25.0, 0), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_rules),
         cmocka_unit_test(test_end_to_end),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

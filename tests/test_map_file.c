@@ -1,7 +1,8 @@
 /* test_map_file.c — the map file: save → load → save is bit-identical for every kind of map; a loaded (mapped) map
  * answers like the original; changes to a loaded map equal a fresh build; truncated, bit-flipped and
  * wrong-version files are refused with the right status; saves are atomic (no temporary file left behind, a failed
- * save leaves the old file intact). */
+ * save leaves the old file intact); the model identity survives save, load, add and remove, a version 2 file loads
+ * with no model recorded, and a damaged or malformed identity is refused. */
 #include <dirent.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -294,10 +295,10 @@ static void test_damaged(void **state)
     }
     /* wrong version, with or without a matching header checksum */
     memcpy(c, b, n);
-    uint32_t v = 3;
+    uint32_t v = 4;
     memcpy(c + 8, &v, 4);
     assert_int_equal(load_bytes(c, n), PCANBNN_ERR_VERSION);
-    assert_non_null(strstr(pcanbnn_last_error(), "version 3"));
+    assert_non_null(strstr(pcanbnn_last_error(), "version 4"));
     uint32_t nsec;
     memcpy(&nsec, c + 20, 4);
     uint32_t crc = fio_crc32c(fio_crc32c(0, c, 124), c + 128, nsec * 24);
@@ -395,6 +396,118 @@ static void test_old_version(void **state)
     }
 }
 
+static pcanbnn_model_identity_t sample_identity(void)
+{
+    pcanbnn_model_identity_t id;
+    memset(&id, 0, sizeof id);
+    snprintf(id.name, sizeof id.name, "efficientnet-lite0");
+    snprintf(id.proposer, sizeof id.proposer, "edgeboxes");
+    id.manifest_crc32c = 0x1a2b3c4du;
+    id.part_features = 1;
+    id.roi_side = 448;
+    return id;
+}
+
+static void test_model_identity(void **state)
+{
+    (void)state;
+    pcanbnn_map_t *m = make_map(K_BODW20, 40);
+    pcanbnn_model_identity_t id = sample_identity(), got;
+    char *p0 = path_of("nomodel.map");
+    assert_int_equal(pcanbnn_map_save(m, p0), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_model(m, &got), PCANBNN_ERR_NOT_FOUND);
+    assert_non_null(strstr(pcanbnn_last_error(), "no model recorded"));
+    /* malformed identities are refused, naming the field; the map keeps none */
+    pcanbnn_model_identity_t bad = id;
+    bad.name[0] = 0;
+    assert_int_equal(pcanbnn_map_set_model(m, &bad), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "'name'"));
+    bad = id;
+    bad.roi_side = 0;
+    assert_int_equal(pcanbnn_map_set_model(m, &bad), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "'roi_side'"));
+    bad = id;
+    bad.part_features = 2;
+    assert_int_equal(pcanbnn_map_set_model(m, &bad), PCANBNN_ERR_INVALID_ARGUMENT);
+    bad = id;
+    memset(bad.proposer, 'x', sizeof bad.proposer);
+    assert_int_equal(pcanbnn_map_set_model(m, &bad), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_map_model(m, &got), PCANBNN_ERR_NOT_FOUND);
+    /* round trip: save, load, get; save again gives the same bytes */
+    assert_int_equal(pcanbnn_map_set_model(m, &id), PCANBNN_OK);
+    char *p1 = path_of("model.map"), *p2 = path_of("model2.map");
+    assert_int_equal(pcanbnn_map_save(m, p1), PCANBNN_OK);
+    pcanbnn_map_t *l;
+    assert_int_equal(pcanbnn_map_load(&l, ctx, p1), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_model(l, &got), PCANBNN_OK);
+    assert_memory_equal(&got, &id, sizeof id);
+    assert_same_answers(m, l, K_BODW20);
+    assert_int_equal(pcanbnn_map_save(l, p2), PCANBNN_OK);
+    test_files_equal(p1, p2);
+    /* kept by remove and add */
+    uint32_t rm[2] = {0, 5};
+    assert_int_equal(pcanbnn_map_remove(l, rm, 2), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_model(l, &got), PCANBNN_OK);
+    assert_string_equal(got.name, "efficientnet-lite0");
+    pcanbnn_map_destroy(l);
+    /* a crop-mode identity without a checksum or proposer */
+    pcanbnn_model_identity_t crop;
+    memset(&crop, 0, sizeof crop);
+    snprintf(crop.name, sizeof crop.name, "alexnet");
+    assert_int_equal(pcanbnn_map_set_model(m, &crop), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_save(m, p2), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_load(&l, ctx, p2), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_model(l, &got), PCANBNN_OK);
+    assert_memory_equal(&got, &crop, sizeof crop);
+    pcanbnn_map_destroy(l);
+    /* removed again: the file is the one without a model */
+    assert_int_equal(pcanbnn_map_set_model(m, NULL), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_save(m, p2), PCANBNN_OK);
+    test_files_equal(p0, p2);
+
+    /* a version 2 file (this format without the model section) loads, with no model recorded */
+    size_t n;
+    uint8_t *b = test_slurp(p0, &n);
+    uint32_t v = 2;
+    memcpy(b + 8, &v, 4);
+    fix_header_crc(b);
+    char *pv2 = path_of("v2.map");
+    assert_int_equal(fio_write_file(pv2, b, n), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_load(&l, ctx, pv2), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_model(l, &got), PCANBNN_ERR_NOT_FOUND);
+    assert_same_answers(m, l, K_BODW20);
+    pcanbnn_map_destroy(l);
+    free(b);
+    /* a version 2 header that claims a model section is refused */
+    b = test_slurp(p1, &n);
+    memcpy(b + 8, &v, 4);
+    fix_header_crc(b);
+    assert_int_equal(load_bytes(b, n), PCANBNN_ERR_FORMAT);
+    assert_non_null(strstr(pcanbnn_last_error(), "model_bytes"));
+    free(b);
+    /* the model section damaged: a checksum error naming it; with its checksum fixed: a format error */
+    b = test_slurp(p1, &n);
+    uint32_t nsec;
+    memcpy(&nsec, b + 20, 4);
+    uint8_t *e = b + 128 + (nsec - 1) * 24; /* the model section is the last one */
+    uint32_t sid;
+    uint64_t off, size;
+    memcpy(&sid, e, 4);
+    memcpy(&off, e + 8, 8);
+    memcpy(&size, e + 16, 8);
+    assert_int_equal(sid, 16);
+    b[off + 4] = 7; /* part mode 7 */
+    assert_int_equal(load_bytes(b, n), PCANBNN_ERR_CHECKSUM);
+    assert_non_null(strstr(pcanbnn_last_error(), "(model)"));
+    uint32_t crc = fio_crc32c(0, b + off, (size_t)size);
+    memcpy(e + 4, &crc, 4);
+    fix_header_crc(b);
+    assert_int_equal(load_bytes(b, n), PCANBNN_ERR_FORMAT);
+    assert_non_null(strstr(pcanbnn_last_error(), "'part_features'"));
+    free(b);
+    pcanbnn_map_destroy(m);
+}
+
 static void test_atomic_save(void **state)
 {
     (void)state;
@@ -431,6 +544,7 @@ int main(void)
         cmocka_unit_test(test_change_loaded),
         cmocka_unit_test(test_damaged),
         cmocka_unit_test(test_old_version),
+        cmocka_unit_test(test_model_identity),
         cmocka_unit_test(test_atomic_save),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

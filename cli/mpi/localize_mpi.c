@@ -11,11 +11,6 @@
 #include "../cli.h"
 #include "pcanbnn/mpi.h"
 
-/* from cmd_map.c */
-pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
-                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
-
-int cli_mpi_localize(int argc, char **argv);
 
 static const char *mpi_name(void *user, size_t r, const pcanbnn_result_t *res)
 {

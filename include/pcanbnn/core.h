@@ -564,6 +564,26 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_info(const pcanbnn_map_t *map, pcanbnn_
 PCANBNN_API pcanbnn_status_t pcanbnn_map_set_codec(pcanbnn_map_t *map, const void *data, size_t size);
 PCANBNN_API pcanbnn_status_t pcanbnn_map_codec(const pcanbnn_map_t *map, const void **data, size_t *size);
 
+/** The identity of the model that made a map's descriptors (docs/formats.md, map section "model"), so that a
+ *  query is described by the same model: the manifest's model name, a checksum of its manifest file, the part
+ *  mode and its side, and the part proposer. Plain data; strings NUL-terminated. */
+typedef struct pcanbnn_model_identity {
+    char name[64];            /* the manifest's model name, e.g. "efficientnet-lite0" (never empty) */
+    char proposer[32];        /* the part proposer's name ("edgeboxes", ...; "whole-image": none; "": unknown) */
+    uint32_t manifest_crc32c; /* CRC-32C of the model's manifest file; 0: not known */
+    uint32_t part_features;   /* 0: crop, 1: roi (the values of pcanbnn_part_features_t, pcanbnn.h) */
+    uint32_t roi_side;        /* roi mode: longer side in pixels of the frame given to the trunk; 0 in crop mode */
+    uint32_t reserved;        /* 0 */
+} pcanbnn_model_identity_t;
+
+/** Record the model identity in the map (copied; saved with the map; kept by add and remove). NULL removes it.
+ *  A malformed identity (empty or unterminated name, part_features not 0/1, roi_side not 32..4096 in roi mode or
+ *  not 0 in crop mode, reserved not 0) is refused with PCANBNN_ERR_INVALID_ARGUMENT naming the field. */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_model(pcanbnn_map_t *map, const pcanbnn_model_identity_t *id);
+/** The recorded model identity into *id; PCANBNN_ERR_NOT_FOUND ("no model recorded") for a map without one (every
+ *  map of format version 2 or older, and maps built without one); *id is then untouched. */
+PCANBNN_API pcanbnn_status_t pcanbnn_map_model(const pcanbnn_map_t *map, pcanbnn_model_identity_t *id);
+
 /** Save atomically (temporary file, fsync, rename: a failed save leaves an existing file intact). The format is
  *  versioned and checksummed (CRC-32C per section and over the header) and laid out so that load can map it. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_save(const pcanbnn_map_t *map, const char *path);

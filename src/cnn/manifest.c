@@ -243,6 +243,7 @@ pcanbnn_status_t cnn_manifest_read(const char *path, cnn_manifest_t *out)
     pcanbnn_status_t st = fio_read_text(path, FIO_CONFIG_MAX, &text, &len);
     if (st) return err_prefix(st, "model manifest");
     st = cnn_manifest_parse(text, len, path, out);
+    if (!st) out->crc32c = fio_crc32c(0, text, len);
     free(text);
     return st;
 }

@@ -53,6 +53,7 @@ typedef struct cnn_manifest {
     char dense_layer[CNN_LAYER_MAX];
     pcanbnn_activation_t activation;
     int pool;                   /* 0 = global (conv1x1), else the number of positions per part */
+    uint32_t crc32c;            /* CRC-32C of the manifest file's bytes (cnn_manifest_read; 0 from _parse) */
 } cnn_manifest_t;
 
 /* Parse manifest text (len bytes, need not be NUL-terminated). `path` names the file in messages and its folder

@@ -44,6 +44,12 @@ static int u32v_push(u32v_t *v, uint32_t x)
     return 0;
 }
 
+/* A dataset view as a pose (the rules take pcanbnn_view_t). */
+static pcanbnn_view_t ds_pose(const ds_view_t *v)
+{
+    return (pcanbnn_view_t){v->image, v->x, v->y, v->heading_deg, v->traversal};
+}
+
 PCANBNN_API pcanbnn_status_t pcanbnn_recall_gt_from_poses(pcanbnn_recall_gt_t **out,
                                                          const pcanbnn_dataset_t *database,
                                                          const pcanbnn_dataset_t *queries, double distance_m,
@@ -60,14 +66,11 @@ PCANBNN_API pcanbnn_status_t pcanbnn_recall_gt_from_poses(pcanbnn_recall_gt_t **
     if (!gt || !(gt->off = malloc((nq + 1) * sizeof *gt->off))) goto oom;
     gt->n_q = nq;
     gt->off[0] = 0;
-    const double d2 = distance_m * distance_m;
     for (size_t q = 0; q < nq; q++) {
-        const ds_view_t *a = &queries->v[q];
+        const pcanbnn_view_t a = ds_pose(&queries->v[q]);
         for (size_t j = 0; j < nd; j++) {
-            const ds_view_t *b = &database->v[j];
-            double dx = a->x - b->x, dy = a->y - b->y;
-            if (dx * dx + dy * dy > d2) continue;
-            if (heading_deg > 0 && !(pcanbnn_heading_diff(a->heading_deg, b->heading_deg) <= heading_deg)) continue;
+            const pcanbnn_view_t b = ds_pose(&database->v[j]);
+            if (!pcanbnn_view_relevant(&a, &b, distance_m, heading_deg)) continue; /* the relevance rule */
             if (u32v_push(&v, (uint32_t)j)) goto oom;
         }
         if (v.n > UINT32_MAX) goto oom;

@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "dataset/dataset.h"
 #include "eval/protocol.h"
+#include "pcanbnn.h"
 
 enum { EV_PURPOSE_QUERIES = 1, EV_PURPOSE_DISTRACTORS = 2 };
 
@@ -83,8 +84,9 @@ pcanbnn_status_t ev_tasks_make(ev_tasks_t *out, const pcanbnn_view_t *views, siz
     double *tri = malloc(6 * n_views * sizeof *tri);
     cand_info_t *info = malloc(n_views * sizeof *info);
     uint32_t *pool = malloc(n_views * sizeof *pool);
+    uint8_t *elig = malloc(n_views);
     ev_tasks_t t = {0};
-    if (!tri || !info || !pool) {
+    if (!tri || !info || !pool || !elig) {
         st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "ev_tasks_make: %zu views", n_views);
         goto done;
     }
@@ -99,25 +101,19 @@ pcanbnn_status_t ev_tasks_make(ev_tasks_t *out, const pcanbnn_view_t *views, siz
         if (st) goto done;
     }
 
-    /* relevant = nearest viewpoint position with |Δheading| < T^θ (ties: lower view index) */
+    /* relevant = the nearest viewpoint among the eligible views (pcanbnn_nearest_viewpoint: |Δheading| < T^θ,
+     * ties: lower view index) */
     size_t n_ok = 0;
     for (size_t q = 0; q < n_views; q++) {
-        uint32_t best = UINT32_MAX;
-        double bd = INFINITY;
         uint32_t nds = 0;
-        for (size_t j = 0; j < n_views; j++) {
-            if (!eligible(views, q, j, opts)) continue;
-            if (pcanbnn_heading_diff(views[q].heading_deg, views[j].heading_deg) < opts->heading_deg) {
-                double dx = views[j].x - views[q].x, dy = views[j].y - views[q].y, d = dx * dx + dy * dy;
-                if (d < bd) {
-                    bd = d;
-                    best = (uint32_t)j;
-                }
-            }
-        }
+        for (size_t j = 0; j < n_views; j++) elig[j] = (uint8_t)eligible(views, q, j, opts);
+        size_t nearest;
+        st = pcanbnn_nearest_viewpoint(&nearest, &views[q], views, n_views, elig, opts->heading_deg);
+        if (st) goto done;
+        uint32_t best = nearest == SIZE_MAX ? UINT32_MAX : (uint32_t)nearest;
         if (best != UINT32_MAX)
             for (size_t j = 0; j < n_views; j++)
-                if (j != best && eligible(views, q, j, opts) && is_distractor_tri(views, tri, q, j, opts)) nds++;
+                if (j != best && elig[j] && is_distractor_tri(views, tri, q, j, opts)) nds++;
         info[q].relevant = best;
         info[q].n_distract = nds;
         if (best == UINT32_MAX)
@@ -247,5 +243,6 @@ done:
     free(tri);
     free(info);
     free(pool);
+    free(elig);
     return st;
 }

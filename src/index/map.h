@@ -63,6 +63,8 @@ struct pcanbnn_map {
     uint32_t *if_post;     /* if_off[2^bits] */
     uint8_t *codec;        /* opaque codec bytes, codec_size */
     size_t codec_size;
+    pcanbnn_model_identity_t model; /* the model that made the descriptors (map_model.c), when has_model */
+    int has_model;
 
     /* backing of arrays that are not owned */
     fio_map_t file;
@@ -162,6 +164,14 @@ int map_lookup_name(const pcanbnn_map_t *m, const char *name, uint32_t *index);
 /* File I/O (mapfile.c). */
 pcanbnn_status_t map_file_save(const pcanbnn_map_t *m, const char *path);
 pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path);
+/* The model identity (map_model.c): the one check of an identity (code: INVALID_ARGUMENT from the API, FORMAT
+ * from a file; `who` starts the message); its bytes in a map file's "model" section (map_model_encode returns the
+ * size written, at most MAP_MODEL_MAX_BYTES) and back. */
+#define MAP_MODEL_MAX_BYTES (16u + 64u + 32u)
+pcanbnn_status_t map_model_check(const pcanbnn_model_identity_t *id, pcanbnn_status_t code, const char *who);
+size_t map_model_encode(const pcanbnn_model_identity_t *id, uint8_t *out);
+pcanbnn_status_t map_model_decode(const uint8_t *data, size_t size, const char *path, pcanbnn_model_identity_t *id);
+
 /* Size and header checksum of a map file (the header's CRC covers every section's CRC): a shard's identity. */
 pcanbnn_status_t map_file_identity(const char *path, uint64_t *size, uint32_t *crc);
 

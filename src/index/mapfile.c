@@ -1,11 +1,15 @@
-/* mapfile.c — the map file, format version 2 (little-endian; version 1, the same without the search layout, is
- * still read: the layout is then built at load, see map_refresh_loaded):
+/* mapfile.c — the map file, format version 3 (little-endian; version 2, the same without the optional "model"
+ * section, and version 1, also without the search layout, are still read: an old map has no model recorded, and
+ * a version 1 map gets its layout built at load, see map_refresh_loaded):
  *
  *   header   128 bytes: magic "PCNBNMAP", u32 version, u32 endian mark 0x01020304, u32 header bytes, u32 sections,
  *            u64 file size, then the map's settings and counts (see struct file_header), and last a u32 CRC-32C of
  *            the header's first 124 bytes followed by the section table.
  *   table    one entry per section: u32 id, u32 CRC-32C of the section's bytes, u64 offset, u64 size.
  *   sections the map's arrays, each starting at a multiple of 64 bytes (zero padding), in id order.
+ *
+ * A map that records the model identity of its descriptors (map_model.c) has the "model" section (id 16), its size
+ * in the header (model_bytes).
  *
  * Binary maps with images also store the search layout (version 2): the scoring codes bit-sliced as the kernels
  * read them (host/hamming.h, ham_slices_t with vw = HAM_STORE_VW): slot offsets per block, empty-image masks and
@@ -27,7 +31,7 @@
 #include "index/map.h"
 
 #define MAPFILE_MAGIC "PCNBNMAP"
-#define MAPFILE_VERSION 2u
+#define MAPFILE_VERSION 3u
 #define MAPFILE_VERSION_OLDEST 1u
 #define MAPFILE_ENDIAN 0x01020304u
 #define MAPFILE_ALIGN 64u
@@ -49,13 +53,14 @@ enum {
     SEC_SLICE_OFF = 13,
     SEC_SLICE_EMPTY = 14,
     SEC_SLICE_PLANES = 15,
-    SEC_COUNT = 15
+    SEC_MODEL = 16,
+    SEC_COUNT = 16
 };
 
 static const char *const sec_names[SEC_COUNT + 1] = {
     "?", "offsets", "codes", "vectors", "class offsets", "class codes", "library", "name offsets", "names",
     "poses", "inverted offsets", "inverted postings", "codec", "layout slot offsets", "layout empty masks",
-    "layout bit planes"};
+    "layout bit planes", "model"};
 
 typedef struct file_header {
     char magic[8];
@@ -65,7 +70,8 @@ typedef struct file_header {
     uint32_t n_images, n_codes, n_class_codes, n_lib, n_postings, names_bytes;
     uint64_t codec_size;
     uint32_t slice_vw, slice_npl, slice_blocks, slice_slots; /* the search layout (0 without one: version 1) */
-    uint8_t reserved[HEADER_BYTES - 8 - 16 - 8 - 32 - 24 - 8 - 16 - 4];
+    uint32_t model_bytes; /* size of the "model" section, 0 without one (always 0 before version 3) */
+    uint8_t reserved[HEADER_BYTES - 8 - 16 - 8 - 32 - 24 - 8 - 16 - 4 - 4];
     uint32_t crc;
 } file_header_t;
 _Static_assert(sizeof(file_header_t) == HEADER_BYTES, "map file header must be 128 bytes");
@@ -83,7 +89,7 @@ typedef struct sec_src {
 } sec_src_t;
 
 /* The sections a map has, with their expected sizes from the counts (used by save and by load's checks). */
-static int map_sections(const file_header_t *h, sec_src_t *s, const pcanbnn_map_t *m)
+static int map_sections(const file_header_t *h, sec_src_t *s, const pcanbnn_map_t *m, const uint8_t *model)
 {
     int n = 0;
     uint64_t ni = h->n_images;
@@ -110,11 +116,12 @@ static int map_sections(const file_header_t *h, sec_src_t *s, const pcanbnn_map_
         SEC(SEC_SLICE_EMPTY, m ? m->slices.empty : NULL, (uint64_t)h->slice_blocks * vw * 4);
         SEC(SEC_SLICE_PLANES, m ? m->slices.planes : NULL, slots * h->bits * h->slice_npl * vw * 4);
     }
+    if (h->model_bytes) SEC(SEC_MODEL, model, h->model_bytes);
 #undef SEC
     return n;
 }
 
-static void fill_header(file_header_t *h, const pcanbnn_map_t *m)
+static void fill_header(file_header_t *h, const pcanbnn_map_t *m, uint32_t model_bytes)
 {
     memset(h, 0, sizeof *h);
     memcpy(h->magic, MAPFILE_MAGIC, 8);
@@ -142,6 +149,7 @@ static void fill_header(file_header_t *h, const pcanbnn_map_t *m)
         h->slice_blocks = (uint32_t)m->slices.n_blocks;
         h->slice_slots = (uint32_t)m->slices.n_slots;
     }
+    h->model_bytes = model_bytes;
 }
 
 static uint64_t align_up(uint64_t x) { return (x + MAPFILE_ALIGN - 1) / MAPFILE_ALIGN * MAPFILE_ALIGN; }
@@ -152,10 +160,12 @@ pcanbnn_status_t map_file_save(const pcanbnn_map_t *m, const char *path)
     const ham_slices_t *sl;
     pcanbnn_status_t lst = map_get_slices(m, &sl);
     if (lst) return err_prefix(lst, "%s: saving the map", path);
+    uint8_t model[MAP_MODEL_MAX_BYTES];
+    size_t model_bytes = m->has_model ? map_model_encode(&m->model, model) : 0;
     file_header_t h;
-    fill_header(&h, m);
+    fill_header(&h, m, (uint32_t)model_bytes);
     sec_src_t src[SEC_COUNT];
-    int ns = map_sections(&h, src, m);
+    int ns = map_sections(&h, src, m, model);
     static const uint32_t zero_off[1] = {0};
     for (int i = 0; i < ns; i++) /* an explicit-class map without images has no class offsets array yet */
         if (!src[i].data && src[i].size == sizeof zero_off) src[i].data = zero_off;
@@ -313,6 +323,9 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
         h.explicit_classes != (h.n_lib != 0 || h.class_size != 0))
         LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: inconsistent settings (method %u, bits %u, dim %u, radius %u)", path,
                   h.method, h.bits, h.dim, h.radius);
+    if (h.model_bytes && (h.version < 3 || h.model_bytes > MAP_MODEL_MAX_BYTES))
+        LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: header field 'model_bytes': %u (expected 0%s)", path, h.model_bytes,
+                  h.version < 3 ? " before format version 3" : " or at most 112");
     /* the search layout: none in version 1; in version 2 exactly for binary maps with images, in the shape
      * ham_slices_build gives their scoring codes */
     {
@@ -325,7 +338,7 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
                       path, h.slice_vw, h.slice_npl, h.slice_blocks, h.slice_slots);
     }
     sec_src_t want[SEC_COUNT];
-    int nw = map_sections(&h, want, NULL);
+    int nw = map_sections(&h, want, NULL, NULL);
     if ((uint32_t)nw != h.n_sections)
         LOAD_FAIL(PCANBNN_ERR_FORMAT, "%s: %u sections, the settings call for %d", path, h.n_sections, nw);
     const void *ptr[SEC_COUNT + 1] = {0};
@@ -398,6 +411,12 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
     m->file = f;
     m->mapped = 1;
     st = validate(path, m, &h);
+    pcanbnn_model_identity_t model;
+    int has_model = 0;
+    if (!st && ptr[SEC_MODEL]) {
+        st = map_model_decode((const uint8_t *)ptr[SEC_MODEL], h.model_bytes, path, &model);
+        has_model = !st;
+    }
     if (!st && m->slices.planes) {
         size_t bad_block = ham_slices_check(&m->slices, map_score_off(m), m->n_images);
         if (bad_block)
@@ -407,6 +426,10 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
     if (st) {
         map_clear(m); /* closes the mapping */
         return st;
+    }
+    if (has_model) {
+        m->model = model;
+        m->has_model = 1;
     }
     return PCANBNN_OK;
 }

@@ -447,6 +447,8 @@ static pcanbnn_status_t map_subset(const pcanbnn_map_t *m, uint32_t lo, uint32_t
         ok = ok && (s->codec = dup_range(m->codec, m->codec_size));
         s->codec_size = ok ? m->codec_size : 0;
     }
+    s->model = m->model;
+    s->has_model = m->has_model;
     if (!ok) st = oom();
     if (!st && s->inverted && s->n_images) st = map_build_inverted(s, &s->if_off, &s->if_post);
     if (!st) st = map_refresh(s);
