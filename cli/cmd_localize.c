@@ -209,10 +209,19 @@ static int open_pipeline(loc_run_t *r, const loc_args_t *a)
                                 : rec.part_features                ? "roi"
                                                                    : "crop";
     long roi_side = a->roi_side >= 0 || !has_rec || !rec.part_features ? a->roi_side : (long)rec.roi_side;
+    /* the recorded proposer is NAME@SIDE (proposals on a copy of longer side SIDE), NAME (full resolution) or
+     * "whole-image" (no parts) */
     const char *proposer = a->proposer;
+    long proposal_side = a->proposal_side;
+    char rec_prop[sizeof rec.proposer];
     pcanbnn_proposer_t kind = PCANBNN_PROPOSER_EDGEBOXES;
-    if (!a->proposer_given && has_rec && rec.proposer[0])
-        proposer = !strcmp(rec.proposer, "whole-image") ? "none" : rec.proposer;
+    if (!a->proposer_given && has_rec && rec.proposer[0]) {
+        memcpy(rec_prop, rec.proposer, sizeof rec_prop);
+        char *at = strchr(rec_prop, '@');
+        if (at) *at++ = '\0';
+        if (proposal_side < 0) proposal_side = at ? strtol(at, NULL, 10) : 0;
+        proposer = !strcmp(rec_prop, "whole-image") ? "none" : rec_prop;
+    }
     pcanbnn_map_info_t info;
     pcanbnn_map_info(r->map, &info);
     int use_parts =
@@ -237,8 +246,8 @@ static int open_pipeline(loc_run_t *r, const loc_args_t *a)
     if (roi_side >= 0 && (st = pcanbnn_model_set_option(r->model, PCANBNN_MODEL_ROI_SIDE, roi_side)))
         return cli_fail("localize", "--roi-side", st);
     if (use_parts && (st = pcanbnn_parts_create(&r->parts, kind, NULL))) return cli_fail("localize", "proposer", st);
-    if (r->parts && a->proposal_side >= 0 &&
-        (st = pcanbnn_parts_set_option(r->parts, PCANBNN_PARTS_PROPOSAL_SIDE, a->proposal_side)))
+    if (r->parts && proposal_side >= 0 &&
+        (st = pcanbnn_parts_set_option(r->parts, PCANBNN_PARTS_PROPOSAL_SIDE, proposal_side)))
         return cli_fail("localize", "--proposal-side", st);
     return 0;
 }

@@ -793,7 +793,8 @@ PCANBNN_API int pcanbnn_view_relevant(const pcanbnn_view_t *a, const pcanbnn_vie
                                       double max_heading_deg);
 
 /** The identity of an open model in its current part mode (name, manifest checksum, part mode, roi side) made
- *  with the proposer called `proposer` (pcanbnn_proposer_name; NULL: "whole-image", no parts), into *id. */
+ *  with the proposer `proposer` as feature files record it ("NAME@SIDE" or "NAME"; NULL: "whole-image", no
+ *  parts), into *id. */
 PCANBNN_API pcanbnn_status_t pcanbnn_model_identity(const pcanbnn_model_t *model, const char *proposer,
                                                     pcanbnn_model_identity_t *id);
 /** What a feature file knows of its model: the name, part mode and roi side from its model id ("NAME" in crop

@@ -61,7 +61,7 @@ sed 's/.*"results": \[{"image": "\([^"]*\)".*/\1/' "$t/roi_f.json" > "$t/top_fea
 diff "$t/top_images" "$t/top_feats" || { echo "localize --images and --features disagree"; exit 1; }
 # the map records its model: name and part mode from the feature file, the manifest's checksum with --model;
 # localize --images then needs no --model (the map's model, part mode and side) and answers as with it
-"$P" map info --map "$t/roi.map" | grep -q "^model: *'efficientnet-lite0' (roi part features, side 448, edgeboxes parts)" ||
+"$P" map info --map "$t/roi.map" | grep -q "^model: *'efficientnet-lite0' (roi part features, side 448, edgeboxes@320 parts)" ||
     { echo "map build did not record the model"; "$P" map info --map "$t/roi.map"; exit 1; }
 "$P" --quiet map build --features "$t/roi.feat" --codec "$t/roi.codec" --method bodw12 --poses "$t/a/sub.csv" \
     --traversal 0 --model efficientnet-lite0 --out "$t/roi2.map"

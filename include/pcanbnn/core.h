@@ -569,7 +569,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_codec(const pcanbnn_map_t *map, const v
  *  mode and its side, and the part proposer. Plain data; strings NUL-terminated. */
 typedef struct pcanbnn_model_identity {
     char name[64];            /* the manifest's model name, e.g. "efficientnet-lite0" (never empty) */
-    char proposer[32];        /* the part proposer's name ("edgeboxes", ...; "whole-image": none; "": unknown) */
+    char proposer[32];        /* the part proposer as feature files record it: "NAME@SIDE" (proposals on a copy of
+                                 longer side SIDE), "NAME" (full resolution), "whole-image" (none); "": unknown */
     uint32_t manifest_crc32c; /* CRC-32C of the model's manifest file; 0: not known */
     uint32_t part_features;   /* 0: crop, 1: roi (the values of pcanbnn_part_features_t, pcanbnn.h) */
     uint32_t roi_side;        /* roi mode: longer side in pixels of the frame given to the trunk; 0 in crop mode */
