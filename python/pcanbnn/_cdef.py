@@ -216,6 +216,16 @@ typedef struct pcanbnn_map_info {
 pcanbnn_status_t pcanbnn_map_info(const pcanbnn_map_t *map, pcanbnn_map_info_t *info);
 pcanbnn_status_t pcanbnn_map_set_codec(pcanbnn_map_t *map, const void *data, size_t size);
 pcanbnn_status_t pcanbnn_map_codec(const pcanbnn_map_t *map, const void **data, size_t *size);
+typedef struct pcanbnn_model_identity {
+    char name[64];
+    char proposer[32];
+    uint32_t manifest_crc32c;
+    uint32_t part_features;
+    uint32_t roi_side;
+    uint32_t reserved;
+} pcanbnn_model_identity_t;
+pcanbnn_status_t pcanbnn_map_set_model(pcanbnn_map_t *map, const pcanbnn_model_identity_t *id);
+pcanbnn_status_t pcanbnn_map_model(const pcanbnn_map_t *map, pcanbnn_model_identity_t *id);
 pcanbnn_status_t pcanbnn_map_save(const pcanbnn_map_t *map, const char *path);
 pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
     const char *path);
@@ -662,4 +672,48 @@ pcanbnn_status_t pcanbnn_recall_value(const pcanbnn_recall_t *r, size_t method, 
 pcanbnn_status_t pcanbnn_recall_query(const pcanbnn_recall_t *r, size_t method, size_t q,
     const uint32_t **top, size_t *k, uint32_t *first_rank);
 const char *pcanbnn_recall_missing(const pcanbnn_recall_t *r);
+pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcanbnn_view_t *q,
+    const pcanbnn_view_t *views, size_t n,
+    const uint8_t *eligible, double max_heading_deg);
+int pcanbnn_view_relevant(const pcanbnn_view_t *a, const pcanbnn_view_t *b, double distance_m,
+    double max_heading_deg);
+pcanbnn_status_t pcanbnn_model_identity(const pcanbnn_model_t *model, const char *proposer,
+    pcanbnn_model_identity_t *id);
+pcanbnn_status_t pcanbnn_features_identity(const pcanbnn_features_t *feats,
+    pcanbnn_model_identity_t *id);
+pcanbnn_status_t pcanbnn_model_identity_resolve(pcanbnn_model_identity_t *id, const char *model);
+pcanbnn_status_t pcanbnn_model_identity_check(const pcanbnn_model_identity_t *recorded,
+    const pcanbnn_model_identity_t *given);
+pcanbnn_status_t pcanbnn_model_identity_format(const pcanbnn_model_identity_t *id, char *buf,
+    size_t size);
+typedef struct pcanbnn_localizer pcanbnn_localizer_t;
+pcanbnn_status_t pcanbnn_localizer_create(pcanbnn_localizer_t **out,
+    const pcanbnn_map_t *map,
+    pcanbnn_model_t *model,
+    const pcanbnn_parts_t *parts,
+    pcanbnn_codec_t *codec);
+void pcanbnn_localizer_destroy(pcanbnn_localizer_t *loc);
+pcanbnn_session_t *pcanbnn_localizer_session(pcanbnn_localizer_t *loc);
+pcanbnn_codec_t *pcanbnn_localizer_codec(pcanbnn_localizer_t *loc);
+typedef struct pcanbnn_localize_stats {
+    uint64_t parts;
+    double seconds_features;
+    double seconds_search;
+} pcanbnn_localize_stats_t;
+pcanbnn_status_t pcanbnn_localizer_stats(const pcanbnn_localizer_t *loc,
+    pcanbnn_localize_stats_t *stats);
+pcanbnn_status_t pcanbnn_localizer_query_image(pcanbnn_localizer_t *loc,
+    pcanbnn_result_t *results, size_t k,
+    size_t *n_results,
+    const char *path);
+pcanbnn_status_t pcanbnn_localizer_query_frame(pcanbnn_localizer_t *loc,
+    pcanbnn_result_t *results, size_t k,
+    size_t *n_results,
+    const uint8_t *bgr, int width,
+    int height, size_t stride);
+pcanbnn_status_t pcanbnn_localizer_query_descriptors(pcanbnn_localizer_t *loc,
+    pcanbnn_result_t *results,
+    size_t k, size_t *n_results,
+    const float *desc,
+    size_t n_parts, size_t dim);
 """
