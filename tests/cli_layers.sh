@@ -7,7 +7,8 @@ rank() {
     case "$1" in
     core) echo 0 ;; host) echo 1 ;; cl) echo 2 ;; capi) echo 3 ;;
     encode | features | dataset) echo 4 ;; index) echo 5 ;; search) echo 6 ;; mpi) echo 7 ;;
-    cv | linalg) echo 10 ;; parts | cnn | vfc | train) echo 11 ;; extract | synth | verify) echo 12 ;; eval) echo 13 ;;
+    cv | linalg) echo 10 ;; parts | cnn | vfc | train) echo 11 ;; extract | synth | verify) echo 12 ;; localize) echo 13 ;;
+    eval) echo 14 ;;
     *) echo 99 ;;
     esac
 }
