@@ -487,6 +487,16 @@ class Map(_Handle):
         return {"method": name, "param": i.param, "images": i.images, "codes": i.codes, "radius": i.radius,
                 "inverted": bool(i.inverted), "bytes": i.bytes, "codec_bytes": i.codec_bytes, "mapped": bool(i.mapped)}
 
+    def model(self):
+        """The model identity the map records (dict: name, part_features, roi_side, manifest_crc32c, proposer), or
+        None when it records none (maps of format version 2 or older)."""
+        m = ffi.new("pcanbnn_model_identity_t *")
+        if lib.pcanbnn_map_model(self.ptr, m) == lib.PCANBNN_ERR_NOT_FOUND:
+            return None
+        return {"name": ffi.string(m.name).decode(), "part_features": "roi" if m.part_features else "crop",
+                "roi_side": int(m.roi_side), "manifest_crc32c": int(m.manifest_crc32c),
+                "proposer": ffi.string(m.proposer).decode()}
+
     def __len__(self):
         return int(lib.pcanbnn_map_images(self.ptr))
 

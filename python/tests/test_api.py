@@ -98,6 +98,7 @@ def test_map_add_remove_save_load(ctx, places, tmp_path):
     m2 = pcanbnn.Map.load(ctx, p)
     inf = m2.info()
     assert inf["images"] == 28 and inf["method"] == "bodw16" and inf["codec_bytes"] > 0 and inf["mapped"]
+    assert m2.model() is None  # built from arrays: no model recorded
     with pcanbnn.Session(m2) as s:  # the embedded codec encodes the queries
         assert s.query(q[25], k=1).ids[0] == 23
     assert s.closed
