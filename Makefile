@@ -25,8 +25,9 @@ comma := ,
 ifeq ($(findstring j,$(firstword -$(MAKEFLAGS)))$(filter -j%,$(MAKEFLAGS))$(findstring jobserver,$(MAKEFLAGS)),)
 MAKEFLAGS += -j$(shell nproc 2>/dev/null || echo 2)
 endif
-SONAME_MAJOR := 0
-VERSION := 0.1.0
+# While the major version is 0, every minor release may change the ABI: the SONAME carries MAJOR.MINOR.
+SONAME_MAJOR := 0.2
+VERSION := 0.2.0
 
 CROSS ?=
 ifneq ($(CROSS),)

@@ -138,7 +138,7 @@ int main(int argc, char **argv)
 
     for (int mi = 0; mi < n_modes; mi++) {
         pcanbnn_vfc_options_t *vo = NULL;
-        if (pcanbnn_vfc_options_create(&vo) || pcanbnn_vfc_options_set(vo, PCANBNN_VFC_OPT_MATCHING, modes[mi]))
+        if (pcanbnn_vfc_options_create(&vo) || pcanbnn_vfc_set_option(vo, PCANBNN_VFC_OPT_MATCHING, modes[mi]))
             die("options");
         int failed = 0;
 #pragma omp parallel for schedule(dynamic, 1)
@@ -208,7 +208,7 @@ int main(int argc, char **argv)
         for (size_t i = 0; i + 1 < nv; i++) {
             if (views[i].traversal != views[i + 1].traversal) continue;
             pcanbnn_vfc_result_t *r = NULL;
-            if (pcanbnn_vfc_options_set(vo, PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_NONE)) die("options");
+            if (pcanbnn_vfc_set_option(vo, PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_NONE)) die("options");
             if (pcanbnn_overlap(&r, cache, vo, views[i].image, views[i + 1].image)) die("overlap");
             cm[nc++] = (double)pcanbnn_vfc_result_matches(r, NULL, NULL);
             pcanbnn_vfc_result_destroy(r);

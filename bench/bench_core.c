@@ -113,8 +113,9 @@ static int serve(const char *map_path, int fd, int n_queries)
     qsort(lat, (size_t)n_queries, sizeof *lat, cmp_double);
     double med = n_queries % 2 ? lat[n_queries / 2] : 0.5 * (lat[n_queries / 2 - 1] + lat[n_queries / 2]);
     double p99 = lat[(size_t)(0.99 * (n_queries - 1) + 0.5)];
-    int64_t path = 0;
-    pcanbnn_session_get_option(ses, PCANBNN_SESSION_LAST_PATH, &path);
+    double path_v = 0;
+    pcanbnn_session_get_option(ses, PCANBNN_SESSION_OPT_LAST_PATH, &path_v);
+    int64_t path = (int64_t)path_v;
     static const char *paths[] = {"auto", "brute", "inverted", "kdtree"};
     char msg[256];
     int len = snprintf(msg, sizeof msg, "%lld %lld %.9g %.9g %s\n", base, peak_rss(), med, p99,

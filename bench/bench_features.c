@@ -209,7 +209,7 @@ static uint8_t *make_image(void)
 static int open_model(pcanbnn_model_t **m, pcanbnn_context_t *ctx, const char *manifest, int roi)
 {
     if (pcanbnn_model_open(m, ctx, manifest) ||
-        (roi && pcanbnn_model_set_option(*m, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_ROI))) {
+        (roi && pcanbnn_model_set_option(*m, PCANBNN_MODEL_OPT_PART_FEATURES, PCANBNN_PART_FEATURES_ROI))) {
         fprintf(stderr, "bench_features: model: %s\n", pcanbnn_last_error());
         return -1;
     }
@@ -236,7 +236,7 @@ int main(int argc, char **argv)
     arg_t a;
     memset(&a, 0, sizeof a);
     if (open_model(&a.model, host, manifest, 0) || open_model(&a.roi, host, manifest, 1) ||
-        open_model(&a.roi320, host, manifest, 1) || pcanbnn_model_set_option(a.roi320, PCANBNN_MODEL_ROI_SIDE, 320))
+        open_model(&a.roi320, host, manifest, 1) || pcanbnn_model_set_option(a.roi320, PCANBNN_MODEL_OPT_ROI_SIDE, 320))
         return 1;
     pcanbnn_model_t *model = a.model;
     const cnn_manifest_t *m = &model->man;
@@ -259,7 +259,7 @@ int main(int argc, char **argv)
     pcanbnn_parts_t *parts = NULL, *parts_full = NULL;
     if (pcanbnn_parts_create(&parts, PCANBNN_PROPOSER_EDGEBOXES, NULL) ||
         pcanbnn_parts_create(&parts_full, PCANBNN_PROPOSER_EDGEBOXES, NULL) ||
-        pcanbnn_parts_set_option(parts_full, PCANBNN_PARTS_PROPOSAL_SIDE, 0)) {
+        pcanbnn_parts_set_option(parts_full, PCANBNN_PARTS_OPT_PROPOSAL_SIDE, 0)) {
         fprintf(stderr, "bench_features: proposer: %s\n", pcanbnn_last_error());
         return 1;
     }

@@ -135,8 +135,8 @@ static lat_t time_queries_k(pcanbnn_session_t *s, const uint32_t *queries, int n
             if (st) die("query", st);
             if (out && r == 0) memcpy(out[i], res, got * sizeof *res);
             if (r == 0) {
-                int64_t p;
-                pcanbnn_session_get_option(s, PCANBNN_SESSION_LAST_PATH, &p);
+                double p = 0;
+                pcanbnn_session_get_option(s, PCANBNN_SESSION_OPT_LAST_PATH, &p);
                 early += p == PCANBNN_SEARCH_EARLY;
             }
         }
@@ -146,8 +146,8 @@ static lat_t time_queries_k(pcanbnn_session_t *s, const uint32_t *queries, int n
     l.median_ms = 1e3 * (n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]));
     int i99 = (int)(0.99 * (n - 1) + 0.5);
     l.p99_ms = 1e3 * t[i99];
-    int64_t path;
-    pcanbnn_session_get_option(s, PCANBNN_SESSION_LAST_PATH, &path);
+    double path = 0;
+    pcanbnn_session_get_option(s, PCANBNN_SESSION_OPT_LAST_PATH, &path);
     l.path = (int)path;
     l.early_share = (double)early / nq;
     free(t);
@@ -310,7 +310,7 @@ int main(int argc, char **argv)
                 pcanbnn_result_t fr[TOPK];
                 size_t fg;
                 if ((st = pcanbnn_session_create(&fs, l))) die("session", st);
-                pcanbnn_session_set_option(fs, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE);
+                pcanbnn_session_set_option(fs, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_BRUTE);
                 if ((st = pcanbnn_session_query_codes(fs, fr, TOPK, &fg, queries, PER))) die("query", st);
                 double t2 = bench_now();
                 pcanbnn_session_destroy(fs);
@@ -326,7 +326,7 @@ int main(int argc, char **argv)
 
             pcanbnn_session_t *s;
             if ((st = pcanbnn_session_create(&s, l))) die("session", st);
-            pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE);
+            pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_BRUTE);
             note(&o, "bench_query: brute force, %s\n", names[b], 0);
             lat_t lb = time_queries(s, queries, nq, runs, b == 0 ? exact : got);
             report_floor(names[b], n, nq, runs, -1, lb, bpi, hit_at_1(b == 0 ? exact : got, nq, n), floor_ms, 0);
@@ -349,7 +349,7 @@ int main(int argc, char **argv)
             if (b == 0) {
                 static const pcanbnn_search_t ex[2] = {PCANBNN_SEARCH_EARLY, PCANBNN_SEARCH_AUTO};
                 for (int e = 0; e < 2; e++) {
-                    pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, ex[e]);
+                    pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, ex[e]);
                     note(&o, "bench_query: %s exact search\n", e ? "auto" : "early-terminating", 0);
                     lat_t le = time_queries(s, queries, nq, runs, got);
                     for (int i = 0; i < nq; i++)
@@ -362,9 +362,9 @@ int main(int argc, char **argv)
                                  runs, BITS, le, bpi, hit_at_1(got, nq, n), floor_ms, 1);
                 }
                 /* the same at k = 1 (the bounds separate the revisited image from the rest far more often) */
-                pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_EARLY);
+                pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_EARLY);
                 lat_t l1 = time_queries_k(s, queries, nq, runs, got, 1);
-                pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE);
+                pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_BRUTE);
                 for (int i = 0; i < nq; i++)
                     if (got[i][0].image != exact[i][0].image || got[i][0].score != exact[i][0].score) {
                         fprintf(stderr, "bench_query: early top-1 differs from brute force for query %d\n", i);
@@ -374,7 +374,7 @@ int main(int argc, char **argv)
             }
             /* batches on the OpenCL backend (the host's when there is none) */
             if (b == 1 || (b == 0 && !cl)) {
-                pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE);
+                pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_BRUTE);
                 note(&o, "bench_query: batches, %s\n", names[b], 0);
                 double single = time_batch(s, queries, 0, runs);
                 static const int sizes[3] = {1, 8, 64};
@@ -395,17 +395,17 @@ int main(int argc, char **argv)
             if (b == 0) {
                 for (int R = 1; R <= 3; R++) {
                     note(&o, "bench_query: inverted, R = %s%llu\n", "", (unsigned long long)R);
-                    pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_INVERTED);
-                    pcanbnn_session_set_option(s, PCANBNN_SESSION_PROBE_RADIUS, R);
+                    pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_INVERTED);
+                    pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_PROBE_RADIUS, R);
                     lat_t li = time_queries(s, queries, nq, runs, got);
                     report("inverted", n, nq, runs, R, li, bpi, hit_at_1(got, nq, n));
                     /* what AUTO picks at this radius (same answers as both paths, by construction) */
-                    pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_AUTO);
+                    pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_AUTO);
                     lat_t la = time_queries(s, queries, nq, runs, got);
                     report(la.path == PCANBNN_SEARCH_INVERTED ? "auto-inverted" : "auto-brute", n, nq, runs, R, la,
                            bpi, hit_at_1(got, nq, n));
                 }
-                pcanbnn_session_set_option(s, PCANBNN_SESSION_PROBE_RADIUS, BITS);
+                pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_PROBE_RADIUS, BITS);
             }
             pcanbnn_session_destroy(s);
             pcanbnn_map_destroy(l);

@@ -64,7 +64,7 @@ void bench_vfc_pairs(const bench_opts_t *o, const size_t *sizes, int n_sizes, co
         for (int mi = 0; mi < n_methods; mi++) {
             vfc_case_t c = {x1, x2, n, NULL, 0, 0, 0};
             if (pcanbnn_vfc_options_create(&c.opts) ||
-                pcanbnn_vfc_options_set(c.opts, PCANBNN_VFC_OPT_METHOD, methods[mi])) {
+                pcanbnn_vfc_set_option(c.opts, PCANBNN_VFC_OPT_METHOD, methods[mi])) {
                 fprintf(stderr, "bench: vfc: %s\n", pcanbnn_last_error());
                 exit(1);
             }

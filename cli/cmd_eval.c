@@ -115,20 +115,17 @@ static int run_eval(int argc, char **argv)
                 return 2;
             }
         } else if (!strcmp(a, "--ties")) {
-            if (!strcmp(v, "expected"))
-                o.ties = PCANBNN_TIES_EXPECTED;
-            else if (!strcmp(v, "optimistic"))
-                o.ties = PCANBNN_TIES_OPTIMISTIC;
-            else if (!strcmp(v, "pessimistic"))
-                o.ties = PCANBNN_TIES_PESSIMISTIC;
-            else {
+            if (pcanbnn_ties_from_name(&o.ties, v) != PCANBNN_OK) {
                 fprintf(stderr, "pcanbnn eval: --ties must be expected, optimistic or pessimistic, got '%s'\n", v);
                 return 2;
             }
         } else if (!strcmp(a, "--l2")) {
-            if (cli_parse_l2("eval", v, &o.pca_l2)) return 2;
+            if (pcanbnn_pca_l2_from_name(&o.pca_l2, v) != PCANBNN_OK) {
+                fprintf(stderr, "pcanbnn eval: --l2 must be both, before, after or none (got '%s')\n", v);
+                return 2;
+            }
         } else if (!strcmp(a, "--part-features")) {
-            if (pcanbnn_part_features_from_name(v, &o.part_features) != PCANBNN_OK) {
+            if (pcanbnn_part_features_from_name(&o.part_features, v) != PCANBNN_OK) {
                 fprintf(stderr, "pcanbnn eval: --part-features must be crop or roi, got '%s'\n", v);
                 return 2;
             }
@@ -142,7 +139,7 @@ static int run_eval(int argc, char **argv)
             if (!strcmp(a, "--roi-side")) o.roi_side = (int)x;
             else o.proposal_side = x == 0 ? -1 : (int)x;
         } else if (!strcmp(a, "--proposer")) {
-            if (pcanbnn_proposer_from_name(v, &o.proposer) != PCANBNN_OK) {
+            if (pcanbnn_proposer_from_name(&o.proposer, v) != PCANBNN_OK) {
                 fprintf(stderr, "pcanbnn eval: unknown proposer '%s'\n", v);
                 return 2;
             }

@@ -72,10 +72,10 @@ static int run_features(int argc, char **argv)
     pcanbnn_proposer_t kind = PCANBNN_PROPOSER_EDGEBOXES;
     pcanbnn_status_t st;
     if ((st = pcanbnn_file_check_output(out))) return cli_fail("features", "--out", st);
-    if (use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind)))
+    if (use_parts && (st = pcanbnn_proposer_from_name(&kind, proposer)))
         return cli_fail("features", "--proposer", st);
     pcanbnn_part_features_t pf;
-    if ((st = pcanbnn_part_features_from_name(part_features, &pf))) return cli_fail("features", "--part-features", st);
+    if ((st = pcanbnn_part_features_from_name(&pf, part_features))) return cli_fail("features", "--part-features", st);
 
     /* the data set: a CSV, or a folder with poses.csv; images are checked by the pipeline, which skips and
      * reports a bad one instead of refusing the whole list */
@@ -105,14 +105,14 @@ static int run_features(int argc, char **argv)
     if (st) rc = cli_fail("features", "data set", st);
     if (!rc && (st = cli_context(&ctx))) rc = cli_fail("features", "context", st);
     if (!rc && (st = pcanbnn_model_open(&model, ctx, model_arg))) rc = cli_fail("features", "model", st);
-    if (!rc && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, pf)))
+    if (!rc && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_PART_FEATURES, pf)))
         rc = cli_fail("features", "--part-features", st);
-    if (!rc && roi_side >= 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_ROI_SIDE, roi_side)))
+    if (!rc && roi_side >= 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_ROI_SIDE, roi_side)))
         rc = cli_fail("features", "--roi-side", st);
     if (!rc && use_parts && (st = pcanbnn_parts_create(&parts, kind, bing)))
         rc = cli_fail("features", "proposer", st);
     if (!rc && parts && proposal_side >= 0 &&
-        (st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_PROPOSAL_SIDE, proposal_side)))
+        (st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_OPT_PROPOSAL_SIDE, proposal_side)))
         rc = cli_fail("features", "--proposal-side", st);
     pcanbnn_extract_summary_t sum;
     memset(&sum, 0, sizeof sum);

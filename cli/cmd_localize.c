@@ -348,19 +348,19 @@ static int run_localize(int argc, char **argv)
                         strcmp(proposer, "none") != 0;
         pcanbnn_proposer_t kind = PCANBNN_PROPOSER_EDGEBOXES;
         pcanbnn_part_features_t pf = PCANBNN_PART_FEATURES_CROP;
-        if (!rc && (st = pcanbnn_part_features_from_name(part_features, &pf)))
+        if (!rc && (st = pcanbnn_part_features_from_name(&pf, part_features)))
             rc = cli_fail("localize", "--part-features", st);
-        if (!rc && use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind)))
+        if (!rc && use_parts && (st = pcanbnn_proposer_from_name(&kind, proposer)))
             rc = cli_fail("localize", "--proposer", st);
         if (!rc && (st = pcanbnn_model_open(&model, ctx, model_arg))) rc = cli_fail("localize", "--model", st);
-        if (!rc && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, pf)))
+        if (!rc && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_PART_FEATURES, pf)))
             rc = cli_fail("localize", "--part-features", st);
-        if (!rc && roi_side >= 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_ROI_SIDE, roi_side)))
+        if (!rc && roi_side >= 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_ROI_SIDE, roi_side)))
             rc = cli_fail("localize", "--roi-side", st);
         if (!rc && use_parts && (st = pcanbnn_parts_create(&parts, kind, NULL)))
             rc = cli_fail("localize", "proposer", st);
         if (!rc && parts && proposal_side >= 0 &&
-            (st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_PROPOSAL_SIDE, proposal_side)))
+            (st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_OPT_PROPOSAL_SIDE, proposal_side)))
             rc = cli_fail("localize", "--proposal-side", st);
         if (!rc) {
             part_cap = parts ? pcanbnn_parts_max(parts) : 1;
@@ -377,11 +377,11 @@ static int run_localize(int argc, char **argv)
             rc = cli_fail("localize", "--poses", st);
     }
     if (!rc && (st = pcanbnn_session_create(&ses, map))) rc = cli_fail("localize", "session", st);
-    if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, search_i)))
+    if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_OPT_SEARCH, search_i)))
         rc = cli_fail("localize", "--search", st);
-    if (!rc && probe >= 0 && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_PROBE_RADIUS, probe)))
+    if (!rc && probe >= 0 && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_OPT_PROBE_RADIUS, probe)))
         rc = cli_fail("localize", "--probe", st);
-    if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_TIES, ties_i)))
+    if (!rc && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_OPT_TIES, ties_i)))
         rc = cli_fail("localize", "--ties", st);
     if (!rc && out_path && !(out = fopen(out_path, "w"))) {
         fprintf(stderr, "pcanbnn localize: cannot write %s\n", out_path);
@@ -484,8 +484,9 @@ static int run_localize(int argc, char **argv)
         double med = answered % 2 ? lat[answered / 2] : 0.5 * (lat[answered / 2 - 1] + lat[answered / 2]);
         double fmed = answered % 2 ? flat[answered / 2] : 0.5 * (flat[answered / 2 - 1] + flat[answered / 2]);
         size_t i90 = (size_t)(0.90 * (answered - 1) + 0.5), i99 = (size_t)(0.99 * (answered - 1) + 0.5);
-        int64_t path = 0;
-        pcanbnn_session_get_option(ses, PCANBNN_SESSION_LAST_PATH, &path);
+        double path_v = 0;
+        pcanbnn_session_get_option(ses, PCANBNN_SESSION_OPT_LAST_PATH, &path_v);
+        int path = (int)path_v;
         fprintf(stderr,
                 "localize: %zu queries answered, %zu skipped, against %zu map images (%s search); latency "
                 "median %.3f ms, p90 %.3f ms, p99 %.3f ms, max %.3f ms\n",

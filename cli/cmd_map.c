@@ -343,7 +343,7 @@ static int cmd_build(args_t *a)
     if (out_st) return cli_fail("map build", "--out", out_st);
     pcanbnn_method_t method;
     unsigned param;
-    pcanbnn_status_t st = pcanbnn_method_parse(a->method, &method, &param);
+    pcanbnn_status_t st = pcanbnn_method_from_name(&method, &param, a->method);
     if (st) return cli_fail("map build", "--method", st);
     pcanbnn_context_t *ctx = NULL;
     pcanbnn_features_t *feats = NULL, *lib = NULL;
@@ -361,14 +361,14 @@ static int cmd_build(args_t *a)
     }
     if (!rc && a->codec && (st = pcanbnn_codec_load(&codec, ctx, a->codec))) rc = cli_fail("map build", "--codec", st);
     if (!rc && (st = pcanbnn_map_create(&map, ctx, method, param))) rc = cli_fail("map build", "map", st);
-    if (!rc && a->radius && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_RADIUS, a->radius)))
+    if (!rc && a->radius && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_OPT_RADIUS, a->radius)))
         rc = cli_fail("map build", "--radius", st);
-    if (!rc && a->class_size && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_CLASS_SIZE, a->class_size)))
+    if (!rc && a->class_size && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_OPT_CLASS_SIZE, a->class_size)))
         rc = cli_fail("map build", "--class-size", st);
-    if (!rc && a->no_inverted && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_INVERTED, 0)))
+    if (!rc && a->no_inverted && (st = pcanbnn_map_set_option(map, PCANBNN_MAP_OPT_INVERTED, 0)))
         rc = cli_fail("map build", "--no-inverted", st);
     if (!rc && a->library) {
-        if ((st = pcanbnn_map_set_option(map, PCANBNN_MAP_LIBRARY_K, a->k))) rc = cli_fail("map build", "--k", st);
+        if ((st = pcanbnn_map_set_option(map, PCANBNN_MAP_OPT_LIBRARY_K, a->k))) rc = cli_fail("map build", "--k", st);
         else if ((st = pcanbnn_features_open(&lib, a->library))) rc = cli_fail("map build", "--library", st);
         else if ((st = pcanbnn_map_set_library_features(map, codec, lib))) {
             rc = cli_fail("map build", "library", st);

@@ -17,7 +17,7 @@ static int set_option(pcanbnn_vfc_options_t *o, pcanbnn_vfc_option_t key, const 
         fprintf(stderr, "pcanbnn overlap: %s: '%s' is not a number\n", flag, text);
         return 2;
     }
-    pcanbnn_status_t st = pcanbnn_vfc_options_set(o, key, v);
+    pcanbnn_status_t st = pcanbnn_vfc_set_option(o, key, v);
     if (st) {
         cli_fail("overlap", flag, st);
         return 2;
@@ -77,34 +77,28 @@ static int run_overlap(int argc, char **argv)
         } else if (!strcmp(a, "--matches-out") && has) {
             matches_out = argv[++i];
         } else if (!strcmp(a, "--matching") && has) {
-            const char *v = argv[++i];
-            double k = !strcmp(v, "unique") ? PCANBNN_MATCHING_UNIQUE : !strcmp(v, "mutual") ? PCANBNN_MATCHING_MUTUAL
-                       : !strcmp(v, "ratio") ? PCANBNN_MATCHING_RATIO : -1;
-            if (k < 0) {
-                fprintf(stderr, "pcanbnn overlap: --matching: expected unique, mutual or ratio, got '%s'\n", v);
+            pcanbnn_matching_t k;
+            if (pcanbnn_matching_from_name(&k, argv[++i]) != PCANBNN_OK) {
+                fprintf(stderr, "pcanbnn overlap: --matching: %s\n", pcanbnn_last_error());
                 rc = 2;
             } else {
-                (void)pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_MATCHING, k);
+                (void)pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_MATCHING, k);
             }
         } else if (!strcmp(a, "--verify") && has) {
-            const char *v = argv[++i];
-            double k = !strcmp(v, "vfc") ? PCANBNN_VERIFY_VFC : !strcmp(v, "ransac") ? PCANBNN_VERIFY_RANSAC
-                       : !strcmp(v, "none") ? PCANBNN_VERIFY_NONE : -1;
-            if (k < 0) {
-                fprintf(stderr, "pcanbnn overlap: --verify: expected vfc, ransac or none, got '%s'\n", v);
+            pcanbnn_verify_t k;
+            if (pcanbnn_verify_from_name(&k, argv[++i]) != PCANBNN_OK) {
+                fprintf(stderr, "pcanbnn overlap: --verify: %s\n", pcanbnn_last_error());
                 rc = 2;
             } else {
-                (void)pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_VERIFY, k);
+                (void)pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_VERIFY, k);
             }
         } else if (!strcmp(a, "--method") && has) {
-            const char *m = argv[++i];
-            double k = !strcmp(m, "sparse") ? PCANBNN_VFC_SPARSE : !strcmp(m, "full") ? PCANBNN_VFC_FULL
-                       : !strcmp(m, "fast") ? PCANBNN_VFC_FAST : -1;
-            if (k < 0) {
-                fprintf(stderr, "pcanbnn overlap: --method: expected sparse, full or fast, got '%s'\n", m);
+            pcanbnn_vfc_method_t k;
+            if (pcanbnn_vfc_method_from_name(&k, argv[++i]) != PCANBNN_OK) {
+                fprintf(stderr, "pcanbnn overlap: --method: %s\n", pcanbnn_last_error());
                 rc = 2;
             } else {
-                (void)pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_METHOD, k);
+                (void)pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_METHOD, k);
             }
         } else if (!strcmp(a, "--ratio") && has) {
             rc = set_option(o, PCANBNN_VFC_OPT_RATIO, a, argv[++i]);
@@ -146,13 +140,11 @@ static int run_overlap(int argc, char **argv)
         pcanbnn_vfc_result_keypoints(r, &ka, &kb);
         pcanbnn_verify_t ver = pcanbnn_vfc_result_verify(r);
         pcanbnn_vfc_method_t m = pcanbnn_vfc_result_method(r);
-        const char *vname = ver == PCANBNN_VERIFY_RANSAC ? "ransac" : ver == PCANBNN_VERIFY_NONE ? "none" : "vfc";
-        const char *mname = m == PCANBNN_VFC_FULL ? "full" : m == PCANBNN_VFC_FAST ? "fast" : "sparse";
+        const char *vname = pcanbnn_verify_name(ver), *mname = pcanbnn_vfc_method_name(m);
         pcanbnn_vfc_reason_t why = pcanbnn_vfc_result_reason(r);
         double mk = 0;
-        (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_MATCHING, &mk);
-        const char *match_name = mk == PCANBNN_MATCHING_RATIO ? "ratio" : mk == PCANBNN_MATCHING_MUTUAL ? "mutual"
-                                                                                                        : "unique";
+        (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_MATCHING, &mk);
+        const char *match_name = pcanbnn_matching_name((pcanbnn_matching_t)(int)mk);
         if (json) {
             printf("{\"image_a\": ");
             cli_json_string(stdout, img[0]);

@@ -119,14 +119,17 @@ static int run_recall(int argc, char **argv)
             if (parse_num(a, v, 1, 1e15, &x) || x != floor(x)) return 2;
             o.seed = (uint64_t)x;
         } else if (!strcmp(a, "--l2")) {
-            if (cli_parse_l2("recall", v, &o.pca_l2)) return 2;
+            if (pcanbnn_pca_l2_from_name(&o.pca_l2, v) != PCANBNN_OK) {
+                fprintf(stderr, "pcanbnn recall: --l2 must be both, before, after or none (got '%s')\n", v);
+                return 2;
+            }
         } else if (!strcmp(a, "--proposer")) {
-            if (pcanbnn_proposer_from_name(v, &o.proposer) != PCANBNN_OK) {
+            if (pcanbnn_proposer_from_name(&o.proposer, v) != PCANBNN_OK) {
                 fprintf(stderr, "pcanbnn recall: unknown proposer '%s'\n", v);
                 return 2;
             }
         } else if (!strcmp(a, "--part-features")) {
-            if (pcanbnn_part_features_from_name(v, &o.part_features) != PCANBNN_OK) {
+            if (pcanbnn_part_features_from_name(&o.part_features, v) != PCANBNN_OK) {
                 fprintf(stderr, "pcanbnn recall: --part-features must be crop or roi, got '%s'\n", v);
                 return 2;
             }

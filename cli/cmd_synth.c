@@ -48,7 +48,7 @@ static int run_synth(int argc, char **argv)
     pcanbnn_synth_repetition_t repetition = PCANBNN_SYNTH_REPETITION_LOW;
     /* first pass: the preset, so that the other options override its defaults */
     for (int i = 1; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--preset") && pcanbnn_synth_preset_parse(&preset, argv[i + 1]) != PCANBNN_OK) {
+        if (!strcmp(argv[i], "--preset") && pcanbnn_synth_preset_from_name(&preset, argv[i + 1]) != PCANBNN_OK) {
             fprintf(stderr, "pcanbnn synth: --preset: %s\n", pcanbnn_last_error());
             return 2;
         }

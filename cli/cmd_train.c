@@ -87,7 +87,7 @@ static int run_train(int argc, char **argv)
     unsigned flags;
     if (cli_parse_l2("train", l2, &flags)) return 2;
     pcanbnn_binarizer_t kind;
-    pcanbnn_status_t st = pcanbnn_binarizer_from_name(binarizer, &kind);
+    pcanbnn_status_t st = pcanbnn_binarizer_from_name(&kind, binarizer);
     if (st) return cli_fail("train", "--binarizer", st);
 
     pcanbnn_features_t *feats = NULL;

@@ -9,10 +9,6 @@
 
 #include "cli.h"
 
-static const char *method_name(pcanbnn_vfc_method_t m)
-{
-    return m == PCANBNN_VFC_FULL ? "full" : m == PCANBNN_VFC_FAST ? "fast" : "sparse";
-}
 
 /* --opt NAME=VALUE: any VFC option by its name (pcanbnn_vfc_option_name). */
 static int set_named_option(pcanbnn_vfc_options_t *o, const char *kv)
@@ -32,7 +28,7 @@ static int set_named_option(pcanbnn_vfc_options_t *o, const char *kv)
             fprintf(stderr, "pcanbnn vfc: --opt %.*s: '%s' is not a number\n", (int)(eq - kv), kv, eq + 1);
             return 2;
         }
-        pcanbnn_status_t st = pcanbnn_vfc_options_set(o, (pcanbnn_vfc_option_t)k, v);
+        pcanbnn_status_t st = pcanbnn_vfc_set_option(o, (pcanbnn_vfc_option_t)k, v);
         if (st) {
             cli_fail("vfc", "--opt", st);
             return 2;
@@ -71,15 +67,13 @@ static int run_vfc(int argc, char **argv)
         } else if (!strcmp(argv[i], "--json")) {
             json = 1;
         } else if (!strcmp(argv[i], "--method") && i + 1 < argc) {
-            const char *m = argv[++i];
-            double v = !strcmp(m, "sparse") ? PCANBNN_VFC_SPARSE : !strcmp(m, "full") ? PCANBNN_VFC_FULL
-                       : !strcmp(m, "fast") ? PCANBNN_VFC_FAST : -1;
-            if (v < 0) {
-                fprintf(stderr, "pcanbnn vfc: --method: expected sparse, full or fast, got '%s'\n", m);
+            pcanbnn_vfc_method_t v;
+            if (pcanbnn_vfc_method_from_name(&v, argv[++i]) != PCANBNN_OK) {
+                fprintf(stderr, "pcanbnn vfc: --method: %s\n", pcanbnn_last_error());
                 rc = 2;
                 break;
             }
-            (void)pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_METHOD, v);
+            (void)pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_METHOD, v);
         } else if (!strcmp(argv[i], "--opt") && i + 1 < argc) {
             if ((rc = set_named_option(o, argv[++i]))) break;
         } else {
@@ -114,7 +108,7 @@ static int run_vfc(int argc, char **argv)
         pcanbnn_vfc_result_iterations(r, &it1, &it2);
         pcanbnn_vfc_result_model(r, &sigma2, &gamma);
         pcanbnn_vfc_reason_t why = pcanbnn_vfc_result_reason(r);
-        const char *method = method_name(pcanbnn_vfc_result_method(r));
+        const char *method = pcanbnn_vfc_method_name(pcanbnn_vfc_result_method(r));
         if (json) {
             printf("{\"file\": ");
             cli_json_string(stdout, path);

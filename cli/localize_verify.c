@@ -8,12 +8,7 @@
 
 int locv_parse_verify(const char *name, pcanbnn_verify_t *out)
 {
-    static const char *names[] = {"vfc", "ransac", "none"};
-    for (int i = 0; i < 3; i++)
-        if (!strcmp(name, names[i])) {
-            *out = (pcanbnn_verify_t)i;
-            return 0;
-        }
+    if (pcanbnn_verify_from_name(out, name) == PCANBNN_OK) return 0;
     fprintf(stderr, "pcanbnn localize: --verify vfc|ransac|none, got '%s'\n", name);
     return 2;
 }
@@ -40,7 +35,7 @@ int locv_open(locv_t *v, long k, pcanbnn_verify_t verify, const char *map_path, 
     }
     pcanbnn_kpstore_info(v->store, NULL, NULL, NULL, &v->cap, NULL);
     if ((st = pcanbnn_vfc_options_create(&v->opts)) ||
-        (st = pcanbnn_vfc_options_set(v->opts, PCANBNN_VFC_OPT_VERIFY, (double)verify)))
+        (st = pcanbnn_vfc_set_option(v->opts, PCANBNN_VFC_OPT_VERIFY, (double)verify)))
         return cli_fail("localize", "--verify", st);
     v->ver = malloc((size_t)k * sizeof *v->ver);
     v->ms = malloc((n_queries ? n_queries : 1) * sizeof *v->ms);

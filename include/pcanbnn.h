@@ -71,8 +71,13 @@ typedef struct pcanbnn_synth_options {
 /** Defaults of a preset into *opts (including opts->size). */
 PCANBNN_API void pcanbnn_synth_options_init(pcanbnn_synth_options_t *opts, pcanbnn_synth_preset_t preset);
 /** Preset by name ("small", "medium", "paper"); PCANBNN_ERR_INVALID_ARGUMENT for others. */
-PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_preset_parse(pcanbnn_synth_preset_t *out,
-                                                                         const char *name);
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_preset_from_name(pcanbnn_synth_preset_t *out,
+                                                                             const char *name);
+/** Static name of a preset (as above); NULL for an unknown value. */
+PCANBNN_API const char *pcanbnn_synth_preset_name(pcanbnn_synth_preset_t preset);
+/** Repetition by name ("low", "high") and its static name (NULL for an unknown value). */
+PCANBNN_API pcanbnn_status_t pcanbnn_synth_repetition_from_name(pcanbnn_synth_repetition_t *out, const char *name);
+PCANBNN_API const char *pcanbnn_synth_repetition_name(pcanbnn_synth_repetition_t repetition);
 /** Render a synthetic data set into out_dir (created if missing; existing files of the same names are
  *  replaced, each atomically). opts is borrowed; NULL means the small preset's defaults. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth(const char *out_dir,
@@ -135,8 +140,8 @@ typedef enum pcanbnn_matching {
     PCANBNN_MATCHING_MUTUAL = 2  /* one-to-one: a match stays if its a-keypoint is also b's nearest neighbour */
 } pcanbnn_matching_t;
 
-/** Option keys (pinned). Values are doubles; integer-valued keys must get integral values.
- *  pcanbnn_vfc_option_bounds gives each key's valid range. */
+/** Option keys of the VFC options object (the convention at the top of pcanbnn/core.h; the object is
+ *  pcanbnn_vfc_options_t, keys PCANBNN_VFC_OPT_*). Enum-valued and count keys are [integer]. */
 typedef enum pcanbnn_vfc_option {
     PCANBNN_VFC_OPT_METHOD = 1,             /* pcanbnn_vfc_method_t; default PCANBNN_VFC_SPARSE */
     PCANBNN_VFC_OPT_MAX_ITER = 2,           /* iteration cap per EM stage (at most MAX_ITER − 1 run); 500 */
@@ -160,6 +165,15 @@ typedef enum pcanbnn_vfc_option {
     PCANBNN_VFC_OPT_MATCHING = 25           /* pcanbnn_matching_t; default PCANBNN_MATCHING_UNIQUE */
 } pcanbnn_vfc_option_t;
 
+/** Names of the VFC solvers ("sparse", "full", "fast"), verifications ("vfc", "ransac", "none") and matching modes
+ *  ("ratio", "unique", "mutual"): static names (NULL for an unknown value) and values from names. */
+PCANBNN_API const char *pcanbnn_vfc_method_name(pcanbnn_vfc_method_t method);
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_method_from_name(pcanbnn_vfc_method_t *out, const char *name);
+PCANBNN_API const char *pcanbnn_verify_name(pcanbnn_verify_t verify);
+PCANBNN_API pcanbnn_status_t pcanbnn_verify_from_name(pcanbnn_verify_t *out, const char *name);
+PCANBNN_API const char *pcanbnn_matching_name(pcanbnn_matching_t matching);
+PCANBNN_API pcanbnn_status_t pcanbnn_matching_from_name(pcanbnn_matching_t *out, const char *name);
+
 typedef struct pcanbnn_vfc_options pcanbnn_vfc_options_t;
 
 /** Create options holding the defaults. The caller owns *out (pcanbnn_vfc_options_destroy). */
@@ -167,13 +181,13 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_vfc_options_create(pcanbn
 /** Destroy options; NULL is a no-op. */
 PCANBNN_API void pcanbnn_vfc_options_destroy(pcanbnn_vfc_options_t *opts);
 /** Set / get one option. An unknown key or a value outside the bounds → PCANBNN_ERR_INVALID_ARGUMENT naming it. */
-PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_set(pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
-                                                     double value);
-PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_get(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
-                                                     double *value);
-/** Valid closed range of a key (integer keys: integral values in it). */
-PCANBNN_API pcanbnn_status_t pcanbnn_vfc_option_bounds(pcanbnn_vfc_option_t key, double *min_value,
-                                                       double *max_value);
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_set_option(pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+                                                    double value);
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_get_option(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+                                                    double *value);
+/** Valid closed range of a key (integer keys: integral values in it); the same for every options object. */
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_option_bounds(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+                                                       double *min_value, double *max_value);
 /** Static name of a key as the CLI spells it ("beta", "ctrl_points"), or NULL for an unknown key. */
 PCANBNN_API const char *pcanbnn_vfc_option_name(pcanbnn_vfc_option_t key);
 /** Explicit SparseVFC control points instead of the seeded draw: ctrl is m × 2 pixel coordinates in the frame of
@@ -282,16 +296,21 @@ typedef enum pcanbnn_proposer {
     PCANBNN_PROPOSER_BING = 2              /* OpenCV ObjectnessBING; needs its trained model folder */
 } pcanbnn_proposer_t;
 
-/** Options of a part proposer, set by key (pcanbnn_parts_option_bounds gives the valid range). */
+/** Options of a part proposer (the convention at the top of pcanbnn/core.h). Key 6 (the aspect ratio × 100 of
+ *  version 0.1) is retired: PCANBNN_PARTS_OPT_MAX_ASPECT takes the ratio itself. */
 typedef enum pcanbnn_parts_option {
-    PCANBNN_PARTS_CANDIDATES = 1,      /* windows taken by objectness score before the re-rank (default 100) */
-    PCANBNN_PARTS_KEEP = 2,            /* windows kept after the re-rank (default 20) */
-    PCANBNN_PARTS_ORDER = 3,           /* re-rank: 0 area descending (default), 1 area ascending, 2 score only */
-    PCANBNN_PARTS_WHOLE_IMAGE = 4,     /* 1 (default): part 0 is the whole image; 0: proposals only */
-    PCANBNN_PARTS_MIN_BOX_AREA = 5,    /* smallest window area in pixels (default 1000) */
-    PCANBNN_PARTS_MAX_ASPECT_X100 = 6, /* largest max(w/h, h/w), times 100 (default 300) */
-    PCANBNN_PARTS_PROPOSAL_SIDE = 7    /* the proposer runs on a copy whose longer side is at most this many pixels,
-                                          boxes scaled back (default 320); 0: on the full image; else 32..65536 */
+    PCANBNN_PARTS_OPT_CANDIDATES = 1,    /* [integer 1..100000] windows taken by objectness score before the
+                                            re-rank (default 100) */
+    PCANBNN_PARTS_OPT_KEEP = 2,          /* [integer 0..100000] windows kept after the re-rank (default 20) */
+    PCANBNN_PARTS_OPT_ORDER = 3,         /* [integer 0..2] re-rank: 0 area descending (default), 1 area
+                                            ascending, 2 score only */
+    PCANBNN_PARTS_OPT_WHOLE_IMAGE = 4,   /* [integer 0..1] 1 (default): part 0 is the whole image; 0: proposals
+                                            only */
+    PCANBNN_PARTS_OPT_MIN_BOX_AREA = 5,  /* [integer 1..2^31 − 1] smallest window area in pixels (default 1000) */
+    PCANBNN_PARTS_OPT_PROPOSAL_SIDE = 7, /* [integer 0..65536] the proposer runs on a copy whose longer side is at
+                                            most this many pixels, boxes scaled back (default 320); 0: on the full
+                                            image; else 32..65536 */
+    PCANBNN_PARTS_OPT_MAX_ASPECT = 8     /* [real 1..1000] largest max(w/h, h/w) of a window (default 3) */
 } pcanbnn_parts_option_t;
 
 typedef struct pcanbnn_parts pcanbnn_parts_t;
@@ -307,11 +326,12 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_parts_create(pcanbnn_part
                                                                    const char *model_dir);
 PCANBNN_API void pcanbnn_parts_destroy(pcanbnn_parts_t *parts);
 PCANBNN_API pcanbnn_status_t pcanbnn_parts_set_option(pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
-                                                      int64_t value);
+                                                      double value);
 PCANBNN_API pcanbnn_status_t pcanbnn_parts_get_option(const pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
-                                                      int64_t *value);
-PCANBNN_API pcanbnn_status_t pcanbnn_parts_option_bounds(pcanbnn_parts_option_t key, int64_t *min_value,
-                                                         int64_t *max_value);
+                                                      double *value);
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_option_bounds(const pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
+                                                         double *min_value, double *max_value);
+PCANBNN_API const char *pcanbnn_parts_option_name(pcanbnn_parts_option_t key);
 /** Most parts one image can get with the current options: KEEP + WHOLE_IMAGE (21 by default). */
 PCANBNN_API size_t pcanbnn_parts_max(const pcanbnn_parts_t *parts);
 /** Parts of one 8-bit BGR image: width × height pixels, rows `stride` bytes apart (≥ 3 · width); borrowed.
@@ -331,7 +351,7 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_parts_propose_file(const 
 /** Static name of a proposer ("edgeboxes", "selective-search", "bing"), NULL for an unknown value. */
 PCANBNN_API const char *pcanbnn_proposer_name(pcanbnn_proposer_t proposer);
 /** Proposer from its name ("edgeboxes", "selective-search" or "ss", "bing"). */
-PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbnn_proposer_t *out);
+PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(pcanbnn_proposer_t *out, const char *name);
 
 /* ==== end: parts ==== */
 
@@ -364,13 +384,13 @@ typedef enum pcanbnn_part_features {
                                        on the trunk's own grid: 7 × 7 for EfficientNet-Lite0), then the dense stage */
 } pcanbnn_part_features_t;
 
-/** Options of a model, set by key (pcanbnn_model_option_bounds gives the valid range). */
+/** Options of a model (the convention at the top of pcanbnn/core.h). */
 typedef enum pcanbnn_model_option {
-    PCANBNN_MODEL_PART_FEATURES = 1, /* a pcanbnn_part_features_t value, default crop. ROI is refused with
-                                        PCANBNN_ERR_UNSUPPORTED, naming the layer, for a model whose trunk output is
-                                        not a spatial map that grows with the input */
-    PCANBNN_MODEL_ROI_SIDE = 2       /* roi mode: longer side in pixels of the frame given to the trunk, rounded to
-                                        a multiple of 32 (default 448; 32..4096) */
+    PCANBNN_MODEL_OPT_PART_FEATURES = 1, /* [integer 0..1] a pcanbnn_part_features_t value, default crop. ROI is
+                                            refused with PCANBNN_ERR_UNSUPPORTED, naming the layer, for a model
+                                            whose trunk output is not a spatial map that grows with the input */
+    PCANBNN_MODEL_OPT_ROI_SIDE = 2       /* [integer 32..4096] roi mode: longer side in pixels of the frame given
+                                            to the trunk, rounded to a multiple of 32 (default 448) */
 } pcanbnn_model_option_t;
 
 /** Open a model. `model` is a manifest file, a folder holding a file "manifest", or a model name resolved to
@@ -390,11 +410,12 @@ PCANBNN_API size_t pcanbnn_model_dim(const pcanbnn_model_t *model);
 PCANBNN_API void pcanbnn_model_input_size(const pcanbnn_model_t *model, int *width, int *height);
 
 PCANBNN_API pcanbnn_status_t pcanbnn_model_set_option(pcanbnn_model_t *model, pcanbnn_model_option_t key,
-                                                      int64_t value);
+                                                      double value);
 PCANBNN_API pcanbnn_status_t pcanbnn_model_get_option(const pcanbnn_model_t *model, pcanbnn_model_option_t key,
-                                                      int64_t *value);
-PCANBNN_API pcanbnn_status_t pcanbnn_model_option_bounds(pcanbnn_model_option_t key, int64_t *min_value,
-                                                         int64_t *max_value);
+                                                      double *value);
+PCANBNN_API pcanbnn_status_t pcanbnn_model_option_bounds(const pcanbnn_model_t *model, pcanbnn_model_option_t key,
+                                                         double *min_value, double *max_value);
+PCANBNN_API const char *pcanbnn_model_option_name(pcanbnn_model_option_t key);
 /** The name feature files record for this model and part mode: the model name in crop mode, NAME+roiSIDE in roi
  *  mode (e.g. "efficientnet-lite0+roi448"), so that features of different modes are never mixed. Borrowed from
  *  the model, valid until its next set_option. */
@@ -402,7 +423,7 @@ PCANBNN_API const char *pcanbnn_model_feature_id(const pcanbnn_model_t *model);
 /** Static name of a part mode ("crop", "roi"); NULL for an unknown value. */
 PCANBNN_API const char *pcanbnn_part_features_name(pcanbnn_part_features_t mode);
 /** Part mode from its name ("crop", "roi"); PCANBNN_ERR_INVALID_ARGUMENT for others. */
-PCANBNN_API pcanbnn_status_t pcanbnn_part_features_from_name(const char *name, pcanbnn_part_features_t *out);
+PCANBNN_API pcanbnn_status_t pcanbnn_part_features_from_name(pcanbnn_part_features_t *out, const char *name);
 
 /** Descriptors of n_boxes parts of one 8-bit BGR image (width × height, rows `stride` ≥ 3·width bytes apart;
  *  borrowed): boxes is n_boxes × 4 (x, y, w, h) pixels (clipped to the image; each must keep ≥ 1 pixel),
@@ -498,6 +519,20 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_codec_derive(pcanbnn_code
  * band and method the recognition rate y(x), x = 1..N^D, under a tie rule. pcanbnn_eval_run does all of it on a
  * data set folder and writes a report folder; the result object gives the figures back to the caller. */
 
+/** The L2 normalisations of every PCA a one-shot job trains (eval, recall); zero is the default. Codes ignore
+ *  the normalisation after the projection. */
+typedef enum pcanbnn_pca_l2 {
+    PCANBNN_PCA_L2_DEFAULT = 0, /* both: fc6 → L2 → PCA → L2 (docs/algorithms.md §5.2) */
+    PCANBNN_PCA_L2_BOTH = 1,    /* descriptors before the PCA and projections after it */
+    PCANBNN_PCA_L2_BEFORE = 2,  /* descriptors only */
+    PCANBNN_PCA_L2_AFTER = 3,   /* projections only */
+    PCANBNN_PCA_L2_NONE = 4     /* neither */
+} pcanbnn_pca_l2_t;
+
+/** Names "both", "before", "after", "none" (DEFAULT's name is "both"; NULL for an unknown value). */
+PCANBNN_API const char *pcanbnn_pca_l2_name(pcanbnn_pca_l2_t l2);
+PCANBNN_API pcanbnn_status_t pcanbnn_pca_l2_from_name(pcanbnn_pca_l2_t *out, const char *name);
+
 /** Options of pcanbnn_eval_run. Fill with pcanbnn_eval_options_init (which sets `size`); fields are only ever
  *  appended, and the library reads only the first `size` bytes. Zero in a numeric field means the default. */
 typedef struct pcanbnn_eval_options {
@@ -516,9 +551,8 @@ typedef struct pcanbnn_eval_options {
     pcanbnn_proposer_t proposer;  /* part proposer for the bod* methods (default EdgeBoxes) */
     pcanbnn_progress_fn progress; /* stages "overlap", "features", "method <name>"; NULL for none */
     void *progress_user;
-    unsigned pca_l2;              /* PCANBNN_PROJECT_L2_* flags of every PCA the methods train (default both:
-                                     fc6 → L2 → PCA → L2, docs/algorithms.md §5.2; codes ignore L2_AFTER) */
-    pcanbnn_part_features_t part_features; /* crop (default) or roi (PCANBNN_MODEL_PART_FEATURES) */
+    pcanbnn_pca_l2_t pca_l2;      /* L2 normalisations of every PCA the methods train (DEFAULT: both) */
+    pcanbnn_part_features_t part_features; /* crop (default) or roi (PCANBNN_MODEL_OPT_PART_FEATURES) */
     int roi_side;                 /* roi mode: the frame's longer side for the trunk; 0 = default (448) */
     int proposal_side;            /* proposals on a copy of this longer side; 0 = default (320), -1 = full size */
 } pcanbnn_eval_options_t;
@@ -727,7 +761,7 @@ typedef struct pcanbnn_recall_options {
     const char *features;         /* a feature file holding every database and query image by name (as
                                      pcanbnn_extract_features names them), used instead of extracting */
     uint64_t seed;                /* codec training (default 1) */
-    unsigned pca_l2;              /* PCANBNN_PROJECT_L2_* of every PCA (default both), as in the eval */
+    pcanbnn_pca_l2_t pca_l2;      /* L2 normalisations of every PCA (DEFAULT: both), as in the eval */
     pcanbnn_proposer_t proposer;  /* part proposer for bodw / bodf (default EdgeBoxes) */
     pcanbnn_part_features_t part_features; /* crop (default) or roi */
     int roi_side;                 /* roi mode: the trunk's longer side; 0 = default (448) */

@@ -2,7 +2,7 @@
 # Exports of both libraries: every function a public header declares is exported by the library that owns it and
 # listed in tests/exports/{core,full}/*.txt; each library exports exactly its listed names (nothing else leaks),
 # apart from the core's internals that the full library calls, which carry the version PCANBNN_PRIVATE; the
-# SONAMEs move with the major version; the full library needs the core (DT_NEEDED), the core none of the vision
+# SONAMEs move with the major version (MAJOR.MINOR while the major is 0); the full library needs the core (DT_NEEDED), the core none of the vision
 # stack.
 set -e
 BUILD=${BUILD:-build}
@@ -37,11 +37,11 @@ missing=$(comm -23 "$t/full-declared" "$t/full-expected")
 # the private node holds only internals (never a public name)
 private=$(grep '@@PCANBNN_PRIVATE$' "$t/core-all" | sed 's/@.*//' | grep '^pcanbnn_' || true)
 [ -z "$private" ] || { echo "public-looking names in PCANBNN_PRIVATE:" $private >&2; fail=1; }
-objdump -p "$BUILD/libpcanbnn.so" | grep -q 'SONAME *libpcanbnn.so.0$' || { echo "SONAME is not libpcanbnn.so.0" >&2; fail=1; }
-objdump -p "$BUILD/libpcanbnn_core.so" | grep -q 'SONAME *libpcanbnn_core.so.0$' || \
-    { echo "SONAME is not libpcanbnn_core.so.0" >&2; fail=1; }
-objdump -p "$BUILD/libpcanbnn.so" | grep -q 'NEEDED *libpcanbnn_core.so.0$' || \
-    { echo "libpcanbnn.so does not link libpcanbnn_core.so.0" >&2; fail=1; }
+objdump -p "$BUILD/libpcanbnn.so" | grep -q 'SONAME *libpcanbnn.so.0.2$' || { echo "SONAME is not libpcanbnn.so.0.2" >&2; fail=1; }
+objdump -p "$BUILD/libpcanbnn_core.so" | grep -q 'SONAME *libpcanbnn_core.so.0.2$' || \
+    { echo "SONAME is not libpcanbnn_core.so.0.2" >&2; fail=1; }
+objdump -p "$BUILD/libpcanbnn.so" | grep -q 'NEEDED *libpcanbnn_core.so.0.2$' || \
+    { echo "libpcanbnn.so does not link libpcanbnn_core.so.0.2" >&2; fail=1; }
 # the core's dependencies: at most libc, libm, libgomp and the OpenCL loader
 needed=$(sh tests/core_needed.sh "$BUILD/libpcanbnn_core.so") || fail=1
 [ "$fail" -eq 0 ]

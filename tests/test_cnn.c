@@ -745,14 +745,16 @@ static void test_effnet_roi_whole_equals_crop(void **state)
     const int32_t boxes[3 * 4] = {0, 0, 224, 224, 10, 20, 100, 120, 120, 100, 90, 110};
     float *crop = malloc(3 * 1280 * sizeof(float)), *roi = malloc(3 * 1280 * sizeof(float));
     assert_int_equal(pcanbnn_model_features(m, crop, img, 224, 224, 224 * 3, boxes, 3), PCANBNN_OK);
-    int64_t v = -1, lo, hi;
-    assert_int_equal(pcanbnn_model_option_bounds(PCANBNN_MODEL_ROI_SIDE, &lo, &hi), PCANBNN_OK);
+    double v = -1, lo, hi;
+    assert_string_equal(pcanbnn_model_option_name(PCANBNN_MODEL_OPT_ROI_SIDE), "roi_side");
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_OPT_ROI_SIDE, 230.5), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_model_option_bounds(m, PCANBNN_MODEL_OPT_ROI_SIDE, &lo, &hi), PCANBNN_OK);
     assert_true(lo == 32 && hi == 4096);
-    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_ROI_SIDE, 20), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_PART_FEATURES, 2), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_ROI), PCANBNN_OK);
-    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_ROI_SIDE, 230), PCANBNN_OK); /* rounded to 224 */
-    assert_int_equal(pcanbnn_model_get_option(m, PCANBNN_MODEL_ROI_SIDE, &v), PCANBNN_OK);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_OPT_ROI_SIDE, 20), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_OPT_PART_FEATURES, 2), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_OPT_PART_FEATURES, PCANBNN_PART_FEATURES_ROI), PCANBNN_OK);
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_OPT_ROI_SIDE, 230), PCANBNN_OK); /* rounded to 224 */
+    assert_int_equal(pcanbnn_model_get_option(m, PCANBNN_MODEL_OPT_ROI_SIDE, &v), PCANBNN_OK);
     assert_int_equal(v, 224);
     assert_string_equal(pcanbnn_model_feature_id(m), "efficientnet-lite0+roi224");
     assert_int_equal(pcanbnn_model_features(m, roi, img, 224, 224, 224 * 3, boxes, 3), PCANBNN_OK);
@@ -764,9 +766,9 @@ static void test_effnet_roi_whole_equals_crop(void **state)
     }
     assert_true(d > 0.1);
     pcanbnn_part_features_t pf;
-    assert_int_equal(pcanbnn_part_features_from_name("roi", &pf), PCANBNN_OK);
+    assert_int_equal(pcanbnn_part_features_from_name(&pf, "roi"), PCANBNN_OK);
     assert_int_equal(pf, PCANBNN_PART_FEATURES_ROI);
-    assert_int_equal(pcanbnn_part_features_from_name("pool", &pf), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_part_features_from_name(&pf, "pool"), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_string_equal(pcanbnn_part_features_name(PCANBNN_PART_FEATURES_CROP), "crop");
     free(img);
     free(crop);
@@ -784,12 +786,12 @@ static void test_roi_refused(void **state)
     pcanbnn_context_t *ctx = host_ctx();
     pcanbnn_model_t *m = NULL;
     assert_int_equal(pcanbnn_model_open(&m, ctx, ALEXNET), PCANBNN_OK);
-    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_ROI),
+    assert_int_equal(pcanbnn_model_set_option(m, PCANBNN_MODEL_OPT_PART_FEATURES, PCANBNN_PART_FEATURES_ROI),
                      PCANBNN_ERR_UNSUPPORTED);
     print_message("  %s\n", pcanbnn_last_error());
     assert_non_null(strstr(pcanbnn_last_error(), "layer 'n15' (Reshape)"));
-    int64_t v = -1;
-    assert_int_equal(pcanbnn_model_get_option(m, PCANBNN_MODEL_PART_FEATURES, &v), PCANBNN_OK);
+    double v = -1;
+    assert_int_equal(pcanbnn_model_get_option(m, PCANBNN_MODEL_OPT_PART_FEATURES, &v), PCANBNN_OK);
     assert_int_equal(v, PCANBNN_PART_FEATURES_CROP);
     assert_string_equal(pcanbnn_model_feature_id(m), "alexnet-test");
     pcanbnn_model_destroy(m);

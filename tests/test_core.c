@@ -1,6 +1,7 @@
 /* test_core.c — statuses and error details, log sink, context backends and options, device listing, the
  * atomic writer, and the kernel binary cache (a damaged cache entry is rebuilt, never trusted). */
 #define _GNU_SOURCE
+#include <math.h>
 #include <pthread.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -94,18 +95,27 @@ static void test_context_host_and_options(void **state)
     assert_null(ctx);
     assert_int_equal(pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL), PCANBNN_OK);
     assert_int_equal(pcanbnn_context_backend(ctx), PCANBNN_BACKEND_HOST);
-    int64_t lo, hi, v;
-    assert_int_equal(pcanbnn_context_option_bounds(PCANBNN_OPT_THREADS, &lo, &hi), PCANBNN_OK);
-    assert_int_equal(lo, 0);
+    double lo, hi, v;
+    assert_int_equal(pcanbnn_context_option_bounds(ctx, PCANBNN_CONTEXT_OPT_THREADS, &lo, &hi), PCANBNN_OK);
+    assert_true(lo == 0);
     assert_true(hi >= 64);
-    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_OPT_THREADS, 1), PCANBNN_OK);
-    assert_int_equal(pcanbnn_context_get_option(ctx, PCANBNN_OPT_THREADS, &v), PCANBNN_OK);
-    assert_int_equal(v, 1);
-    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_OPT_THREADS, -1), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_OPT_THREADS, hi + 1), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_context_set_option(ctx, (pcanbnn_option_t)99, 1), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_context_get_option(ctx, PCANBNN_OPT_THREADS, &v), PCANBNN_OK);
-    assert_int_equal(v, 1); /* failed sets changed nothing */
+    assert_int_equal(pcanbnn_context_option_bounds(NULL, PCANBNN_CONTEXT_OPT_THREADS, &lo, &hi), PCANBNN_OK);
+    assert_string_equal(pcanbnn_context_option_name(PCANBNN_CONTEXT_OPT_THREADS), "threads");
+    assert_null(pcanbnn_context_option_name((pcanbnn_context_option_t)99));
+    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, 1), PCANBNN_OK);
+    assert_int_equal(pcanbnn_context_get_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, &v), PCANBNN_OK);
+    assert_true(v == 1);
+    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, -1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, hi + 1),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    /* an integer option refuses a fraction, naming the key */
+    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, 2.5), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "'threads'"));
+    assert_non_null(strstr(pcanbnn_last_error(), "not an integer"));
+    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, NAN), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_context_set_option(ctx, (pcanbnn_context_option_t)99, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_context_get_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, &v), PCANBNN_OK);
+    assert_true(v == 1); /* failed sets changed nothing */
     pcanbnn_device_info_t di;
     assert_int_equal(pcanbnn_context_device(ctx, &di), PCANBNN_ERR_UNSUPPORTED);
     pcanbnn_context_destroy(ctx);

@@ -1,6 +1,7 @@
 /* test_eval.c — the evaluation protocol's oracles (docs/algorithms.md §6.8): random, perfect, reversed and all-tie
  * rankers; tie rules; band sampling inside its interval; distractor and relevant-image rules on synthetic poses;
  * difficulty order; Spearman's ρ on known data. */
+#include <limits.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -12,6 +13,7 @@
 
 #include <cmocka.h>
 
+#include "eval/eval.h"
 #include "eval/protocol.h"
 
 /* ---- synthetic poses: three traversals of a 100 m-radius loop, the third one driven the other way ---- */
@@ -373,9 +375,38 @@ static void test_spearman(void **state)
     assert_true(r[0] == 1 && r[1] == 2.5 && r[2] == 2.5 && r[3] == 4);
 }
 
+/* Struct options of one-shot jobs: a zeroed field means its default, pca_l2 included (both normalisations). */
+static void test_options_zero_is_default(void **state)
+{
+    (void)state;
+    pcanbnn_eval_options_t e;
+    memset(&e, 0, sizeof e);
+    assert_int_equal(e.pca_l2, PCANBNN_PCA_L2_DEFAULT);
+    assert_int_equal(eval_l2_flags(e.pca_l2), PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER);
+    pcanbnn_eval_options_init(&e);
+    assert_int_equal(e.pca_l2, PCANBNN_PCA_L2_DEFAULT);
+    pcanbnn_recall_options_t r;
+    pcanbnn_recall_options_init(&r);
+    assert_int_equal(r.pca_l2, PCANBNN_PCA_L2_DEFAULT);
+    assert_int_equal(eval_l2_flags(PCANBNN_PCA_L2_NONE), 0);
+    assert_int_equal(eval_l2_flags(PCANBNN_PCA_L2_BEFORE), PCANBNN_PROJECT_L2_BEFORE);
+    assert_int_equal(eval_l2_flags(PCANBNN_PCA_L2_AFTER), PCANBNN_PROJECT_L2_AFTER);
+    assert_int_equal(eval_l2_flags((pcanbnn_pca_l2_t)5), UINT_MAX);
+    pcanbnn_pca_l2_t l2 = PCANBNN_PCA_L2_DEFAULT;
+    assert_int_equal(pcanbnn_pca_l2_from_name(&l2, "none"), PCANBNN_OK);
+    assert_int_equal(l2, PCANBNN_PCA_L2_NONE);
+    assert_int_equal(pcanbnn_pca_l2_from_name(&l2, "both"), PCANBNN_OK);
+    assert_int_equal(l2, PCANBNN_PCA_L2_BOTH);
+    assert_int_equal(pcanbnn_pca_l2_from_name(&l2, "sideways"), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_string_equal(pcanbnn_pca_l2_name(PCANBNN_PCA_L2_DEFAULT), "both");
+    assert_string_equal(pcanbnn_pca_l2_name(PCANBNN_PCA_L2_AFTER), "after");
+    assert_null(pcanbnn_pca_l2_name((pcanbnn_pca_l2_t)5));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_options_zero_is_default),
         cmocka_unit_test(test_random_ranker),      cmocka_unit_test(test_perfect_and_reversed),
         cmocka_unit_test(test_all_ties),           cmocka_unit_test(test_rank_counts),
         cmocka_unit_test(test_difficulty_order),   cmocka_unit_test(test_band_sampling),

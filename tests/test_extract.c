@@ -221,7 +221,7 @@ static void test_roi_three_parts(void **state)
     (void)state;
     char out[300];
     snprintf(out, sizeof out, "%s/roi.feats", dir);
-    assert_int_equal(pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_ROI),
+    assert_int_equal(pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_PART_FEATURES, PCANBNN_PART_FEATURES_ROI),
                      PCANBNN_OK);
     assert_string_equal(pcanbnn_model_feature_id(model), "efficientnet-lite0+roi448");
     pcanbnn_extract_summary_t sum;
@@ -254,7 +254,7 @@ static void test_roi_three_parts(void **state)
     free(d2);
     pcanbnn_parts_destroy(parts);
     free(d);
-    assert_int_equal(pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, PCANBNN_PART_FEATURES_CROP),
+    assert_int_equal(pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_PART_FEATURES, PCANBNN_PART_FEATURES_CROP),
                      PCANBNN_OK);
     assert_string_equal(pcanbnn_model_feature_id(model), "efficientnet-lite0");
 }

@@ -156,7 +156,7 @@ static void save_library_map(const char *p)
 {
     pcanbnn_map_t *m;
     assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 8), PCANBNN_OK);
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, 2), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_LIBRARY_K, 2), PCANBNN_OK);
     assert_int_equal(pcanbnn_map_set_library(m, lib_codes, 6), PCANBNN_OK);
     static const uint32_t codes[3] = {3, 5, 7}, off[3] = {0, 2, 3};
     assert_int_equal(pcanbnn_map_add_codes(m, codes, off, 2, NULL, NULL), PCANBNN_OK);
@@ -179,7 +179,7 @@ static void test_map_library_k_beyond_library(void **state)
     ASSERT_DETAIL("field 'library_k' = 40");
     /* the API refuses the same setting with the same rule */
     assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 8), PCANBNN_OK);
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, 7), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_LIBRARY_K, 7), PCANBNN_OK);
     assert_int_equal(pcanbnn_map_set_library(m, lib_codes, 6), PCANBNN_ERR_INVALID_ARGUMENT);
     ASSERT_DETAIL("field 'library_k' = 7 exceeds the library's 6 codes");
     pcanbnn_map_destroy(m);
@@ -192,7 +192,7 @@ static void test_map_class_size_beyond_ball(void **state)
     const char *p = tmp_path("classes.map");
     pcanbnn_map_t *m;
     assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 4), PCANBNN_OK);
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_CLASS_SIZE, 5), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_CLASS_SIZE, 5), PCANBNN_OK);
     static const uint32_t codes[2] = {3, 5}, off[2] = {0, 2};
     assert_int_equal(pcanbnn_map_add_codes(m, codes, off, 1, NULL, NULL), PCANBNN_OK);
     assert_int_equal(pcanbnn_map_save(m, p), PCANBNN_OK);

@@ -1,5 +1,6 @@
 /* test_map.c — map construction: ball volumes, partial balls, the ball identity (explicit enumeration, b ≤ 12),
  * experience-library kNN, place classes, inverted file, and add/remove equal to a fresh build. */
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -235,9 +236,9 @@ static void test_explicit_ball_equals_radius(void **state)
     for (unsigned r = 1; r <= 2; r++) {
         pcanbnn_map_t *closed, *expl;
         assert_int_equal(pcanbnn_map_create(&closed, ctx, PCANBNN_METHOD_BODW, b), PCANBNN_OK);
-        assert_int_equal(pcanbnn_map_set_option(closed, PCANBNN_MAP_RADIUS, r), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(closed, PCANBNN_MAP_OPT_RADIUS, r), PCANBNN_OK);
         assert_int_equal(pcanbnn_map_create(&expl, ctx, PCANBNN_METHOD_BODW, b), PCANBNN_OK);
-        assert_int_equal(pcanbnn_map_set_option(expl, PCANBNN_MAP_CLASS_SIZE, (int64_t)map_ball_volume(b, r)),
+        assert_int_equal(pcanbnn_map_set_option(expl, PCANBNN_MAP_OPT_CLASS_SIZE, (int64_t)map_ball_volume(b, r)),
                          PCANBNN_OK);
         add_range(closed, &d, 0, d.n);
         add_range(expl, &d, 0, d.n);
@@ -332,10 +333,10 @@ static void test_library_classes(void **state)
     for (uint32_t i = 0; i < n_lib; i++) lib[i] = rnd() & 0xFFF;
     pcanbnn_map_t *m;
     assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, b), PCANBNN_OK);
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, k), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_LIBRARY_K, k), PCANBNN_OK);
     assert_int_equal(pcanbnn_map_set_library(m, lib, n_lib), PCANBNN_OK);
     /* radius and class size do not combine with a library */
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_RADIUS, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, 1), PCANBNN_ERR_INVALID_ARGUMENT);
     add_range(m, &d, 0, d.n);
     uint8_t scratch[300];
     uint32_t idx[3];
@@ -358,7 +359,7 @@ static void test_library_classes(void **state)
         }
     }
     /* options are frozen once the map has images */
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, 2), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_LIBRARY_K, 2), PCANBNN_ERR_INVALID_ARGUMENT);
     pcanbnn_map_destroy(m);
     free(lib);
     free_data(&d);
@@ -394,9 +395,9 @@ static void test_inverted_content(void **state)
     /* switching it off and on rebuilds the same file */
     uint32_t *copy = malloc(unique * 4);
     memcpy(copy, m->if_post, unique * 4);
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_INVERTED, 0), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_INVERTED, 0), PCANBNN_OK);
     assert_null(m->if_off);
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_INVERTED, 1), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_INVERTED, 1), PCANBNN_OK);
     assert_memory_equal(copy, m->if_post, unique * 4);
     free(copy);
     pcanbnn_map_destroy(m);
@@ -414,11 +415,11 @@ static void check_add_remove(pcanbnn_method_t method, unsigned b, uint32_t maxc,
     pcanbnn_map_t **maps[2] = {&inc, &full};
     for (int i = 0; i < 2; i++) {
         assert_int_equal(pcanbnn_map_create(maps[i], ctx, method, b), PCANBNN_OK);
-        if (radius) assert_int_equal(pcanbnn_map_set_option(*maps[i], PCANBNN_MAP_RADIUS, radius), PCANBNN_OK);
+        if (radius) assert_int_equal(pcanbnn_map_set_option(*maps[i], PCANBNN_MAP_OPT_RADIUS, radius), PCANBNN_OK);
         if (class_size)
-            assert_int_equal(pcanbnn_map_set_option(*maps[i], PCANBNN_MAP_CLASS_SIZE, class_size), PCANBNN_OK);
+            assert_int_equal(pcanbnn_map_set_option(*maps[i], PCANBNN_MAP_OPT_CLASS_SIZE, class_size), PCANBNN_OK);
         if (library) {
-            assert_int_equal(pcanbnn_map_set_option(*maps[i], PCANBNN_MAP_LIBRARY_K, 2), PCANBNN_OK);
+            assert_int_equal(pcanbnn_map_set_option(*maps[i], PCANBNN_MAP_OPT_LIBRARY_K, 2), PCANBNN_OK);
             assert_int_equal(pcanbnn_map_set_library(*maps[i], lib, 200), PCANBNN_OK);
         }
     }
@@ -446,10 +447,10 @@ static void check_add_remove(pcanbnn_method_t method, unsigned b, uint32_t maxc,
     assert_int_equal(pcanbnn_map_remove(inc, rm, nrm), PCANBNN_OK);
     pcanbnn_map_t *fresh;
     assert_int_equal(pcanbnn_map_create(&fresh, ctx, method, b), PCANBNN_OK);
-    if (radius) assert_int_equal(pcanbnn_map_set_option(fresh, PCANBNN_MAP_RADIUS, radius), PCANBNN_OK);
-    if (class_size) assert_int_equal(pcanbnn_map_set_option(fresh, PCANBNN_MAP_CLASS_SIZE, class_size), PCANBNN_OK);
+    if (radius) assert_int_equal(pcanbnn_map_set_option(fresh, PCANBNN_MAP_OPT_RADIUS, radius), PCANBNN_OK);
+    if (class_size) assert_int_equal(pcanbnn_map_set_option(fresh, PCANBNN_MAP_OPT_CLASS_SIZE, class_size), PCANBNN_OK);
     if (library) {
-        assert_int_equal(pcanbnn_map_set_option(fresh, PCANBNN_MAP_LIBRARY_K, 2), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(fresh, PCANBNN_MAP_OPT_LIBRARY_K, 2), PCANBNN_OK);
         assert_int_equal(pcanbnn_map_set_library(fresh, lib, 200), PCANBNN_OK);
     }
     uint32_t alive[300], n_alive = 0, gone[300], n_gone = 0;
@@ -544,19 +545,91 @@ static void test_bad_input(void **state)
     /* method names */
     pcanbnn_method_t me;
     unsigned p;
-    assert_int_equal(pcanbnn_method_parse("bodw20", &me, &p), PCANBNN_OK);
+    assert_int_equal(pcanbnn_method_from_name(&me, &p, "bodw20"), PCANBNN_OK);
     assert_int_equal(me, PCANBNN_METHOD_BODW);
     assert_int_equal(p, 20);
-    assert_int_equal(pcanbnn_method_parse("pca256", &me, &p), PCANBNN_OK);
+    assert_int_equal(pcanbnn_method_from_name(&me, &p, "pca256"), PCANBNN_OK);
     assert_int_equal(me, PCANBNN_METHOD_PCA);
-    assert_int_equal(pcanbnn_method_parse("dcnn", &me, &p), PCANBNN_OK);
-    assert_int_equal(pcanbnn_method_parse("bin", &me, &p), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_method_parse("bodw40", &me, &p), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_method_parse("sift", &me, &p), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_method_from_name(&me, &p, "dcnn"), PCANBNN_OK);
+    assert_int_equal(pcanbnn_method_from_name(&me, &p, "bin"), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_method_from_name(&me, &p, "bodw40"), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_method_from_name(&me, &p, "sift"), PCANBNN_ERR_INVALID_ARGUMENT);
     char buf[16];
     assert_int_equal(pcanbnn_method_format(PCANBNN_METHOD_BIN, 12, buf, sizeof buf), PCANBNN_OK);
     assert_string_equal(buf, "bin12");
     pcanbnn_map_destroy(m);
+}
+
+/* The options convention on maps and sessions: double values, instance bounds (NULL: the widest), names, integral
+ * keys refuse fractions, read-only keys refuse sets; and the text <-> enum pairs of the map section. */
+static void test_options_and_names(void **state)
+{
+    (void)state;
+    pcanbnn_map_t *m;
+    assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 8), PCANBNN_OK);
+    double lo = -1, hi = -1, v = -1;
+    assert_int_equal(pcanbnn_map_option_bounds(m, PCANBNN_MAP_OPT_RADIUS, &lo, &hi), PCANBNN_OK);
+    assert_true(lo == 0 && hi == 8); /* bounded by this map's bits */
+    assert_int_equal(pcanbnn_map_option_bounds(NULL, PCANBNN_MAP_OPT_RADIUS, &lo, &hi), PCANBNN_OK);
+    assert_true(lo == 0 && hi == 32); /* any map */
+    assert_int_equal(pcanbnn_map_option_bounds(m, (pcanbnn_map_option_t)77, &lo, &hi), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_string_equal(pcanbnn_map_option_name(PCANBNN_MAP_OPT_LIBRARY_K), "library_k");
+    assert_null(pcanbnn_map_option_name((pcanbnn_map_option_t)77));
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, 2), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_get_option(m, PCANBNN_MAP_OPT_RADIUS, &v), PCANBNN_OK);
+    assert_true(v == 2);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, 1.5), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "'radius'"));
+    assert_non_null(strstr(pcanbnn_last_error(), "not an integer"));
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, 9), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "outside [0, 8]"));
+    assert_int_equal(pcanbnn_map_get_option(m, PCANBNN_MAP_OPT_RADIUS, &v), PCANBNN_OK);
+    assert_true(v == 2); /* refused sets change nothing */
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, 0), PCANBNN_OK);
+    uint32_t codes[3] = {1, 2, 3}, off[3] = {0, 2, 3};
+    assert_int_equal(pcanbnn_map_add_codes(m, codes, off, 2, NULL, NULL), PCANBNN_OK);
+
+    pcanbnn_session_t *s;
+    assert_int_equal(pcanbnn_session_create(&s, m), PCANBNN_OK);
+    assert_int_equal(pcanbnn_session_option_bounds(s, PCANBNN_SESSION_OPT_PROBE_RADIUS, &lo, &hi), PCANBNN_OK);
+    assert_true(lo == 0 && hi == 8);
+    assert_int_equal(pcanbnn_session_option_bounds(NULL, PCANBNN_SESSION_OPT_PROBE_RADIUS, &lo, &hi), PCANBNN_OK);
+    assert_true(hi == 32);
+    assert_string_equal(pcanbnn_session_option_name(PCANBNN_SESSION_OPT_PROBE_RADIUS), "probe_radius");
+    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_TIES, PCANBNN_TIES_PESSIMISTIC), PCANBNN_OK);
+    assert_int_equal(pcanbnn_session_get_option(s, PCANBNN_SESSION_OPT_TIES, &v), PCANBNN_OK);
+    assert_true(v == PCANBNN_TIES_PESSIMISTIC);
+    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_KNN, 0.5), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_KNN, INFINITY), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_LAST_PATH, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "read only"));
+    pcanbnn_session_destroy(s);
+    pcanbnn_map_destroy(m);
+
+    /* text <-> enum: output first, _name(value) static, NULL outside the enum */
+    pcanbnn_search_t se = PCANBNN_SEARCH_AUTO;
+    assert_int_equal(pcanbnn_search_from_name(&se, "early"), PCANBNN_OK);
+    assert_int_equal(se, PCANBNN_SEARCH_EARLY);
+    assert_int_equal(pcanbnn_search_from_name(&se, "fast"), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "auto, brute, inverted, kdtree or early"));
+    assert_int_equal(se, PCANBNN_SEARCH_EARLY); /* a refused name leaves the output alone */
+    pcanbnn_ties_t ti;
+    for (int t = 0; t < 3; t++) {
+        assert_int_equal(pcanbnn_ties_from_name(&ti, pcanbnn_ties_name((pcanbnn_ties_t)t)), PCANBNN_OK);
+        assert_int_equal(ti, t);
+    }
+    assert_null(pcanbnn_ties_name((pcanbnn_ties_t)3));
+    assert_null(pcanbnn_search_name((pcanbnn_search_t)-1));
+    assert_string_equal(pcanbnn_method_name(PCANBNN_METHOD_BODF), "bodf");
+    assert_null(pcanbnn_method_name((pcanbnn_method_t)0));
+    pcanbnn_backend_t be;
+    assert_int_equal(pcanbnn_backend_from_name(&be, "host"), PCANBNN_OK);
+    assert_int_equal(be, PCANBNN_BACKEND_HOST);
+    assert_string_equal(pcanbnn_backend_name(be), "host");
+    assert_null(pcanbnn_backend_name((pcanbnn_backend_t)9));
+    pcanbnn_binarizer_t bz;
+    assert_int_equal(pcanbnn_binarizer_from_name(&bz, "pcarr"), PCANBNN_OK);
+    assert_int_equal(bz, PCANBNN_BINARIZER_PCA_RR);
 }
 
 int main(void)
@@ -573,6 +646,7 @@ int main(void)
         cmocka_unit_test(test_add_remove_full_library),
         cmocka_unit_test(test_add_remove_explicit),
         cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_options_and_names),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -115,21 +115,21 @@ static pcanbnn_map_t *make_map(int kind, uint32_t n)
     switch (kind) {
     case K_BODW20:
         assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 20), PCANBNN_OK);
-        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_RADIUS, 1), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, 1), PCANBNN_OK);
         break;
     case K_BIN12_LIB:
     case K_EMPTY_LIB: {
         assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BIN, 12), PCANBNN_OK);
         uint32_t lib[500];
         for (int i = 0; i < 500; i++) lib[i] = (uint32_t)(i * 2654435761u) >> 20;
-        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, 3), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_LIBRARY_K, 3), PCANBNN_OK);
         assert_int_equal(pcanbnn_map_set_library(m, lib, 500), PCANBNN_OK);
         if (kind == K_EMPTY_LIB) n = 0;
         break;
     }
     case K_BODW12_PARTIAL:
         assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 12), PCANBNN_OK);
-        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_CLASS_SIZE, 20), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_CLASS_SIZE, 20), PCANBNN_OK);
         break;
     case K_BODF: assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODF, 8), PCANBNN_OK); break;
     default: assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_PCA, 64), PCANBNN_OK); break;
@@ -162,10 +162,10 @@ static void assert_same_answers(pcanbnn_map_t *a, pcanbnn_map_t *b, int kind)
             size_t nq = kind == K_BIN12_LIB ? 1 : 21;
             for (int i = 0; i < 21; i++) q[i] = rnd() & ((1u << bits) - 1);
             for (int path = 1; path <= 2; path++) {
-                assert_int_equal(pcanbnn_session_set_option(sa, PCANBNN_SESSION_SEARCH, path), PCANBNN_OK);
-                assert_int_equal(pcanbnn_session_set_option(sb, PCANBNN_SESSION_SEARCH, path), PCANBNN_OK);
-                assert_int_equal(pcanbnn_session_set_option(sa, PCANBNN_SESSION_PROBE_RADIUS, 3), PCANBNN_OK);
-                assert_int_equal(pcanbnn_session_set_option(sb, PCANBNN_SESSION_PROBE_RADIUS, 3), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(sa, PCANBNN_SESSION_OPT_SEARCH, path), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(sb, PCANBNN_SESSION_OPT_SEARCH, path), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(sa, PCANBNN_SESSION_OPT_PROBE_RADIUS, 3), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(sb, PCANBNN_SESSION_OPT_PROBE_RADIUS, 3), PCANBNN_OK);
                 assert_int_equal(pcanbnn_session_query_codes(sa, ra, 10, &ga, q, nq), PCANBNN_OK);
                 assert_int_equal(pcanbnn_session_query_codes(sb, rb, 10, &gb, q, nq), PCANBNN_OK);
             }

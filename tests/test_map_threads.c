@@ -37,7 +37,7 @@ static int setup(void **state)
     (void)state;
     if (pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL) != PCANBNN_OK) return -1;
     /* one host thread per query: the test's parallelism comes from its own threads */
-    return pcanbnn_context_set_option(ctx, PCANBNN_OPT_THREADS, 1) == PCANBNN_OK ? 0 : -1;
+    return pcanbnn_context_set_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, 1) == PCANBNN_OK ? 0 : -1;
 }
 static int teardown(void **state)
 {
@@ -72,11 +72,11 @@ static int run_query(pcanbnn_session_t *s, int i, int real, pcanbnn_result_t *re
     make_query(i, real, codes, vecs);
     /* alternate paths and tie rules so that every thread exercises them all */
     if (!real) {
-        if (pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, 1 + i % 2)) return -1;
-        if (pcanbnn_session_set_option(s, PCANBNN_SESSION_PROBE_RADIUS, i % 3 == 0 ? 16 : 2)) return -1;
+        if (pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, 1 + i % 2)) return -1;
+        if (pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_PROBE_RADIUS, i % 3 == 0 ? 16 : 2)) return -1;
         return pcanbnn_session_query_codes(s, res, TOPK, got, codes, 1 + i % 21);
     }
-    if (pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, i % 2 ? PCANBNN_SEARCH_KDTREE : PCANBNN_SEARCH_BRUTE))
+    if (pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, i % 2 ? PCANBNN_SEARCH_KDTREE : PCANBNN_SEARCH_BRUTE))
         return -1;
     return pcanbnn_session_query_vectors(s, res, TOPK, got, vecs, 1 + i % 21, 16);
 }
@@ -147,7 +147,7 @@ static void test_binary_concurrent(void **state)
     }
     pcanbnn_map_t *m;
     assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BODW, 16), PCANBNN_OK);
-    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_RADIUS, 1), PCANBNN_OK);
+    assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, 1), PCANBNN_OK);
     assert_int_equal(pcanbnn_map_add_codes(m, codes, off, n, NULL, NULL), PCANBNN_OK);
     check_concurrent(m, 0);
     pcanbnn_map_destroy(m);

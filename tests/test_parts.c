@@ -390,11 +390,11 @@ static void test_proposal_scale(void **state)
     pcanbnn_parts_t *small = NULL, *full = NULL;
     assert_int_equal(pcanbnn_parts_create(&small, PCANBNN_PROPOSER_EDGEBOXES, NULL), PCANBNN_OK);
     assert_int_equal(pcanbnn_parts_create(&full, PCANBNN_PROPOSER_EDGEBOXES, NULL), PCANBNN_OK);
-    int64_t v;
-    assert_int_equal(pcanbnn_parts_get_option(small, PCANBNN_PARTS_PROPOSAL_SIDE, &v), PCANBNN_OK);
+    double v;
+    assert_int_equal(pcanbnn_parts_get_option(small, PCANBNN_PARTS_OPT_PROPOSAL_SIDE, &v), PCANBNN_OK);
     assert_int_equal(v, 320);
-    assert_int_equal(pcanbnn_parts_set_option(full, PCANBNN_PARTS_PROPOSAL_SIDE, 0), PCANBNN_OK);
-    assert_int_equal(pcanbnn_parts_set_option(full, PCANBNN_PARTS_PROPOSAL_SIDE, 16), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_parts_set_option(full, PCANBNN_PARTS_OPT_PROPOSAL_SIDE, 0), PCANBNN_OK);
+    assert_int_equal(pcanbnn_parts_set_option(full, PCANBNN_PARTS_OPT_PROPOSAL_SIDE, 16), PCANBNN_ERR_INVALID_ARGUMENT);
     uint8_t *img = malloc((size_t)BW * BH * 3);
     double total = 0;
     int scenes = 0;
@@ -448,18 +448,33 @@ static void test_public_api(void **state)
     pcanbnn_parts_t *p = NULL;
     assert_int_equal(pcanbnn_parts_create(&p, PCANBNN_PROPOSER_EDGEBOXES, NULL), PCANBNN_OK);
     assert_int_equal(pcanbnn_parts_max(p), 21);
-    int64_t v, lo, hi;
-    assert_int_equal(pcanbnn_parts_get_option(p, PCANBNN_PARTS_CANDIDATES, &v), PCANBNN_OK);
+    double v, lo, hi;
+    assert_int_equal(pcanbnn_parts_get_option(p, PCANBNN_PARTS_OPT_CANDIDATES, &v), PCANBNN_OK);
     assert_int_equal(v, 100);
-    assert_int_equal(pcanbnn_parts_get_option(p, PCANBNN_PARTS_MAX_ASPECT_X100, &v), PCANBNN_OK);
-    assert_int_equal(v, 300);
-    assert_int_equal(pcanbnn_parts_option_bounds(PCANBNN_PARTS_ORDER, &lo, &hi), PCANBNN_OK);
-    assert_int_equal(lo, 0);
-    assert_int_equal(hi, 2);
-    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_ORDER, 3), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_KEEP, 101), PCANBNN_ERR_INVALID_ARGUMENT);
+    /* the aspect ratio is a real option: the ratio itself, fractions kept */
+    assert_int_equal(pcanbnn_parts_get_option(p, PCANBNN_PARTS_OPT_MAX_ASPECT, &v), PCANBNN_OK);
+    assert_true(v == 3.0);
+    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_OPT_MAX_ASPECT, 2.25), PCANBNN_OK);
+    assert_int_equal(pcanbnn_parts_get_option(p, PCANBNN_PARTS_OPT_MAX_ASPECT, &v), PCANBNN_OK);
+    assert_true(v == 2.25);
+    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_OPT_MAX_ASPECT, 0.5), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "'max_aspect'"));
+    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_OPT_MAX_ASPECT, 3), PCANBNN_OK);
+    /* key 6 (0.1's ratio × 100) is retired */
+    assert_int_equal(pcanbnn_parts_set_option(p, (pcanbnn_parts_option_t)6, 300), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_string_equal(pcanbnn_parts_option_name(PCANBNN_PARTS_OPT_MIN_BOX_AREA), "min_box_area");
+    assert_null(pcanbnn_parts_option_name((pcanbnn_parts_option_t)6));
+    assert_int_equal(pcanbnn_parts_option_bounds(p, PCANBNN_PARTS_OPT_ORDER, &lo, &hi), PCANBNN_OK);
+    assert_true(lo == 0 && hi == 2);
+    assert_int_equal(pcanbnn_parts_option_bounds(NULL, PCANBNN_PARTS_OPT_MAX_ASPECT, &lo, &hi), PCANBNN_OK);
+    assert_true(lo == 1 && hi == 1000);
+    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_OPT_ORDER, 3), PCANBNN_ERR_INVALID_ARGUMENT);
+    /* an integer option refuses a fraction */
+    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_OPT_ORDER, 1.5), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "not an integer"));
+    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_OPT_KEEP, 101), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_int_equal(pcanbnn_parts_set_option(p, (pcanbnn_parts_option_t)99, 1), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_parts_get_option(p, PCANBNN_PARTS_KEEP, &v), PCANBNN_OK);
+    assert_int_equal(pcanbnn_parts_get_option(p, PCANBNN_PARTS_OPT_KEEP, &v), PCANBNN_OK);
     assert_int_equal(v, 20); /* a refused set changes nothing */
 
     uint8_t *img = make_rects(3 * W);
@@ -483,8 +498,8 @@ static void test_public_api(void **state)
     assert_int_equal(pcanbnn_parts_propose_file(p, bx2, NULL, 21, &n2, path), PCANBNN_ERR_FORMAT); /* empty file */
     assert_non_null(strstr(pcanbnn_last_error(), path));
     /* KEEP 5 → 6 parts; WHOLE_IMAGE 0 → 5 */
-    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_KEEP, 5), PCANBNN_OK);
-    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_WHOLE_IMAGE, 0), PCANBNN_OK);
+    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_OPT_KEEP, 5), PCANBNN_OK);
+    assert_int_equal(pcanbnn_parts_set_option(p, PCANBNN_PARTS_OPT_WHOLE_IMAGE, 0), PCANBNN_OK);
     assert_int_equal(pcanbnn_parts_max(p), 5);
     assert_int_equal(pcanbnn_parts_propose(p, bx2, NULL, 5, &n2, img, W, H, 3 * W), PCANBNN_OK);
     assert_int_equal(n2, 5);
@@ -495,10 +510,10 @@ static void test_public_api(void **state)
     pcanbnn_parts_destroy(NULL);
     /* names */
     pcanbnn_proposer_t k;
-    assert_int_equal(pcanbnn_proposer_from_name("ss", &k), PCANBNN_OK);
+    assert_int_equal(pcanbnn_proposer_from_name(&k, "ss"), PCANBNN_OK);
     assert_int_equal(k, PCANBNN_PROPOSER_SELECTIVE_SEARCH);
     assert_string_equal(pcanbnn_proposer_name(k), "selective-search");
-    assert_int_equal(pcanbnn_proposer_from_name("objectness", &k), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_proposer_from_name(&k, "objectness"), PCANBNN_ERR_INVALID_ARGUMENT);
     unlink(ppm);
     unlink(path);
     free(img);

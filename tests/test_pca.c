@@ -403,11 +403,11 @@ static void test_binarizer_names(void **state)
     pcanbnn_binarizer_t k;
     const char *names[] = {"itq", "srp", "pcarr", "pcasign"};
     for (int i = 0; i < 4; i++) {
-        assert_int_equal(pcanbnn_binarizer_from_name(names[i], &k), PCANBNN_OK);
+        assert_int_equal(pcanbnn_binarizer_from_name(&k, names[i]), PCANBNN_OK);
         assert_int_equal((int)k, i);
         assert_string_equal(pcanbnn_binarizer_name(k), names[i]);
     }
-    assert_int_equal(pcanbnn_binarizer_from_name("lsh", &k), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_binarizer_from_name(&k, "lsh"), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_null(pcanbnn_binarizer_name((pcanbnn_binarizer_t)7));
 }
 

@@ -88,10 +88,10 @@ static pcanbnn_map_t *build(pcanbnn_context_t *c, pcanbnn_method_t method, unsig
 {
     pcanbnn_map_t *m;
     assert_int_equal(pcanbnn_map_create(&m, c, method, b), PCANBNN_OK);
-    if (r) assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_RADIUS, r), PCANBNN_OK);
-    if (class_size) assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_CLASS_SIZE, class_size), PCANBNN_OK);
+    if (r) assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, r), PCANBNN_OK);
+    if (class_size) assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_CLASS_SIZE, class_size), PCANBNN_OK);
     if (lib) {
-        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, k), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_LIBRARY_K, k), PCANBNN_OK);
         assert_int_equal(pcanbnn_map_set_library(m, lib, n_lib), PCANBNN_OK);
     }
     assert_int_equal(pcanbnn_map_add_codes(m, d->codes, d->off, d->n, NULL, NULL), PCANBNN_OK);
@@ -108,12 +108,12 @@ static void check_query(pcanbnn_session_t *s, const pcanbnn_map_t *m, const uint
     ref_scores(ref, map_score_off(m), map_score_codes(m), n, q, nq, rs, cap);
     double *sc = malloc(n * sizeof *sc);
     pcanbnn_result_t res[12];
-    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_PROBE_RADIUS, R), PCANBNN_OK);
+    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_PROBE_RADIUS, R), PCANBNN_OK);
     static const pcanbnn_search_t paths[] = {PCANBNN_SEARCH_BRUTE, PCANBNN_SEARCH_INVERTED, PCANBNN_SEARCH_AUTO,
                                              PCANBNN_SEARCH_EARLY};
     for (int p = 0; p < 4; p++) {
         if ((paths[p] == PCANBNN_SEARCH_INVERTED || paths[p] == PCANBNN_SEARCH_EARLY) && !m->if_off) continue;
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, paths[p]), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, paths[p]), PCANBNN_OK);
         size_t got;
         assert_int_equal(pcanbnn_session_query_codes(s, res, 12, &got, q, nq), PCANBNN_OK);
         assert_int_equal(got, n < 12 ? n : 12);
@@ -152,9 +152,9 @@ static void check_query(pcanbnn_session_t *s, const pcanbnn_map_t *m, const uint
         for (size_t kk = 1; kk <= 3; kk += 2) {
             pcanbnn_result_t rb[3], re[3];
             size_t gb, ge;
-            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE), PCANBNN_OK);
+            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_BRUTE), PCANBNN_OK);
             assert_int_equal(pcanbnn_session_query_codes(s, rb, kk, &gb, q, nq), PCANBNN_OK);
-            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_EARLY), PCANBNN_OK);
+            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_EARLY), PCANBNN_OK);
             assert_int_equal(pcanbnn_session_query_codes(s, re, kk, &ge, q, nq), PCANBNN_OK);
             assert_int_equal(gb, ge);
             assert_memory_equal(rb, re, gb * sizeof *rb);
@@ -266,15 +266,15 @@ static void test_early_termination(void **state)
                 for (size_t k = 1; k <= 2; k++) {
                     pcanbnn_result_t rb[2], re[2];
                     size_t gb, ge;
-                    int64_t path;
-                    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE),
+                    double path;
+                    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_BRUTE),
                                      PCANBNN_OK);
                     assert_int_equal(pcanbnn_session_query_codes(s, rb, k, &gb, q, nq), PCANBNN_OK);
                     assert_int_equal(pcanbnn_session_scores(s, sb, n), PCANBNN_OK);
-                    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_EARLY),
+                    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_EARLY),
                                      PCANBNN_OK);
                     assert_int_equal(pcanbnn_session_query_codes(s, re, k, &ge, q, nq), PCANBNN_OK);
-                    assert_int_equal(pcanbnn_session_get_option(s, PCANBNN_SESSION_LAST_PATH, &path), PCANBNN_OK);
+                    assert_int_equal(pcanbnn_session_get_option(s, PCANBNN_SESSION_OPT_LAST_PATH, &path), PCANBNN_OK);
                     early += k == 1 && path == PCANBNN_SEARCH_EARLY;
                     total += k == 1;
                     assert_int_equal(gb, ge);
@@ -328,8 +328,8 @@ static void test_batch(void **state)
             if (paths[p] == PCANBNN_SEARCH_EARLY && r) continue; /* exact scores only */
             for (int ses = 0; ses < 2; ses++) {
                 pcanbnn_session_t *x = ses ? t : s;
-                assert_int_equal(pcanbnn_session_set_option(x, PCANBNN_SESSION_SEARCH, paths[p]), PCANBNN_OK);
-                assert_int_equal(pcanbnn_session_set_option(x, PCANBNN_SESSION_PROBE_RADIUS, radii[r]), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(x, PCANBNN_SESSION_OPT_SEARCH, paths[p]), PCANBNN_OK);
+                assert_int_equal(pcanbnn_session_set_option(x, PCANBNN_SESSION_OPT_PROBE_RADIUS, radii[r]), PCANBNN_OK);
             }
             assert_int_equal(pcanbnn_session_query_codes_batch(s, rb, K, nb, codes, q_off, NQ, rank_images, ranks),
                              PCANBNN_OK);
@@ -400,8 +400,8 @@ static void test_ties(void **state)
     size_t got;
     static const pcanbnn_search_t paths[] = {PCANBNN_SEARCH_BRUTE, PCANBNN_SEARCH_INVERTED};
     for (int p = 0; p < 2; p++) {
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, paths[p]), PCANBNN_OK);
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_TIES, PCANBNN_TIES_EXPECTED), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, paths[p]), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_TIES, PCANBNN_TIES_EXPECTED), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_query_codes(s, res, 99, &got, q, 3), PCANBNN_OK);
         assert_int_equal(got, 99);
         for (size_t i = 0; i < got; i++) {
@@ -410,10 +410,10 @@ static void test_ties(void **state)
             assert_int_equal(res[i].image, i); /* ties listed in index order */
         }
         double rk;
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_TIES, PCANBNN_TIES_OPTIMISTIC), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_TIES, PCANBNN_TIES_OPTIMISTIC), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_rank(s, 17, &rk), PCANBNN_OK);
         assert_true(rk == 1.0);
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_TIES, PCANBNN_TIES_PESSIMISTIC), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_TIES, PCANBNN_TIES_PESSIMISTIC), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_rank(s, 17, &rk), PCANBNN_OK);
         assert_true(rk == 99.0);
     }
@@ -485,7 +485,7 @@ static void test_poses_in_results(void **state)
     assert_int_equal(pcanbnn_session_score_vectors(s, &one, &img, 1, &v, 1, 1), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_int_equal(pcanbnn_session_score_codes(s, &one, &img, 1, &big, 1), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_int_equal(pcanbnn_session_score_codes(s, &one, &img, 1, &q, 0), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_KDTREE),
+    assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_KDTREE),
                      PCANBNN_ERR_INVALID_ARGUMENT);
     pcanbnn_session_destroy(s);
     pcanbnn_map_destroy(m);
@@ -537,7 +537,7 @@ static void test_bodf_exact_and_kdtree(void **state)
     for (int t = 0; t < 5; t++) {
         for (int i = 0; i < 5 * 16; i++) q[i] = (float)gauss();
         ref_fscores(ref, g, off, n, q, 5, dim);
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_BRUTE), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_query_vectors(s, res, 10, &got, q, 5, dim), PCANBNN_OK);
         assert_int_equal(got, 10);
         assert_int_equal(pcanbnn_session_scores(s, sc, n), PCANBNN_OK);
@@ -557,20 +557,20 @@ static void test_bodf_exact_and_kdtree(void **state)
         assert_true(res[0].rank == 1.0);
         if (!map_kdtree_provider()) {
             /* core only (no FLANN): the kd-tree is refused, and AUTO searches exactly */
-            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_KDTREE),
+            assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_KDTREE),
                              PCANBNN_ERR_UNSUPPORTED);
             continue;
         }
         /* kd-tree with every vector as a neighbour and unlimited checks: exact */
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_KDTREE), PCANBNN_OK);
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_KNN, off[n]), PCANBNN_OK);
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_CHECKS, 0), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_KDTREE), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_KNN, off[n]), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_CHECKS, 0), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_query_vectors(s, res, 10, &got, q, 5, dim), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_scores(s, sc, n), PCANBNN_OK);
         for (uint32_t j = 0; j < n; j++) assert_true(fabs(sc[j] - ref[j]) <= 1e-3 * (1 + ref[j]));
         assert_int_equal(res[0].image, best);
         /* few neighbours: scores are lower bounds of the exact ones, exact for the images found */
-        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_KNN, 32), PCANBNN_OK);
+        assert_int_equal(pcanbnn_session_set_option(s, PCANBNN_SESSION_OPT_KNN, 32), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_query_vectors(s, res, 10, &got, q, 5, dim), PCANBNN_OK);
         assert_int_equal(pcanbnn_session_scores(s, sc, n), PCANBNN_OK);
         for (uint32_t j = 0; j < n; j++) assert_true(sc[j] <= ref[j] * (1 + 1e-4) + 1e-4);

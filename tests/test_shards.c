@@ -143,8 +143,8 @@ static pcanbnn_map_t *make_map(int kind)
                                         binary ? BITS : DIM),
                      PCANBNN_OK);
     if (kind == 1) {
-        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_INVERTED, 0), PCANBNN_OK);
-        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, 2), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_INVERTED, 0), PCANBNN_OK);
+        assert_int_equal(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_LIBRARY_K, 2), PCANBNN_OK);
         uint32_t lib[64];
         for (int i = 0; i < 64; i++) lib[i] = rnd() & ((1u << BITS) - 1);
         assert_int_equal(pcanbnn_map_set_library(m, lib, 64), PCANBNN_OK);
@@ -234,7 +234,7 @@ static void check_split(int kind)
         }
         for (int t = 0; t < 3; t++) {
             pcanbnn_ties_t ties = (pcanbnn_ties_t)t;
-            assert_int_equal(pcanbnn_session_set_option(ref, PCANBNN_SESSION_TIES, ties), PCANBNN_OK);
+            assert_int_equal(pcanbnn_session_set_option(ref, PCANBNN_SESSION_OPT_TIES, ties), PCANBNN_OK);
             for (int qi = 0; qi < 20; qi++) {
                 uint32_t q[8];
                 float qv[8 * DIM];

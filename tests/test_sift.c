@@ -201,10 +201,10 @@ static void test_matching_modes(void **state)
     pcanbnn_vfc_options_t *o = NULL;
     double v = -1;
     assert_int_equal(pcanbnn_vfc_options_create(&o), PCANBNN_OK);
-    assert_int_equal(pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_MATCHING, &v), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_MATCHING, &v), PCANBNN_OK);
     assert_true(v == PCANBNN_MATCHING_UNIQUE);
-    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_MATCHING, 3), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_MATCHING, PCANBNN_MATCHING_MUTUAL), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_MATCHING, 3), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_MATCHING, PCANBNN_MATCHING_MUTUAL), PCANBNN_OK);
     assert_string_equal(pcanbnn_vfc_option_name(PCANBNN_VFC_OPT_MATCHING), "matching");
     pcanbnn_vfc_options_destroy(o);
 }
@@ -315,7 +315,7 @@ static void test_overlap_shifted_pair(void **state)
     const pcanbnn_verify_t ver[] = {PCANBNN_VERIFY_VFC, PCANBNN_VERIFY_RANSAC, PCANBNN_VERIFY_NONE};
     size_t putative = 0;
     for (int v = 0; v < 3; v++) {
-        assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_VERIFY, ver[v]), PCANBNN_OK);
+        assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_VERIFY, ver[v]), PCANBNN_OK);
         pcanbnn_vfc_result_t *r = NULL;
         assert_int_equal(pcanbnn_overlap(&r, cache, o, path_a, path_b), PCANBNN_OK);
         const double *x1, *x2;
@@ -361,7 +361,7 @@ static void test_overlap_shifted_pair(void **state)
     assert_true(nk > 200);
 
     /* the same pair without a cache gives the same overlap */
-    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_VFC), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_VFC), PCANBNN_OK);
     pcanbnn_vfc_result_t *r1 = NULL, *r2 = NULL;
     assert_int_equal(pcanbnn_overlap(&r1, cache, o, path_a, path_b), PCANBNN_OK);
     assert_int_equal(pcanbnn_overlap(&r2, NULL, o, path_a, path_b), PCANBNN_OK);

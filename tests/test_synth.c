@@ -391,9 +391,15 @@ static void test_options(void **state)
     closedir(d);
     (void)p;
     pcanbnn_synth_preset_t pr;
-    assert_int_equal(pcanbnn_synth_preset_parse(&pr, "medium"), 0);
+    assert_int_equal(pcanbnn_synth_preset_from_name(&pr, "medium"), 0);
     assert_int_equal(pr, PCANBNN_SYNTH_MEDIUM);
-    assert_int_equal(pcanbnn_synth_preset_parse(&pr, "huge"), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_synth_preset_from_name(&pr, "huge"), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_string_equal(pcanbnn_synth_preset_name(PCANBNN_SYNTH_PAPER), "paper");
+    assert_null(pcanbnn_synth_preset_name((pcanbnn_synth_preset_t)3));
+    pcanbnn_synth_repetition_t rep;
+    assert_int_equal(pcanbnn_synth_repetition_from_name(&rep, "high"), PCANBNN_OK);
+    assert_int_equal(rep, PCANBNN_SYNTH_REPETITION_HIGH);
+    assert_string_equal(pcanbnn_synth_repetition_name(PCANBNN_SYNTH_REPETITION_LOW), "low");
     pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_PAPER);
     assert_true(o.views_per_path >= 600 && o.width == 640 && o.height == 480 && fabs(o.fov_deg - 40) < 1e-12);
     pcanbnn_synth_options_init(&o, PCANBNN_SYNTH_MEDIUM);

@@ -295,7 +295,7 @@ static void test_rerank(void **state)
         memcpy(r, res, sizeof r);
         pcanbnn_vfc_options_t *o;
         assert_int_equal(pcanbnn_vfc_options_create(&o), PCANBNN_OK);
-        assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_VERIFY, verify), PCANBNN_OK);
+        assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_VERIFY, verify), PCANBNN_OK);
         assert_int_equal(pcanbnn_rerank(r, 5, 4, qk, st, o, 2, ver), PCANBNN_OK);
         print_message("verify %d: images %u %u %u %u %u, inliers %u %u %u %u\n", verify, r[0].image, r[1].image,
                       r[2].image, r[3].image, r[4].image, ver[0].inliers, ver[1].inliers, ver[2].inliers,

@@ -76,7 +76,7 @@ static pcanbnn_vfc_options_t *opts_method(pcanbnn_vfc_method_t m)
 {
     pcanbnn_vfc_options_t *o;
     assert_int_equal(pcanbnn_vfc_options_create(&o), PCANBNN_OK);
-    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_METHOD, m), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_METHOD, m), PCANBNN_OK);
     return o;
 }
 
@@ -165,7 +165,7 @@ static void test_sparse_equals_full_run(void **state)
     int truth[N];
     make_matches(N, 0.4, 1.0, x1, x2, truth);
     pcanbnn_vfc_options_t *of = opts_method(PCANBNN_VFC_FULL), *os = opts_method(PCANBNN_VFC_SPARSE);
-    assert_int_equal(pcanbnn_vfc_options_set(of, PCANBNN_VFC_OPT_STAGES, 1), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_set_option(of, PCANBNN_VFC_OPT_STAGES, 1), PCANBNN_OK);
     assert_int_equal(pcanbnn_vfc_options_set_control_points(os, x1, N), PCANBNN_OK);
     pcanbnn_vfc_result_t *rf = run(of, x1, x2, N), *rsp = run(os, x1, x2, N);
     const double *pf = pcanbnn_vfc_result_posteriors(rf), *ps = pcanbnn_vfc_result_posteriors(rsp);
@@ -428,9 +428,9 @@ static void test_iteration_cap(void **state)
         assert_true(methods[mi] == PCANBNN_VFC_SPARSE ? b == 0 : b >= 1);
         pcanbnn_vfc_result_destroy(r);
         /* ecr = 0 keeps it going until the cap */
-        assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_ECR, 0), PCANBNN_OK);
+        assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_ECR, 0), PCANBNN_OK);
         for (int cap = 1; cap <= 12; cap += 11) {
-            assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_MAX_ITER, cap), PCANBNN_OK);
+            assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_MAX_ITER, cap), PCANBNN_OK);
             r = run(o, x1, x2, N);
             pcanbnn_vfc_result_iterations(r, &a, &b);
             assert_true(a <= (unsigned)cap - 1 && b <= (unsigned)cap - 1);
@@ -505,21 +505,38 @@ static void test_options(void **state)
                 {PCANBNN_VFC_OPT_MIN_P, 1e-5}, {PCANBNN_VFC_OPT_CTRL_POINTS, 16}, {PCANBNN_VFC_OPT_RATIO, 1.5},
                 {PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_VFC}, {PCANBNN_VFC_OPT_RANK, 0}};
     for (size_t i = 0; i < sizeof defs / sizeof defs[0]; i++) {
-        assert_int_equal(pcanbnn_vfc_options_get(o, defs[i].k, &v), PCANBNN_OK);
+        assert_int_equal(pcanbnn_vfc_get_option(o, defs[i].k, &v), PCANBNN_OK);
         assert_true(v == defs[i].v);
-        assert_int_equal(pcanbnn_vfc_option_bounds(defs[i].k, &lo, &hi), PCANBNN_OK);
+        assert_int_equal(pcanbnn_vfc_option_bounds(o, defs[i].k, &lo, &hi), PCANBNN_OK);
         assert_true(lo <= v && v <= hi);
         assert_non_null(pcanbnn_vfc_option_name(defs[i].k));
     }
-    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_BETA, -1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_BETA, -1), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_non_null(strstr(pcanbnn_last_error(), "beta"));
-    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_CTRL_POINTS, 2.5), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_METHOD, 3), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_vfc_options_set(o, (pcanbnn_vfc_option_t)999, 1), PCANBNN_ERR_INVALID_ARGUMENT);
-    assert_int_equal(pcanbnn_vfc_options_set(o, PCANBNN_VFC_OPT_BETA, 0.2), PCANBNN_OK);
-    assert_int_equal(pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_BETA, &v), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_CTRL_POINTS, 2.5), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_METHOD, 3), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_vfc_set_option(o, (pcanbnn_vfc_option_t)999, 1), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_BETA, 0.2), PCANBNN_OK);
+    assert_int_equal(pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_BETA, &v), PCANBNN_OK);
     assert_true(v == 0.2);
     assert_null(pcanbnn_vfc_option_name((pcanbnn_vfc_option_t)999));
+    assert_int_equal(pcanbnn_vfc_option_bounds(NULL, PCANBNN_VFC_OPT_SEED, &lo, &hi), PCANBNN_OK);
+    assert_true(lo == 0 && hi == 9007199254740992.0); /* bounds within ±2^53 */
+    /* text <-> enum pairs of the vfc section */
+    pcanbnn_vfc_method_t vm;
+    pcanbnn_verify_t vv;
+    pcanbnn_matching_t mm;
+    assert_int_equal(pcanbnn_vfc_method_from_name(&vm, "fast"), PCANBNN_OK);
+    assert_int_equal(vm, PCANBNN_VFC_FAST);
+    assert_string_equal(pcanbnn_vfc_method_name(PCANBNN_VFC_FULL), "full");
+    assert_int_equal(pcanbnn_verify_from_name(&vv, "ransac"), PCANBNN_OK);
+    assert_int_equal(vv, PCANBNN_VERIFY_RANSAC);
+    assert_string_equal(pcanbnn_verify_name(PCANBNN_VERIFY_NONE), "none");
+    assert_int_equal(pcanbnn_matching_from_name(&mm, "mutual"), PCANBNN_OK);
+    assert_int_equal(mm, PCANBNN_MATCHING_MUTUAL);
+    assert_int_equal(pcanbnn_matching_from_name(&mm, "nearest"), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "ratio, unique or mutual"));
+    assert_null(pcanbnn_matching_name((pcanbnn_matching_t)3));
     assert_int_equal(pcanbnn_vfc_options_set_control_points(o, NULL, 3), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_int_equal(pcanbnn_vfc_options_set_control_points(o, NULL, 0), PCANBNN_OK);
     pcanbnn_vfc_options_destroy(o);

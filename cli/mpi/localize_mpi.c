@@ -107,9 +107,9 @@ int cli_mpi_localize(int argc, char **argv)
     }
     /* local set-up; agreed before the queries start */
     char err[600] = "";
-    if ((st = pcanbnn_mpi_set_option(mm, PCANBNN_SESSION_SEARCH, search_i)) ||
-        (probe >= 0 && (st = pcanbnn_mpi_set_option(mm, PCANBNN_SESSION_PROBE_RADIUS, probe))) ||
-        (st = pcanbnn_mpi_set_option(mm, PCANBNN_SESSION_TIES, ties_i)))
+    if ((st = pcanbnn_mpi_set_option(mm, PCANBNN_SESSION_OPT_SEARCH, search_i)) ||
+        (probe >= 0 && (st = pcanbnn_mpi_set_option(mm, PCANBNN_SESSION_OPT_PROBE_RADIUS, probe))) ||
+        (st = pcanbnn_mpi_set_option(mm, PCANBNN_SESSION_OPT_TIES, ties_i)))
         snprintf(err, sizeof err, "session options: %s", pcanbnn_mpi_last_error());
     if (!st && codec_path && (st = pcanbnn_codec_load(&codec, ctx, codec_path)))
         snprintf(err, sizeof err, "--codec: %s", pcanbnn_last_error());

@@ -17,6 +17,24 @@
  *  - Threading: a context and the objects made from it may be used from several threads; calls on one context
  *    are serialised internally. Read-only objects (a built map) are shareable; scratch objects (sessions) are
  *    per thread. The library never changes OpenMP's global state.
+ *  - Options (one convention for every configurable object: context, parts, model, map, session, vfc):
+ *      pcanbnn_<object>_set_option(obj, key, double value)
+ *      pcanbnn_<object>_get_option(obj, key, double *value)
+ *      pcanbnn_<object>_option_bounds(obj, key, double *min_value, double *max_value)
+ *      const char *pcanbnn_<object>_option_name(key)   (lower-case, as the CLI spells it; NULL if unknown)
+ *    Keys are pcanbnn_<object>_option_t values PCANBNN_<OBJECT>_OPT_<NAME> with pinned numbers. Values are
+ *    doubles for every key; a key documented as [integer] refuses a non-integral value, every key refuses a
+ *    non-finite one or one outside its bounds (PCANBNN_ERR_INVALID_ARGUMENT naming the object, the key and the
+ *    range). Enum-valued keys take the enum's number. Bounds are closed, within ±2^53 (so every integer in them
+ *    is exact). _option_bounds takes the object first everywhere: where bounds depend on the instance (a map's
+ *    radius is bounded by its bits) they are that instance's; obj may be NULL, giving the widest bounds any
+ *    instance accepts.
+ *  - Names of enum values: one pair per enum, pcanbnn_<enum>_from_name(&out, name) (PCANBNN_ERR_INVALID_ARGUMENT
+ *    naming the text and the accepted names) and const char *pcanbnn_<enum>_name(value) (static; NULL for a
+ *    value outside the enum).
+ *  - Struct options (pcanbnn_<job>_options_t, filled by pcanbnn_<job>_options_init) only for one-shot jobs (eval,
+ *    recall, synth): a field left 0 (or NULL) always means its documented default.
+ *  - Poses: one type, pcanbnn_pose_t, for dataset views, map images and results.
  *
  * Sections below are owned by modules; each is delimited by "section:" / "end:" comments.
  */
@@ -46,11 +64,11 @@ extern "C" {
 
 /** Version of this header. The library's run-time version is pcanbnn_version_number(). */
 #define PCANBNN_VERSION_MAJOR 0
-#define PCANBNN_VERSION_MINOR 1
+#define PCANBNN_VERSION_MINOR 2
 #define PCANBNN_VERSION_PATCH 0
 #define PCANBNN_VERSION_NUMBER \
     (PCANBNN_VERSION_MAJOR * 10000 + PCANBNN_VERSION_MINOR * 100 + PCANBNN_VERSION_PATCH)
-#define PCANBNN_VERSION_STRING "0.1.0"
+#define PCANBNN_VERSION_STRING "0.2.0"
 
 /** Run-time library version, same encoding as PCANBNN_VERSION_NUMBER. */
 PCANBNN_API unsigned pcanbnn_version_number(void);
@@ -114,8 +132,10 @@ typedef enum pcanbnn_backend {
  *  "avx512" (x86-64) or "neon" (aarch64), chosen at run time; PCANBNN_HOST_ISA=portable|avx2|avx512|neon asks for
  *  a lower one (a level the CPU lacks falls back to the best supported, with a warning). */
 PCANBNN_API const char *pcanbnn_host_isa(void);
-/** Static name of a backend: "auto", "opencl", "host". */
+/** Static name of a backend: "auto", "opencl", "host"; NULL for an unknown value. */
 PCANBNN_API const char *pcanbnn_backend_name(pcanbnn_backend_t backend);
+/** Backend from its name (as above). */
+PCANBNN_API pcanbnn_status_t pcanbnn_backend_from_name(pcanbnn_backend_t *out, const char *name);
 
 typedef struct pcanbnn_context pcanbnn_context_t;
 
@@ -133,16 +153,19 @@ PCANBNN_API void pcanbnn_context_destroy(pcanbnn_context_t *ctx);
 /** The backend the context actually uses (OPENCL or HOST, never AUTO). */
 PCANBNN_API pcanbnn_backend_t pcanbnn_context_backend(const pcanbnn_context_t *ctx);
 
-/** Context options, set by key. Keys are pinned; pcanbnn_context_option_bounds gives the valid range. */
-typedef enum pcanbnn_option {
-    PCANBNN_OPT_THREADS = 1 /* host threads for this context's work; 0 = all cores (default) */
-} pcanbnn_option_t;
-PCANBNN_API pcanbnn_status_t pcanbnn_context_set_option(pcanbnn_context_t *ctx, pcanbnn_option_t key,
-                                                        int64_t value);
-PCANBNN_API pcanbnn_status_t pcanbnn_context_get_option(const pcanbnn_context_t *ctx, pcanbnn_option_t key,
-                                                        int64_t *value);
-PCANBNN_API pcanbnn_status_t pcanbnn_context_option_bounds(pcanbnn_option_t key, int64_t *min_value,
-                                                           int64_t *max_value);
+/** Context options (see "Options" at the top). */
+typedef enum pcanbnn_context_option {
+    PCANBNN_CONTEXT_OPT_THREADS = 1 /* [integer 0..1024] host threads for this context's work; 0 = all cores
+                                       (default) */
+} pcanbnn_context_option_t;
+PCANBNN_API pcanbnn_status_t pcanbnn_context_set_option(pcanbnn_context_t *ctx, pcanbnn_context_option_t key,
+                                                        double value);
+PCANBNN_API pcanbnn_status_t pcanbnn_context_get_option(const pcanbnn_context_t *ctx,
+                                                        pcanbnn_context_option_t key, double *value);
+PCANBNN_API pcanbnn_status_t pcanbnn_context_option_bounds(const pcanbnn_context_t *ctx,
+                                                           pcanbnn_context_option_t key, double *min_value,
+                                                           double *max_value);
+PCANBNN_API const char *pcanbnn_context_option_name(pcanbnn_context_option_t key);
 
 /** One OpenCL device as seen by pcanbnn. Plain data, filled by the library. */
 typedef struct pcanbnn_device_info {
@@ -412,7 +435,7 @@ typedef enum pcanbnn_binarizer {
 /** Static name ("itq", "srp", "pcarr", "pcasign"); NULL for an unknown value. */
 PCANBNN_API const char *pcanbnn_binarizer_name(pcanbnn_binarizer_t binarizer);
 /** Binariser from its name (as above). */
-PCANBNN_API pcanbnn_status_t pcanbnn_binarizer_from_name(const char *name, pcanbnn_binarizer_t *out);
+PCANBNN_API pcanbnn_status_t pcanbnn_binarizer_from_name(pcanbnn_binarizer_t *out, const char *name);
 
 typedef struct pcanbnn_codec pcanbnn_codec_t;
 
@@ -468,9 +491,12 @@ typedef enum pcanbnn_method {
     PCANBNN_METHOD_BODF = 5  /* [dim] up to 32 PCA vectors per image, NBNN with squared L2 */
 } pcanbnn_method_t;
 
-/** Parse a method name: "bin12", "bodw20", "pca256", "dcnn" (param 0: dimension from the data), "bodf" (param 0)
- *  or "bodf128". */
-PCANBNN_API pcanbnn_status_t pcanbnn_method_parse(const char *name, pcanbnn_method_t *method, unsigned *param);
+/** Method and its parameter from a method name: "bin12", "bodw20", "pca256", "dcnn" (param 0: dimension from the
+ *  data), "bodf" (param 0) or "bodf128". A method's text carries its parameter, so this pair's other half is
+ *  pcanbnn_method_format; pcanbnn_method_name gives the family alone. */
+PCANBNN_API pcanbnn_status_t pcanbnn_method_from_name(pcanbnn_method_t *out, unsigned *param, const char *name);
+/** Static name of a method's family ("bin", "bodw", "dcnn", "pca", "bodf"); NULL for an unknown value. */
+PCANBNN_API const char *pcanbnn_method_name(pcanbnn_method_t method);
 /** Write the name of (method, param) into buf (NUL-terminated, truncated to size). */
 PCANBNN_API pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsigned param, char *buf,
                                                    size_t size);
@@ -491,23 +517,27 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_create(pcanbnn_map_t 
                                                                  pcanbnn_method_t method, unsigned param);
 PCANBNN_API void pcanbnn_map_destroy(pcanbnn_map_t *map);
 
-/** Map options, set by key while the map is still empty (PCANBNN_MAP_INVERTED may be changed at any time). */
+/** Map options (the convention at the top), set while the map is still empty (PCANBNN_MAP_OPT_INVERTED may be
+ *  changed at any time). Bounds depend on the map (its method and bits); with map NULL, the widest. */
 typedef enum pcanbnn_map_option {
-    PCANBNN_MAP_RADIUS = 1,     /* full-library place classes: Hamming-ball radius r, 0..bits (default 0) */
-    PCANBNN_MAP_CLASS_SIZE = 2, /* N^p library codes per database code (partial balls, §3.3); 0 = ball of r */
-    PCANBNN_MAP_LIBRARY_K = 3,  /* experience library: k nearest library codes per database code (default 1) */
-    PCANBNN_MAP_INVERTED = 4    /* 1: keep an inverted file over the class codes (bits ≤ 24), 0: none.
-                                   Default 1 for bits ≤ 24 */
+    PCANBNN_MAP_OPT_RADIUS = 1,     /* [integer 0..bits] full-library place classes: Hamming-ball radius r
+                                       (default 0) */
+    PCANBNN_MAP_OPT_CLASS_SIZE = 2, /* [integer 0..min(2^bits, 65536)] N^p library codes per database code
+                                       (partial balls, §3.3); 0 = ball of r */
+    PCANBNN_MAP_OPT_LIBRARY_K = 3,  /* [integer 1..1024] experience library: k nearest library codes per database
+                                       code (default 1) */
+    PCANBNN_MAP_OPT_INVERTED = 4    /* [integer 0..1] 1: keep an inverted file over the class codes (bits ≤ 24),
+                                       0: none. Default 1 for bits ≤ 24 */
 } pcanbnn_map_option_t;
-PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, int64_t value);
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, double value);
 PCANBNN_API pcanbnn_status_t pcanbnn_map_get_option(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
-                                                    int64_t *value);
-/** Valid range of an option for this map (e.g. the radius is bounded by its bits). */
+                                                    double *value);
 PCANBNN_API pcanbnn_status_t pcanbnn_map_option_bounds(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
-                                                       int64_t *min_value, int64_t *max_value);
+                                                       double *min_value, double *max_value);
+PCANBNN_API const char *pcanbnn_map_option_name(pcanbnn_map_option_t key);
 
 /** Use an experience library instead of the full library of all 2^b codes: each database code's place class is
- *  then its k (PCANBNN_MAP_LIBRARY_K) nearest library codes by exact Hamming distance (ties: lower library
+ *  then its k (PCANBNN_MAP_OPT_LIBRARY_K) nearest library codes by exact Hamming distance (ties: lower library
  *  index first), and C_j is the union over the image's codes. codes: n_codes codes (copied, same bits as the map).
  *  Only on an empty binary map. */
 PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const uint32_t *codes, size_t n_codes);
@@ -622,16 +652,26 @@ typedef enum pcanbnn_ties {
     PCANBNN_TIES_PESSIMISTIC = 2 /* #better + #equal (including self) */
 } pcanbnn_ties_t;
 
-/** Session options, set by key; pcanbnn_session_option_bounds gives the valid range. */
+/** Static name of a search path ("auto", "brute", "inverted", "kdtree", "early") and of a tie rule ("expected",
+ *  "optimistic", "pessimistic"); NULL for an unknown value. */
+PCANBNN_API const char *pcanbnn_search_name(pcanbnn_search_t search);
+PCANBNN_API pcanbnn_status_t pcanbnn_search_from_name(pcanbnn_search_t *out, const char *name);
+PCANBNN_API const char *pcanbnn_ties_name(pcanbnn_ties_t ties);
+PCANBNN_API pcanbnn_status_t pcanbnn_ties_from_name(pcanbnn_ties_t *out, const char *name);
+
+/** Session options (the convention at the top). Bounds depend on the session's map (the probe radius on its
+ *  bits); with session NULL, the widest. */
 typedef enum pcanbnn_session_option {
-    PCANBNN_SESSION_SEARCH = 1,       /* pcanbnn_search_t */
-    PCANBNN_SESSION_PROBE_RADIUS = 2, /* R: per-code minima are exact up to R and capped at R + 1 above (on every
-                                         path, so that all paths agree); default = bits (exact) */
-    PCANBNN_SESSION_TIES = 3,         /* pcanbnn_ties_t */
-    PCANBNN_SESSION_KNN = 4,          /* kd-tree path: neighbours per query vector (default 64); images not among
-                                         them get the k-th distance (a lower bound) */
-    PCANBNN_SESSION_CHECKS = 5,       /* kd-tree path: leaves checked per search (default 256; 0: all, exact) */
-    PCANBNN_SESSION_LAST_PATH = 6     /* read only: the pcanbnn_search_t the last query used */
+    PCANBNN_SESSION_OPT_SEARCH = 1,       /* [integer 0..4] pcanbnn_search_t */
+    PCANBNN_SESSION_OPT_PROBE_RADIUS = 2, /* [integer 0..bits] R: per-code minima are exact up to R and capped at
+                                             R + 1 above (on every path, so that all paths agree); default = bits
+                                             (exact) */
+    PCANBNN_SESSION_OPT_TIES = 3,         /* [integer 0..2] pcanbnn_ties_t */
+    PCANBNN_SESSION_OPT_KNN = 4,          /* [integer 1..65536] kd-tree path: neighbours per query vector (default
+                                             64); images not among them get the k-th distance (a lower bound) */
+    PCANBNN_SESSION_OPT_CHECKS = 5,       /* [integer 0..2^24] kd-tree path: leaves checked per search (default
+                                             256; 0: all, exact) */
+    PCANBNN_SESSION_OPT_LAST_PATH = 6     /* [integer 0..4] read only: the pcanbnn_search_t the last query used */
 } pcanbnn_session_option_t;
 
 /** A session holds one thread's scratch for querying one map (read only, shared). The map must outlive the
@@ -640,12 +680,13 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_create(pcanbnn_se
                                                                      const pcanbnn_map_t *map);
 PCANBNN_API void pcanbnn_session_destroy(pcanbnn_session_t *session);
 PCANBNN_API pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *session, pcanbnn_session_option_t key,
-                                                        int64_t value);
+                                                        double value);
 PCANBNN_API pcanbnn_status_t pcanbnn_session_get_option(const pcanbnn_session_t *session,
-                                                        pcanbnn_session_option_t key, int64_t *value);
+                                                        pcanbnn_session_option_t key, double *value);
 PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session_t *session,
-                                                           pcanbnn_session_option_t key, int64_t *min_value,
-                                                           int64_t *max_value);
+                                                           pcanbnn_session_option_t key, double *min_value,
+                                                           double *max_value);
+PCANBNN_API const char *pcanbnn_session_option_name(pcanbnn_session_option_t key);
 
 /** One ranked result. Plain data. */
 typedef struct pcanbnn_result {

@@ -44,7 +44,7 @@ PCANBNN_API void pcanbnn_mpi_map_local(const pcanbnn_mpi_map_t *mm, size_t *shar
 /** Set a session option (search path, probe radius, tie rule) on this rank's sessions: call on every rank with
  *  the same values. */
 PCANBNN_API pcanbnn_status_t pcanbnn_mpi_set_option(pcanbnn_mpi_map_t *mm, pcanbnn_session_option_t key,
-                                                    int64_t value);
+                                                    double value);
 
 /** Collective: one query, read on rank 0 and broadcast (the arguments of the other ranks are ignored, except
  *  codec: each rank's own, NULL for the shards' embedded codec); each rank scores its shards, the global top-k

@@ -144,7 +144,7 @@ class Context(_Handle):
         _check(lib.pcanbnn_context_create(out, _BACKENDS[backend], dev), "Context")
         super().__init__(out[0], lib.pcanbnn_context_destroy)
         if threads:
-            _check(lib.pcanbnn_context_set_option(self.ptr, lib.PCANBNN_OPT_THREADS, int(threads)), "threads")
+            _check(lib.pcanbnn_context_set_option(self.ptr, lib.PCANBNN_CONTEXT_OPT_THREADS, float(threads)), "threads")
 
     @property
     def backend(self):
@@ -248,21 +248,21 @@ class Model(_Handle):
         _check(lib.pcanbnn_model_open(out, ctx.ptr, _path("model", model)), "Model")
         super().__init__(out[0], lib.pcanbnn_model_destroy, ctx)
         pf = ffi.new("pcanbnn_part_features_t *")
-        _check(lib.pcanbnn_part_features_from_name(part_features.encode(), pf), "part_features")
-        _check(lib.pcanbnn_model_set_option(self.ptr, lib.PCANBNN_MODEL_PART_FEATURES, pf[0]), "part_features")
+        _check(lib.pcanbnn_part_features_from_name(pf, part_features.encode()), "part_features")
+        _check(lib.pcanbnn_model_set_option(self.ptr, lib.PCANBNN_MODEL_OPT_PART_FEATURES, float(pf[0])), "part_features")
         if roi_side:
-            _check(lib.pcanbnn_model_set_option(self.ptr, lib.PCANBNN_MODEL_ROI_SIDE, int(roi_side)), "roi_side")
+            _check(lib.pcanbnn_model_set_option(self.ptr, lib.PCANBNN_MODEL_OPT_ROI_SIDE, float(int(roi_side))), "roi_side")
         self._parts = ffi.NULL
         self.proposer = proposer
         if proposer:
             kind = ffi.new("pcanbnn_proposer_t *")
-            _check(lib.pcanbnn_proposer_from_name(proposer.encode(), kind), "proposer")
+            _check(lib.pcanbnn_proposer_from_name(kind, proposer.encode()), "proposer")
             pp = ffi.new("pcanbnn_parts_t **")
             _check(lib.pcanbnn_parts_create(pp, kind[0], ffi.NULL), "proposer")
             self._parts = pp[0]
             self._parts_fin = weakref.finalize(self, lib.pcanbnn_parts_destroy, pp[0])
             if proposal_side is not None:
-                _check(lib.pcanbnn_parts_set_option(self._parts, lib.PCANBNN_PARTS_PROPOSAL_SIDE, int(proposal_side)),
+                _check(lib.pcanbnn_parts_set_option(self._parts, lib.PCANBNN_PARTS_OPT_PROPOSAL_SIDE, float(int(proposal_side))),
                        "proposal_side")
         self._cap = int(lib.pcanbnn_parts_max(self._parts)) if proposer else 1
 
@@ -338,7 +338,7 @@ class Codec(_Handle):
         if l2 not in _L2:
             raise ValueError("l2: expected one of %s, got %r" % (sorted(_L2), l2))
         bz = ffi.new("pcanbnn_binarizer_t *")
-        _check(lib.pcanbnn_binarizer_from_name(binarizer.encode(), bz), "binarizer")
+        _check(lib.pcanbnn_binarizer_from_name(bz, binarizer.encode()), "binarizer")
         out = ffi.new("pcanbnn_codec_t **")
         _check(lib.pcanbnn_codec_train(out, ctx.ptr, _buf("float", X), X.shape[0], X.shape[1], int(pca_dims),
                                        int(bits), bz[0], int(seed), _L2[l2]), "Codec.train")
@@ -403,7 +403,7 @@ def _parse_method(name):
     m, p = ffi.new("pcanbnn_method_t *"), ffi.new("unsigned *")
     if not isinstance(name, str):
         raise TypeError("method: expected a name such as 'bodw20', got %s" % type(name).__name__)
-    _check(lib.pcanbnn_method_parse(name.encode(), m, p), "method %r" % name)
+    _check(lib.pcanbnn_method_from_name(m, p, name.encode()), "method %r" % name)
     return int(m[0]), int(p[0])
 
 
@@ -454,7 +454,7 @@ class Map(_Handle):
             _ptr = out[0]
         super().__init__(_ptr, lib.pcanbnn_map_destroy, ctx)
         if inverted is not None:
-            _check(lib.pcanbnn_map_set_option(self.ptr, lib.PCANBNN_MAP_INVERTED, int(bool(inverted))), "inverted")
+            _check(lib.pcanbnn_map_set_option(self.ptr, lib.PCANBNN_MAP_OPT_INVERTED, float(bool(inverted))), "inverted")
 
     @classmethod
     def load(cls, ctx, path):
@@ -603,7 +603,7 @@ class Session(_Handle):
         self.codec = codec if codec is not None else map.codec()
         if search not in _SEARCH:
             raise ValueError("search: expected one of %s, got %r" % (sorted(_SEARCH), search))
-        _check(lib.pcanbnn_session_set_option(self.ptr, lib.PCANBNN_SESSION_SEARCH, _SEARCH[search]), "search")
+        _check(lib.pcanbnn_session_set_option(self.ptr, lib.PCANBNN_SESSION_OPT_SEARCH, float(_SEARCH[search])), "search")
         self._info = map.info()
 
     def _one(self, x, k, res, got):
@@ -672,9 +672,9 @@ def overlap(a, b, verify="vfc", max_keypoints=0):
     o = ffi.new("pcanbnn_vfc_options_t **")
     _check(lib.pcanbnn_vfc_options_create(o), "overlap")
     opts = ffi.gc(o[0], lib.pcanbnn_vfc_options_destroy)
-    _check(lib.pcanbnn_vfc_options_set(opts, lib.PCANBNN_VFC_OPT_VERIFY, _VERIFY[verify]), "verify")
+    _check(lib.pcanbnn_vfc_set_option(opts, lib.PCANBNN_VFC_OPT_VERIFY, _VERIFY[verify]), "verify")
     if max_keypoints:
-        _check(lib.pcanbnn_vfc_options_set(opts, lib.PCANBNN_VFC_OPT_MAX_KEYPOINTS, max_keypoints), "max_keypoints")
+        _check(lib.pcanbnn_vfc_set_option(opts, lib.PCANBNN_VFC_OPT_MAX_KEYPOINTS, max_keypoints), "max_keypoints")
     r = ffi.new("pcanbnn_vfc_result_t **")
     _check(lib.pcanbnn_overlap(r, ffi.NULL, opts, _path("a", a), _path("b", b)), "overlap")
     res = ffi.gc(r[0], lib.pcanbnn_vfc_result_destroy)
@@ -690,7 +690,7 @@ def overlap(a, b, verify="vfc", max_keypoints=0):
 def synth(out_dir, preset="small", seed=1, views_per_path=0, width=0, height=0, threads=0):
     """Render the synthetic campus into out_dir (images/, poses.csv, world.json, overlap.csv); returns out_dir."""
     p = ffi.new("pcanbnn_synth_preset_t *")
-    _check(lib.pcanbnn_synth_preset_parse(p, str(preset).encode()), "preset")
+    _check(lib.pcanbnn_synth_preset_from_name(p, str(preset).encode()), "preset")
     o = ffi.new("pcanbnn_synth_options_t *")
     lib.pcanbnn_synth_options_init(o, p[0])
     o.seed = int(seed)
@@ -717,7 +717,7 @@ def eval(ctx, dataset, out_dir, model="efficientnet-lite0", methods="all", tasks
         o.per_band = per_band
     o.seed = seed
     pf = ffi.new("pcanbnn_part_features_t *")
-    _check(lib.pcanbnn_part_features_from_name(part_features.encode(), pf), "part_features")
+    _check(lib.pcanbnn_part_features_from_name(pf, part_features.encode()), "part_features")
     o.part_features = pf[0]
     out = ffi.new("pcanbnn_eval_t **")
     _check(lib.pcanbnn_eval_run(out, _ctx(ctx).ptr, _path("dataset", dataset), _path("model", model),
@@ -766,7 +766,7 @@ def recall(ctx, database, queries, out_dir, model="efficientnet-lite0", methods=
         keep.append(ffi.new("char[]", _path("features", features)))
         o.features = keep[-1]
     pf = ffi.new("pcanbnn_part_features_t *")
-    _check(lib.pcanbnn_part_features_from_name(part_features.encode(), pf), "part_features")
+    _check(lib.pcanbnn_part_features_from_name(pf, part_features.encode()), "part_features")
     o.part_features = pf[0]
     out = ffi.new("pcanbnn_recall_t **")
     mdl = _path("model", model) if model else ffi.NULL

@@ -41,21 +41,24 @@ typedef enum pcanbnn_backend {
 } pcanbnn_backend_t;
 const char *pcanbnn_host_isa(void);
 const char *pcanbnn_backend_name(pcanbnn_backend_t backend);
+pcanbnn_status_t pcanbnn_backend_from_name(pcanbnn_backend_t *out, const char *name);
 typedef struct pcanbnn_context pcanbnn_context_t;
 pcanbnn_status_t pcanbnn_context_create(pcanbnn_context_t **out,
     pcanbnn_backend_t backend,
     const char *device);
 void pcanbnn_context_destroy(pcanbnn_context_t *ctx);
 pcanbnn_backend_t pcanbnn_context_backend(const pcanbnn_context_t *ctx);
-typedef enum pcanbnn_option {
-    PCANBNN_OPT_THREADS = 1
-} pcanbnn_option_t;
-pcanbnn_status_t pcanbnn_context_set_option(pcanbnn_context_t *ctx, pcanbnn_option_t key,
-    int64_t value);
-pcanbnn_status_t pcanbnn_context_get_option(const pcanbnn_context_t *ctx, pcanbnn_option_t key,
-    int64_t *value);
-pcanbnn_status_t pcanbnn_context_option_bounds(pcanbnn_option_t key, int64_t *min_value,
-    int64_t *max_value);
+typedef enum pcanbnn_context_option {
+    PCANBNN_CONTEXT_OPT_THREADS = 1
+} pcanbnn_context_option_t;
+pcanbnn_status_t pcanbnn_context_set_option(pcanbnn_context_t *ctx, pcanbnn_context_option_t key,
+    double value);
+pcanbnn_status_t pcanbnn_context_get_option(const pcanbnn_context_t *ctx,
+    pcanbnn_context_option_t key, double *value);
+pcanbnn_status_t pcanbnn_context_option_bounds(const pcanbnn_context_t *ctx,
+    pcanbnn_context_option_t key, double *min_value,
+    double *max_value);
+const char *pcanbnn_context_option_name(pcanbnn_context_option_t key);
 typedef struct pcanbnn_device_info {
     int platform_index;
     int device_index;
@@ -132,7 +135,7 @@ typedef enum pcanbnn_binarizer {
     PCANBNN_BINARIZER_PCA_SIGN = 3
 } pcanbnn_binarizer_t;
 const char *pcanbnn_binarizer_name(pcanbnn_binarizer_t binarizer);
-pcanbnn_status_t pcanbnn_binarizer_from_name(const char *name, pcanbnn_binarizer_t *out);
+pcanbnn_status_t pcanbnn_binarizer_from_name(pcanbnn_binarizer_t *out, const char *name);
 typedef struct pcanbnn_codec pcanbnn_codec_t;
 pcanbnn_status_t pcanbnn_codec_save(const pcanbnn_codec_t *codec, const char *path);
 pcanbnn_status_t pcanbnn_codec_load(pcanbnn_codec_t **out, pcanbnn_context_t *ctx,
@@ -158,7 +161,8 @@ typedef enum pcanbnn_method {
     PCANBNN_METHOD_PCA = 4,
     PCANBNN_METHOD_BODF = 5
 } pcanbnn_method_t;
-pcanbnn_status_t pcanbnn_method_parse(const char *name, pcanbnn_method_t *method, unsigned *param);
+pcanbnn_status_t pcanbnn_method_from_name(pcanbnn_method_t *out, unsigned *param, const char *name);
+const char *pcanbnn_method_name(pcanbnn_method_t method);
 pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsigned param, char *buf,
     size_t size);
 typedef struct pcanbnn_map_pose {
@@ -172,16 +176,17 @@ pcanbnn_status_t pcanbnn_map_create(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
     pcanbnn_method_t method, unsigned param);
 void pcanbnn_map_destroy(pcanbnn_map_t *map);
 typedef enum pcanbnn_map_option {
-    PCANBNN_MAP_RADIUS = 1,
-    PCANBNN_MAP_CLASS_SIZE = 2,
-    PCANBNN_MAP_LIBRARY_K = 3,
-    PCANBNN_MAP_INVERTED = 4
+    PCANBNN_MAP_OPT_RADIUS = 1,
+    PCANBNN_MAP_OPT_CLASS_SIZE = 2,
+    PCANBNN_MAP_OPT_LIBRARY_K = 3,
+    PCANBNN_MAP_OPT_INVERTED = 4
 } pcanbnn_map_option_t;
-pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, int64_t value);
+pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, double value);
 pcanbnn_status_t pcanbnn_map_get_option(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
-    int64_t *value);
+    double *value);
 pcanbnn_status_t pcanbnn_map_option_bounds(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
-    int64_t *min_value, int64_t *max_value);
+    double *min_value, double *max_value);
+const char *pcanbnn_map_option_name(pcanbnn_map_option_t key);
 pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const uint32_t *codes, size_t n_codes);
 pcanbnn_status_t pcanbnn_map_add_codes(pcanbnn_map_t *map, const uint32_t *codes,
     const uint32_t *off, size_t n_images,
@@ -238,24 +243,29 @@ typedef enum pcanbnn_ties {
     PCANBNN_TIES_OPTIMISTIC = 1,
     PCANBNN_TIES_PESSIMISTIC = 2
 } pcanbnn_ties_t;
+const char *pcanbnn_search_name(pcanbnn_search_t search);
+pcanbnn_status_t pcanbnn_search_from_name(pcanbnn_search_t *out, const char *name);
+const char *pcanbnn_ties_name(pcanbnn_ties_t ties);
+pcanbnn_status_t pcanbnn_ties_from_name(pcanbnn_ties_t *out, const char *name);
 typedef enum pcanbnn_session_option {
-    PCANBNN_SESSION_SEARCH = 1,
-    PCANBNN_SESSION_PROBE_RADIUS = 2,
-    PCANBNN_SESSION_TIES = 3,
-    PCANBNN_SESSION_KNN = 4,
-    PCANBNN_SESSION_CHECKS = 5,
-    PCANBNN_SESSION_LAST_PATH = 6
+    PCANBNN_SESSION_OPT_SEARCH = 1,
+    PCANBNN_SESSION_OPT_PROBE_RADIUS = 2,
+    PCANBNN_SESSION_OPT_TIES = 3,
+    PCANBNN_SESSION_OPT_KNN = 4,
+    PCANBNN_SESSION_OPT_CHECKS = 5,
+    PCANBNN_SESSION_OPT_LAST_PATH = 6
 } pcanbnn_session_option_t;
 pcanbnn_status_t pcanbnn_session_create(pcanbnn_session_t **out,
     const pcanbnn_map_t *map);
 void pcanbnn_session_destroy(pcanbnn_session_t *session);
 pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *session, pcanbnn_session_option_t key,
-    int64_t value);
+    double value);
 pcanbnn_status_t pcanbnn_session_get_option(const pcanbnn_session_t *session,
-    pcanbnn_session_option_t key, int64_t *value);
+    pcanbnn_session_option_t key, double *value);
 pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session_t *session,
-    pcanbnn_session_option_t key, int64_t *min_value,
-    int64_t *max_value);
+    pcanbnn_session_option_t key, double *min_value,
+    double *max_value);
+const char *pcanbnn_session_option_name(pcanbnn_session_option_t key);
 typedef struct pcanbnn_result {
     uint32_t image;
     uint32_t reserved;
@@ -321,8 +331,11 @@ typedef struct pcanbnn_synth_options {
     pcanbnn_synth_repetition_t repetition;
 } pcanbnn_synth_options_t;
 void pcanbnn_synth_options_init(pcanbnn_synth_options_t *opts, pcanbnn_synth_preset_t preset);
-pcanbnn_status_t pcanbnn_synth_preset_parse(pcanbnn_synth_preset_t *out,
+pcanbnn_status_t pcanbnn_synth_preset_from_name(pcanbnn_synth_preset_t *out,
     const char *name);
+const char *pcanbnn_synth_preset_name(pcanbnn_synth_preset_t preset);
+pcanbnn_status_t pcanbnn_synth_repetition_from_name(pcanbnn_synth_repetition_t *out, const char *name);
+const char *pcanbnn_synth_repetition_name(pcanbnn_synth_repetition_t repetition);
 pcanbnn_status_t pcanbnn_synth(const char *out_dir,
     const pcanbnn_synth_options_t *opts);
 typedef struct pcanbnn_synth_world pcanbnn_synth_world_t;
@@ -375,15 +388,21 @@ typedef enum pcanbnn_vfc_option {
     PCANBNN_VFC_OPT_RANSAC_CONFIDENCE = 24,
     PCANBNN_VFC_OPT_MATCHING = 25
 } pcanbnn_vfc_option_t;
+const char *pcanbnn_vfc_method_name(pcanbnn_vfc_method_t method);
+pcanbnn_status_t pcanbnn_vfc_method_from_name(pcanbnn_vfc_method_t *out, const char *name);
+const char *pcanbnn_verify_name(pcanbnn_verify_t verify);
+pcanbnn_status_t pcanbnn_verify_from_name(pcanbnn_verify_t *out, const char *name);
+const char *pcanbnn_matching_name(pcanbnn_matching_t matching);
+pcanbnn_status_t pcanbnn_matching_from_name(pcanbnn_matching_t *out, const char *name);
 typedef struct pcanbnn_vfc_options pcanbnn_vfc_options_t;
 pcanbnn_status_t pcanbnn_vfc_options_create(pcanbnn_vfc_options_t **out);
 void pcanbnn_vfc_options_destroy(pcanbnn_vfc_options_t *opts);
-pcanbnn_status_t pcanbnn_vfc_options_set(pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+pcanbnn_status_t pcanbnn_vfc_set_option(pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
     double value);
-pcanbnn_status_t pcanbnn_vfc_options_get(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+pcanbnn_status_t pcanbnn_vfc_get_option(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
     double *value);
-pcanbnn_status_t pcanbnn_vfc_option_bounds(pcanbnn_vfc_option_t key, double *min_value,
-    double *max_value);
+pcanbnn_status_t pcanbnn_vfc_option_bounds(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+    double *min_value, double *max_value);
 const char *pcanbnn_vfc_option_name(pcanbnn_vfc_option_t key);
 pcanbnn_status_t pcanbnn_vfc_options_set_control_points(pcanbnn_vfc_options_t *opts,
     const double *ctrl, size_t m);
@@ -432,13 +451,13 @@ typedef enum pcanbnn_proposer {
     PCANBNN_PROPOSER_BING = 2
 } pcanbnn_proposer_t;
 typedef enum pcanbnn_parts_option {
-    PCANBNN_PARTS_CANDIDATES = 1,
-    PCANBNN_PARTS_KEEP = 2,
-    PCANBNN_PARTS_ORDER = 3,
-    PCANBNN_PARTS_WHOLE_IMAGE = 4,
-    PCANBNN_PARTS_MIN_BOX_AREA = 5,
-    PCANBNN_PARTS_MAX_ASPECT_X100 = 6,
-    PCANBNN_PARTS_PROPOSAL_SIDE = 7
+    PCANBNN_PARTS_OPT_CANDIDATES = 1,
+    PCANBNN_PARTS_OPT_KEEP = 2,
+    PCANBNN_PARTS_OPT_ORDER = 3,
+    PCANBNN_PARTS_OPT_WHOLE_IMAGE = 4,
+    PCANBNN_PARTS_OPT_MIN_BOX_AREA = 5,
+    PCANBNN_PARTS_OPT_PROPOSAL_SIDE = 7,
+    PCANBNN_PARTS_OPT_MAX_ASPECT = 8
 } pcanbnn_parts_option_t;
 typedef struct pcanbnn_parts pcanbnn_parts_t;
 pcanbnn_status_t pcanbnn_parts_create(pcanbnn_parts_t **out,
@@ -446,11 +465,12 @@ pcanbnn_status_t pcanbnn_parts_create(pcanbnn_parts_t **out,
     const char *model_dir);
 void pcanbnn_parts_destroy(pcanbnn_parts_t *parts);
 pcanbnn_status_t pcanbnn_parts_set_option(pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
-    int64_t value);
+    double value);
 pcanbnn_status_t pcanbnn_parts_get_option(const pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
-    int64_t *value);
-pcanbnn_status_t pcanbnn_parts_option_bounds(pcanbnn_parts_option_t key, int64_t *min_value,
-    int64_t *max_value);
+    double *value);
+pcanbnn_status_t pcanbnn_parts_option_bounds(const pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
+    double *min_value, double *max_value);
+const char *pcanbnn_parts_option_name(pcanbnn_parts_option_t key);
 size_t pcanbnn_parts_max(const pcanbnn_parts_t *parts);
 pcanbnn_status_t pcanbnn_parts_propose(const pcanbnn_parts_t *parts, int32_t *boxes,
     float *scores, size_t capacity, size_t *count,
@@ -461,7 +481,7 @@ pcanbnn_status_t pcanbnn_parts_propose_file(const pcanbnn_parts_t *parts,
     size_t capacity, size_t *count,
     const char *path);
 const char *pcanbnn_proposer_name(pcanbnn_proposer_t proposer);
-pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbnn_proposer_t *out);
+pcanbnn_status_t pcanbnn_proposer_from_name(pcanbnn_proposer_t *out, const char *name);
 void pcanbnn_set_max_image_pixels(uint64_t max_pixels);
 uint64_t pcanbnn_max_image_pixels(void);
 typedef struct pcanbnn_model pcanbnn_model_t;
@@ -470,8 +490,8 @@ typedef enum pcanbnn_part_features {
     PCANBNN_PART_FEATURES_ROI = 1
 } pcanbnn_part_features_t;
 typedef enum pcanbnn_model_option {
-    PCANBNN_MODEL_PART_FEATURES = 1,
-    PCANBNN_MODEL_ROI_SIDE = 2
+    PCANBNN_MODEL_OPT_PART_FEATURES = 1,
+    PCANBNN_MODEL_OPT_ROI_SIDE = 2
 } pcanbnn_model_option_t;
 pcanbnn_status_t pcanbnn_model_open(pcanbnn_model_t **out, pcanbnn_context_t *ctx,
     const char *model);
@@ -480,14 +500,15 @@ const char *pcanbnn_model_name(const pcanbnn_model_t *model);
 size_t pcanbnn_model_dim(const pcanbnn_model_t *model);
 void pcanbnn_model_input_size(const pcanbnn_model_t *model, int *width, int *height);
 pcanbnn_status_t pcanbnn_model_set_option(pcanbnn_model_t *model, pcanbnn_model_option_t key,
-    int64_t value);
+    double value);
 pcanbnn_status_t pcanbnn_model_get_option(const pcanbnn_model_t *model, pcanbnn_model_option_t key,
-    int64_t *value);
-pcanbnn_status_t pcanbnn_model_option_bounds(pcanbnn_model_option_t key, int64_t *min_value,
-    int64_t *max_value);
+    double *value);
+pcanbnn_status_t pcanbnn_model_option_bounds(const pcanbnn_model_t *model, pcanbnn_model_option_t key,
+    double *min_value, double *max_value);
+const char *pcanbnn_model_option_name(pcanbnn_model_option_t key);
 const char *pcanbnn_model_feature_id(const pcanbnn_model_t *model);
 const char *pcanbnn_part_features_name(pcanbnn_part_features_t mode);
-pcanbnn_status_t pcanbnn_part_features_from_name(const char *name, pcanbnn_part_features_t *out);
+pcanbnn_status_t pcanbnn_part_features_from_name(pcanbnn_part_features_t *out, const char *name);
 pcanbnn_status_t pcanbnn_model_features(pcanbnn_model_t *model, float *desc,
     const uint8_t *bgr, int width, int height,
     size_t stride, const int32_t *boxes,
@@ -529,6 +550,15 @@ pcanbnn_status_t pcanbnn_codec_derive(pcanbnn_codec_t **out,
     const pcanbnn_codec_t *base, const float *X,
     size_t n, size_t pca_dims, unsigned bits,
     pcanbnn_binarizer_t binarizer, uint64_t seed);
+typedef enum pcanbnn_pca_l2 {
+    PCANBNN_PCA_L2_DEFAULT = 0,
+    PCANBNN_PCA_L2_BOTH = 1,
+    PCANBNN_PCA_L2_BEFORE = 2,
+    PCANBNN_PCA_L2_AFTER = 3,
+    PCANBNN_PCA_L2_NONE = 4
+} pcanbnn_pca_l2_t;
+const char *pcanbnn_pca_l2_name(pcanbnn_pca_l2_t l2);
+pcanbnn_status_t pcanbnn_pca_l2_from_name(pcanbnn_pca_l2_t *out, const char *name);
 typedef struct pcanbnn_eval_options {
     size_t size;
     const char *methods;
@@ -544,7 +574,7 @@ typedef struct pcanbnn_eval_options {
     pcanbnn_proposer_t proposer;
     pcanbnn_progress_fn progress;
     void *progress_user;
-    unsigned pca_l2;
+    pcanbnn_pca_l2_t pca_l2;
     pcanbnn_part_features_t part_features;
     int roi_side;
     int proposal_side;
@@ -637,7 +667,7 @@ typedef struct pcanbnn_recall_options {
     const char *ground_truth;
     const char *features;
     uint64_t seed;
-    unsigned pca_l2;
+    pcanbnn_pca_l2_t pca_l2;
     pcanbnn_proposer_t proposer;
     pcanbnn_part_features_t part_features;
     int roi_side;

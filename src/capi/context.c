@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/context.h"
+#include "core/option.h"
 #include "host/cpu.h"
 #ifndef PCANBNN_NO_OPENCL
 #include "cl/cl_runtime.h"
@@ -12,14 +13,19 @@
 
 #define MAX_THREADS 1024
 
+static const char *const BACKEND_NAMES[] = {"auto", "opencl", "host"};
+
 PCANBNN_API const char *pcanbnn_backend_name(pcanbnn_backend_t backend)
 {
-    switch (backend) {
-    case PCANBNN_BACKEND_AUTO: return "auto";
-    case PCANBNN_BACKEND_OPENCL: return "opencl";
-    case PCANBNN_BACKEND_HOST: return "host";
-    }
-    return "unknown";
+    return opt_enum_name(BACKEND_NAMES, 3, (int)backend);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_backend_from_name(pcanbnn_backend_t *out, const char *name)
+{
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("backend", BACKEND_NAMES, 3, name, &v);
+    if (!st) *out = (pcanbnn_backend_t)v;
+    return st;
 }
 
 PCANBNN_API const char *pcanbnn_host_isa(void) { return host_cpu_level_name(); }
@@ -83,42 +89,50 @@ PCANBNN_API pcanbnn_backend_t pcanbnn_context_backend(const pcanbnn_context_t *c
     return ctx ? ctx->backend : PCANBNN_BACKEND_HOST;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_context_option_bounds(pcanbnn_option_t key, int64_t *min_value,
-                                                           int64_t *max_value)
+static const opt_key_t CONTEXT_KEYS[] = {
+    {PCANBNN_CONTEXT_OPT_THREADS, "threads", 0, MAX_THREADS, 1},
+};
+#define N_CONTEXT_KEYS (sizeof CONTEXT_KEYS / sizeof CONTEXT_KEYS[0])
+
+PCANBNN_API const char *pcanbnn_context_option_name(pcanbnn_context_option_t key)
 {
-    ARG_CHECK(min_value && max_value, "pcanbnn_context_option_bounds: NULL output");
-    switch (key) {
-    case PCANBNN_OPT_THREADS:
-        *min_value = 0;
-        *max_value = MAX_THREADS;
-        return PCANBNN_OK;
-    }
-    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown context option key %d", (int)key);
+    const opt_key_t *k = opt_find(CONTEXT_KEYS, N_CONTEXT_KEYS, (int)key);
+    return k ? k->name : NULL;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_context_set_option(pcanbnn_context_t *ctx, pcanbnn_option_t key,
-                                                        int64_t value)
+PCANBNN_API pcanbnn_status_t pcanbnn_context_option_bounds(const pcanbnn_context_t *ctx,
+                                                           pcanbnn_context_option_t key, double *min_value,
+                                                           double *max_value)
 {
-    int64_t lo, hi;
+    (void)ctx; /* the same bounds for every context */
+    const opt_key_t *k = opt_find(CONTEXT_KEYS, N_CONTEXT_KEYS, (int)key);
+    if (!k) return opt_unknown("context", (int)key);
+    opt_bounds_out(k->lo, k->hi, min_value, max_value);
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_set_option(pcanbnn_context_t *ctx, pcanbnn_context_option_t key,
+                                                        double value)
+{
     ARG_CHECK(ctx, "pcanbnn_context_set_option: ctx is NULL");
-    pcanbnn_status_t st = pcanbnn_context_option_bounds(key, &lo, &hi);
+    const opt_key_t *k = opt_find(CONTEXT_KEYS, N_CONTEXT_KEYS, (int)key);
+    if (!k) return opt_unknown("context", (int)key);
+    pcanbnn_status_t st = opt_check("context", k, value, k->lo, k->hi);
     if (st) return st;
-    ARG_CHECK(value >= lo && value <= hi, "context option %d: value %lld outside [%lld, %lld]", (int)key,
-              (long long)value, (long long)lo, (long long)hi);
     switch (key) {
-    case PCANBNN_OPT_THREADS: ctx->threads = (int)value; break;
+    case PCANBNN_CONTEXT_OPT_THREADS: ctx->threads = (int)value; break;
     }
     return PCANBNN_OK;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_context_get_option(const pcanbnn_context_t *ctx, pcanbnn_option_t key,
-                                                        int64_t *value)
+PCANBNN_API pcanbnn_status_t pcanbnn_context_get_option(const pcanbnn_context_t *ctx,
+                                                        pcanbnn_context_option_t key, double *value)
 {
     ARG_CHECK(ctx && value, "pcanbnn_context_get_option: NULL argument");
     switch (key) {
-    case PCANBNN_OPT_THREADS: *value = ctx->threads; return PCANBNN_OK;
+    case PCANBNN_CONTEXT_OPT_THREADS: *value = ctx->threads; return PCANBNN_OK;
     }
-    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown context option key %d", (int)key);
+    return opt_unknown("context", (int)key);
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_context_device(const pcanbnn_context_t *ctx, pcanbnn_device_info_t *info)

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "core/option.h"
 #include "cnn/cnn.h"
 #include "core/context.h"
 
@@ -228,17 +229,25 @@ PCANBNN_API void pcanbnn_model_input_size(const pcanbnn_model_t *model, int *wid
     if (height) *height = model ? model->man.input_height : 0;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_model_option_bounds(pcanbnn_model_option_t key, int64_t *min_value,
-                                                         int64_t *max_value)
+static const opt_key_t MODEL_KEYS[] = {
+    {PCANBNN_MODEL_OPT_PART_FEATURES, "part_features", PCANBNN_PART_FEATURES_CROP, PCANBNN_PART_FEATURES_ROI, 1},
+    {PCANBNN_MODEL_OPT_ROI_SIDE, "roi_side", 32, 4096, 1},
+};
+#define N_MODEL_KEYS (sizeof MODEL_KEYS / sizeof MODEL_KEYS[0])
+
+PCANBNN_API const char *pcanbnn_model_option_name(pcanbnn_model_option_t key)
 {
-    int64_t lo, hi;
-    switch (key) {
-    case PCANBNN_MODEL_PART_FEATURES: lo = PCANBNN_PART_FEATURES_CROP; hi = PCANBNN_PART_FEATURES_ROI; break;
-    case PCANBNN_MODEL_ROI_SIDE: lo = 32; hi = 4096; break;
-    default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "model option key %d is unknown", (int)key);
-    }
-    if (min_value) *min_value = lo;
-    if (max_value) *max_value = hi;
+    const opt_key_t *k = opt_find(MODEL_KEYS, N_MODEL_KEYS, (int)key);
+    return k ? k->name : NULL;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_model_option_bounds(const pcanbnn_model_t *model, pcanbnn_model_option_t key,
+                                                         double *min_value, double *max_value)
+{
+    (void)model; /* the same bounds for every model (roi mode's refusal is reported by set_option) */
+    const opt_key_t *k = opt_find(MODEL_KEYS, N_MODEL_KEYS, (int)key);
+    if (!k) return opt_unknown("model", (int)key);
+    opt_bounds_out(k->lo, k->hi, min_value, max_value);
     return PCANBNN_OK;
 }
 
@@ -251,26 +260,26 @@ static void update_feature_id(pcanbnn_model_t *m)
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_model_set_option(pcanbnn_model_t *model, pcanbnn_model_option_t key,
-                                                      int64_t value)
+                                                      double value)
 {
     ARG_CHECK(model, "pcanbnn_model_set_option: model is NULL");
-    int64_t lo, hi;
-    pcanbnn_status_t st = pcanbnn_model_option_bounds(key, &lo, &hi);
+    const opt_key_t *k = opt_find(MODEL_KEYS, N_MODEL_KEYS, (int)key);
+    if (!k) return opt_unknown("model", (int)key);
+    pcanbnn_status_t st = opt_check("model", k, value, k->lo, k->hi);
     if (st) return st;
-    ARG_CHECK(value >= lo && value <= hi, "model option %d: value %lld outside %lld..%lld", (int)key,
-              (long long)value, (long long)lo, (long long)hi);
+    int iv = (int)value;
     pthread_mutex_lock(&model->lock);
     switch (key) {
-    case PCANBNN_MODEL_PART_FEATURES:
-        if (value == PCANBNN_PART_FEATURES_ROI && model->roi_refusal[0]) {
+    case PCANBNN_MODEL_OPT_PART_FEATURES:
+        if (iv == PCANBNN_PART_FEATURES_ROI && model->roi_refusal[0]) {
             st = err_set(PCANBNN_ERR_UNSUPPORTED, "model '%s' cannot compute roi part features: %s", model->man.name,
                          model->roi_refusal);
             break;
         }
-        model->part_mode = (pcanbnn_part_features_t)value;
+        model->part_mode = (pcanbnn_part_features_t)iv;
         break;
-    case PCANBNN_MODEL_ROI_SIDE:
-        model->roi_side = (int)((value + CNN_ROI_ALIGN / 2) / CNN_ROI_ALIGN * CNN_ROI_ALIGN);
+    case PCANBNN_MODEL_OPT_ROI_SIDE:
+        model->roi_side = (iv + CNN_ROI_ALIGN / 2) / CNN_ROI_ALIGN * CNN_ROI_ALIGN;
         break;
     }
     update_feature_id(model);
@@ -279,14 +288,14 @@ PCANBNN_API pcanbnn_status_t pcanbnn_model_set_option(pcanbnn_model_t *model, pc
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_model_get_option(const pcanbnn_model_t *model, pcanbnn_model_option_t key,
-                                                      int64_t *value)
+                                                      double *value)
 {
     ARG_CHECK(model && value, "pcanbnn_model_get_option: model or value is NULL");
     switch (key) {
-    case PCANBNN_MODEL_PART_FEATURES: *value = model->part_mode; return PCANBNN_OK;
-    case PCANBNN_MODEL_ROI_SIDE: *value = model->roi_side; return PCANBNN_OK;
+    case PCANBNN_MODEL_OPT_PART_FEATURES: *value = model->part_mode; return PCANBNN_OK;
+    case PCANBNN_MODEL_OPT_ROI_SIDE: *value = model->roi_side; return PCANBNN_OK;
     }
-    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "model option key %d is unknown", (int)key);
+    return opt_unknown("model", (int)key);
 }
 
 PCANBNN_API const char *pcanbnn_model_feature_id(const pcanbnn_model_t *model)
@@ -294,22 +303,19 @@ PCANBNN_API const char *pcanbnn_model_feature_id(const pcanbnn_model_t *model)
     return model ? model->feature_id : "";
 }
 
+static const char *const PART_FEATURES_NAMES[] = {"crop", "roi"};
+
 PCANBNN_API const char *pcanbnn_part_features_name(pcanbnn_part_features_t mode)
 {
-    switch (mode) {
-    case PCANBNN_PART_FEATURES_CROP: return "crop";
-    case PCANBNN_PART_FEATURES_ROI: return "roi";
-    }
-    return NULL;
+    return opt_enum_name(PART_FEATURES_NAMES, 2, (int)mode);
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_part_features_from_name(const char *name, pcanbnn_part_features_t *out)
+PCANBNN_API pcanbnn_status_t pcanbnn_part_features_from_name(pcanbnn_part_features_t *out, const char *name)
 {
-    ARG_CHECK(name && out, "pcanbnn_part_features_from_name: NULL argument");
-    if (!strcmp(name, "crop")) *out = PCANBNN_PART_FEATURES_CROP;
-    else if (!strcmp(name, "roi")) *out = PCANBNN_PART_FEATURES_ROI;
-    else return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown part features '%s' (expected crop or roi)", name);
-    return PCANBNN_OK;
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("part features", PART_FEATURES_NAMES, 2, name, &v);
+    if (!st) *out = (pcanbnn_part_features_t)v;
+    return st;
 }
 
 /* roi mode for one frame: frame input → trunk map → ROI-align rows → dense */

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "core/option.h"
 
 size_t enc_binarizer_rows(pcanbnn_binarizer_t kind, size_t d, unsigned b)
 {
@@ -17,27 +18,17 @@ size_t enc_binarizer_rows(pcanbnn_binarizer_t kind, size_t d, unsigned b)
     return 0;
 }
 
+static const char *const BINARIZER_NAMES[] = {"itq", "srp", "pcarr", "pcasign"};
+
 PCANBNN_API const char *pcanbnn_binarizer_name(pcanbnn_binarizer_t binarizer)
 {
-    switch (binarizer) {
-    case PCANBNN_BINARIZER_ITQ: return "itq";
-    case PCANBNN_BINARIZER_SRP: return "srp";
-    case PCANBNN_BINARIZER_PCA_RR: return "pcarr";
-    case PCANBNN_BINARIZER_PCA_SIGN: return "pcasign";
-    }
-    return NULL;
+    return opt_enum_name(BINARIZER_NAMES, 4, (int)binarizer);
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_binarizer_from_name(const char *name, pcanbnn_binarizer_t *out)
+PCANBNN_API pcanbnn_status_t pcanbnn_binarizer_from_name(pcanbnn_binarizer_t *out, const char *name)
 {
-    ARG_CHECK(name && out, "pcanbnn_binarizer_from_name: NULL argument");
-    static const pcanbnn_binarizer_t all[] = {PCANBNN_BINARIZER_ITQ, PCANBNN_BINARIZER_SRP, PCANBNN_BINARIZER_PCA_RR,
-                                              PCANBNN_BINARIZER_PCA_SIGN};
-    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
-        if (strcmp(name, pcanbnn_binarizer_name(all[i])) == 0) {
-            *out = all[i];
-            return PCANBNN_OK;
-        }
-    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown binarizer '%s' (expected itq, srp, pcarr or pcasign)",
-                   name);
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("binarizer", BINARIZER_NAMES, 4, name, &v);
+    if (!st) *out = (pcanbnn_binarizer_t)v;
+    return st;
 }

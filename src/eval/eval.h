@@ -26,6 +26,9 @@ extern "C" {
 /* Names of the headline methods, in report order (docs/algorithms.md §6.6). */
 extern const char *const ev_all_methods[11];
 
+/* The PCANBNN_PROJECT_L2_* flags of a pca_l2 option (DEFAULT: both); UINT_MAX for a value outside the enum. */
+unsigned eval_l2_flags(pcanbnn_pca_l2_t l2);
+
 /* A method name "BASE" or "BASE+vfcK" / "BASE+ransacK" / "BASE+noneK" (the top K of BASE re-ranked by
  * verification, K 1..100): *base (a pcanbnn_method_parse name) into buf, *kind, *param of BASE, *verify and *k
  * (0 when not re-ranked). INVALID_ARGUMENT naming the name otherwise. */

@@ -1,5 +1,6 @@
 /* eval_api.c — pcanbnn_eval_run (the stages of eval.h in order) and the accessors of the result. */
 #define _POSIX_C_SOURCE 200809L
+#include <limits.h>
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -9,10 +10,38 @@
 #include <sys/stat.h>
 
 #include "core/error.h"
+#include "core/option.h"
 #include "eval/eval.h"
 
 const char *const ev_all_methods[11] = {"dcnn",   "pca128", "pca256", "pca512", "bin12", "bin16",
                                         "bin20",  "bodw12", "bodw16", "bodw20", "bodf"};
+
+static const char *const PCA_L2_NAMES[] = {NULL, "both", "before", "after", "none"};
+
+PCANBNN_API const char *pcanbnn_pca_l2_name(pcanbnn_pca_l2_t l2)
+{
+    return l2 == PCANBNN_PCA_L2_DEFAULT ? "both" : opt_enum_name(PCA_L2_NAMES, 5, (int)l2);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_pca_l2_from_name(pcanbnn_pca_l2_t *out, const char *name)
+{
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("L2 normalisation", PCA_L2_NAMES, 5, name, &v);
+    if (!st) *out = (pcanbnn_pca_l2_t)v;
+    return st;
+}
+
+unsigned eval_l2_flags(pcanbnn_pca_l2_t l2)
+{
+    switch (l2) {
+    case PCANBNN_PCA_L2_DEFAULT:
+    case PCANBNN_PCA_L2_BOTH: return PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER;
+    case PCANBNN_PCA_L2_BEFORE: return PCANBNN_PROJECT_L2_BEFORE;
+    case PCANBNN_PCA_L2_AFTER: return PCANBNN_PROJECT_L2_AFTER;
+    case PCANBNN_PCA_L2_NONE: return 0;
+    }
+    return UINT_MAX;
+}
 
 PCANBNN_API void pcanbnn_eval_options_init(pcanbnn_eval_options_t *opts)
 {
@@ -28,7 +57,7 @@ PCANBNN_API void pcanbnn_eval_options_init(pcanbnn_eval_options_t *opts)
     opts->seed = 1;
     opts->montage_tasks = 8;
     opts->proposer = PCANBNN_PROPOSER_EDGEBOXES;
-    opts->pca_l2 = PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER;
+    opts->pca_l2 = PCANBNN_PCA_L2_DEFAULT;
 }
 
 void eval_note_missing(pcanbnn_eval_t *ev, const char *fmt, ...)
@@ -224,8 +253,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_eval_run(pcanbnn_eval_t **out, pcanbnn_cont
     ARG_CHECK(o.ties == PCANBNN_TIES_EXPECTED || o.ties == PCANBNN_TIES_OPTIMISTIC ||
                   o.ties == PCANBNN_TIES_PESSIMISTIC,
               "pcanbnn_eval_run: unknown tie rule %d", (int)o.ties);
-    ARG_CHECK((o.pca_l2 & ~(PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER)) == 0,
-              "pcanbnn_eval_run: pca_l2 = 0x%x (flags L2_BEFORE = 1, L2_AFTER = 2)", o.pca_l2);
+    ARG_CHECK(eval_l2_flags(o.pca_l2) != UINT_MAX, "pcanbnn_eval_run: pca_l2 = %d (a pcanbnn_pca_l2_t, 0..4)",
+              (int)o.pca_l2);
     ARG_CHECK(o.part_features == PCANBNN_PART_FEATURES_CROP || o.part_features == PCANBNN_PART_FEATURES_ROI,
               "pcanbnn_eval_run: part_features = %d (crop 0 or roi 1)", (int)o.part_features);
     ARG_CHECK(o.roi_side == 0 || (o.roi_side >= 32 && o.roi_side <= 4096),

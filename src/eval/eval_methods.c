@@ -103,7 +103,7 @@ pcanbnn_status_t ev_method_split(const char *name, char *base, size_t size, pcan
     base[bl] = 0;
     *k = 0;
     *verify = PCANBNN_VERIFY_VFC;
-    pcanbnn_status_t st = pcanbnn_method_parse(base, kind, param);
+    pcanbnn_status_t st = pcanbnn_method_from_name(kind, param, base);
     if (st || !plus) return st;
     static const struct {
         const char *prefix;
@@ -152,8 +152,8 @@ static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_contex
         *why = "the feature model could not be opened";
         return st;
     }
-    if ((st = pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, ev->opts.part_features)) ||
-        (ev->opts.roi_side > 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_ROI_SIDE, ev->opts.roi_side)))) {
+    if ((st = pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_PART_FEATURES, ev->opts.part_features)) ||
+        (ev->opts.roi_side > 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_ROI_SIDE, ev->opts.roi_side)))) {
         *why = "the feature model cannot compute these part features";
         pcanbnn_model_destroy(model);
         return st;
@@ -161,7 +161,7 @@ static pcanbnn_status_t feats_get(feats_t *F, pcanbnn_eval_t *ev, pcanbnn_contex
     if (need_parts) {
         st = pcanbnn_parts_create(&parts, ev->opts.proposer, NULL);
         if (st == PCANBNN_OK && ev->opts.proposal_side)
-            st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_PROPOSAL_SIDE,
+            st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_OPT_PROPOSAL_SIDE,
                                           ev->opts.proposal_side < 0 ? 0 : ev->opts.proposal_side);
         if (st) {
             *why = "the part proposer could not be made";
@@ -504,7 +504,7 @@ static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_c
             return st;
         }
         st = pcanbnn_vfc_options_create(&vopts);
-        if (!st) st = pcanbnn_vfc_options_set(vopts, PCANBNN_VFC_OPT_VERIFY, (double)verify);
+        if (!st) st = pcanbnn_vfc_set_option(vopts, PCANBNN_VFC_OPT_VERIFY, (double)verify);
         rres = malloc(rk * sizeof *rres);
         rver = malloc(rk * sizeof *rver);
         rorder = malloc((ev->tasks.nd ? ev->tasks.nd : 1) * sizeof *rorder);
@@ -524,18 +524,18 @@ static pcanbnn_status_t run_method(ev_method_t *m, pcanbnn_eval_t *ev, pcanbnn_c
     uint32_t *list = NULL;
     size_t *slot = NULL;
     double *got = NULL;
-    st = rep_make(&r, C, ctx, F, kind, param, ev->opts.seed, ev->opts.pca_l2, why);
+    st = rep_make(&r, C, ctx, F, kind, param, ev->opts.seed, eval_l2_flags(ev->opts.pca_l2), why);
     if (st) goto done;
     unsigned map_param = r.binary ? param : (kind == PCANBNN_METHOD_PCA ? param : 0);
     st = pcanbnn_map_create(&map, ctx, kind, map_param);
     /* exact scores of each task's candidates (shortlist queries; the probe radius stays at b, no cap), so no
      * inverted file or kd-tree is built */
-    if (!st && r.binary) st = pcanbnn_map_set_option(map, PCANBNN_MAP_INVERTED, 0);
+    if (!st && r.binary) st = pcanbnn_map_set_option(map, PCANBNN_MAP_OPT_INVERTED, 0);
     if (!st)
         st = r.binary ? pcanbnn_map_add_codes(map, r.codes, r.off, F->n_img, NULL, NULL)
                       : pcanbnn_map_add_vectors(map, r.vecs, r.off, F->n_img, r.dim, NULL, NULL);
     if (!st) st = pcanbnn_session_create(&ses, map);
-    if (!st) st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, PCANBNN_SEARCH_BRUTE);
+    if (!st) st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_OPT_SEARCH, PCANBNN_SEARCH_BRUTE);
     if (st) {
         *why = "the map could not be built";
         goto done;

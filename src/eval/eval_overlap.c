@@ -54,14 +54,14 @@ static char *pair_key(const pcanbnn_eval_t *ev, const char *a, const char *b)
 static void settings_line(char *buf, size_t size, const pcanbnn_vfc_options_t *o)
 {
     double m = 0, ratio = 0, kp = 0, ctrl = 0, th = 0, conf = 0, seed = 0, matching = 0;
-    (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_METHOD, &m);
-    (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_RATIO, &ratio);
-    (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_MATCHING, &matching);
-    (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_MAX_KEYPOINTS, &kp);
-    (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_CTRL_POINTS, &ctrl);
-    (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_RANSAC_THRESHOLD, &th);
-    (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_RANSAC_CONFIDENCE, &conf);
-    (void)pcanbnn_vfc_options_get(o, PCANBNN_VFC_OPT_SEED, &seed);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_METHOD, &m);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_RATIO, &ratio);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_MATCHING, &matching);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_MAX_KEYPOINTS, &kp);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_CTRL_POINTS, &ctrl);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_RANSAC_THRESHOLD, &th);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_RANSAC_CONFIDENCE, &conf);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_SEED, &seed);
     snprintf(buf, size, "%s method=%g ratio=%.15g max_kp=%g ctrl=%g ransac=%.15g/%.15g seed=%g matching=%g",
              CACHE_MAGIC, m, ratio, kp, ctrl, th, conf, seed, matching);
 }
@@ -220,11 +220,11 @@ pcanbnn_status_t eval_overlaps(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
     size_t n_old = 0;
     pcanbnn_status_t st = pcanbnn_vfc_options_create(&vo);
     if (!st) st = pcanbnn_vfc_options_create(&po);
-    if (!st) st = pcanbnn_vfc_options_set(po, PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_NONE);
+    if (!st) st = pcanbnn_vfc_set_option(po, PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_NONE);
     double max_kp = 0, th = 3, conf = 0.99;
-    if (!st) st = pcanbnn_vfc_options_get(vo, PCANBNN_VFC_OPT_MAX_KEYPOINTS, &max_kp);
-    if (!st) st = pcanbnn_vfc_options_get(vo, PCANBNN_VFC_OPT_RANSAC_THRESHOLD, &th);
-    if (!st) st = pcanbnn_vfc_options_get(vo, PCANBNN_VFC_OPT_RANSAC_CONFIDENCE, &conf);
+    if (!st) st = pcanbnn_vfc_get_option(vo, PCANBNN_VFC_OPT_MAX_KEYPOINTS, &max_kp);
+    if (!st) st = pcanbnn_vfc_get_option(vo, PCANBNN_VFC_OPT_RANSAC_THRESHOLD, &th);
+    if (!st) st = pcanbnn_vfc_get_option(vo, PCANBNN_VFC_OPT_RANSAC_CONFIDENCE, &conf);
     if (!st) st = pcanbnn_kpcache_create(&cache, (int)max_kp);
     char settings[512];
     if (!st) {

@@ -86,7 +86,8 @@ static pcanbnn_status_t sb_write(sbuf_t *b, const char *dir, const char *name)
 
 static const char *tie_name(pcanbnn_ties_t t)
 {
-    return t == PCANBNN_TIES_OPTIMISTIC ? "optimistic" : t == PCANBNN_TIES_PESSIMISTIC ? "pessimistic" : "expected";
+    const char *n = pcanbnn_ties_name(t);
+    return n ? n : "expected";
 }
 
 /* ---- overlap bins of the performance-vs-overlap figure ---- */
@@ -443,7 +444,7 @@ static pcanbnn_status_t write_report(const pcanbnn_eval_t *ev, size_t montage_n,
     static const char *const l2[4] = {"none", "descriptors L2-normalised before PCA",
                                       "projections L2-normalised after PCA",
                                       "descriptors L2-normalised before PCA, projections after"};
-    eval_sb_printf(&b, "| PCA | trained on the database features; %s |\n", l2[ev->opts.pca_l2 & 3]);
+    eval_sb_printf(&b, "| PCA | trained on the database features; %s |\n", l2[eval_l2_flags(ev->opts.pca_l2) & 3]);
     eval_sb_printf(&b, "| tie rule | %s rank (CSV/JSON hold all three rules) |\n\n", tie_name(ev->opts.ties));
 
     eval_sb_printf(&b, "## Overlap of the task pairs\n\n");

@@ -6,6 +6,7 @@
  * the ground truth, a per-query CSV and the plots. Ties in the ranking are broken by database order. */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -75,7 +76,7 @@ PCANBNN_API void pcanbnn_recall_options_init(pcanbnn_recall_options_t *opts)
     opts->distance_m = 25.0;
     opts->seed = 1;
     opts->proposer = PCANBNN_PROPOSER_EDGEBOXES;
-    opts->pca_l2 = PCANBNN_PROJECT_L2_BEFORE | PCANBNN_PROJECT_L2_AFTER;
+    opts->pca_l2 = PCANBNN_PCA_L2_DEFAULT;
 }
 
 PCANBNN_API void pcanbnn_recall_destroy(pcanbnn_recall_t *r)
@@ -216,13 +217,13 @@ static pcanbnn_status_t get_features(pcanbnn_features_t **out, const pcanbnn_rec
     pcanbnn_model_t *model = NULL;
     pcanbnn_parts_t *parts = NULL;
     if ((st = pcanbnn_model_open(&model, ctx, model_name))) return st;
-    if ((st = pcanbnn_model_set_option(model, PCANBNN_MODEL_PART_FEATURES, o->part_features)) ||
-        (o->roi_side > 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_ROI_SIDE, o->roi_side))))
+    if ((st = pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_PART_FEATURES, o->part_features)) ||
+        (o->roi_side > 0 && (st = pcanbnn_model_set_option(model, PCANBNN_MODEL_OPT_ROI_SIDE, o->roi_side))))
         goto done;
     if (need_parts(r)) {
         st = pcanbnn_parts_create(&parts, o->proposer, NULL);
         if (!st && o->proposal_side)
-            st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_PROPOSAL_SIDE, o->proposal_side < 0 ? 0 : o->proposal_side);
+            st = pcanbnn_parts_set_option(parts, PCANBNN_PARTS_OPT_PROPOSAL_SIDE, o->proposal_side < 0 ? 0 : o->proposal_side);
         if (st) goto done;
     }
     struct stat sb;
@@ -363,7 +364,7 @@ static pcanbnn_status_t run_method(pcanbnn_recall_t *r, rc_method_t *m, const ru
     pcanbnn_session_t *ses = NULL;
     pcanbnn_result_t *res = NULL;
     if (kind != PCANBNN_METHOD_DCNN &&
-        (st = codec_for(&codec, C, in->ctx, in->R, D, kind, param, in->o->seed, in->o->pca_l2))) {
+        (st = codec_for(&codec, C, in->ctx, in->R, D, kind, param, in->o->seed, eval_l2_flags(in->o->pca_l2)))) {
         *why = "codec training failed";
         return st;
     }
@@ -382,7 +383,7 @@ static pcanbnn_status_t run_method(pcanbnn_recall_t *r, rc_method_t *m, const ru
             goto done;
         }
         if ((st = pcanbnn_vfc_options_create(&vopts)) ||
-            (st = pcanbnn_vfc_options_set(vopts, PCANBNN_VFC_OPT_VERIFY, (double)verify)))
+            (st = pcanbnn_vfc_set_option(vopts, PCANBNN_VFC_OPT_VERIFY, (double)verify)))
             goto done;
     }
     const size_t n_top = r->n_q * r->k;
@@ -553,6 +554,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_recall_run(pcanbnn_recall_t **out, pcanbnn_
     if (!(o.distance_m > 0)) o.distance_m = 25.0;
     if (!o.methods) o.methods = "all";
     if (!o.seed) o.seed = 1;
+    ARG_CHECK(eval_l2_flags(o.pca_l2) != UINT_MAX, "recall: pca_l2 = %d (a pcanbnn_pca_l2_t, 0..4)", (int)o.pca_l2);
     ARG_CHECK(isfinite(o.distance_m) && isfinite(o.heading_deg) && o.heading_deg >= 0 && o.heading_deg <= 180,
               "recall: distance_m must be finite and heading_deg in 0..180");
     ARG_CHECK(database->n > 0, "recall: the database is empty");

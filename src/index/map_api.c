@@ -4,11 +4,12 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "core/option.h"
 #include "index/map.h"
 
-PCANBNN_API pcanbnn_status_t pcanbnn_method_parse(const char *name, pcanbnn_method_t *method, unsigned *param)
+PCANBNN_API pcanbnn_status_t pcanbnn_method_from_name(pcanbnn_method_t *method, unsigned *param, const char *name)
 {
-    ARG_CHECK(name && method && param, "pcanbnn_method_parse: NULL argument");
+    ARG_CHECK(name && method && param, "pcanbnn_method_from_name: NULL argument");
     static const struct {
         const char *prefix;
         pcanbnn_method_t method;
@@ -38,17 +39,22 @@ PCANBNN_API pcanbnn_status_t pcanbnn_method_parse(const char *name, pcanbnn_meth
                    "unknown method '%s' (expected bin<bits>, bodw<bits>, dcnn, pca<dim>, bodf)", name);
 }
 
+PCANBNN_API const char *pcanbnn_method_name(pcanbnn_method_t method)
+{
+    switch (method) {
+    case PCANBNN_METHOD_BIN: return "bin";
+    case PCANBNN_METHOD_BODW: return "bodw";
+    case PCANBNN_METHOD_DCNN: return "dcnn";
+    case PCANBNN_METHOD_PCA: return "pca";
+    case PCANBNN_METHOD_BODF: return "bodf";
+    }
+    return NULL;
+}
+
 PCANBNN_API pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsigned param, char *buf, size_t size)
 {
     ARG_CHECK(buf && size, "pcanbnn_method_format: empty buffer");
-    const char *p = NULL;
-    switch (method) {
-    case PCANBNN_METHOD_BIN: p = "bin"; break;
-    case PCANBNN_METHOD_BODW: p = "bodw"; break;
-    case PCANBNN_METHOD_DCNN: p = "dcnn"; break;
-    case PCANBNN_METHOD_PCA: p = "pca"; break;
-    case PCANBNN_METHOD_BODF: p = "bodf"; break;
-    }
+    const char *p = pcanbnn_method_name(method);
     ARG_CHECK(p, "pcanbnn_method_format: unknown method %d", (int)method);
     if (param && method != PCANBNN_METHOD_DCNN)
         snprintf(buf, size, "%s%u", p, param);
@@ -149,47 +155,58 @@ PCANBNN_API void pcanbnn_map_destroy(pcanbnn_map_t *map)
     free(map);
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_map_option_bounds(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
-                                                       int64_t *min_value, int64_t *max_value)
+/* widest bounds (any map); an instance narrows them by its method and bits */
+static const opt_key_t MAP_KEYS[] = {
+    {PCANBNN_MAP_OPT_RADIUS, "radius", 0, 32, 1},
+    {PCANBNN_MAP_OPT_CLASS_SIZE, "class_size", 0, 65536, 1},
+    {PCANBNN_MAP_OPT_LIBRARY_K, "library_k", 1, 1024, 1},
+    {PCANBNN_MAP_OPT_INVERTED, "inverted", 0, 1, 1},
+};
+#define N_MAP_KEYS (sizeof MAP_KEYS / sizeof MAP_KEYS[0])
+
+PCANBNN_API const char *pcanbnn_map_option_name(pcanbnn_map_option_t key)
 {
-    ARG_CHECK(map && min_value && max_value, "pcanbnn_map_option_bounds: NULL argument");
-    int binary = map_is_binary(map);
-    switch (key) {
-    case PCANBNN_MAP_RADIUS:
-        *min_value = 0;
-        *max_value = binary ? map->bits : 0;
-        return PCANBNN_OK;
-    case PCANBNN_MAP_CLASS_SIZE:
-        *min_value = 0;
-        *max_value = binary ? (int64_t)(map->bits >= 16 ? 65536 : (1u << map->bits)) : 0;
-        return PCANBNN_OK;
-    case PCANBNN_MAP_LIBRARY_K:
-        *min_value = 1;
-        *max_value = binary ? 1024 : 1;
-        return PCANBNN_OK;
-    case PCANBNN_MAP_INVERTED:
-        *min_value = 0;
-        *max_value = binary && map->bits <= MAP_MAX_INVERTED_BITS ? 1 : 0;
-        return PCANBNN_OK;
-    }
-    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "map option: unknown key %d", (int)key);
+    const opt_key_t *k = opt_find(MAP_KEYS, N_MAP_KEYS, (int)key);
+    return k ? k->name : NULL;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, int64_t value)
+PCANBNN_API pcanbnn_status_t pcanbnn_map_option_bounds(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
+                                                       double *min_value, double *max_value)
 {
-    int64_t lo = 0, hi = 0;
+    const opt_key_t *k = opt_find(MAP_KEYS, N_MAP_KEYS, (int)key);
+    if (!k) return opt_unknown("map", (int)key);
+    double lo = k->lo, hi = k->hi;
+    if (map) {
+        int binary = map_is_binary(map);
+        switch (key) {
+        case PCANBNN_MAP_OPT_RADIUS: hi = binary ? map->bits : 0; break;
+        case PCANBNN_MAP_OPT_CLASS_SIZE: hi = binary ? (map->bits >= 16 ? 65536 : (1u << map->bits)) : 0; break;
+        case PCANBNN_MAP_OPT_LIBRARY_K: hi = binary ? 1024 : 1; break;
+        case PCANBNN_MAP_OPT_INVERTED: hi = binary && map->bits <= MAP_MAX_INVERTED_BITS ? 1 : 0; break;
+        }
+    }
+    opt_bounds_out(lo, hi, min_value, max_value);
+    return PCANBNN_OK;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_map_option_t key, double value)
+{
+    ARG_CHECK(map, "pcanbnn_map_set_option: map is NULL");
+    const opt_key_t *k = opt_find(MAP_KEYS, N_MAP_KEYS, (int)key);
+    if (!k) return opt_unknown("map", (int)key);
+    double lo = 0, hi = 0;
     pcanbnn_status_t st = pcanbnn_map_option_bounds(map, key, &lo, &hi);
     if (st) return st;
-    ARG_CHECK(value >= lo && value <= hi, "map option %d: value %lld out of range [%lld, %lld]", (int)key,
-              (long long)value, (long long)lo, (long long)hi);
-    if (key == PCANBNN_MAP_INVERTED) return map_set_inverted(map, (int)value);
-    ARG_CHECK(map->n_images == 0, "map option %d: place-class settings can only change while the map is empty",
-              (int)key);
+    st = opt_check("map", k, value, lo, hi);
+    if (st) return st;
+    if (key == PCANBNN_MAP_OPT_INVERTED) return map_set_inverted(map, (int)value);
+    ARG_CHECK(map->n_images == 0, "map option '%s': place-class settings can only change while the map is empty",
+              k->name);
     map_settings_t ns = map_settings_of(map);
     switch (key) {
-    case PCANBNN_MAP_RADIUS: ns.radius = (unsigned)value; break;
-    case PCANBNN_MAP_CLASS_SIZE: ns.class_size = (unsigned)value; break;
-    case PCANBNN_MAP_LIBRARY_K: ns.library_k = (unsigned)value; break;
+    case PCANBNN_MAP_OPT_RADIUS: ns.radius = (unsigned)value; break;
+    case PCANBNN_MAP_OPT_CLASS_SIZE: ns.class_size = (unsigned)value; break;
+    case PCANBNN_MAP_OPT_LIBRARY_K: ns.library_k = (unsigned)value; break;
     default: break;
     }
     st = map_settings_check(&ns, PCANBNN_ERR_INVALID_ARGUMENT, "map option");
@@ -201,16 +218,16 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_set_option(pcanbnn_map_t *map, pcanbnn_
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_map_get_option(const pcanbnn_map_t *map, pcanbnn_map_option_t key,
-                                                    int64_t *value)
+                                                    double *value)
 {
     ARG_CHECK(map && value, "pcanbnn_map_get_option: NULL argument");
     switch (key) {
-    case PCANBNN_MAP_RADIUS: *value = map->radius; return PCANBNN_OK;
-    case PCANBNN_MAP_CLASS_SIZE: *value = map->class_size; return PCANBNN_OK;
-    case PCANBNN_MAP_LIBRARY_K: *value = map->library_k; return PCANBNN_OK;
-    case PCANBNN_MAP_INVERTED: *value = map->inverted; return PCANBNN_OK;
+    case PCANBNN_MAP_OPT_RADIUS: *value = map->radius; return PCANBNN_OK;
+    case PCANBNN_MAP_OPT_CLASS_SIZE: *value = map->class_size; return PCANBNN_OK;
+    case PCANBNN_MAP_OPT_LIBRARY_K: *value = map->library_k; return PCANBNN_OK;
+    case PCANBNN_MAP_OPT_INVERTED: *value = map->inverted; return PCANBNN_OK;
     }
-    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "map option: unknown key %d", (int)key);
+    return opt_unknown("map", (int)key);
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const uint32_t *codes, size_t n_codes)

@@ -263,7 +263,8 @@ PCANBNN_API void pcanbnn_mpi_map_local(const pcanbnn_mpi_map_t *mm, size_t *shar
     if (bytes) *bytes = by;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_mpi_set_option(pcanbnn_mpi_map_t *mm, pcanbnn_session_option_t key, int64_t value)
+PCANBNN_API pcanbnn_status_t pcanbnn_mpi_set_option(pcanbnn_mpi_map_t *mm, pcanbnn_session_option_t key,
+                                                    double value)
 {
     if (!mm) return PCANBNN_ERR_INVALID_ARGUMENT;
     for (size_t s = mm->load_lo; s < mm->load_hi; s++) {
@@ -273,7 +274,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_mpi_set_option(pcanbnn_mpi_map_t *mm, pcanb
             return st;
         }
     }
-    if (key == PCANBNN_SESSION_TIES) mm->ties = value;
+    if (key == PCANBNN_SESSION_OPT_TIES) mm->ties = (pcanbnn_ties_t)(int)value;
     return PCANBNN_OK;
 }
 

@@ -19,7 +19,7 @@ void parts_options_default(parts_options_t *opt)
     opt->order = PARTS_AREA_DESC;
     opt->whole_image = 1;
     opt->min_box_area = 1000;
-    opt->max_aspect_ratio = 3.0f;
+    opt->max_aspect_ratio = 3.0;
     opt->proposal_side = PARTS_DEFAULT_PROPOSAL_SIDE;
     opt->bing_model_dir = NULL;
 }
@@ -39,7 +39,7 @@ pcanbnn_status_t parts_options_check(const parts_options_t *opt)
     ARG_CHECK(opt->whole_image == 0 || opt->whole_image == 1, "parts options: field 'whole_image' = %d, must be 0 or 1",
               opt->whole_image);
     ARG_CHECK(opt->min_box_area >= 1, "parts options: field 'min_box_area' = %d, must be >= 1", opt->min_box_area);
-    ARG_CHECK(opt->max_aspect_ratio >= 1.0f && isfinite(opt->max_aspect_ratio),
+    ARG_CHECK(opt->max_aspect_ratio >= 1.0 && isfinite(opt->max_aspect_ratio),
               "parts options: field 'max_aspect_ratio' = %g, must be >= 1", (double)opt->max_aspect_ratio);
     ARG_CHECK(opt->proposal_side == 0 || (opt->proposal_side >= 32 && opt->proposal_side <= 65536),
               "parts options: field 'proposal_side' = %d, must be 0 (full resolution) or 32..65536",
@@ -189,8 +189,8 @@ pcanbnn_status_t parts_propose(const uint8_t *bgr, int w, int h, int stride, con
     switch (opt->proposer) {
     case PARTS_EDGEBOXES:
         /* EdgeBoxes' own area filter in the copy's pixels; parts_select applies the exact one at full scale */
-        st = cvp_edgeboxes(src, sw, sh, sstride, ask, (float)(opt->min_box_area / (fx * fy)), opt->max_aspect_ratio,
-                           &b);
+        st = cvp_edgeboxes(src, sw, sh, sstride, ask, (float)(opt->min_box_area / (fx * fy)),
+                           (float)opt->max_aspect_ratio, &b);
         break;
     case PARTS_SELECTIVE_SEARCH: st = cvp_selective_search(src, sw, sh, sstride, 1 << 30, &b); break;
     case PARTS_BING: st = cvp_bing(src, sw, sh, sstride, opt->bing_model_dir, 1 << 30, &b); break;

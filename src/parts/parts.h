@@ -46,7 +46,7 @@ typedef struct parts_options {
     parts_order_t order;        /* default PARTS_AREA_DESC */
     int whole_image;            /* 1 (default): part 0 is the whole image */
     int min_box_area;           /* pixels; windows smaller are dropped (EdgeBoxes minBoxArea); default 1000 */
-    float max_aspect_ratio;     /* max(w/h, h/w); larger windows are dropped; default 3 */
+    double max_aspect_ratio;    /* max(w/h, h/w); larger windows are dropped; default 3 */
     int proposal_side;          /* the proposer runs on a copy whose longer side is at most this many pixels
                                    (area-averaged downscale; boxes scaled back to the image before the filters
                                    and the re-rank); 0 = on the image itself. Default PARTS_DEFAULT_PROPOSAL_SIDE */

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "core/option.h"
 #include "cv/proposals.h"
 #include "parts/parts.h"
 #include "pcanbnn.h"
@@ -48,43 +49,50 @@ PCANBNN_API void pcanbnn_parts_destroy(pcanbnn_parts_t *parts)
     free(parts);
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_parts_option_bounds(pcanbnn_parts_option_t key, int64_t *min_value,
-                                                         int64_t *max_value)
+static const opt_key_t PARTS_KEYS[] = {
+    {PCANBNN_PARTS_OPT_CANDIDATES, "candidates", 1, 100000, 1},
+    {PCANBNN_PARTS_OPT_KEEP, "keep", 0, 100000, 1},
+    {PCANBNN_PARTS_OPT_ORDER, "order", 0, 2, 1},
+    {PCANBNN_PARTS_OPT_WHOLE_IMAGE, "whole_image", 0, 1, 1},
+    {PCANBNN_PARTS_OPT_MIN_BOX_AREA, "min_box_area", 1, INT32_MAX, 1},
+    {PCANBNN_PARTS_OPT_PROPOSAL_SIDE, "proposal_side", 0, 65536, 1},
+    {PCANBNN_PARTS_OPT_MAX_ASPECT, "max_aspect", 1, 1000, 0},
+};
+#define N_PARTS_KEYS (sizeof PARTS_KEYS / sizeof PARTS_KEYS[0])
+
+PCANBNN_API const char *pcanbnn_parts_option_name(pcanbnn_parts_option_t key)
 {
-    int64_t lo, hi;
-    switch (key) {
-    case PCANBNN_PARTS_CANDIDATES: lo = 1; hi = 100000; break;
-    case PCANBNN_PARTS_KEEP: lo = 0; hi = 100000; break;
-    case PCANBNN_PARTS_ORDER: lo = 0; hi = 2; break;
-    case PCANBNN_PARTS_WHOLE_IMAGE: lo = 0; hi = 1; break;
-    case PCANBNN_PARTS_MIN_BOX_AREA: lo = 1; hi = INT32_MAX; break;
-    case PCANBNN_PARTS_MAX_ASPECT_X100: lo = 100; hi = 100000; break;
-    case PCANBNN_PARTS_PROPOSAL_SIDE: lo = 0; hi = 65536; break;
-    default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "parts option key %d is unknown", (int)key);
-    }
-    if (min_value) *min_value = lo;
-    if (max_value) *max_value = hi;
+    const opt_key_t *k = opt_find(PARTS_KEYS, N_PARTS_KEYS, (int)key);
+    return k ? k->name : NULL;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_parts_option_bounds(const pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
+                                                         double *min_value, double *max_value)
+{
+    (void)parts; /* the same bounds for every proposer */
+    const opt_key_t *k = opt_find(PARTS_KEYS, N_PARTS_KEYS, (int)key);
+    if (!k) return opt_unknown("parts", (int)key);
+    opt_bounds_out(k->lo, k->hi, min_value, max_value);
     return PCANBNN_OK;
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_parts_set_option(pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
-                                                      int64_t value)
+                                                      double value)
 {
     ARG_CHECK(parts, "pcanbnn_parts_set_option: parts is NULL");
-    int64_t lo, hi;
-    pcanbnn_status_t st = pcanbnn_parts_option_bounds(key, &lo, &hi);
+    const opt_key_t *k = opt_find(PARTS_KEYS, N_PARTS_KEYS, (int)key);
+    if (!k) return opt_unknown("parts", (int)key);
+    pcanbnn_status_t st = opt_check("parts", k, value, k->lo, k->hi);
     if (st) return st;
-    ARG_CHECK(value >= lo && value <= hi, "parts option %d: value %lld outside %lld..%lld", (int)key,
-              (long long)value, (long long)lo, (long long)hi);
     parts_options_t o = parts->opt;
     switch (key) {
-    case PCANBNN_PARTS_CANDIDATES: o.n_candidates = (int)value; break;
-    case PCANBNN_PARTS_KEEP: o.n_keep = (int)value; break;
-    case PCANBNN_PARTS_ORDER: o.order = (parts_order_t)value; break;
-    case PCANBNN_PARTS_WHOLE_IMAGE: o.whole_image = (int)value; break;
-    case PCANBNN_PARTS_MIN_BOX_AREA: o.min_box_area = (int)value; break;
-    case PCANBNN_PARTS_MAX_ASPECT_X100: o.max_aspect_ratio = (float)value / 100.0f; break;
-    case PCANBNN_PARTS_PROPOSAL_SIDE: o.proposal_side = (int)value; break;
+    case PCANBNN_PARTS_OPT_CANDIDATES: o.n_candidates = (int)value; break;
+    case PCANBNN_PARTS_OPT_KEEP: o.n_keep = (int)value; break;
+    case PCANBNN_PARTS_OPT_ORDER: o.order = (parts_order_t)(int)value; break;
+    case PCANBNN_PARTS_OPT_WHOLE_IMAGE: o.whole_image = (int)value; break;
+    case PCANBNN_PARTS_OPT_MIN_BOX_AREA: o.min_box_area = (int)value; break;
+    case PCANBNN_PARTS_OPT_PROPOSAL_SIDE: o.proposal_side = (int)value; break;
+    case PCANBNN_PARTS_OPT_MAX_ASPECT: o.max_aspect_ratio = value; break;
     }
     /* the pair (CANDIDATES, KEEP) must stay consistent: KEEP ≤ CANDIDATES */
     st = parts_options_check(&o);
@@ -94,18 +102,18 @@ PCANBNN_API pcanbnn_status_t pcanbnn_parts_set_option(pcanbnn_parts_t *parts, pc
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_parts_get_option(const pcanbnn_parts_t *parts, pcanbnn_parts_option_t key,
-                                                      int64_t *value)
+                                                      double *value)
 {
     ARG_CHECK(parts && value, "pcanbnn_parts_get_option: NULL argument");
     switch (key) {
-    case PCANBNN_PARTS_CANDIDATES: *value = parts->opt.n_candidates; break;
-    case PCANBNN_PARTS_KEEP: *value = parts->opt.n_keep; break;
-    case PCANBNN_PARTS_ORDER: *value = parts->opt.order; break;
-    case PCANBNN_PARTS_WHOLE_IMAGE: *value = parts->opt.whole_image; break;
-    case PCANBNN_PARTS_MIN_BOX_AREA: *value = parts->opt.min_box_area; break;
-    case PCANBNN_PARTS_MAX_ASPECT_X100: *value = (int64_t)lroundf(parts->opt.max_aspect_ratio * 100.0f); break;
-    case PCANBNN_PARTS_PROPOSAL_SIDE: *value = parts->opt.proposal_side; break;
-    default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "parts option key %d is unknown", (int)key);
+    case PCANBNN_PARTS_OPT_CANDIDATES: *value = parts->opt.n_candidates; break;
+    case PCANBNN_PARTS_OPT_KEEP: *value = parts->opt.n_keep; break;
+    case PCANBNN_PARTS_OPT_ORDER: *value = parts->opt.order; break;
+    case PCANBNN_PARTS_OPT_WHOLE_IMAGE: *value = parts->opt.whole_image; break;
+    case PCANBNN_PARTS_OPT_MIN_BOX_AREA: *value = parts->opt.min_box_area; break;
+    case PCANBNN_PARTS_OPT_PROPOSAL_SIDE: *value = parts->opt.proposal_side; break;
+    case PCANBNN_PARTS_OPT_MAX_ASPECT: *value = parts->opt.max_aspect_ratio; break;
+    default: return opt_unknown("parts", (int)key);
     }
     return PCANBNN_OK;
 }
@@ -150,7 +158,7 @@ PCANBNN_API const char *pcanbnn_proposer_name(pcanbnn_proposer_t proposer)
     return parts_proposer_name((parts_proposer_t)proposer);
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(const char *name, pcanbnn_proposer_t *out)
+PCANBNN_API pcanbnn_status_t pcanbnn_proposer_from_name(pcanbnn_proposer_t *out, const char *name)
 {
     ARG_CHECK(out, "pcanbnn_proposer_from_name: out is NULL");
     parts_proposer_t p;

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "core/option.h"
 #include "core/context.h"
 #include "index/map.h"
 #include "index/kdtree.h"
@@ -138,67 +139,113 @@ PCANBNN_API void pcanbnn_session_destroy(pcanbnn_session_t *s)
     free(s);
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session_t *s, pcanbnn_session_option_t key,
-                                                           int64_t *lo, int64_t *hi)
+static const char *const SEARCH_NAMES[] = {"auto", "brute", "inverted", "kdtree", "early"};
+static const char *const TIES_NAMES[] = {"expected", "optimistic", "pessimistic"};
+
+PCANBNN_API const char *pcanbnn_search_name(pcanbnn_search_t search)
 {
-    ARG_CHECK(s && lo && hi, "pcanbnn_session_option_bounds: NULL argument");
-    switch (key) {
-    case PCANBNN_SESSION_SEARCH: *lo = 0; *hi = 4; return PCANBNN_OK;
-    case PCANBNN_SESSION_PROBE_RADIUS: *lo = 0; *hi = s->map->bits; return PCANBNN_OK;
-    case PCANBNN_SESSION_TIES: *lo = 0; *hi = 2; return PCANBNN_OK;
-    case PCANBNN_SESSION_KNN: *lo = 1; *hi = 1 << 16; return PCANBNN_OK;
-    case PCANBNN_SESSION_CHECKS: *lo = 0; *hi = 1 << 24; return PCANBNN_OK;
-    case PCANBNN_SESSION_LAST_PATH: *lo = 0; *hi = 4; return PCANBNN_OK;
-    }
-    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "session option: unknown key %d", (int)key);
+    return opt_enum_name(SEARCH_NAMES, 5, (int)search);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_search_from_name(pcanbnn_search_t *out, const char *name)
+{
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("search", SEARCH_NAMES, 5, name, &v);
+    if (!st) *out = (pcanbnn_search_t)v;
+    return st;
+}
+
+PCANBNN_API const char *pcanbnn_ties_name(pcanbnn_ties_t ties)
+{
+    return opt_enum_name(TIES_NAMES, 3, (int)ties);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_ties_from_name(pcanbnn_ties_t *out, const char *name)
+{
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("tie rule", TIES_NAMES, 3, name, &v);
+    if (!st) *out = (pcanbnn_ties_t)v;
+    return st;
+}
+
+/* widest bounds (any session); a session narrows the probe radius to its map's bits */
+static const opt_key_t SESSION_KEYS[] = {
+    {PCANBNN_SESSION_OPT_SEARCH, "search", 0, 4, 1},
+    {PCANBNN_SESSION_OPT_PROBE_RADIUS, "probe_radius", 0, MAP_MAX_BITS, 1},
+    {PCANBNN_SESSION_OPT_TIES, "ties", 0, 2, 1},
+    {PCANBNN_SESSION_OPT_KNN, "knn", 1, 1 << 16, 1},
+    {PCANBNN_SESSION_OPT_CHECKS, "checks", 0, 1 << 24, 1},
+    {PCANBNN_SESSION_OPT_LAST_PATH, "last_path", 0, 4, 1},
+};
+#define N_SESSION_KEYS (sizeof SESSION_KEYS / sizeof SESSION_KEYS[0])
+
+PCANBNN_API const char *pcanbnn_session_option_name(pcanbnn_session_option_t key)
+{
+    const opt_key_t *k = opt_find(SESSION_KEYS, N_SESSION_KEYS, (int)key);
+    return k ? k->name : NULL;
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_session_option_bounds(const pcanbnn_session_t *s, pcanbnn_session_option_t key,
+                                                           double *lo, double *hi)
+{
+    const opt_key_t *k = opt_find(SESSION_KEYS, N_SESSION_KEYS, (int)key);
+    if (!k) return opt_unknown("session", (int)key);
+    double h = k->hi;
+    if (s && key == PCANBNN_SESSION_OPT_PROBE_RADIUS) h = s->map->bits;
+    opt_bounds_out(k->lo, h, lo, hi);
+    return PCANBNN_OK;
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_session_set_option(pcanbnn_session_t *s, pcanbnn_session_option_t key,
-                                                        int64_t value)
+                                                        double value)
 {
-    int64_t lo = 0, hi = 0;
+    ARG_CHECK(s, "pcanbnn_session_set_option: session is NULL");
+    const opt_key_t *k = opt_find(SESSION_KEYS, N_SESSION_KEYS, (int)key);
+    if (!k) return opt_unknown("session", (int)key);
+    ARG_CHECK(key != PCANBNN_SESSION_OPT_LAST_PATH, "session option 'last_path' is read only");
+    double lo = 0, hi = 0;
     pcanbnn_status_t st = pcanbnn_session_option_bounds(s, key, &lo, &hi);
     if (st) return st;
-    ARG_CHECK(key != PCANBNN_SESSION_LAST_PATH, "session option: LAST_PATH is read only");
-    ARG_CHECK(value >= lo && value <= hi, "session option %d: value %lld out of range [%lld, %lld]", (int)key,
-              (long long)value, (long long)lo, (long long)hi);
+    st = opt_check("session", k, value, lo, hi);
+    if (st) return st;
     int binary = map_is_binary(s->map);
+    int iv = (int)value;
     switch (key) {
-    case PCANBNN_SESSION_SEARCH:
-        if (value == PCANBNN_SEARCH_INVERTED || value == PCANBNN_SEARCH_EARLY)
+    case PCANBNN_SESSION_OPT_SEARCH:
+        if (iv == PCANBNN_SEARCH_INVERTED || iv == PCANBNN_SEARCH_EARLY)
             ARG_CHECK(binary && s->map->if_off != NULL && s->stamp,
                       "session option: the %s search needs a binary map with an inverted file",
-                      value == PCANBNN_SEARCH_EARLY ? "early-terminating" : "inverted");
-        if (value == PCANBNN_SEARCH_KDTREE) {
+                      iv == PCANBNN_SEARCH_EARLY ? "early-terminating" : "inverted");
+        if (iv == PCANBNN_SEARCH_KDTREE) {
             ARG_CHECK(!binary, "session option: the kd-tree search is for real-valued maps");
             if (!map_kdtree_provider())
                 return err_set(PCANBNN_ERR_UNSUPPORTED,
                                "session option: the kd-tree search needs the full library (libpcanbnn, FLANN)");
         }
-        s->search = (pcanbnn_search_t)value;
+        s->search = (pcanbnn_search_t)iv;
         break;
-    case PCANBNN_SESSION_PROBE_RADIUS: s->probe_radius = (unsigned)value; break;
-    case PCANBNN_SESSION_TIES: s->ties = (pcanbnn_ties_t)value; break;
-    case PCANBNN_SESSION_KNN: s->knn = (unsigned)value; break;
-    case PCANBNN_SESSION_CHECKS: s->checks = (int)value; break;
+    case PCANBNN_SESSION_OPT_PROBE_RADIUS: s->probe_radius = (unsigned)iv; break;
+    case PCANBNN_SESSION_OPT_TIES: s->ties = (pcanbnn_ties_t)iv; break;
+    case PCANBNN_SESSION_OPT_KNN: s->knn = (unsigned)iv; break;
+    case PCANBNN_SESSION_OPT_CHECKS: s->checks = iv; break;
     default: break;
     }
     return PCANBNN_OK;
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_session_get_option(const pcanbnn_session_t *s, pcanbnn_session_option_t key,
-                                                        int64_t *value)
+                                                        double *value)
 {
     ARG_CHECK(s && value, "pcanbnn_session_get_option: NULL argument");
     switch (key) {
-    case PCANBNN_SESSION_SEARCH: *value = s->search; return PCANBNN_OK;
-    case PCANBNN_SESSION_PROBE_RADIUS: *value = s->probe_radius; return PCANBNN_OK;
-    case PCANBNN_SESSION_TIES: *value = s->ties; return PCANBNN_OK;
-    case PCANBNN_SESSION_KNN: *value = s->knn; return PCANBNN_OK;
-    case PCANBNN_SESSION_CHECKS: *value = s->checks; return PCANBNN_OK;
-    case PCANBNN_SESSION_LAST_PATH: *value = s->last_path; return PCANBNN_OK;
+    case PCANBNN_SESSION_OPT_SEARCH: *value = s->search; return PCANBNN_OK;
+    case PCANBNN_SESSION_OPT_PROBE_RADIUS: *value = s->probe_radius; return PCANBNN_OK;
+    case PCANBNN_SESSION_OPT_TIES: *value = s->ties; return PCANBNN_OK;
+    case PCANBNN_SESSION_OPT_KNN: *value = s->knn; return PCANBNN_OK;
+    case PCANBNN_SESSION_OPT_CHECKS: *value = s->checks; return PCANBNN_OK;
+    case PCANBNN_SESSION_OPT_LAST_PATH: *value = s->last_path; return PCANBNN_OK;
     }
-    return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "session option: unknown key %d", (int)key);
+    return opt_unknown("session", (int)key);
 }
 
 static pcanbnn_status_t check_map(const pcanbnn_session_t *s)

@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "core/error.h"
+#include "core/option.h"
 #include "core/fileio.h"
 #include "cv/image_io.h"
 #include "dataset/dataset.h"
@@ -49,14 +50,33 @@ PCANBNN_API void pcanbnn_synth_options_init(pcanbnn_synth_options_t *opts, pcanb
     opts->overlap_height = p.ov_height;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_synth_preset_parse(pcanbnn_synth_preset_t *out, const char *name)
+static const char *const PRESET_NAMES[] = {"small", "medium", "paper"};
+static const char *const REPETITION_NAMES[] = {"low", "high"};
+
+PCANBNN_API pcanbnn_status_t pcanbnn_synth_preset_from_name(pcanbnn_synth_preset_t *out, const char *name)
 {
-    ARG_CHECK(out != NULL && name != NULL, "pcanbnn_synth_preset_parse: NULL argument");
-    if (!strcmp(name, "small")) *out = PCANBNN_SYNTH_SMALL;
-    else if (!strcmp(name, "medium")) *out = PCANBNN_SYNTH_MEDIUM;
-    else if (!strcmp(name, "paper")) *out = PCANBNN_SYNTH_PAPER;
-    else return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown preset '%s' (small, medium, paper)", name);
-    return PCANBNN_OK;
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("preset", PRESET_NAMES, 3, name, &v);
+    if (!st) *out = (pcanbnn_synth_preset_t)v;
+    return st;
+}
+
+PCANBNN_API const char *pcanbnn_synth_preset_name(pcanbnn_synth_preset_t preset)
+{
+    return opt_enum_name(PRESET_NAMES, 3, (int)preset);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_synth_repetition_from_name(pcanbnn_synth_repetition_t *out, const char *name)
+{
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("repetition", REPETITION_NAMES, 2, name, &v);
+    if (!st) *out = (pcanbnn_synth_repetition_t)v;
+    return st;
+}
+
+PCANBNN_API const char *pcanbnn_synth_repetition_name(pcanbnn_synth_repetition_t repetition)
+{
+    return opt_enum_name(REPETITION_NAMES, 2, (int)repetition);
 }
 
 static int resolve_threads(int threads) { return threads > 0 ? threads : omp_get_num_procs(); }

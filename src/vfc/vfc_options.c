@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "core/option.h"
 #include "vfc/vfc_result.h"
 
 void vfc_params_default(vfc_params_t *p)
@@ -25,14 +26,7 @@ void vfc_params_default(vfc_params_t *p)
     p->stages = 0;
 }
 
-typedef struct key_info {
-    pcanbnn_vfc_option_t key;
-    const char *name;
-    double lo, hi;
-    int integral;
-} key_info_t;
-
-static const key_info_t KEYS[] = {
+static const opt_key_t KEYS[] = {
     {PCANBNN_VFC_OPT_METHOD, "method", 0, 2, 1},
     {PCANBNN_VFC_OPT_MAX_ITER, "max_iter", 1, 1e6, 1},
     {PCANBNN_VFC_OPT_GAMMA, "gamma", 1e-3, 0.999, 0},
@@ -44,7 +38,7 @@ static const key_info_t KEYS[] = {
     {PCANBNN_VFC_OPT_MIN_P, "min_p", 1e-12, 1, 0},
     {PCANBNN_VFC_OPT_CTRL_POINTS, "ctrl_points", 1, 100000, 1},
     {PCANBNN_VFC_OPT_RANK, "rank", 0, 100000, 1},
-    {PCANBNN_VFC_OPT_SEED, "seed", 0, 9007199254740992.0, 1},
+    {PCANBNN_VFC_OPT_SEED, "seed", 0, OPT_MAX_BOUND, 1},
     {PCANBNN_VFC_OPT_GAMMA_UPDATE, "gamma_update", 0, 1, 1},
     {PCANBNN_VFC_OPT_STAGES, "stages", 0, 2, 1},
     {PCANBNN_VFC_OPT_RATIO, "ratio", 1, 1e6, 0},
@@ -55,20 +49,12 @@ static const key_info_t KEYS[] = {
     {PCANBNN_VFC_OPT_MATCHING, "matching", 0, 2, 1},
 };
 
-static const key_info_t *key_find(pcanbnn_vfc_option_t key)
+static const opt_key_t *key_find(pcanbnn_vfc_option_t key)
 {
-    for (size_t i = 0; i < sizeof KEYS / sizeof KEYS[0]; i++)
-        if (KEYS[i].key == key) return &KEYS[i];
-    return NULL;
+    return opt_find(KEYS, sizeof KEYS / sizeof KEYS[0], (int)key);
 }
 
-static pcanbnn_status_t range_check(const key_info_t *k, double v)
-{
-    if (!isfinite(v) || v < k->lo || v > k->hi || (k->integral && v != floor(v)))
-        return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "VFC option '%s': %g is outside [%g, %g]%s", k->name, v, k->lo,
-                       k->hi, k->integral ? " or not an integer" : "");
-    return PCANBNN_OK;
-}
+static pcanbnn_status_t range_check(const opt_key_t *k, double v) { return opt_check("VFC", k, v, k->lo, k->hi); }
 
 pcanbnn_status_t vfc_params_check(const vfc_params_t *p)
 {
@@ -120,28 +106,28 @@ PCANBNN_API void pcanbnn_vfc_options_destroy(pcanbnn_vfc_options_t *opts)
     free(opts);
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_vfc_option_bounds(pcanbnn_vfc_option_t key, double *min_value,
-                                                       double *max_value)
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_option_bounds(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+                                                       double *min_value, double *max_value)
 {
-    const key_info_t *k = key_find(key);
-    if (!k) return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown VFC option key %d", (int)key);
-    if (min_value) *min_value = k->lo;
-    if (max_value) *max_value = k->hi;
+    (void)opts; /* the same bounds for every options object */
+    const opt_key_t *k = key_find(key);
+    if (!k) return opt_unknown("VFC", (int)key);
+    opt_bounds_out(k->lo, k->hi, min_value, max_value);
     return PCANBNN_OK;
 }
 
 PCANBNN_API const char *pcanbnn_vfc_option_name(pcanbnn_vfc_option_t key)
 {
-    const key_info_t *k = key_find(key);
+    const opt_key_t *k = key_find(key);
     return k ? k->name : NULL;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_set(pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
-                                                     double value)
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_set_option(pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+                                                    double value)
 {
-    ARG_CHECK(opts != NULL, "pcanbnn_vfc_options_set: opts is NULL");
-    const key_info_t *k = key_find(key);
-    if (!k) return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown VFC option key %d", (int)key);
+    ARG_CHECK(opts != NULL, "pcanbnn_vfc_set_option: opts is NULL");
+    const opt_key_t *k = key_find(key);
+    if (!k) return opt_unknown("VFC", (int)key);
     pcanbnn_status_t st = range_check(k, value);
     if (st != PCANBNN_OK) return st;
     vfc_params_t *p = &opts->prm;
@@ -170,10 +156,10 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_set(pcanbnn_vfc_options_t *opts
     return PCANBNN_OK;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_get(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
-                                                     double *value)
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_get_option(const pcanbnn_vfc_options_t *opts, pcanbnn_vfc_option_t key,
+                                                    double *value)
 {
-    ARG_CHECK(opts != NULL && value != NULL, "pcanbnn_vfc_options_get: NULL argument");
+    ARG_CHECK(opts != NULL && value != NULL, "pcanbnn_vfc_get_option: NULL argument");
     const vfc_params_t *p = &opts->prm;
     switch (key) {
     case PCANBNN_VFC_OPT_METHOD: *value = (double)p->method; break;
@@ -196,7 +182,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_get(const pcanbnn_vfc_options_t
     case PCANBNN_VFC_OPT_RANSAC_THRESHOLD: *value = opts->ransac_threshold; break;
     case PCANBNN_VFC_OPT_RANSAC_CONFIDENCE: *value = opts->ransac_confidence; break;
     case PCANBNN_VFC_OPT_MATCHING: *value = (double)opts->matching; break;
-    default: return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "unknown VFC option key %d", (int)key);
+    default: return opt_unknown("VFC", (int)key);
     }
     return PCANBNN_OK;
 }
@@ -218,4 +204,47 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_options_set_control_points(pcanbnn_vfc_
     opts->ctrl = c;
     opts->n_ctrl = m;
     return PCANBNN_OK;
+}
+
+static const char *const VFC_METHOD_NAMES[] = {"sparse", "full", "fast"};
+static const char *const VERIFY_NAMES[] = {"vfc", "ransac", "none"};
+static const char *const MATCHING_NAMES[] = {"ratio", "unique", "mutual"};
+
+PCANBNN_API const char *pcanbnn_vfc_method_name(pcanbnn_vfc_method_t method)
+{
+    return opt_enum_name(VFC_METHOD_NAMES, 3, (int)method);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_vfc_method_from_name(pcanbnn_vfc_method_t *out, const char *name)
+{
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("VFC method", VFC_METHOD_NAMES, 3, name, &v);
+    if (!st) *out = (pcanbnn_vfc_method_t)v;
+    return st;
+}
+
+PCANBNN_API const char *pcanbnn_verify_name(pcanbnn_verify_t verify)
+{
+    return opt_enum_name(VERIFY_NAMES, 3, (int)verify);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_verify_from_name(pcanbnn_verify_t *out, const char *name)
+{
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("verification", VERIFY_NAMES, 3, name, &v);
+    if (!st) *out = (pcanbnn_verify_t)v;
+    return st;
+}
+
+PCANBNN_API const char *pcanbnn_matching_name(pcanbnn_matching_t matching)
+{
+    return opt_enum_name(MATCHING_NAMES, 3, (int)matching);
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_matching_from_name(pcanbnn_matching_t *out, const char *name)
+{
+    int v = 0;
+    pcanbnn_status_t st = opt_enum_from_name("matching", MATCHING_NAMES, 3, name, &v);
+    if (!st) *out = (pcanbnn_matching_t)v;
+    return st;
 }

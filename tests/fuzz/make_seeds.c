@@ -63,10 +63,10 @@ static void seed_maps(pcanbnn_context_t *ctx)
     for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
         pcanbnn_map_t *m;
         check(pcanbnn_map_create(&m, ctx, kinds[k].method, kinds[k].param), "map create");
-        if (kinds[k].radius) check(pcanbnn_map_set_option(m, PCANBNN_MAP_RADIUS, kinds[k].radius), "radius");
-        if (kinds[k].class_size) check(pcanbnn_map_set_option(m, PCANBNN_MAP_CLASS_SIZE, kinds[k].class_size), "N^p");
+        if (kinds[k].radius) check(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_RADIUS, kinds[k].radius), "radius");
+        if (kinds[k].class_size) check(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_CLASS_SIZE, kinds[k].class_size), "N^p");
         if (kinds[k].lib) {
-            check(pcanbnn_map_set_option(m, PCANBNN_MAP_LIBRARY_K, 2), "k");
+            check(pcanbnn_map_set_option(m, PCANBNN_MAP_OPT_LIBRARY_K, 2), "k");
             check(pcanbnn_map_set_library(m, codes, 6), "library");
         }
         int multi = kinds[k].method == PCANBNN_METHOD_BODW;
