@@ -64,7 +64,7 @@ static int run_synth(int argc, char **argv)
         } else if (!strcmp(a, "--preset") && v) {
             /* parsed above */
         } else if (!strcmp(a, "--seed") && v) {
-            dst = &seed, lo = 0, hi = LONG_MAX;
+            dst = &seed, lo = 1, hi = LONG_MAX;
         } else if (!strcmp(a, "--width") && v) {
             dst = &width, lo = 16, hi = 8192;
         } else if (!strcmp(a, "--height") && v) {

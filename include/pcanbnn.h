@@ -54,7 +54,7 @@ typedef enum pcanbnn_synth_repetition {
  *  appended, and the library reads only the first `size` bytes. Zero in a numeric field means "the preset's". */
 typedef struct pcanbnn_synth_options {
     size_t size;                  /* sizeof(pcanbnn_synth_options_t) as the caller compiled it */
-    uint64_t seed;                /* world and path seed (default 1) */
+    uint64_t seed;                /* world and path seed (0 = default 1) */
     pcanbnn_synth_preset_t preset;
     int width, height;            /* image size in pixels (16 .. 8192) */
     double fov_deg;               /* horizontal field of view (default 40, 5 .. 150) */

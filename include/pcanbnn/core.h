@@ -34,7 +34,6 @@
  *    value outside the enum).
  *  - Struct options (pcanbnn_<job>_options_t, filled by pcanbnn_<job>_options_init) only for one-shot jobs (eval,
  *    recall, synth): a field left 0 (or NULL) always means its documented default.
- *  - Poses: one type, pcanbnn_pose_t, for dataset views, map images and results.
  *
  * Sections below are owned by modules; each is delimited by "section:" / "end:" comments.
  */

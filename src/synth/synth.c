@@ -99,7 +99,7 @@ static pcanbnn_status_t params_from_options(syn_params_t *p, int *threads, pcanb
     }
     memset(p, 0, sizeof *p);
     world_preset(p, o.preset);
-    p->seed = o.seed;
+    p->seed = o.seed ? o.seed : 1; /* zero means the default, as for every field */
     if (o.width) p->width = o.width;
     if (o.height) p->height = o.height;
     if (o.fov_deg != 0) p->fov_deg = o.fov_deg;
