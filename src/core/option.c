@@ -1,6 +1,7 @@
 /* option.c — table lookup and value checks of the keyed options (core/option.h). */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "core/error.h"
@@ -18,17 +19,28 @@ pcanbnn_status_t opt_unknown(const char *object, int key)
     return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "%s option: unknown key %d", object, key);
 }
 
+/* v in the shortest %g form that reads back as the same double (0.999, not 0.99899999999999999) */
+static const char *num(char *buf, size_t size, double v)
+{
+    for (int prec = 6; prec <= 17; prec++) {
+        snprintf(buf, size, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    return buf;
+}
+
 pcanbnn_status_t opt_check(const char *object, const opt_key_t *k, double value, double lo, double hi)
 {
+    char v[32], a[32], b[32];
     if (!isfinite(value))
         return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "%s option '%s' (key %d): value %g is not a finite number",
                        object, k->name, k->key, value);
     if (k->integral && value != floor(value))
-        return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "%s option '%s' (key %d): value %.17g is not an integer",
-                       object, k->name, k->key, value);
+        return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "%s option '%s' (key %d): value %s is not an integer", object,
+                       k->name, k->key, num(v, sizeof v, value));
     if (value < lo || value > hi)
-        return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "%s option '%s' (key %d): value %.17g outside [%.17g, %.17g]",
-                       object, k->name, k->key, value, lo, hi);
+        return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "%s option '%s' (key %d): value %s outside [%s, %s]", object,
+                       k->name, k->key, num(v, sizeof v, value), num(a, sizeof a, lo), num(b, sizeof b, hi));
     return PCANBNN_OK;
 }
 
