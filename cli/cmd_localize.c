@@ -54,8 +54,6 @@ static void usage(FILE *f)
 
 /* ---- arguments ---- */
 
-static const char *const searches[] = {"auto", "brute", "inverted", "kdtree", "early"};
-static const char *const tie_names[] = {"expected", "optimistic", "pessimistic"};
 
 typedef struct loc_args {
     const char *map_path, *feats_path, *images_arg, *model_arg, *poses_arg, *format, *out_path, *codec_path;
@@ -64,13 +62,6 @@ typedef struct loc_args {
     int traversal, probe, part_features_given, proposer_given, search_i, ties_i, json;
     pcanbnn_verify_t verify;
 } loc_args_t;
-
-static int name_index(const char *name, const char *const *names, int n)
-{
-    for (int i = 0; i < n; i++)
-        if (!strcmp(name, names[i])) return i;
-    return -1;
-}
 
 /* -1: go on; else the exit status (usage, --help) */
 static int parse_args(loc_args_t *a, int argc, char **argv)
@@ -134,9 +125,13 @@ static int parse_args(loc_args_t *a, int argc, char **argv)
         return 2;
     }
     a->json = !strcmp(a->format, "json");
-    a->search_i = name_index(a->search, searches, 5);
-    a->ties_i = name_index(a->ties, tie_names, 3);
-    if (a->search_i < 0 || a->ties_i < 0) {
+    pcanbnn_search_t search_e = PCANBNN_SEARCH_AUTO;
+    pcanbnn_ties_t ties_e = PCANBNN_TIES_EXPECTED;
+    int bad_name = pcanbnn_search_from_name(&search_e, a->search) != PCANBNN_OK;
+    bad_name = pcanbnn_ties_from_name(&ties_e, a->ties) != PCANBNN_OK || bad_name;
+    a->search_i = (int)search_e;
+    a->ties_i = (int)ties_e;
+    if (bad_name) {
         fprintf(stderr,
                 "pcanbnn localize: --search auto|brute|inverted|kdtree|early, --ties expected|optimistic|pessimistic\n");
         return 2;
@@ -228,8 +223,8 @@ static int open_pipeline(loc_run_t *r, const loc_args_t *a)
         (info.method == PCANBNN_METHOD_BODW || info.method == PCANBNN_METHOD_BODF) && strcmp(proposer, "none") != 0;
     pcanbnn_part_features_t pf = PCANBNN_PART_FEATURES_CROP;
     pcanbnn_status_t st;
-    if ((st = pcanbnn_part_features_from_name(part_features, &pf))) return cli_fail("localize", "--part-features", st);
-    if (use_parts && (st = pcanbnn_proposer_from_name(proposer, &kind))) return cli_fail("localize", "--proposer", st);
+    if ((st = pcanbnn_part_features_from_name(&pf, part_features))) return cli_fail("localize", "--part-features", st);
+    if (use_parts && (st = pcanbnn_proposer_from_name(&kind, proposer))) return cli_fail("localize", "--proposer", st);
     if ((st = pcanbnn_model_open(&r->model, r->ctx, a->model_arg ? a->model_arg : rec.name))) {
         if (a->model_arg) return cli_fail("localize", "--model", st);
         fprintf(stderr, "pcanbnn localize: %s records model '%s', which is not in the models folder (PCANBNN_MODELS): "
@@ -241,13 +236,13 @@ static int open_pipeline(loc_run_t *r, const loc_args_t *a)
         if (!(st = pcanbnn_model_identity(r->model, NULL, &got))) st = pcanbnn_model_identity_check(&rec, &got);
         return cli_fail("localize", a->map_path, st);
     }
-    if ((st = pcanbnn_model_set_option(r->model, PCANBNN_MODEL_PART_FEATURES, pf)))
+    if ((st = pcanbnn_model_set_option(r->model, PCANBNN_MODEL_OPT_PART_FEATURES, pf)))
         return cli_fail("localize", "--part-features", st);
-    if (roi_side >= 0 && (st = pcanbnn_model_set_option(r->model, PCANBNN_MODEL_ROI_SIDE, roi_side)))
+    if (roi_side >= 0 && (st = pcanbnn_model_set_option(r->model, PCANBNN_MODEL_OPT_ROI_SIDE, roi_side)))
         return cli_fail("localize", "--roi-side", st);
     if (use_parts && (st = pcanbnn_parts_create(&r->parts, kind, NULL))) return cli_fail("localize", "proposer", st);
     if (r->parts && proposal_side >= 0 &&
-        (st = pcanbnn_parts_set_option(r->parts, PCANBNN_PARTS_PROPOSAL_SIDE, proposal_side)))
+        (st = pcanbnn_parts_set_option(r->parts, PCANBNN_PARTS_OPT_PROPOSAL_SIDE, proposal_side)))
         return cli_fail("localize", "--proposal-side", st);
     return 0;
 }
@@ -290,11 +285,11 @@ static int run_open(loc_run_t *r, const loc_args_t *a)
     if ((st = pcanbnn_localizer_create(&r->loc, r->map, r->model, r->parts, r->codec)))
         return cli_fail("localize", a->map_path, st);
     pcanbnn_session_t *ses = pcanbnn_localizer_session(r->loc);
-    if ((st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_SEARCH, a->search_i)))
+    if ((st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_OPT_SEARCH, a->search_i)))
         return cli_fail("localize", "--search", st);
-    if (a->probe >= 0 && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_PROBE_RADIUS, a->probe)))
+    if (a->probe >= 0 && (st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_OPT_PROBE_RADIUS, a->probe)))
         return cli_fail("localize", "--probe", st);
-    if ((st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_TIES, a->ties_i)))
+    if ((st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_OPT_TIES, a->ties_i)))
         return cli_fail("localize", "--ties", st);
     if (r->qposes) {
         r->map_views = malloc((r->n_map ? r->n_map : 1) * sizeof *r->map_views);
@@ -498,16 +493,17 @@ static void print_summary(const loc_run_t *r, const loc_args_t *a, loc_tally_t *
     qsort(t->flat, n, sizeof *t->flat, cmp_double);
     double med = median(t->lat, n), fmed = median(t->flat, n);
     size_t i90 = (size_t)(0.90 * (n - 1) + 0.5), i99 = (size_t)(0.99 * (n - 1) + 0.5);
-    int64_t path = 0;
-    pcanbnn_session_get_option(pcanbnn_localizer_session(r->loc), PCANBNN_SESSION_LAST_PATH, &path);
+    double path_v = 0;
+    pcanbnn_session_get_option(pcanbnn_localizer_session(r->loc), PCANBNN_SESSION_OPT_LAST_PATH, &path_v);
+    int path = (int)path_v;
     fprintf(stderr,
             "localize: %zu queries answered, %zu skipped, against %zu map images (%s search); latency "
             "median %.3f ms, p90 %.3f ms, p99 %.3f ms, max %.3f ms\n",
-            n, t->failed, r->n_map, searches[path >= 0 && path < 5 ? path : 0], 1e3 * med, 1e3 * t->lat[i90],
+            n, t->failed, r->n_map, pcanbnn_search_name((pcanbnn_search_t)path) ? pcanbnn_search_name((pcanbnn_search_t)path) : "auto", 1e3 * med, 1e3 * t->lat[i90],
             1e3 * t->lat[i99], 1e3 * t->lat[n - 1]);
     if (!r->feats) {
-        int64_t pf = 0;
-        pcanbnn_model_get_option(r->model, PCANBNN_MODEL_PART_FEATURES, &pf);
+        double pf = 0;
+        pcanbnn_model_get_option(r->model, PCANBNN_MODEL_OPT_PART_FEATURES, &pf);
         fprintf(stderr,
                 "localize: the latency includes each query's features (%s part features, %s): median %.1f ms, "
                 "%.2f frames/s end to end\n",

@@ -48,7 +48,7 @@ static int run_synth(int argc, char **argv)
     pcanbnn_synth_repetition_t repetition = PCANBNN_SYNTH_REPETITION_LOW;
     /* first pass: the preset, so that the other options override its defaults */
     for (int i = 1; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--preset") && pcanbnn_synth_preset_parse(&preset, argv[i + 1]) != PCANBNN_OK) {
+        if (!strcmp(argv[i], "--preset") && pcanbnn_synth_preset_from_name(&preset, argv[i + 1]) != PCANBNN_OK) {
             fprintf(stderr, "pcanbnn synth: --preset: %s\n", pcanbnn_last_error());
             return 2;
         }
@@ -64,7 +64,7 @@ static int run_synth(int argc, char **argv)
         } else if (!strcmp(a, "--preset") && v) {
             /* parsed above */
         } else if (!strcmp(a, "--seed") && v) {
-            dst = &seed, lo = 0, hi = LONG_MAX;
+            dst = &seed, lo = 1, hi = LONG_MAX;
         } else if (!strcmp(a, "--width") && v) {
             dst = &width, lo = 16, hi = 8192;
         } else if (!strcmp(a, "--height") && v) {

@@ -98,7 +98,7 @@ static void check_shared(pcanbnn_backend_t backend)
         skip();
     }
     /* one host thread per call: the parallelism comes from the test's own threads */
-    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_OPT_THREADS, 1), PCANBNN_OK);
+    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, 1), PCANBNN_OK);
     char path[] = "/tmp/pcanbnn-test-codec-threads-XXXXXX";
     int fd = mkstemp(path);
     assert_true(fd >= 0);
@@ -160,7 +160,7 @@ static void test_memory_load_is_complete(void **state)
     pcanbnn_context_t *ctx;
     assert_int_equal(pcanbnn_context_create(&ctx, PCANBNN_BACKEND_HOST, NULL), PCANBNN_OK);
     /* one host thread: OpenMP's own threads are invisible to ThreadSanitizer and would be reported */
-    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_OPT_THREADS, 1), PCANBNN_OK);
+    assert_int_equal(pcanbnn_context_set_option(ctx, PCANBNN_CONTEXT_OPT_THREADS, 1), PCANBNN_OK);
     char path[] = "/tmp/pcanbnn-test-codec-threads-XXXXXX";
     int fd = mkstemp(path);
     assert_true(fd >= 0);
