@@ -129,7 +129,7 @@ int main(int argc, char **argv)
     if (!o_true || !o_vfc || !o_put || !tmp0) die("tasks");
     size_t n_zero = 0;
     for (size_t t = 0; t < n; t++) {
-        if (pcanbnn_synth_world_overlap(world, &views[tasks.query[t]], &views[tasks.relevant[t]], &o_true[t]))
+        if (pcanbnn_synth_world_overlap(world, &views[tasks.query[t]].pose, &views[tasks.relevant[t]].pose, &o_true[t]))
             die("true overlap");
         n_zero += o_true[t] == 0;
     }
@@ -206,7 +206,7 @@ int main(int argc, char **argv)
         size_t nc = 0;
         if (!cm) die("consecutive");
         for (size_t i = 0; i + 1 < nv; i++) {
-            if (views[i].traversal != views[i + 1].traversal) continue;
+            if (views[i].pose.traversal != views[i + 1].pose.traversal) continue;
             pcanbnn_vfc_result_t *r = NULL;
             if (pcanbnn_vfc_set_option(vo, PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_NONE)) die("options");
             if (pcanbnn_overlap(&r, cache, vo, views[i].image, views[i + 1].image)) die("overlap");

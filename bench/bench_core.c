@@ -182,7 +182,7 @@ static void build_map(pcanbnn_context_t *ctx, size_t n_images, const char *path)
     uint32_t *codes = malloc((size_t)BATCH * CODES * sizeof *codes), off[BATCH + 1];
     char *names = malloc((size_t)BATCH * 32);
     const char *name_ptr[BATCH];
-    pcanbnn_map_pose_t poses[BATCH];
+    pcanbnn_pose_t poses[BATCH];
     if (!codes || !names) die("map build", PCANBNN_ERR_OUT_OF_MEMORY);
     unsigned long long rng = SEED + 2;
     for (size_t first = 0; first < n_images; first += BATCH) {
@@ -194,7 +194,7 @@ static void build_map(pcanbnn_context_t *ctx, size_t n_images, const char *path)
             /* names as a data set's image paths are, about 20 bytes */
             snprintf(names + i * 32, 32, "views/t%zu_%06zu.png", (first + i) % 3, first + i);
             name_ptr[i] = names + i * 32;
-            poses[i] = (pcanbnn_map_pose_t){(double)(bench_rand64(&rng) % 100000) / 100,
+            poses[i] = (pcanbnn_pose_t){(double)(bench_rand64(&rng) % 100000) / 100,
                                             (double)(bench_rand64(&rng) % 100000) / 100,
                                             (double)(bench_rand64(&rng) % 36000) / 100, (int32_t)((first + i) % 3), 0};
         }

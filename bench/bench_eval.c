@@ -49,10 +49,10 @@ static void make_views(bench_case_t *c, size_t per_path)
         for (size_t i = 0; i < per_path; i++) {
             pcanbnn_view_t *v = &c->views[p * per_path + i];
             double a = 6.283185307179586 * ((double)i + 0.3 * (double)p) / (double)per_path;
-            v->x = 300 * cos(a) + 3 * (urand() - 0.5);
-            v->y = 300 * sin(a) + 3 * (urand() - 0.5);
-            v->heading_deg = a * 57.29577951308232 + 90 + 30 * (urand() - 0.5) + (p == 2 ? 180 : 0);
-            v->traversal = (int)p;
+            v->pose.x = 300 * cos(a) + 3 * (urand() - 0.5);
+            v->pose.y = 300 * sin(a) + 3 * (urand() - 0.5);
+            v->pose.heading_deg = a * 57.29577951308232 + 90 + 30 * (urand() - 0.5) + (p == 2 ? 180 : 0);
+            v->pose.traversal = (int)p;
         }
 }
 

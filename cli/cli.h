@@ -51,7 +51,7 @@ typedef const char *(*cli_result_name_fn)(void *user, size_t r, const pcanbnn_re
 void cli_localize_header(FILE *out, int json, int with_pose, long top, int with_inliers);
 /* One query's line or record: got results of top; qpose may be NULL; features_s < 0 leaves "features_ms" out.
  * ver (NULL: no re-ranking) holds the verification of the first k_verified results (localize --rerank). */
-void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_map_pose_t *qpose,
+void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_pose_t *qpose,
                          const pcanbnn_result_t *res, size_t got, long top, double latency_s, double features_s,
                          const pcanbnn_verified_t *ver, size_t k_verified, cli_result_name_fn name, void *user);
 
@@ -60,10 +60,10 @@ void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_m
  * must have a pose, matched by its path; traversal ≥ 0 keeps that traversal only. Without poses_arg every image is
  * used and *poses is NULL. Caller frees *sel and *poses. */
 pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *names, size_t n, int traversal,
-                                     uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
+                                     uint32_t **sel, size_t *n_sel, pcanbnn_pose_t **poses);
 /* The same for the images of a feature file. */
 pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
-                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses);
+                               uint32_t **sel, size_t *n_sel, pcanbnn_pose_t **poses);
 
 /* ---- the query images of `localize --images` (image_list.c): a folder's image files (sorted), a poses CSV's
  * images, or a list file (one path per line; blank and '#' lines skipped). 0, or the exit status after a message

@@ -163,8 +163,8 @@ typedef struct loc_run {
     size_t n_images;
     uint32_t *sel; /* the queries: indices into the features or images */
     size_t n_sel;
-    pcanbnn_map_pose_t *qposes; /* NULL without --poses */
-    pcanbnn_view_t *map_views;  /* the map images' poses, for the nearest-viewpoint rule (with --poses) */
+    pcanbnn_pose_t *qposes; /* NULL without --poses */
+    pcanbnn_pose_t *map_poses;  /* the map images' poses, for the nearest-viewpoint rule (with --poses) */
     size_t n_map;
     FILE *out, *pairs_out;
     locv_t lv;
@@ -181,7 +181,7 @@ static void run_close(loc_run_t *r)
     free(r->images);
     free(r->sel);
     free(r->qposes);
-    free(r->map_views);
+    free(r->map_poses);
     pcanbnn_features_destroy(r->feats);
     pcanbnn_codec_destroy(r->codec);
     pcanbnn_map_destroy(r->map);
@@ -292,13 +292,9 @@ static int run_open(loc_run_t *r, const loc_args_t *a)
     if ((st = pcanbnn_session_set_option(ses, PCANBNN_SESSION_OPT_TIES, a->ties_i)))
         return cli_fail("localize", "--ties", st);
     if (r->qposes) {
-        r->map_views = malloc((r->n_map ? r->n_map : 1) * sizeof *r->map_views);
-        if (!r->map_views) return cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
-        for (size_t j = 0; j < r->n_map; j++) {
-            pcanbnn_map_pose_t p = {0};
-            pcanbnn_map_image(r->map, j, NULL, &p);
-            r->map_views[j] = (pcanbnn_view_t){NULL, p.x, p.y, p.heading, p.traversal};
-        }
+        r->map_poses = calloc(r->n_map ? r->n_map : 1, sizeof *r->map_poses);
+        if (!r->map_poses) return cli_fail("localize", "memory", PCANBNN_ERR_OUT_OF_MEMORY);
+        for (size_t j = 0; j < r->n_map; j++) pcanbnn_map_image(r->map, j, NULL, &r->map_poses[j]);
     }
     if (a->out_path && !(r->out = fopen(a->out_path, "w"))) {
         fprintf(stderr, "pcanbnn localize: cannot write %s\n", a->out_path);
@@ -315,11 +311,10 @@ static int run_open(loc_run_t *r, const loc_args_t *a)
 }
 
 /* The map image nearest to query pose q (pcanbnn_nearest_viewpoint, |Δheading| < 90°), or −1. */
-static long nearest_view(const loc_run_t *r, const pcanbnn_map_pose_t *q)
+static long nearest_view(const loc_run_t *r, const pcanbnn_pose_t *q)
 {
-    pcanbnn_view_t qv = {NULL, q->x, q->y, q->heading, q->traversal};
     size_t j = SIZE_MAX;
-    if (pcanbnn_nearest_viewpoint(&j, &qv, r->map_views, r->n_map, NULL, 90.0) || j == SIZE_MAX) return -1;
+    if (pcanbnn_nearest_viewpoint(&j, q, r->map_poses, r->n_map, NULL, 90.0) || j == SIZE_MAX) return -1;
     return (long)j;
 }
 

@@ -210,9 +210,9 @@ static void print_info(const pcanbnn_map_t *m, const char *path, int json)
     printf("model:         %s\n", idt);
     if (in.images) {
         const char *name;
-        pcanbnn_map_pose_t p;
+        pcanbnn_pose_t p;
         if (!pcanbnn_map_image(m, 0, &name, &p))
-            printf("first image:   %s at (%.2f, %.2f) heading %.1f, traversal %d\n", name, p.x, p.y, p.heading,
+            printf("first image:   %s at (%.2f, %.2f) heading %.1f, traversal %d\n", name, p.x, p.y, p.heading_deg,
                    p.traversal);
     }
 }
@@ -301,7 +301,7 @@ static int cmd_build(args_t *a)
     pcanbnn_codec_t *codec = NULL;
     pcanbnn_map_t *map = NULL;
     uint32_t *sel = NULL;
-    pcanbnn_map_pose_t *poses = NULL;
+    pcanbnn_pose_t *poses = NULL;
     size_t n_sel = 0;
     int rc = 0;
     if ((st = cli_context(&ctx))) return cli_fail("map build", "context", st);
@@ -379,7 +379,7 @@ static int cmd_add(args_t *a)
     pcanbnn_features_t *feats = NULL;
     pcanbnn_codec_t *codec = NULL;
     uint32_t *sel = NULL;
-    pcanbnn_map_pose_t *poses = NULL;
+    pcanbnn_pose_t *poses = NULL;
     size_t n_sel = 0, before = 0;
     int rc = 0;
     pcanbnn_status_t st;
@@ -470,7 +470,7 @@ static int cmd_remove(args_t *a)
         free(text);
     }
     for (size_t j = 0; !rc && a->traversal >= 0 && j < n; j++) {
-        pcanbnn_map_pose_t p;
+        pcanbnn_pose_t p;
         if (!pcanbnn_map_image(map, j, NULL, &p) && p.traversal == a->traversal) mark[j] = 1;
     }
     for (size_t j = 0; !rc && j < n; j++)

@@ -53,8 +53,8 @@ static pcanbnn_status_t split(const pcanbnn_dataset_t *ds, int traversal, size_t
     for (size_t i = first; !st && i < end; i++) {
         pcanbnn_view_t v;
         if ((st = pcanbnn_dataset_view(ds, i, &v))) break;
-        if (traversal >= 0 && v.traversal != traversal) continue;
-        st = pcanbnn_dataset_add(*out, v.image, v.x, v.y, v.heading_deg, v.traversal);
+        if (traversal >= 0 && v.pose.traversal != traversal) continue;
+        st = pcanbnn_dataset_add(*out, v.image, v.pose.x, v.pose.y, v.pose.heading_deg, v.pose.traversal);
     }
     if (st) {
         pcanbnn_dataset_destroy(*out);

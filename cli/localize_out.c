@@ -45,13 +45,13 @@ static void inliers_field(FILE *out, const pcanbnn_verified_t *v, size_t r, size
     if (r < k && v[r].status == PCANBNN_OK) fprintf(out, "%u", v[r].inliers);
 }
 
-void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_map_pose_t *qpose,
+void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_pose_t *qpose,
                          const pcanbnn_result_t *res, size_t got, long top, double latency_s, double features_s,
                          const pcanbnn_verified_t *ver, size_t k_verified, cli_result_name_fn name, void *user)
 {
     if (!json) {
         cli_csv_str(out, qname);
-        if (qpose) fprintf(out, ",%.3f,%.3f,%.2f", qpose->x, qpose->y, qpose->heading);
+        if (qpose) fprintf(out, ",%.3f,%.3f,%.2f", qpose->x, qpose->y, qpose->heading_deg);
         for (size_t r = 0; r < (size_t)top; r++) {
             if (r >= got) {
                 fprintf(out, ver ? ",,,,,,," : ",,,,,,");
@@ -60,7 +60,7 @@ void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_m
             fputc(',', out);
             cli_csv_str(out, name(user, r, &res[r]));
             fprintf(out, ",%.6g,%.6g,%.3f,%.3f,%.2f", res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y,
-                    res[r].pose.heading);
+                    res[r].pose.heading_deg);
             if (ver) {
                 fputc(',', out);
                 inliers_field(out, ver, r, k_verified);
@@ -71,7 +71,7 @@ void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_m
     }
     fprintf(out, "{\"query\": ");
     cli_json_string(out, qname);
-    if (qpose) fprintf(out, ", \"pose\": {\"x\": %.3f, \"y\": %.3f, \"heading\": %.2f}", qpose->x, qpose->y, qpose->heading);
+    if (qpose) fprintf(out, ", \"pose\": {\"x\": %.3f, \"y\": %.3f, \"heading\": %.2f}", qpose->x, qpose->y, qpose->heading_deg);
     fprintf(out, ", \"latency_ms\": %.3f, ", 1e3 * latency_s);
     if (features_s >= 0) fprintf(out, "\"features_ms\": %.3f, ", 1e3 * features_s);
     fprintf(out, "\"results\": [");
@@ -81,7 +81,7 @@ void cli_localize_record(FILE *out, int json, const char *qname, const pcanbnn_m
         fprintf(out,
                 ", \"index\": %u, \"score\": %.6g, \"rank\": %.6g, \"x\": %.3f, \"y\": %.3f, \"heading\": %.2f, "
                 "\"traversal\": %d}",
-                res[r].image, res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y, res[r].pose.heading,
+                res[r].image, res[r].score, res[r].rank, res[r].pose.x, res[r].pose.y, res[r].pose.heading_deg,
                 res[r].pose.traversal);
         if (ver && r < k_verified) {
             if (ver[r].status == PCANBNN_OK)

@@ -22,7 +22,7 @@ static int cmp_ref(const void *a, const void *b)
  * have a pose, matched by its path; traversal ≥ 0 keeps that traversal only. Without poses_arg every image is
  * used and *poses is NULL. Caller frees *sel and *poses. */
 pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *names, size_t n, int traversal,
-                                     uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses)
+                                     uint32_t **sel, size_t *n_sel, pcanbnn_pose_t **poses)
 {
     *sel = malloc((n ? n : 1) * sizeof **sel);
     *poses = NULL;
@@ -69,9 +69,9 @@ pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *n
         }
         pcanbnn_view_t v;
         st = pcanbnn_dataset_view(ds, hit->index, &v);
-        if (st || (traversal >= 0 && v.traversal != traversal)) continue;
+        if (st || (traversal >= 0 && v.pose.traversal != traversal)) continue;
         (*sel)[*n_sel] = (uint32_t)i;
-        (*poses)[*n_sel] = (pcanbnn_map_pose_t){v.x, v.y, v.heading_deg, v.traversal, 0};
+        (*poses)[*n_sel] = v.pose;
         (*n_sel)++;
     }
     free(refs);
@@ -80,7 +80,7 @@ pcanbnn_status_t mapcli_select_names(const char *poses_arg, const char *const *n
 }
 
 pcanbnn_status_t mapcli_select(const char *poses_arg, const pcanbnn_features_t *feats, int traversal,
-                               uint32_t **sel, size_t *n_sel, pcanbnn_map_pose_t **poses)
+                               uint32_t **sel, size_t *n_sel, pcanbnn_pose_t **poses)
 {
     size_t n = 0;
     pcanbnn_features_info(feats, &n, NULL, NULL);

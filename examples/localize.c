@@ -218,7 +218,7 @@ int main(int argc, char **argv)
             goto done;
         }
         printf("%zu %u %s %.6g %.6g %.6g %.6g\n", r + 1, best[r].image, name, best[r].pose.x, best[r].pose.y,
-               best[r].pose.heading, best[r].score);
+               best[r].pose.heading_deg, best[r].score);
     }
     rc = fflush(stdout) == 0 ? 0 : 1;
     if (rc) fprintf(stderr, "localize: cannot write the results: %s\n", strerror(errno));

@@ -92,18 +92,19 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_world_load(pcanbnn_
 PCANBNN_API void pcanbnn_synth_world_destroy(pcanbnn_synth_world_t *world);
 /** Image size of the world's camera. */
 PCANBNN_API void pcanbnn_synth_world_size(const pcanbnn_synth_world_t *world, int *width, int *height);
-/** True overlap of view a with view b: the fraction of a's sample pixels (world's overlap grid) that show a static
- *  surface (not sky) whose point is also seen by b: inside b's image and not occluded (depth-tested by casting
- *  b's ray to the point). Moving people and vehicles are ignored. Poses borrowed; in [0, 1]; not symmetric. */
+/** True overlap of the view from pose a with the view from pose b: the fraction of a's sample pixels (world's
+ *  overlap grid) that show a static surface (not sky) whose point is also seen by b: inside b's image and not
+ *  occluded (depth-tested by casting b's ray to the point). Moving people and vehicles are ignored. Poses
+ *  borrowed; in [0, 1]; not symmetric. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_world_overlap(const pcanbnn_synth_world_t *world,
-                                                                          const pcanbnn_view_t *a,
-                                                                          const pcanbnn_view_t *b,
+                                                                          const pcanbnn_pose_t *a,
+                                                                          const pcanbnn_pose_t *b,
                                                                           double *overlap);
 /** Render one frame at the world's image size into rgb (width × height × 3 bytes, row-major, caller-owned):
- *  pose and lighting from `view` (traversal picks the lighting), `frame` places the moving people and vehicles
- *  (the frame index within its path). threads as in the options (0 = all cores). */
+ *  viewpoint and lighting from `pose` (its traversal picks the lighting), `frame` places the moving people and
+ *  vehicles (the frame index within its path). threads as in the options (0 = all cores). */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_synth_world_render(const pcanbnn_synth_world_t *world,
-                                                                         const pcanbnn_view_t *view,
+                                                                         const pcanbnn_pose_t *pose,
                                                                          uint32_t frame, int threads,
                                                                          uint8_t *rgb);
 
@@ -812,18 +813,18 @@ PCANBNN_API const char *pcanbnn_recall_missing(const pcanbnn_recall_t *r);
  * images, through the model, the part proposer, the codec and a session; one call from descriptors; the identity
  * of the model a map was built with; and the two pose rules that the CLI and the evaluation share. */
 
-/** The nearest-viewpoint rule: among the n views (used as poses; `image` may be NULL) with eligible == NULL or
- *  eligible[j] != 0, those whose heading differs from q's by less than max_heading_deg (pcanbnn_heading_diff;
- *  90 in the evaluation protocol and in `localize --poses`), the one whose position is nearest to q's (squared
- *  Euclidean distance; ties: the lower index). *index = that index, or SIZE_MAX when no view qualifies. Views
- *  borrowed. This is the relevant image of an evaluation task and the ground truth `localize --poses` ranks. */
-PCANBNN_API pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcanbnn_view_t *q,
-                                                       const pcanbnn_view_t *views, size_t n,
+/** The nearest-viewpoint rule: among the n poses with eligible == NULL or eligible[j] != 0, those whose heading
+ *  differs from q's by less than max_heading_deg (pcanbnn_heading_diff; 90 in the evaluation protocol and in
+ *  `localize --poses`), the one whose position is nearest to q's (squared Euclidean distance; ties: the lower
+ *  index). *index = that index, or SIZE_MAX when no pose qualifies. Poses borrowed. This is the relevant image
+ *  of an evaluation task and the ground truth `localize --poses` ranks. */
+PCANBNN_API pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcanbnn_pose_t *q,
+                                                       const pcanbnn_pose_t *poses, size_t n,
                                                        const uint8_t *eligible, double max_heading_deg);
-/** The relevance rule of recall@N: 1 when view b is within distance_m metres of view a (squared distance ≤
+/** The relevance rule of recall@N: 1 when pose b is within distance_m metres of pose a (squared distance ≤
  *  distance_m²) and, when max_heading_deg > 0, pcanbnn_heading_diff(a, b) ≤ max_heading_deg; else 0 (also for
  *  NULL or non-finite input). */
-PCANBNN_API int pcanbnn_view_relevant(const pcanbnn_view_t *a, const pcanbnn_view_t *b, double distance_m,
+PCANBNN_API int pcanbnn_view_relevant(const pcanbnn_pose_t *a, const pcanbnn_pose_t *b, double distance_m,
                                       double max_heading_deg);
 
 /** The identity of an open model in its current part mode (name, manifest checksum, part mode, roi side) made

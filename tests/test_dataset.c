@@ -80,10 +80,10 @@ static void test_csv_read(void **state)
     pcanbnn_view_t v;
     assert_int_equal(pcanbnn_dataset_view(ds, 1, &v), PCANBNN_OK);
     assert_string_equal(v.image, tpath("img/b c.png"));
-    assert_true(v.x == 0.1 && v.y == 2000.0 && v.heading_deg == -45.25 && v.traversal == 2);
+    assert_true(v.pose.x == 0.1 && v.pose.y == 2000.0 && v.pose.heading_deg == -45.25 && v.pose.traversal == 2);
     assert_int_equal(pcanbnn_dataset_view(ds, 2, &v), PCANBNN_OK);
     assert_string_equal(v.image, tpath("img/d,e.png"));
-    assert_true(v.x == 3.0 && v.y == 4.0);
+    assert_true(v.pose.x == 3.0 && v.pose.y == 4.0);
     assert_int_equal(pcanbnn_dataset_view(ds, 3, &v), PCANBNN_ERR_INVALID_ARGUMENT);
     pcanbnn_dataset_destroy(ds);
 
@@ -91,7 +91,7 @@ static void test_csv_read(void **state)
     write_text("b.csv", "heading_deg,note,image,y,x\n10,hello,img/a.png,2,1\n");
     assert_int_equal(pcanbnn_dataset_read_csv(&ds, tpath("b.csv"), 0), PCANBNN_OK);
     assert_int_equal(pcanbnn_dataset_view(ds, 0, &v), PCANBNN_OK);
-    assert_true(v.x == 1 && v.y == 2 && v.heading_deg == 10 && v.traversal == 0);
+    assert_true(v.pose.x == 1 && v.pose.y == 2 && v.pose.heading_deg == 10 && v.pose.traversal == 0);
     pcanbnn_dataset_destroy(ds);
 }
 
@@ -112,10 +112,10 @@ static void test_csv_round_trip(void **state)
         assert_int_equal(pcanbnn_dataset_view(ds, i, &a), 0);
         assert_int_equal(pcanbnn_dataset_view(back, i, &b), 0);
         assert_string_equal(a.image, b.image);
-        assert_memory_equal(&a.x, &b.x, sizeof a.x);
-        assert_memory_equal(&a.y, &b.y, sizeof a.y);
-        assert_memory_equal(&a.heading_deg, &b.heading_deg, sizeof a.heading_deg);
-        assert_int_equal(a.traversal, b.traversal);
+        assert_memory_equal(&a.pose.x, &b.pose.x, sizeof a.pose.x);
+        assert_memory_equal(&a.pose.y, &b.pose.y, sizeof a.pose.y);
+        assert_memory_equal(&a.pose.heading_deg, &b.pose.heading_deg, sizeof a.pose.heading_deg);
+        assert_int_equal(a.pose.traversal, b.pose.traversal);
     }
     /* image paths are written relative to the CSV's folder */
     char *text = NULL;
@@ -202,9 +202,9 @@ static void test_kitti(void **state)
     pcanbnn_view_t v;
     assert_int_equal(pcanbnn_dataset_view(ds, 0, &v), 0);
     assert_string_equal(v.image, tpath("kitti/sequences/03/image_0/000000.png"));
-    assert_true(fabs(v.heading_deg - 90) < 1e-9 && v.x == 0 && v.y == 0 && v.traversal == 3);
+    assert_true(fabs(v.pose.heading_deg - 90) < 1e-9 && v.pose.x == 0 && v.pose.y == 0 && v.pose.traversal == 3);
     assert_int_equal(pcanbnn_dataset_view(ds, 1, &v), 0);
-    assert_true(fabs(v.heading_deg) < 1e-9 && v.x == 2 && v.y == 5);
+    assert_true(fabs(v.pose.heading_deg) < 1e-9 && v.pose.x == 2 && v.pose.y == 5);
     pcanbnn_dataset_destroy(ds);
 
     write_text("kitti/poses/03.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 x 0\n");
@@ -241,9 +241,9 @@ static void test_tum(void **state)
     assert_int_equal(pcanbnn_dataset_view(ds, 0, &v), 0);
     assert_string_equal(v.image, tpath("tum/rgb/1.000.png"));
     /* rotation of 90° about y: optical axis → +x, heading 0 */
-    assert_true(v.x == 1 && v.y == 2 && fabs(v.heading_deg) < 1e-6);
+    assert_true(v.pose.x == 1 && v.pose.y == 2 && fabs(v.pose.heading_deg) < 1e-6);
     assert_int_equal(pcanbnn_dataset_view(ds, 1, &v), 0);
-    assert_true(v.x == 3 && v.y == 4 && fabs(v.heading_deg + 90) < 1e-6);
+    assert_true(v.pose.x == 3 && v.pose.y == 4 && fabs(v.pose.heading_deg + 90) < 1e-6);
     pcanbnn_dataset_destroy(ds);
 
     write_text("tum/groundtruth.txt", "0.995 1 2 1 0 0.7 0 zz\n");

@@ -31,11 +31,11 @@ static pcanbnn_view_t *make_loop(size_t *n)
             pcanbnn_view_t *w = &v[p * PER_PATH + i];
             double a = 2 * EV_PI * (i + 0.37 * p) / PER_PATH;
             double r = 100 + 4 * (ev_uniform(&s) - 0.5);
-            w->x = r * cos(a);
-            w->y = r * sin(a);
+            w->pose.x = r * cos(a);
+            w->pose.y = r * sin(a);
             double h = a * 180 / EV_PI + 90 + 20 * (ev_uniform(&s) - 0.5);
-            w->heading_deg = p == 2 ? h + 180 : h;
-            w->traversal = p;
+            w->pose.heading_deg = p == 2 ? h + 180 : h;
+            w->pose.traversal = p;
         }
     *n = PATHS * PER_PATH;
     return v;
@@ -284,7 +284,7 @@ static void test_tasks_rules(void **state)
         size_t q = t.query[k];
         assert_false(seen[q]); /* each view is a query at most once */
         seen[q] = 1;
-        assert_int_equal(t.path[k], v[q].traversal);
+        assert_int_equal(t.path[k], v[q].pose.traversal);
         per[t.path[k]]++;
         if (k > 0) assert_true(t.path[k] > t.path[k - 1] || (t.path[k] == t.path[k - 1] && q > t.query[k - 1]));
         const uint32_t *c = t.cand + k * t.nd;
@@ -292,21 +292,21 @@ static void test_tasks_rules(void **state)
         assert_int_equal(rel, t.relevant[k]);
         assert_true(isnan(t.overlap[k]));
         /* relevant: other traversal, |Δheading| < 90°, the nearest such position */
-        assert_true(v[rel].traversal != v[q].traversal);
-        assert_true(pcanbnn_heading_diff(v[q].heading_deg, v[rel].heading_deg) < 90);
-        double dr = hypot(v[rel].x - v[q].x, v[rel].y - v[q].y);
+        assert_true(v[rel].pose.traversal != v[q].pose.traversal);
+        assert_true(pcanbnn_heading_diff(v[q].pose.heading_deg, v[rel].pose.heading_deg) < 90);
+        double dr = hypot(v[rel].pose.x - v[q].pose.x, v[rel].pose.y - v[q].pose.y);
         for (size_t j = 0; j < nv; j++)
-            if (v[j].traversal != v[q].traversal && pcanbnn_heading_diff(v[q].heading_deg, v[j].heading_deg) < 90)
-                assert_true(hypot(v[j].x - v[q].x, v[j].y - v[q].y) >= dr);
+            if (v[j].pose.traversal != v[q].pose.traversal && pcanbnn_heading_diff(v[q].pose.heading_deg, v[j].pose.heading_deg) < 90)
+                assert_true(hypot(v[j].pose.x - v[q].pose.x, v[j].pose.y - v[q].pose.y) >= dr);
         /* distractors: distinct, ascending, other traversal, not the relevant, and admissible by the geometry */
         for (size_t i = 1; i < t.nd; i++) {
             uint32_t d = c[i];
             if (i > 1) assert_true(d > c[i - 1]);
             assert_true(d != rel && d != q);
-            assert_true(v[d].traversal != v[q].traversal);
+            assert_true(v[d].pose.traversal != v[q].pose.traversal);
             int ov = 1;
-            assert_int_equal(pcanbnn_viewing_area_overlap(&ov, &v[q], &v[d], 40, 50), PCANBNN_OK);
-            assert_true(pcanbnn_heading_diff(v[q].heading_deg, v[d].heading_deg) >= 90 || !ov);
+            assert_int_equal(pcanbnn_viewing_area_overlap(&ov, &v[q].pose, &v[d].pose, 40, 50), PCANBNN_OK);
+            assert_true(pcanbnn_heading_diff(v[q].pose.heading_deg, v[d].pose.heading_deg) >= 90 || !ov);
         }
     }
     assert_int_equal(per[0], 100);
@@ -341,19 +341,19 @@ static void test_viewing_area_rules(void **state)
     ev_task_opts_t o;
     ev_task_opts_init(&o);
     o.heading_deg = 180; /* isolate the area test: only exactly opposite headings pass by angle */
-    pcanbnn_view_t a = {NULL, 10, 20, 30, 0}, b = a;
+    pcanbnn_view_t a = {NULL, {10, 20, 30, 0, 0}}, b = a;
     assert_false(ev_is_distractor(&a, &b, &o)); /* identical poses overlap */
-    b.x += 200;
+    b.pose.x += 200;
     assert_true(ev_is_distractor(&a, &b, &o)); /* 200 m apart: disjoint */
     b = a;
-    b.heading_deg += 30;
+    b.pose.heading_deg += 30;
     assert_false(ev_is_distractor(&a, &b, &o)); /* same point, 30° apart: the 40° wedges intersect */
     b = a;
-    b.heading_deg += 180;
+    b.pose.heading_deg += 180;
     assert_true(ev_is_distractor(&a, &b, &o)); /* opposite: share only the apex */
     o.heading_deg = 90;
     b = a;
-    b.heading_deg += 95;
+    b.pose.heading_deg += 95;
     assert_true(ev_is_distractor(&a, &b, &o)); /* by angle, although the areas touch at the apex */
 }
 

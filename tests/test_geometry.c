@@ -14,7 +14,7 @@
 
 static int ov(double x1, double y1, double h1, double x2, double y2, double h2)
 {
-    pcanbnn_view_t a = {NULL, x1, y1, h1, 0}, b = {NULL, x2, y2, h2, 0};
+    pcanbnn_pose_t a = {x1, y1, h1, 0, 0}, b = {x2, y2, h2, 0, 0};
     int o = -1;
     assert_int_equal(pcanbnn_viewing_area_overlap(&o, &a, &b, PCANBNN_VIEW_APEX_DEG, PCANBNN_VIEW_LEG_M), 0);
     int o2 = -1;
@@ -44,7 +44,7 @@ static void test_oracles(void **state)
 static void test_configurable(void **state)
 {
     (void)state;
-    pcanbnn_view_t a = {NULL, 0, 0, 0, 0}, b = {NULL, 80, 0, 180, 0};
+    pcanbnn_pose_t a = {0, 0, 0, 0, 0}, b = {80, 0, 180, 0, 0};
     int o = -1;
     /* facing each other 80 m apart: the 50 m wedges (47 m deep each) meet; 30 m wedges do not */
     assert_int_equal(pcanbnn_viewing_area_overlap(&o, &a, &b, 40, 50), 0);
@@ -52,7 +52,7 @@ static void test_configurable(void **state)
     assert_int_equal(pcanbnn_viewing_area_overlap(&o, &a, &b, 40, 30), 0);
     assert_int_equal(o, 0);
     /* a wider apex makes a 60° pair overlap */
-    b = (pcanbnn_view_t){NULL, 0, 0, 60, 0};
+    b = (pcanbnn_pose_t){0, 0, 60, 0, 0};
     assert_int_equal(pcanbnn_viewing_area_overlap(&o, &a, &b, 40, 50), 0);
     assert_int_equal(o, 0);
     assert_int_equal(pcanbnn_viewing_area_overlap(&o, &a, &b, 90, 50), 0);
@@ -92,8 +92,8 @@ static void test_random_vs_sampling(void **state)
     srand(7);
     int n_over = 0;
     for (int it = 0; it < 400; it++) {
-        pcanbnn_view_t a = {NULL, 0, 0, rand() % 360, 0};
-        pcanbnn_view_t b = {NULL, (rand() % 1200) / 10.0 - 60, (rand() % 1200) / 10.0 - 60, rand() % 360, 0};
+        pcanbnn_pose_t a = {0, 0, rand() % 360, 0, 0};
+        pcanbnn_pose_t b = {(rand() % 1200) / 10.0 - 60, (rand() % 1200) / 10.0 - 60, rand() % 360, 0, 0};
         double ta[6], tb[6];
         assert_int_equal(pcanbnn_viewing_area(ta, &a, 40, 50), 0);
         assert_int_equal(pcanbnn_viewing_area(tb, &b, 40, 50), 0);

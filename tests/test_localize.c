@@ -44,18 +44,13 @@ static int teardown(void **state)
 }
 
 /* Index of the map image nearest to pose q (the library's rule, heading within 90°, as `localize --poses`). */
-static size_t nearest(const pcanbnn_map_t *m, const pcanbnn_map_pose_t *q)
+static size_t nearest(const pcanbnn_map_t *m, const pcanbnn_pose_t *q)
 {
     size_t n = pcanbnn_map_images(m), best = SIZE_MAX;
-    pcanbnn_view_t *v = malloc(n * sizeof *v);
+    pcanbnn_pose_t *v = malloc(n * sizeof *v);
     assert_non_null(v);
-    for (size_t j = 0; j < n; j++) {
-        pcanbnn_map_pose_t p;
-        assert_int_equal(pcanbnn_map_image(m, j, NULL, &p), PCANBNN_OK);
-        v[j] = (pcanbnn_view_t){NULL, p.x, p.y, p.heading, p.traversal};
-    }
-    pcanbnn_view_t qv = {NULL, q->x, q->y, q->heading, q->traversal};
-    assert_int_equal(pcanbnn_nearest_viewpoint(&best, &qv, v, n, NULL, 90.0), PCANBNN_OK);
+    for (size_t j = 0; j < n; j++) assert_int_equal(pcanbnn_map_image(m, j, NULL, &v[j]), PCANBNN_OK);
+    assert_int_equal(pcanbnn_nearest_viewpoint(&best, q, v, n, NULL, 90.0), PCANBNN_OK);
     assert_true(best < n);
     free(v);
     return best;
@@ -180,15 +175,15 @@ static void test_end_to_end(void **state)
     size_t n = pcanbnn_dataset_size(ds);
     assert_int_equal(n, 60);
     const char **images = malloc(n * sizeof *images);
-    pcanbnn_map_pose_t *poses = malloc(n * sizeof *poses);
+    pcanbnn_pose_t *poses = malloc(n * sizeof *poses);
     uint32_t sel[2][60];
     size_t nsel[2] = {0, 0};
     for (size_t i = 0; i < n; i++) {
         pcanbnn_view_t v;
         assert_int_equal(pcanbnn_dataset_view(ds, i, &v), PCANBNN_OK);
         images[i] = v.image;
-        poses[i] = (pcanbnn_map_pose_t){v.x, v.y, v.heading_deg, v.traversal, 0};
-        if (v.traversal < 2) sel[v.traversal][nsel[v.traversal]++] = (uint32_t)i;
+        poses[i] = v.pose;
+        if (v.pose.traversal < 2) sel[v.pose.traversal][nsel[v.pose.traversal]++] = (uint32_t)i;
     }
     /* whole-image features (part 0 is all that bin/pca/dcnn use) */
     pcanbnn_model_t *mdl;
@@ -223,7 +218,7 @@ static void test_end_to_end(void **state)
     for (int mi = 0; mi < 3; mi++) {
         pcanbnn_map_t *map;
         assert_int_equal(pcanbnn_map_create(&map, ctx, methods[mi].method, methods[mi].param), PCANBNN_OK);
-        pcanbnn_map_pose_t mp[60];
+        pcanbnn_pose_t mp[60];
         for (size_t i = 0; i < nsel[0]; i++) mp[i] = poses[sel[0][i]];
         assert_int_equal(pcanbnn_map_add_features(map, codec, feats, sel[0], nsel[0], mp), PCANBNN_OK);
         assert_int_equal(pcanbnn_map_images(map), nsel[0]);
@@ -291,14 +286,14 @@ static void test_end_to_end(void **state)
 static void test_rules(void **state)
 {
     (void)state;
-    const pcanbnn_view_t v[] = {
-        {NULL, 10, 0, 0, 0},   /* 0: 10 m east, same heading */
-        {NULL, 1, 0, 120, 0},  /* 1: nearest, but turned by 120° */
-        {NULL, 0, 5, 80, 1},   /* 2: 5 m, turned by 80° (< 90) */
-        {NULL, 0, -5, -80, 1}, /* 3: 5 m too (a tie with 2: the lower index wins) */
-        {NULL, 3, 4, 359, 0},  /* 4: 5 m, heading 359 = -1°: but index 2 comes first */
+    const pcanbnn_pose_t v[] = {
+        {10, 0, 0, 0, 0},   /* 0: 10 m east, same heading */
+        {1, 0, 120, 0, 0},  /* 1: nearest, but turned by 120° */
+        {0, 5, 80, 1, 0},   /* 2: 5 m, turned by 80° (< 90) */
+        {0, -5, -80, 1, 0}, /* 3: 5 m too (a tie with 2: the lower index wins) */
+        {3, 4, 359, 0, 0},  /* 4: 5 m, heading 359 = -1°: but index 2 comes first */
     };
-    const pcanbnn_view_t q = {NULL, 0, 0, 0, 0};
+    const pcanbnn_pose_t q = {0, 0, 0, 0, 0};
     size_t j = 99;
     assert_int_equal(pcanbnn_nearest_viewpoint(&j, &q, v, 5, NULL, 90.0), PCANBNN_OK);
     assert_int_equal(j, 2);

@@ -42,7 +42,7 @@ static int teardown(void **state)
 typedef struct {
     uint32_t n, *off, *codes;
     char **names;
-    pcanbnn_map_pose_t *poses;
+    pcanbnn_pose_t *poses;
 } data_t;
 
 static data_t make_data(uint32_t n, uint32_t maxc, unsigned bits)
@@ -63,7 +63,7 @@ static data_t make_data(uint32_t n, uint32_t maxc, unsigned bits)
         snprintf(d.names[j], 32, "img%05u.png", j);
         d.poses[j].x = j * 1.5;
         d.poses[j].y = -(double)j;
-        d.poses[j].heading = 0.1 * j;
+        d.poses[j].heading_deg = 0.1 * j;
         d.poses[j].traversal = (int32_t)(j % 3);
     }
     return d;
@@ -94,7 +94,7 @@ static void add_list(pcanbnn_map_t *m, const data_t *d, const uint32_t *list, ui
 {
     uint32_t *off = malloc((count + 1) * sizeof *off), *codes = malloc((size_t)d->off[d->n] * sizeof *codes);
     const char **names = malloc(count * sizeof *names);
-    pcanbnn_map_pose_t *poses = malloc(count * sizeof *poses);
+    pcanbnn_pose_t *poses = malloc(count * sizeof *poses);
     off[0] = 0;
     for (uint32_t i = 0; i < count; i++) {
         uint32_t j = list[i], c = d->off[j + 1] - d->off[j];

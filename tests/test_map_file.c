@@ -75,7 +75,7 @@ static void add_images(pcanbnn_map_t *m, int kind, uint32_t first, uint32_t last
 {
     uint32_t n = last - first, *off = malloc((n + 1) * 4);
     char **names = malloc(n * sizeof *names);
-    pcanbnn_map_pose_t *poses = calloc(n, sizeof *poses);
+    pcanbnn_pose_t *poses = calloc(n, sizeof *poses);
     int binary = kind != K_BODF && kind != K_PCA;
     unsigned bits = kind == K_BODW20 ? 20 : 12;
     uint32_t per = kind == K_BIN12_LIB || kind == K_PCA ? 1 : 21, dim = kind == K_PCA ? 64 : 8;
@@ -95,7 +95,7 @@ static void add_images(pcanbnn_map_t *m, int kind, uint32_t first, uint32_t last
         off[i + 1] = off[i] + c;
         names[i] = malloc(40);
         snprintf(names[i], 40, "traversal%u/frame_%06u.png", j % 2, j);
-        poses[i] = (pcanbnn_map_pose_t){j * 0.25, j * -0.5, j * 0.01, (int32_t)(j % 2), 0};
+        poses[i] = (pcanbnn_pose_t){j * 0.25, j * -0.5, j * 0.01, (int32_t)(j % 2), 0};
     }
     if (binary)
         assert_int_equal(pcanbnn_map_add_codes(m, codes, off, n, (const char *const *)names, poses), PCANBNN_OK);
@@ -204,7 +204,7 @@ static void test_round_trip(void **state)
         assert_same_answers(m, l, kind);
         for (uint32_t j = 0; j < pcanbnn_map_images(m); j += 17) {
             const char *na, *nb;
-            pcanbnn_map_pose_t pa, pb;
+            pcanbnn_pose_t pa, pb;
             size_t idx;
             assert_int_equal(pcanbnn_map_image(m, j, &na, &pa), PCANBNN_OK);
             assert_int_equal(pcanbnn_map_image(l, j, &nb, &pb), PCANBNN_OK);

@@ -318,12 +318,12 @@ static void test_vpr_layout(void **state)
     assert_int_equal(hh, 0);
     pcanbnn_view_t v;
     assert_int_equal(pcanbnn_dataset_view(ds, 0, &v), PCANBNN_OK);
-    assert_true(v.x == 550000.5 && v.y == 4180000.25 && v.heading_deg == 90.5 && v.traversal == 0);
+    assert_true(v.pose.x == 550000.5 && v.pose.y == 4180000.25 && v.pose.heading_deg == 90.5 && v.pose.traversal == 0);
     assert_non_null(strstr(v.image, "vpr/database/@0550000.50@"));
     assert_int_equal(pcanbnn_dataset_view(ds, 1, &v), PCANBNN_OK);
-    assert_true(v.x == 550010 && v.heading_deg == 0 && v.traversal == 0);
+    assert_true(v.pose.x == 550010 && v.pose.heading_deg == 0 && v.pose.traversal == 0);
     assert_int_equal(pcanbnn_dataset_view(ds, 2, &v), PCANBNN_OK);
-    assert_true(v.x == 550003 && v.y == 4180001 && v.traversal == 1);
+    assert_true(v.pose.x == 550003 && v.pose.y == 4180001 && v.pose.traversal == 1);
     pcanbnn_dataset_destroy(ds);
     /* one folder alone: every view traversal 0 */
     assert_int_equal(pcanbnn_dataset_read_vpr(&ds, tpath("vpr/database"), 0, &ndb, NULL), PCANBNN_OK);

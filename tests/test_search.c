@@ -459,7 +459,7 @@ static void test_poses_in_results(void **state)
     pcanbnn_map_t *m;
     assert_int_equal(pcanbnn_map_create(&m, ctx, PCANBNN_METHOD_BIN, 4), PCANBNN_OK);
     uint32_t codes[3] = {0, 7, 15}, off[4] = {0, 1, 2, 3};
-    pcanbnn_map_pose_t poses[3] = {{1, 2, 0.5, 1, 0}, {3, 4, 1.5, 2, 0}, {5, 6, 2.5, 3, 0}};
+    pcanbnn_pose_t poses[3] = {{1, 2, 0.5, 1, 0}, {3, 4, 1.5, 2, 0}, {5, 6, 2.5, 3, 0}};
     const char *names[3] = {"a.png", "b.png", "c.png"};
     assert_int_equal(pcanbnn_map_add_codes(m, codes, off, 3, names, poses), PCANBNN_OK);
     pcanbnn_session_t *s;
@@ -472,7 +472,7 @@ static void test_poses_in_results(void **state)
     assert_int_equal(res[0].image, 2);
     assert_int_equal(res[1].image, 1);
     assert_int_equal(res[2].image, 0);
-    assert_true(res[0].pose.x == 5 && res[0].pose.y == 6 && res[0].pose.heading == 2.5 && res[0].pose.traversal == 3);
+    assert_true(res[0].pose.x == 5 && res[0].pose.y == 6 && res[0].pose.heading_deg == 2.5 && res[0].pose.traversal == 3);
     assert_true(res[0].score == 1 && res[2].score == 3);
     /* bad queries */
     uint32_t big = 16;

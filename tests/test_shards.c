@@ -153,7 +153,7 @@ static pcanbnn_map_t *make_map(int kind)
     float vecs[N_IMAGES * 4 * DIM];
     char names[N_IMAGES][16];
     const char *np[N_IMAGES];
-    pcanbnn_map_pose_t poses[N_IMAGES];
+    pcanbnn_pose_t poses[N_IMAGES];
     off[0] = 0;
     for (int j = 0; j < N_IMAGES; j++) {
         off[j + 1] = off[j] + 1 + rnd() % 4;

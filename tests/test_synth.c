@@ -77,7 +77,7 @@ static void test_deterministic(void **state)
     for (size_t i = 0; i < pcanbnn_dataset_size(ds); i++) {
         pcanbnn_view_t v;
         assert_int_equal(pcanbnn_dataset_view(ds, i, &v), 0);
-        assert_int_equal(v.traversal, (int)(i / 20));
+        assert_int_equal(v.pose.traversal, (int)(i / 20));
         const char *name = strstr(v.image, "images/");
         assert_non_null(name);
         same_file(name);
@@ -96,17 +96,17 @@ static void test_consecutive_spacing(void **state)
         pcanbnn_view_t a, b;
         assert_int_equal(pcanbnn_dataset_view(ds, i - 1, &a), 0);
         assert_int_equal(pcanbnn_dataset_view(ds, i, &b), 0);
-        if (a.traversal != b.traversal) continue;
-        double d = hypot(b.x - a.x, b.y - a.y);
+        if (a.pose.traversal != b.pose.traversal) continue;
+        double d = hypot(b.pose.x - a.pose.x, b.pose.y - a.pose.y);
         assert_true(d > 0.9 && d < 2.1); /* dense viewpoints 1–2 m apart */
-        assert_true(pcanbnn_heading_diff(a.heading_deg, b.heading_deg) < 15);
+        assert_true(pcanbnn_heading_diff(a.pose.heading_deg, b.pose.heading_deg) < 15);
     }
     pcanbnn_dataset_destroy(ds);
 }
 
 static double ov(const pcanbnn_synth_world_t *w, double x1, double y1, double h1, double x2, double y2, double h2)
 {
-    pcanbnn_view_t a = {NULL, x1, y1, h1, 0}, b = {NULL, x2, y2, h2, 0};
+    pcanbnn_pose_t a = {x1, y1, h1, 0, 0}, b = {x2, y2, h2, 0, 0};
     double o = -1;
     assert_int_equal(pcanbnn_synth_world_overlap(w, &a, &b, &o), PCANBNN_OK);
     assert_true(o >= 0 && o <= 1);
@@ -125,9 +125,9 @@ static void test_true_overlap(void **state)
     for (size_t i = 0; i < pcanbnn_dataset_size(ds); i += 7) {
         pcanbnn_view_t v;
         assert_int_equal(pcanbnn_dataset_view(ds, i, &v), 0);
-        assert_true(ov(w, v.x, v.y, v.heading_deg, v.x, v.y, v.heading_deg) == 1.0); /* a view with itself */
-        assert_true(ov(w, v.x, v.y, v.heading_deg, v.x, v.y, v.heading_deg + 180) == 0.0); /* facing away */
-        double side = ov(w, v.x, v.y, v.heading_deg, v.x, v.y, v.heading_deg + 90);
+        assert_true(ov(w, v.pose.x, v.pose.y, v.pose.heading_deg, v.pose.x, v.pose.y, v.pose.heading_deg) == 1.0); /* a view with itself */
+        assert_true(ov(w, v.pose.x, v.pose.y, v.pose.heading_deg, v.pose.x, v.pose.y, v.pose.heading_deg + 180) == 0.0); /* facing away */
+        double side = ov(w, v.pose.x, v.pose.y, v.pose.heading_deg, v.pose.x, v.pose.y, v.pose.heading_deg + 90);
         assert_true(side < 0.02);
     }
     /* walking straight along the first street (heading 0): overlap decreases with the distance ahead */
@@ -150,7 +150,7 @@ static void test_true_overlap(void **state)
     assert_true(prev == 0.0);
     /* argument checks */
     double o;
-    pcanbnn_view_t bad = {NULL, NAN, 0, 0, 0}, good = {NULL, 0, 0, 0, 0};
+    pcanbnn_pose_t bad = {NAN, 0, 0, 0, 0}, good = {0, 0, 0, 0, 0};
     assert_int_equal(pcanbnn_synth_world_overlap(w, &bad, &good, &o), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_int_equal(pcanbnn_synth_world_overlap(w, &good, &good, NULL), PCANBNN_ERR_INVALID_ARGUMENT);
     pcanbnn_dataset_destroy(ds);
@@ -217,7 +217,7 @@ static void test_render_matches_files(void **state)
         pcanbnn_view_t v;
         assert_int_equal(pcanbnn_dataset_view(ds, probe[k], &v), 0);
         uint32_t frame = (uint32_t)(probe[k] % 20);
-        assert_int_equal(pcanbnn_synth_world_render(w, &v, frame, 2, rgb), PCANBNN_OK);
+        assert_int_equal(pcanbnn_synth_world_render(w, &v.pose, frame, 2, rgb), PCANBNN_OK);
         uint8_t *file = NULL;
         int fw, fh;
         assert_int_equal(cvio_read_image(v.image, 3, &file, &fw, &fh), PCANBNN_OK);
@@ -225,13 +225,13 @@ static void test_render_matches_files(void **state)
         assert_memory_equal(rgb, file, n); /* the render call reproduces the written image exactly */
         free(file);
         /* moving people and vehicles: another frame at the same pose differs, but only a little */
-        assert_int_equal(pcanbnn_synth_world_render(w, &v, frame + 9, 1, rgb2), PCANBNN_OK);
+        assert_int_equal(pcanbnn_synth_world_render(w, &v.pose, frame + 9, 1, rgb2), PCANBNN_OK);
         double d = mean_abs_diff(rgb, rgb2, n);
         print_message("view %zu: frame %u vs %u: mean abs diff %.3f\n", probe[k], frame, frame + 9, d);
         assert_true(d > 0.3 && d < 30);
         /* lighting differs between traversals */
-        v.traversal = (v.traversal + 1) % 3;
-        assert_int_equal(pcanbnn_synth_world_render(w, &v, frame, 1, lit), PCANBNN_OK);
+        v.pose.traversal = (v.pose.traversal + 1) % 3;
+        assert_int_equal(pcanbnn_synth_world_render(w, &v.pose, frame, 1, lit), PCANBNN_OK);
         assert_true(mean_abs_diff(rgb, lit, n) > 8);
     }
     free(rgb);

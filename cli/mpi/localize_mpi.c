@@ -79,7 +79,7 @@ int cli_mpi_localize(int argc, char **argv)
     pcanbnn_codec_t *codec = NULL;
     pcanbnn_features_t *feats = NULL;
     uint32_t *sel = NULL;
-    pcanbnn_map_pose_t *qposes = NULL;
+    pcanbnn_pose_t *qposes = NULL;
     size_t n_sel = 0;
     FILE *out = stdout;
     int rc = 0;

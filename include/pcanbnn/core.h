@@ -34,6 +34,8 @@
  *    value outside the enum).
  *  - Struct options (pcanbnn_<job>_options_t, filled by pcanbnn_<job>_options_init) only for one-shot jobs (eval,
  *    recall, synth): a field left 0 (or NULL) always means its documented default.
+ *  - One pose type, pcanbnn_pose_t (x, y in metres, heading_deg in degrees, traversal): map images, results,
+ *    the geometry and pose-rule calls take it, and a dataset view (pcanbnn_view_t) is an image with one.
  *
  * Sections below are owned by modules; each is delimited by "section:" / "end:" comments.
  */
@@ -300,15 +302,23 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_hamdb_scores(pcanbnn_hamd
 
 typedef struct pcanbnn_dataset pcanbnn_dataset_t;
 
-/** One view: plain data filled by pcanbnn_dataset_view. `image` is borrowed from the dataset and stays valid
- *  until the dataset is destroyed or grows (pcanbnn_dataset_add may move it). For readers, `image` is the path
- *  as found on disk (CSV-relative names joined to the CSV's folder). Where a call takes a view only as a pose
- *  (the geometry and overlap calls), `image` may be NULL. */
+/** A pose on the ground plane, the one pose type of the API (dataset views, map images, results, the geometry
+ *  and pose-rule calls): position x, y in metres, heading in degrees (0 = +x, counter-clockwise; any real value,
+ *  not wrapped) and the traversal id (the path it was taken on, ≥ 0). Plain data; a map file stores each image's
+ *  pose as these 32 bytes. */
+typedef struct pcanbnn_pose {
+    double x, y;        /* metres */
+    double heading_deg; /* degrees, 0 = +x, counter-clockwise */
+    int32_t traversal;  /* path id, ≥ 0 */
+    int32_t reserved;   /* 0 */
+} pcanbnn_pose_t;
+
+/** One view: plain data filled by pcanbnn_dataset_view, an image and its pose. `image` is borrowed from the
+ *  dataset and stays valid until the dataset is destroyed or grows (pcanbnn_dataset_add may move it). For
+ *  readers, `image` is the path as found on disk (CSV-relative names joined to the CSV's folder). */
 typedef struct pcanbnn_view {
     const char *image;
-    double x, y;        /* metres */
-    double heading_deg; /* 0 = +x, counter-clockwise; any real value (not wrapped) */
-    int traversal;      /* path id, ≥ 0 */
+    pcanbnn_pose_t pose;
 } pcanbnn_view_t;
 
 /** Reader flag: do not check that each image file exists (by default a missing image fails the read with
@@ -378,13 +388,13 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_dataset_read_vpr(pcanbnn_
 
 /** tri (6 doubles: apex x, y, then the two far corners, counter-clockwise) = viewing area of a pose.
  *  0 < apex_deg < 180, leg_m > 0. */
-PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_view_t *pose,
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_pose_t *pose,
                                                                    double apex_deg, double leg_m);
 /** *overlap = 1 when the viewing areas of a and b share interior points (separating-axis test), else 0;
  *  triangles that only touch (at the apex, along an edge) do not overlap. Poses are borrowed. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_viewing_area_overlap(int *overlap,
-                                                                           const pcanbnn_view_t *a,
-                                                                           const pcanbnn_view_t *b,
+                                                                           const pcanbnn_pose_t *a,
+                                                                           const pcanbnn_pose_t *b,
                                                                            double apex_deg, double leg_m);
 /** |a − b| wrapped to [0, 180] degrees (NaN if either is not finite). */
 PCANBNN_API double pcanbnn_heading_diff(double a_deg, double b_deg);
@@ -502,15 +512,6 @@ PCANBNN_API const char *pcanbnn_method_name(pcanbnn_method_t method);
 PCANBNN_API pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsigned param, char *buf,
                                                    size_t size);
 
-/** Pose of a map image: position in metres, heading in degrees (as pcanbnn_view_t), traversal id. Plain data. */
-typedef struct pcanbnn_map_pose {
-    double x;
-    double y;
-    double heading;
-    int32_t traversal;
-    int32_t reserved; /* 0 */
-} pcanbnn_map_pose_t;
-
 /** Create an empty map for `method` with `param` bits (binary methods) or dimensions (real-valued methods;
  *  0 = fixed by the first vectors added). The map keeps a reference to ctx, which must outlive it.
  *  The caller owns *out and frees it with pcanbnn_map_destroy. */
@@ -550,13 +551,13 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const u
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_codes(pcanbnn_map_t *map, const uint32_t *codes,
                                                                     const uint32_t *off, size_t n_images,
                                                                     const char *const *names,
-                                                                    const pcanbnn_map_pose_t *poses);
+                                                                    const pcanbnn_pose_t *poses);
 /** Same for real-valued maps: image i owns rows off[i] .. off[i+1]) of vectors (row-major, dim floats per row;
  *  exactly 1 row per image for dcnn/pca, 1 to 32 for bodf). dcnn and pca vectors are L2-normalised on the way in. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_vectors(pcanbnn_map_t *map, const float *vectors,
                                                                       const uint32_t *off, size_t n_images,
                                                                       size_t dim, const char *const *names,
-                                                                      const pcanbnn_map_pose_t *poses);
+                                                                      const pcanbnn_pose_t *poses);
 /** Remove the images with the given indices (n distinct indices < pcanbnn_map_images, any order); the remaining
  *  images keep their order and are renumbered 0 .. n_images − n − 1. On failure the map is unchanged. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_remove(pcanbnn_map_t *map, const uint32_t *images,
@@ -567,7 +568,7 @@ PCANBNN_API size_t pcanbnn_map_images(const pcanbnn_map_t *map);
 /** Name and pose of image i; *name (may be NULL if not wanted) points into the map and lives as long as the map
  *  is unchanged. */
 PCANBNN_API pcanbnn_status_t pcanbnn_map_image(const pcanbnn_map_t *map, size_t i, const char **name,
-                                               pcanbnn_map_pose_t *pose);
+                                               pcanbnn_pose_t *pose);
 /** Index of the image called `name`, or PCANBNN_ERR_NOT_FOUND. */
 PCANBNN_API pcanbnn_status_t pcanbnn_map_find(const pcanbnn_map_t *map, const char *name, size_t *index);
 
@@ -639,7 +640,7 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, const pcanbnn_codec_t *codec,
                                                                        const pcanbnn_features_t *feats,
                                                                        const uint32_t *images, size_t n,
-                                                                       const pcanbnn_map_pose_t *poses);
+                                                                       const pcanbnn_pose_t *poses);
 /** Experience library from a feature file (a second data set or a held-out traversal): the codes of part 0 of
  *  each image (bin) or of every part (bodw), encoded with codec; then as pcanbnn_map_set_library. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map,
@@ -716,7 +717,7 @@ typedef struct pcanbnn_result {
     uint32_t reserved;        /* 0 */
     double score;             /* image-to-class distance (lower is better) */
     double rank;              /* rank under the session's tie rule (1 = best; fractional for EXPECTED) */
-    pcanbnn_map_pose_t pose;  /* the image's pose */
+    pcanbnn_pose_t pose;  /* the image's pose */
 } pcanbnn_result_t;
 
 /** Score one query against every map image and return the best k: results[0 .. *n_results) (caller-owned, k

@@ -209,7 +209,7 @@ class Dataset(_Handle):
     def view(self, i):
         v = ffi.new("pcanbnn_view_t *")
         _check(lib.pcanbnn_dataset_view(self.ptr, int(i), v), "Dataset.view")
-        return _str(v.image), v.x, v.y, v.heading_deg, v.traversal
+        return _str(v.image), v.pose.x, v.pose.y, v.pose.heading_deg, v.pose.traversal
 
     @property
     def images(self):
@@ -408,7 +408,7 @@ def _parse_method(name):
 
 
 def _poses(name, poses, n):
-    out = ffi.new("pcanbnn_map_pose_t[]", max(n, 1))
+    out = ffi.new("pcanbnn_pose_t[]", max(n, 1))
     if poses is None:
         return ffi.NULL, out
     P = np.asarray(poses, dtype=np.float64)
@@ -416,7 +416,7 @@ def _poses(name, poses, n):
         raise ValueError("%s: expected shape (%d, 2..4) (x, y[, heading[, traversal]]), got %s" % (name, n, P.shape))
     for i in range(n):
         out[i].x, out[i].y = P[i, 0], P[i, 1]
-        out[i].heading = P[i, 2] if P.shape[1] > 2 else 0.0
+        out[i].heading_deg = P[i, 2] if P.shape[1] > 2 else 0.0
         out[i].traversal = int(P[i, 3]) if P.shape[1] > 3 else 0
     return out, out
 
@@ -502,9 +502,9 @@ class Map(_Handle):
 
     def image(self, i):
         """(name, (x, y, heading, traversal)) of map image i."""
-        name, pose = ffi.new("char **"), ffi.new("pcanbnn_map_pose_t *")
+        name, pose = ffi.new("char **"), ffi.new("pcanbnn_pose_t *")
         _check(lib.pcanbnn_map_image(self.ptr, int(i), name, pose), "Map.image")
-        return _str(name[0]), (pose.x, pose.y, pose.heading, pose.traversal)
+        return _str(name[0]), (pose.x, pose.y, pose.heading_deg, pose.traversal)
 
     def find(self, name):
         idx = ffi.new("size_t *")
@@ -652,7 +652,7 @@ class Session(_Handle):
             for i in range(got[0]):
                 r = res[i]
                 scores[q, i], ids[q, i] = r.score, r.image
-                poses[q, i] = (r.pose.x, r.pose.y, r.pose.heading)
+                poses[q, i] = (r.pose.x, r.pose.y, r.pose.heading_deg)
         if not batch:
             return Results(scores[0], ids[0], poses[0])
         return Results(scores, ids, poses)

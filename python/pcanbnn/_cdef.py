@@ -81,11 +81,15 @@ pcanbnn_status_t pcanbnn_file_read(const char *path, size_t max_bytes, int text,
     size_t *size);
 pcanbnn_status_t pcanbnn_file_check_output(const char *path);
 typedef struct pcanbnn_dataset pcanbnn_dataset_t;
-typedef struct pcanbnn_view {
-    const char *image;
+typedef struct pcanbnn_pose {
     double x, y;
     double heading_deg;
-    int traversal;
+    int32_t traversal;
+    int32_t reserved;
+} pcanbnn_pose_t;
+typedef struct pcanbnn_view {
+    const char *image;
+    pcanbnn_pose_t pose;
 } pcanbnn_view_t;
 pcanbnn_status_t pcanbnn_dataset_create(pcanbnn_dataset_t **out);
 void pcanbnn_dataset_destroy(pcanbnn_dataset_t *ds);
@@ -108,11 +112,11 @@ pcanbnn_status_t pcanbnn_dataset_write_csv(const pcanbnn_dataset_t *ds,
 pcanbnn_status_t pcanbnn_dataset_read_vpr(pcanbnn_dataset_t **out,
     const char *folder, unsigned flags,
     size_t *n_database, int *has_heading);
-pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_view_t *pose,
+pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_pose_t *pose,
     double apex_deg, double leg_m);
 pcanbnn_status_t pcanbnn_viewing_area_overlap(int *overlap,
-    const pcanbnn_view_t *a,
-    const pcanbnn_view_t *b,
+    const pcanbnn_pose_t *a,
+    const pcanbnn_pose_t *b,
     double apex_deg, double leg_m);
 double pcanbnn_heading_diff(double a_deg, double b_deg);
 typedef struct pcanbnn_features pcanbnn_features_t;
@@ -165,13 +169,6 @@ pcanbnn_status_t pcanbnn_method_from_name(pcanbnn_method_t *out, unsigned *param
 const char *pcanbnn_method_name(pcanbnn_method_t method);
 pcanbnn_status_t pcanbnn_method_format(pcanbnn_method_t method, unsigned param, char *buf,
     size_t size);
-typedef struct pcanbnn_map_pose {
-    double x;
-    double y;
-    double heading;
-    int32_t traversal;
-    int32_t reserved;
-} pcanbnn_map_pose_t;
 pcanbnn_status_t pcanbnn_map_create(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
     pcanbnn_method_t method, unsigned param);
 void pcanbnn_map_destroy(pcanbnn_map_t *map);
@@ -191,16 +188,16 @@ pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const uint32_t *cod
 pcanbnn_status_t pcanbnn_map_add_codes(pcanbnn_map_t *map, const uint32_t *codes,
     const uint32_t *off, size_t n_images,
     const char *const *names,
-    const pcanbnn_map_pose_t *poses);
+    const pcanbnn_pose_t *poses);
 pcanbnn_status_t pcanbnn_map_add_vectors(pcanbnn_map_t *map, const float *vectors,
     const uint32_t *off, size_t n_images,
     size_t dim, const char *const *names,
-    const pcanbnn_map_pose_t *poses);
+    const pcanbnn_pose_t *poses);
 pcanbnn_status_t pcanbnn_map_remove(pcanbnn_map_t *map, const uint32_t *images,
     size_t n);
 size_t pcanbnn_map_images(const pcanbnn_map_t *map);
 pcanbnn_status_t pcanbnn_map_image(const pcanbnn_map_t *map, size_t i, const char **name,
-    pcanbnn_map_pose_t *pose);
+    pcanbnn_pose_t *pose);
 pcanbnn_status_t pcanbnn_map_find(const pcanbnn_map_t *map, const char *name, size_t *index);
 typedef struct pcanbnn_map_info {
     pcanbnn_method_t method;
@@ -237,7 +234,7 @@ pcanbnn_status_t pcanbnn_map_load(pcanbnn_map_t **out, pcanbnn_context_t *ctx,
 pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, const pcanbnn_codec_t *codec,
     const pcanbnn_features_t *feats,
     const uint32_t *images, size_t n,
-    const pcanbnn_map_pose_t *poses);
+    const pcanbnn_pose_t *poses);
 pcanbnn_status_t pcanbnn_map_set_library_features(pcanbnn_map_t *map,
     const pcanbnn_codec_t *codec,
     const pcanbnn_features_t *feats);
@@ -281,7 +278,7 @@ typedef struct pcanbnn_result {
     uint32_t reserved;
     double score;
     double rank;
-    pcanbnn_map_pose_t pose;
+    pcanbnn_pose_t pose;
 } pcanbnn_result_t;
 pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *session,
     pcanbnn_result_t *results, size_t k,
@@ -354,11 +351,11 @@ pcanbnn_status_t pcanbnn_synth_world_load(pcanbnn_synth_world_t **out,
 void pcanbnn_synth_world_destroy(pcanbnn_synth_world_t *world);
 void pcanbnn_synth_world_size(const pcanbnn_synth_world_t *world, int *width, int *height);
 pcanbnn_status_t pcanbnn_synth_world_overlap(const pcanbnn_synth_world_t *world,
-    const pcanbnn_view_t *a,
-    const pcanbnn_view_t *b,
+    const pcanbnn_pose_t *a,
+    const pcanbnn_pose_t *b,
     double *overlap);
 pcanbnn_status_t pcanbnn_synth_world_render(const pcanbnn_synth_world_t *world,
-    const pcanbnn_view_t *view,
+    const pcanbnn_pose_t *pose,
     uint32_t frame, int threads,
     uint8_t *rgb);
 typedef enum pcanbnn_vfc_method {
@@ -702,10 +699,10 @@ pcanbnn_status_t pcanbnn_recall_value(const pcanbnn_recall_t *r, size_t method, 
 pcanbnn_status_t pcanbnn_recall_query(const pcanbnn_recall_t *r, size_t method, size_t q,
     const uint32_t **top, size_t *k, uint32_t *first_rank);
 const char *pcanbnn_recall_missing(const pcanbnn_recall_t *r);
-pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcanbnn_view_t *q,
-    const pcanbnn_view_t *views, size_t n,
+pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcanbnn_pose_t *q,
+    const pcanbnn_pose_t *poses, size_t n,
     const uint8_t *eligible, double max_heading_deg);
-int pcanbnn_view_relevant(const pcanbnn_view_t *a, const pcanbnn_view_t *b, double distance_m,
+int pcanbnn_view_relevant(const pcanbnn_pose_t *a, const pcanbnn_pose_t *b, double distance_m,
     double max_heading_deg);
 pcanbnn_status_t pcanbnn_model_identity(const pcanbnn_model_t *model, const char *proposer,
     pcanbnn_model_identity_t *id);

@@ -56,7 +56,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_dataset_view(const pcanbnn_dataset_t *ds, s
     ARG_CHECK(ds != NULL && view != NULL, "pcanbnn_dataset_view: ds or view is NULL");
     ARG_CHECK(i < ds->n, "pcanbnn_dataset_view: index %zu out of range (dataset has %zu views)", i, ds->n);
     const ds_view_t *s = &ds->v[i];
-    *view = (pcanbnn_view_t){s->image, s->x, s->y, s->heading_deg, s->traversal};
+    *view = (pcanbnn_view_t){s->image, {s->x, s->y, s->heading_deg, (int32_t)s->traversal, 0}};
     return PCANBNN_OK;
 }
 

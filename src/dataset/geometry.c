@@ -57,7 +57,7 @@ int geo_triangles_overlap(const double a[6], const double b[6])
     return !(separated_by_edges_of(a, b, eps) || separated_by_edges_of(b, a, eps));
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_view_t *pose, double apex_deg,
+PCANBNN_API pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_pose_t *pose, double apex_deg,
                                                   double leg_m)
 {
     ARG_CHECK(tri != NULL && pose != NULL, "pcanbnn_viewing_area: tri or pose is NULL");
@@ -76,8 +76,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_viewing_area(double tri[6], const pcanbnn_v
     return PCANBNN_OK;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_viewing_area_overlap(int *overlap, const pcanbnn_view_t *a,
-                                                          const pcanbnn_view_t *b, double apex_deg, double leg_m)
+PCANBNN_API pcanbnn_status_t pcanbnn_viewing_area_overlap(int *overlap, const pcanbnn_pose_t *a,
+                                                          const pcanbnn_pose_t *b, double apex_deg, double leg_m)
 {
     ARG_CHECK(overlap != NULL && a != NULL && b != NULL, "pcanbnn_viewing_area_overlap: NULL argument");
     double ta[6], tb[6];

@@ -171,12 +171,12 @@ static pcanbnn_status_t load_views(pcanbnn_eval_t *ev)
         if (!ev->images[i]) st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "image names");
         else ev->views[i].image = ev->images[i];
         ev->n_views = i + 1;
-        if (ev->views[i].traversal > max_t) max_t = ev->views[i].traversal;
+        if (ev->views[i].pose.traversal > max_t) max_t = ev->views[i].pose.traversal;
     }
     if (!st) {
         char *seen = calloc((size_t)max_t + 1, 1);
         if (!seen) st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "traversals");
-        for (size_t i = 0; !st && i < n; i++) seen[ev->views[i].traversal] = 1;
+        for (size_t i = 0; !st && i < n; i++) seen[ev->views[i].pose.traversal] = 1;
         for (int t = 0; !st && t <= max_t; t++) ev->n_traversals += seen[t];
         free(seen);
     }

@@ -328,8 +328,8 @@ pcanbnn_status_t eval_overlaps(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
         } else {
             pcanbnn_status_t s2 = PCANBNN_OK;
             for (size_t t = 0; t < n && !s2; t++)
-                s2 = pcanbnn_synth_world_overlap(w, &ev->views[ev->tasks.query[t]],
-                                                 &ev->views[ev->tasks.relevant[t]], &ev->o_true[t]);
+                s2 = pcanbnn_synth_world_overlap(w, &ev->views[ev->tasks.query[t]].pose,
+                                                 &ev->views[ev->tasks.relevant[t]].pose, &ev->o_true[t]);
             pcanbnn_synth_world_destroy(w);
             if (s2) {
                 eval_note_missing(ev, "true overlap: %s", pcanbnn_last_error());

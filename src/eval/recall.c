@@ -299,7 +299,7 @@ typedef struct run_in {
     const uint32_t *map_db;           /* map image → database index */
     const uint32_t *map_feat;         /* map image → feature image */
     size_t n_map;
-    const pcanbnn_map_pose_t *map_poses;
+    const pcanbnn_pose_t *map_poses;
     const rows_t *R;
     const pcanbnn_recall_options_t *o;
     struct rc_verify *verify; /* keypoints for the re-ranked methods, made on first use */
@@ -568,7 +568,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_recall_run(pcanbnn_recall_t **out, pcanbnn_
     pcanbnn_features_t *f = NULL;
     const char **names = NULL;
     uint32_t *feat = NULL, *map_db = NULL, *map_feat = NULL;
-    pcanbnn_map_pose_t *poses = NULL;
+    pcanbnn_pose_t *poses = NULL;
     rows_t R = {0};
     codecs_t C = {0};
     rc_verify_t verify = {0};
@@ -620,7 +620,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_recall_run(pcanbnn_recall_t **out, pcanbnn_
         if (fi == NO_FEAT || off[fi + 1] == off[fi]) continue;
         map_db[n_map] = (uint32_t)i;
         map_feat[n_map] = fi;
-        poses[n_map] = (pcanbnn_map_pose_t){database->v[i].x, database->v[i].y, database->v[i].heading_deg,
+        poses[n_map] = (pcanbnn_pose_t){database->v[i].x, database->v[i].y, database->v[i].heading_deg,
                                             database->v[i].traversal, 0};
         n_map++;
         n_parts += off[fi + 1] - off[fi];

@@ -44,10 +44,10 @@ static int u32v_push(u32v_t *v, uint32_t x)
     return 0;
 }
 
-/* A dataset view as a pose (the rules take pcanbnn_view_t). */
-static pcanbnn_view_t ds_pose(const ds_view_t *v)
+/* A dataset view's pose (the rules take pcanbnn_pose_t). */
+static pcanbnn_pose_t ds_pose(const ds_view_t *v)
 {
-    return (pcanbnn_view_t){v->image, v->x, v->y, v->heading_deg, v->traversal};
+    return (pcanbnn_pose_t){v->x, v->y, v->heading_deg, (int32_t)v->traversal, 0};
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_recall_gt_from_poses(pcanbnn_recall_gt_t **out,
@@ -67,9 +67,9 @@ PCANBNN_API pcanbnn_status_t pcanbnn_recall_gt_from_poses(pcanbnn_recall_gt_t **
     gt->n_q = nq;
     gt->off[0] = 0;
     for (size_t q = 0; q < nq; q++) {
-        const pcanbnn_view_t a = ds_pose(&queries->v[q]);
+        const pcanbnn_pose_t a = ds_pose(&queries->v[q]);
         for (size_t j = 0; j < nd; j++) {
-            const pcanbnn_view_t b = ds_pose(&database->v[j]);
+            const pcanbnn_pose_t b = ds_pose(&database->v[j]);
             if (!pcanbnn_view_relevant(&a, &b, distance_m, heading_deg)) continue; /* the relevance rule */
             if (u32v_push(&v, (uint32_t)j)) goto oom;
         }

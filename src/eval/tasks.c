@@ -39,9 +39,9 @@ static int areas_overlap(const double *ta, const double *tb) { return geo_triang
 int ev_is_distractor(const pcanbnn_view_t *q, const pcanbnn_view_t *d, const ev_task_opts_t *opts)
 {
     /* "its viewing angle differs from the query's by T^θ, or its viewing area does not overlap" (§6.2) */
-    if (pcanbnn_heading_diff(q->heading_deg, d->heading_deg) >= opts->heading_deg) return 1;
+    if (pcanbnn_heading_diff(q->pose.heading_deg, d->pose.heading_deg) >= opts->heading_deg) return 1;
     int ov = 1;
-    if (pcanbnn_viewing_area_overlap(&ov, q, d, opts->apex_deg, opts->leg_m) != PCANBNN_OK) return 0;
+    if (pcanbnn_viewing_area_overlap(&ov, &q->pose, &d->pose, opts->apex_deg, opts->leg_m) != PCANBNN_OK) return 0;
     return !ov;
 }
 
@@ -60,13 +60,13 @@ typedef struct cand_info {
 static int eligible(const pcanbnn_view_t *v, size_t q, size_t j, const ev_task_opts_t *o)
 {
     if (j == q) return 0;
-    return o->same_traversal || v[j].traversal != v[q].traversal;
+    return o->same_traversal || v[j].pose.traversal != v[q].pose.traversal;
 }
 
 static int is_distractor_tri(const pcanbnn_view_t *v, const double *tri, size_t q, size_t j,
                              const ev_task_opts_t *o)
 {
-    if (pcanbnn_heading_diff(v[q].heading_deg, v[j].heading_deg) >= o->heading_deg) return 1;
+    if (pcanbnn_heading_diff(v[q].pose.heading_deg, v[j].pose.heading_deg) >= o->heading_deg) return 1;
     return !areas_overlap(tri + 6 * q, tri + 6 * j);
 }
 
@@ -85,19 +85,21 @@ pcanbnn_status_t ev_tasks_make(ev_tasks_t *out, const pcanbnn_view_t *views, siz
     cand_info_t *info = malloc(n_views * sizeof *info);
     uint32_t *pool = malloc(n_views * sizeof *pool);
     uint8_t *elig = malloc(n_views);
+    pcanbnn_pose_t *poses = malloc(n_views * sizeof *poses);
     ev_tasks_t t = {0};
-    if (!tri || !info || !pool || !elig) {
+    if (!tri || !info || !pool || !elig || !poses) {
         st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "ev_tasks_make: %zu views", n_views);
         goto done;
     }
     for (size_t i = 0; i < n_views; i++) {
-        if (views[i].traversal < 0 || !isfinite(views[i].x) || !isfinite(views[i].y) ||
-            !isfinite(views[i].heading_deg)) {
+        if (views[i].pose.traversal < 0 || !isfinite(views[i].pose.x) || !isfinite(views[i].pose.y) ||
+            !isfinite(views[i].pose.heading_deg)) {
             st = err_set(PCANBNN_ERR_INVALID_ARGUMENT, "ev_tasks_make: view %zu: non-finite pose or traversal < 0",
                          i);
             goto done;
         }
-        st = pcanbnn_viewing_area(tri + 6 * i, &views[i], opts->apex_deg, opts->leg_m);
+        poses[i] = views[i].pose;
+        st = pcanbnn_viewing_area(tri + 6 * i, &poses[i], opts->apex_deg, opts->leg_m);
         if (st) goto done;
     }
 
@@ -108,7 +110,7 @@ pcanbnn_status_t ev_tasks_make(ev_tasks_t *out, const pcanbnn_view_t *views, siz
         uint32_t nds = 0;
         for (size_t j = 0; j < n_views; j++) elig[j] = (uint8_t)eligible(views, q, j, opts);
         size_t nearest;
-        st = pcanbnn_nearest_viewpoint(&nearest, &views[q], views, n_views, elig, opts->heading_deg);
+        st = pcanbnn_nearest_viewpoint(&nearest, &poses[q], poses, n_views, elig, opts->heading_deg);
         if (st) goto done;
         uint32_t best = nearest == SIZE_MAX ? UINT32_MAX : (uint32_t)nearest;
         if (best != UINT32_MAX)
@@ -135,14 +137,14 @@ pcanbnn_status_t ev_tasks_make(ev_tasks_t *out, const pcanbnn_view_t *views, siz
     /* traversals with qualifying queries, in ascending id */
     int max_path = 0;
     for (size_t i = 0; i < n_views; i++)
-        if (views[i].traversal > max_path) max_path = views[i].traversal;
+        if (views[i].pose.traversal > max_path) max_path = views[i].pose.traversal;
     size_t *per_path = calloc((size_t)max_path + 1, sizeof *per_path);
     if (!per_path) {
         st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "ev_tasks_make");
         goto done;
     }
     for (size_t q = 0; q < n_views; q++)
-        if (info[q].relevant != UINT32_MAX && info[q].n_distract >= nd - 1) per_path[views[q].traversal]++;
+        if (info[q].relevant != UINT32_MAX && info[q].n_distract >= nd - 1) per_path[views[q].pose.traversal]++;
     size_t n_paths = 0;
     for (int p = 0; p <= max_path; p++) n_paths += per_path[p] > 0;
 
@@ -195,7 +197,7 @@ pcanbnn_status_t ev_tasks_make(ev_tasks_t *out, const pcanbnn_view_t *views, siz
         t.n_paths++;
         size_t m = 0;
         for (size_t q = 0; q < n_views; q++)
-            if (views[q].traversal == p && info[q].relevant != UINT32_MAX && info[q].n_distract >= nd - 1)
+            if (views[q].pose.traversal == p && info[q].relevant != UINT32_MAX && info[q].n_distract >= nd - 1)
                 pool[m++] = (uint32_t)q;
         uint64_t rs = ev_stream(opts->seed, EV_PURPOSE_QUERIES, (uint64_t)p);
         for (size_t i = 0; i < want[p]; i++) {
@@ -244,5 +246,6 @@ done:
     free(info);
     free(pool);
     free(elig);
+    free(poses);
     return st;
 }

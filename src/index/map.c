@@ -45,7 +45,7 @@ pcanbnn_status_t map_own(pcanbnn_map_t *m)
     uint32_t *lib = m->lib ? dup_mem(m->lib, m->n_lib * sizeof *lib) : NULL;
     uint32_t *name_off = dup_mem(m->name_off, (n + 1) * sizeof *name_off);
     char *names = dup_mem(m->names, m->name_off[n]);
-    pcanbnn_map_pose_t *poses = dup_mem(m->poses, n * sizeof *poses);
+    pcanbnn_pose_t *poses = dup_mem(m->poses, n * sizeof *poses);
     uint32_t *if_off = m->if_off ? dup_mem(m->if_off, (n_values(m) + 1) * sizeof *if_off) : NULL;
     uint32_t *if_post = m->if_off ? dup_mem(m->if_post, m->if_off[n_values(m)] * sizeof *if_post) : NULL;
     uint8_t *codec = m->codec ? dup_mem(m->codec, m->codec_size) : NULL;
@@ -114,7 +114,7 @@ uint64_t map_bytes(const pcanbnn_map_t *m)
     if (map_wants_explicit(m)) b += (n + 1) * 4 + (m->class_off ? (uint64_t)m->class_off[n] * 4 : 0);
     b += (uint64_t)m->n_lib * 4;
     if (m->name_off) b += (n + 1) * 4 + m->name_off[n];
-    b += n * sizeof(pcanbnn_map_pose_t);
+    b += n * sizeof(pcanbnn_pose_t);
     if (m->if_off) b += (n_values(m) + 1) * 4 + (uint64_t)m->if_off[n_values(m)] * 4;
     b += m->codec_size;
     return b;
@@ -401,7 +401,7 @@ static pcanbnn_status_t check_off(const uint32_t *off, size_t n, uint32_t lo, ui
 }
 
 /* Common tail of add: names, poses and counts. Arrays have been grown already. */
-static void append_names_poses(pcanbnn_map_t *m, const char *const *names, const pcanbnn_map_pose_t *poses,
+static void append_names_poses(pcanbnn_map_t *m, const char *const *names, const pcanbnn_pose_t *poses,
                                size_t n, char (*gen)[24])
 {
     uint32_t n0 = m->n_images, pos = m->name_off[n0];
@@ -421,7 +421,7 @@ static void append_names_poses(pcanbnn_map_t *m, const char *const *names, const
 }
 
 pcanbnn_status_t map_add_codes(pcanbnn_map_t *m, const uint32_t *codes, const uint32_t *off, size_t n,
-                               const char *const *names, const pcanbnn_map_pose_t *poses)
+                               const char *const *names, const pcanbnn_pose_t *poses)
 {
     ARG_CHECK(map_is_binary(m), "map add: this map (method %d) holds vectors, not codes", (int)m->method);
     uint32_t hi = m->method == PCANBNN_METHOD_BIN ? 1 : MAP_MAX_PER_IMAGE;
@@ -496,7 +496,7 @@ pcanbnn_status_t map_add_codes(pcanbnn_map_t *m, const uint32_t *codes, const ui
 }
 
 pcanbnn_status_t map_add_vectors(pcanbnn_map_t *m, const float *vecs, const uint32_t *off, size_t n, size_t dim,
-                                 const char *const *names, const pcanbnn_map_pose_t *poses)
+                                 const char *const *names, const pcanbnn_pose_t *poses)
 {
     ARG_CHECK(!map_is_binary(m), "map add: this map (method %d) holds codes, not vectors", (int)m->method);
     ARG_CHECK(dim >= 1 && dim <= 65536, "map add: dim = %zu, expected 1 to 65536", dim);
@@ -597,7 +597,7 @@ pcanbnn_status_t map_remove(pcanbnn_map_t *m, const uint32_t *images, size_t n)
     pcanbnn_status_t st = map_own(m);
     uint32_t *off = NULL, *cls_off = NULL, *name_off = NULL, *if_off = m->if_off, *if_post = m->if_post;
     void *items = NULL, *cls = NULL, *names = NULL;
-    pcanbnn_map_pose_t *poses = NULL;
+    pcanbnn_pose_t *poses = NULL;
     if (st == PCANBNN_OK)
         st = compact_csr(m->off, m->codes ? (const void *)m->codes : (const void *)m->vecs,
                          m->codes ? 4 : (size_t)m->dim * 4, n0, remap, keep, &off, &items);

@@ -58,7 +58,7 @@ struct pcanbnn_map {
     uint32_t *lib;         /* experience library codes, n_lib (NULL without one) */
     uint32_t *name_off;    /* n_images + 1 byte offsets into names (each name NUL-terminated) */
     char *names;
-    pcanbnn_map_pose_t *poses;
+    pcanbnn_pose_t *poses;
     uint32_t *if_off;      /* 2^bits + 1 when inverted */
     uint32_t *if_post;     /* if_off[2^bits] */
     uint8_t *codec;        /* opaque codec bytes, codec_size */
@@ -153,9 +153,9 @@ void map_clear(pcanbnn_map_t *m);
 /* Changes (map.c); argument shapes as in the public calls, which check pointers first. */
 pcanbnn_status_t map_new(pcanbnn_map_t **out, pcanbnn_context_t *ctx, pcanbnn_method_t method, unsigned param);
 pcanbnn_status_t map_add_codes(pcanbnn_map_t *m, const uint32_t *codes, const uint32_t *off, size_t n,
-                               const char *const *names, const pcanbnn_map_pose_t *poses);
+                               const char *const *names, const pcanbnn_pose_t *poses);
 pcanbnn_status_t map_add_vectors(pcanbnn_map_t *m, const float *vecs, const uint32_t *off, size_t n, size_t dim,
-                                 const char *const *names, const pcanbnn_map_pose_t *poses);
+                                 const char *const *names, const pcanbnn_pose_t *poses);
 pcanbnn_status_t map_remove(pcanbnn_map_t *m, const uint32_t *images, size_t n);
 pcanbnn_status_t map_set_inverted(pcanbnn_map_t *m, int on);
 /* 1 and *index when an image is called `name`. */

@@ -256,7 +256,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_set_library(pcanbnn_map_t *map, const u
 
 PCANBNN_API pcanbnn_status_t pcanbnn_map_add_codes(pcanbnn_map_t *map, const uint32_t *codes, const uint32_t *off,
                                                    size_t n_images, const char *const *names,
-                                                   const pcanbnn_map_pose_t *poses)
+                                                   const pcanbnn_pose_t *poses)
 {
     ARG_CHECK(map && off && (codes || off[n_images] == 0), "pcanbnn_map_add_codes: NULL argument");
     if (n_images == 0) return PCANBNN_OK;
@@ -265,7 +265,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_add_codes(pcanbnn_map_t *map, const uin
 
 PCANBNN_API pcanbnn_status_t pcanbnn_map_add_vectors(pcanbnn_map_t *map, const float *vectors, const uint32_t *off,
                                                      size_t n_images, size_t dim, const char *const *names,
-                                                     const pcanbnn_map_pose_t *poses)
+                                                     const pcanbnn_pose_t *poses)
 {
     ARG_CHECK(map && off && vectors, "pcanbnn_map_add_vectors: NULL argument");
     if (n_images == 0) return PCANBNN_OK;
@@ -281,7 +281,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_map_remove(pcanbnn_map_t *map, const uint32
 PCANBNN_API size_t pcanbnn_map_images(const pcanbnn_map_t *map) { return map ? map->n_images : 0; }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_map_image(const pcanbnn_map_t *map, size_t i, const char **name,
-                                               pcanbnn_map_pose_t *pose)
+                                               pcanbnn_pose_t *pose)
 {
     ARG_CHECK(map, "pcanbnn_map_image: NULL map");
     ARG_CHECK(i < map->n_images, "pcanbnn_map_image: index %zu out of range (%u images)", i, map->n_images);

@@ -66,7 +66,7 @@ pcanbnn_status_t mapf_prepare_rows(const pcanbnn_map_t *m, const pcanbnn_codec_t
 
 PCANBNN_API pcanbnn_status_t pcanbnn_map_add_features(pcanbnn_map_t *map, const pcanbnn_codec_t *codec,
                                                       const pcanbnn_features_t *feats, const uint32_t *images,
-                                                      size_t n, const pcanbnn_map_pose_t *poses)
+                                                      size_t n, const pcanbnn_pose_t *poses)
 {
     ARG_CHECK(map && feats, "pcanbnn_map_add_features: NULL argument");
     size_t n_img = 0, n_parts = 0, D = 0;

@@ -76,6 +76,9 @@ typedef struct file_header {
     uint32_t crc;
 } file_header_t;
 _Static_assert(sizeof(file_header_t) == HEADER_BYTES, "map file header must be 128 bytes");
+_Static_assert(sizeof(pcanbnn_pose_t) == 32 && offsetof(pcanbnn_pose_t, heading_deg) == 16 &&
+                   offsetof(pcanbnn_pose_t, traversal) == 24,
+               "the poses section stores pcanbnn_pose_t as its 32-byte record");
 _Static_assert(offsetof(file_header_t, method) == CTR_FIXED_AT, "the map's fixed block starts at byte 32");
 _Static_assert(offsetof(file_header_t, crc) == CTR_FIXED_AT + CTR_FIXED_BYTES, "the header CRC is at byte 124");
 
@@ -97,7 +100,7 @@ static int map_sections(const file_header_t *h, sec_src_t *s, const pcanbnn_map_
     if (h->n_lib) SEC(SEC_LIB, m ? m->lib : NULL, (uint64_t)h->n_lib * 4);
     SEC(SEC_NAME_OFF, m ? m->name_off : NULL, (ni + 1) * 4);
     SEC(SEC_NAMES, m ? m->names : NULL, h->names_bytes);
-    SEC(SEC_POSES, m ? m->poses : NULL, ni * sizeof(pcanbnn_map_pose_t));
+    SEC(SEC_POSES, m ? m->poses : NULL, ni * sizeof(pcanbnn_pose_t));
     if (h->inverted && ni) {
         SEC(SEC_IF_OFF, m ? m->if_off : NULL, (((uint64_t)1 << h->bits) + 1) * 4);
         SEC(SEC_IF_POST, m ? m->if_post : NULL, (uint64_t)h->n_postings * 4);
@@ -310,7 +313,7 @@ pcanbnn_status_t map_file_load(pcanbnn_map_t *m, const char *path)
     m->lib = (uint32_t *)ptr[SEC_LIB];
     m->name_off = (uint32_t *)ptr[SEC_NAME_OFF];
     m->names = (char *)ptr[SEC_NAMES];
-    m->poses = (pcanbnn_map_pose_t *)ptr[SEC_POSES];
+    m->poses = (pcanbnn_pose_t *)ptr[SEC_POSES];
     m->if_off = (uint32_t *)ptr[SEC_IF_OFF];
     m->if_post = (uint32_t *)ptr[SEC_IF_POST];
     m->codec = (uint8_t *)ptr[SEC_CODEC];

@@ -7,11 +7,11 @@
 #include "core/error.h"
 #include "pcanbnn.h"
 
-PCANBNN_API pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcanbnn_view_t *q,
-                                                       const pcanbnn_view_t *views, size_t n,
+PCANBNN_API pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcanbnn_pose_t *q,
+                                                       const pcanbnn_pose_t *poses, size_t n,
                                                        const uint8_t *eligible, double max_heading_deg)
 {
-    ARG_CHECK(index && q && (views || n == 0), "pcanbnn_nearest_viewpoint: NULL argument");
+    ARG_CHECK(index && q && (poses || n == 0), "pcanbnn_nearest_viewpoint: NULL argument");
     ARG_CHECK(isfinite(q->x) && isfinite(q->y) && isfinite(q->heading_deg),
               "pcanbnn_nearest_viewpoint: the query's pose is not finite");
     ARG_CHECK(max_heading_deg > 0 && max_heading_deg <= 180,
@@ -21,8 +21,8 @@ PCANBNN_API pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcan
     for (size_t j = 0; j < n; j++) {
         if (eligible && !eligible[j]) continue;
         /* NaN (a non-finite heading) fails the comparison: never nearest */
-        if (!(pcanbnn_heading_diff(q->heading_deg, views[j].heading_deg) < max_heading_deg)) continue;
-        double dx = views[j].x - q->x, dy = views[j].y - q->y, d = dx * dx + dy * dy;
+        if (!(pcanbnn_heading_diff(q->heading_deg, poses[j].heading_deg) < max_heading_deg)) continue;
+        double dx = poses[j].x - q->x, dy = poses[j].y - q->y, d = dx * dx + dy * dy;
         if (d < bd) {
             bd = d;
             best = j;
@@ -32,7 +32,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_nearest_viewpoint(size_t *index, const pcan
     return PCANBNN_OK;
 }
 
-PCANBNN_API int pcanbnn_view_relevant(const pcanbnn_view_t *a, const pcanbnn_view_t *b, double distance_m,
+PCANBNN_API int pcanbnn_view_relevant(const pcanbnn_pose_t *a, const pcanbnn_pose_t *b, double distance_m,
                                       double max_heading_deg)
 {
     if (!a || !b) return 0;

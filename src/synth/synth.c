@@ -483,9 +483,9 @@ PCANBNN_API void pcanbnn_synth_world_size(const pcanbnn_synth_world_t *world, in
     if (height) *height = world ? world->w->p.height : 0;
 }
 
-static pcanbnn_status_t pose_of(syn_pose_t *p, const pcanbnn_view_t *v, const char *fn)
+static pcanbnn_status_t pose_of(syn_pose_t *p, const pcanbnn_pose_t *v, const char *fn)
 {
-    ARG_CHECK(v != NULL, "%s: view is NULL", fn);
+    ARG_CHECK(v != NULL, "%s: pose is NULL", fn);
     ARG_CHECK(isfinite(v->x) && isfinite(v->y) && isfinite(v->heading_deg), "%s: pose is not finite", fn);
     ARG_CHECK(fabs(v->x) < 1e6 && fabs(v->y) < 1e6, "%s: pose too far out", fn);
     ARG_CHECK(v->traversal >= 0, "%s: traversal %d is negative", fn, v->traversal);
@@ -494,7 +494,7 @@ static pcanbnn_status_t pose_of(syn_pose_t *p, const pcanbnn_view_t *v, const ch
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_synth_world_overlap(const pcanbnn_synth_world_t *world,
-                                                         const pcanbnn_view_t *a, const pcanbnn_view_t *b,
+                                                         const pcanbnn_pose_t *a, const pcanbnn_pose_t *b,
                                                          double *overlap)
 {
     ARG_CHECK(world != NULL && overlap != NULL, "pcanbnn_synth_world_overlap: NULL argument");
@@ -521,13 +521,13 @@ PCANBNN_API pcanbnn_status_t pcanbnn_synth_world_overlap(const pcanbnn_synth_wor
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_synth_world_render(const pcanbnn_synth_world_t *world,
-                                                        const pcanbnn_view_t *view, uint32_t frame, int threads,
+                                                        const pcanbnn_pose_t *pose, uint32_t frame, int threads,
                                                         uint8_t *rgb)
 {
     ARG_CHECK(world != NULL && rgb != NULL, "pcanbnn_synth_world_render: NULL argument");
     ARG_CHECK(threads >= 0, "pcanbnn_synth_world_render: threads %d is negative", threads);
     syn_pose_t p;
-    pcanbnn_status_t st = pose_of(&p, view, "pcanbnn_synth_world_render");
+    pcanbnn_status_t st = pose_of(&p, pose, "pcanbnn_synth_world_render");
     if (st != PCANBNN_OK) return st;
     ARG_CHECK(frame <= 100000000u, "pcanbnn_synth_world_render: frame %u too large", frame);
     p.frame = (int)frame;

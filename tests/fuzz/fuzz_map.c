@@ -19,7 +19,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t n = pcanbnn_map_images(m);
     for (size_t i = 0; i < n; i++) {
         const char *name;
-        pcanbnn_map_pose_t p;
+        pcanbnn_pose_t p;
         if (pcanbnn_map_image(m, i, &name, &p) || !name) abort();
         size_t j;
         if (pcanbnn_map_find(m, name, &j) || j != i) abort();

@@ -49,8 +49,8 @@ static void seed_maps(pcanbnn_context_t *ctx)
     static const uint32_t off1[] = {0, 1, 2, 3, 4};
     static const uint32_t off2[] = {0, 2, 5, 8};
     static const char *names[] = {"a.png", "b.png", "c.png", "d.png"};
-    pcanbnn_map_pose_t poses[4] = {{0}};
-    for (int i = 0; i < 4; i++) poses[i].x = i, poses[i].heading = 90.0 * i;
+    pcanbnn_pose_t poses[4] = {{0}};
+    for (int i = 0; i < 4; i++) poses[i].x = i, poses[i].heading_deg = 90.0 * i;
     struct {
         const char *file;
         pcanbnn_method_t method;

@@ -258,11 +258,11 @@ static void close_out(FILE *f, const char *path)
     if (ferror(f) | fclose(f)) die("error writing %s", path);
 }
 
-static void pose_of(int i, pcanbnn_map_pose_t *p)
+static void pose_of(int i, pcanbnn_pose_t *p)
 {
     /* a gently curving street; rounded to millimetres and 0.01° so printed poses are short */
     double x = i, y = 8.0 * sin(i / 25.0), h = atan2(8.0 / 25.0 * cos(i / 25.0), 1.0) * 180.0 / M_PI;
-    *p = (pcanbnn_map_pose_t){round(x * 1000) / 1000, round(y * 1000) / 1000, round(h * 100) / 100, 0, 0};
+    *p = (pcanbnn_pose_t){round(x * 1000) / 1000, round(y * 1000) / 1000, round(h * 100) / 100, 0, 0};
 }
 
 int main(int argc, char **argv)
@@ -325,7 +325,7 @@ int main(int argc, char **argv)
     check(pcanbnn_features_open(&feats, feat_path), "feature file reopen");
     pcanbnn_map_t *map;
     check(pcanbnn_map_create(&map, ctx, PCANBNN_METHOD_BODW, BITS), "map");
-    pcanbnn_map_pose_t poses[N_IMAGES];
+    pcanbnn_pose_t poses[N_IMAGES];
     for (int i = 0; i < N_IMAGES; i++) pose_of(i, &poses[i]);
     check(pcanbnn_map_add_features(map, codec, feats, NULL, 0, poses), "map add");
     size_t codec_len;
