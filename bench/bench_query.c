@@ -176,8 +176,8 @@ static double time_batch(pcanbnn_session_t *s, const uint32_t *queries, int b, i
                 if (pcanbnn_session_query_codes(s, res, TOPK, got, queries + (size_t)i * PER, PER)) die("query", -13);
         } else {
             for (int i = 0; i < NQ_BATCH; i += b) {
-                pcanbnn_status_t st = pcanbnn_session_query_codes_batch(s, res, TOPK, got, queries + (size_t)i * PER,
-                                                                        q_off, (size_t)b, NULL, NULL);
+                const pcanbnn_batch_t batch = {(size_t)b, q_off, TOPK, res, got, NULL, NULL};
+                pcanbnn_status_t st = pcanbnn_session_query_codes_batch(s, &batch, queries + (size_t)i * PER);
                 if (st) die("batch query", st);
             }
         }

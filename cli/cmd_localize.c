@@ -367,9 +367,9 @@ static void localize_chunk(loc_batch_t *b, const loc_run_t *r, size_t first, lon
     pcanbnn_result_t *res = m ? malloc(m * (size_t)top * sizeof *res) : NULL;
     size_t got[LOC_BATCH];
     double rank[LOC_BATCH], t0 = cli_now_s();
+    const pcanbnn_batch_t batch = {m, part_off, (size_t)top, res, got, rank_images, rank};
     if (res && !pcanbnn_session_query_features_batch(pcanbnn_localizer_session(r->loc), pcanbnn_localizer_codec(r->loc),
-                                                      res, (size_t)top, got, rows, part_off, m, dim, rank_images,
-                                                      rank)) {
+                                                      &batch, rows, dim)) {
         b->t = (cli_now_s() - t0) / (double)m;
         for (size_t i = 0; i < m; i++) {
             memcpy(b->res + slot[i] * (size_t)top, res + i * (size_t)top, got[i] * sizeof *res);

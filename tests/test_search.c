@@ -331,8 +331,8 @@ static void test_batch(void **state)
                 assert_int_equal(pcanbnn_session_set_option(x, PCANBNN_SESSION_OPT_SEARCH, paths[p]), PCANBNN_OK);
                 assert_int_equal(pcanbnn_session_set_option(x, PCANBNN_SESSION_OPT_PROBE_RADIUS, radii[r]), PCANBNN_OK);
             }
-            assert_int_equal(pcanbnn_session_query_codes_batch(s, rb, K, nb, codes, q_off, NQ, rank_images, ranks),
-                             PCANBNN_OK);
+            const pcanbnn_batch_t batch = {NQ, q_off, K, rb, nb, rank_images, ranks};
+            assert_int_equal(pcanbnn_session_query_codes_batch(s, &batch, codes), PCANBNN_OK);
             assert_int_equal(pcanbnn_session_scores(s, sa, n), PCANBNN_OK);
             for (int i = 0; i < NQ; i++) {
                 size_t got;
@@ -354,12 +354,13 @@ static void test_batch(void **state)
     /* bad input: a query with too many codes, q_off not from 0 */
     uint32_t bad_off[3] = {0, 33, 34};
     uint32_t many[34] = {0};
-    assert_int_equal(pcanbnn_session_query_codes_batch(s, rb, K, nb, many, bad_off, 2, NULL, NULL),
-                     PCANBNN_ERR_INVALID_ARGUMENT);
+    pcanbnn_batch_t bad = {2, bad_off, K, rb, nb, NULL, NULL};
+    assert_int_equal(pcanbnn_session_query_codes_batch(s, &bad, many), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_non_null(strstr(pcanbnn_last_error(), "query 0"));
     uint32_t off1[2] = {1, 2};
-    assert_int_equal(pcanbnn_session_query_codes_batch(s, rb, K, nb, many, off1, 1, NULL, NULL),
-                     PCANBNN_ERR_INVALID_ARGUMENT);
+    bad = (pcanbnn_batch_t){1, off1, K, rb, nb, NULL, NULL};
+    assert_int_equal(pcanbnn_session_query_codes_batch(s, &bad, many), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_session_query_codes_batch(s, NULL, many), PCANBNN_ERR_INVALID_ARGUMENT);
     free(rb);
     free(sa);
     free(sc);

@@ -727,17 +727,29 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_codes(pcanb
                                                                           pcanbnn_result_t *results, size_t k,
                                                                           size_t *n_results,
                                                                           const uint32_t *codes, size_t n_codes);
-/** Many queries of a binary map in one call: query i has the codes codes[q_off[i] .. q_off[i+1]) (1..32 each;
- *  q_off: n_queries + 1 entries from 0; both borrowed); its best k go to results[i·k .. i·k + n_results[i])
- *  (caller-owned: n_queries × k results and n_queries counts), the same as n_queries calls of query_codes with
- *  the session's options give. Queries on the brute-force path are scored together, in groups of up to 64 whose
- *  scores fit 64 MB of session scratch: each block of the map is read once per group and reused from cache by
- *  its queries. rank_images (NULL, or n_queries image indices, UINT32_MAX for none, borrowed) asks for the rank
- *  of one image per query under the tie rule: ranks[i] (caller-owned, n_queries entries; NaN for none). After
- *  the call the session holds the last query, as after single calls. On failure results may be partly written. */
-PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_codes_batch(
-    pcanbnn_session_t *session, pcanbnn_result_t *results, size_t k, size_t *n_results, const uint32_t *codes,
-    const uint32_t *q_off, size_t n_queries, const uint32_t *rank_images, double *ranks);
+/** A batch of queries and where its answers go, for the _batch calls. Plain data: the inputs are borrowed, the
+ *  outputs caller-owned. Query i is the items off[i] .. off[i+1]) of the call's input (its codes, or its
+ *  descriptor rows); its best k results go to results[i·k .. i·k + n_results[i]). */
+typedef struct pcanbnn_batch {
+    size_t n_queries;
+    const uint32_t *off;         /* n_queries + 1 entries, from 0, non-decreasing */
+    size_t k;                    /* results kept per query */
+    pcanbnn_result_t *results;   /* n_queries × k results */
+    size_t *n_results;           /* n_queries counts */
+    const uint32_t *rank_images; /* NULL, or n_queries map image indices (UINT32_MAX: none) whose rank under the
+                                    tie rule is wanted */
+    double *ranks;               /* with rank_images: n_queries ranks (NaN for none) */
+} pcanbnn_batch_t;
+
+/** Many queries of a binary map in one call: query i has the codes codes[batch->off[i] .. batch->off[i+1])
+ *  (1..32 each; borrowed); its results, and its rank when asked, as described at pcanbnn_batch_t; the same as
+ *  n_queries calls of query_codes (and pcanbnn_session_rank) with the session's options give. Queries on the
+ *  brute-force path are scored together, in groups of up to 64 whose scores fit 64 MB of session scratch: each
+ *  block of the map is read once per group and reused from cache by its queries. After the call the session
+ *  holds the last query, as after single calls. On failure results may be partly written. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_codes_batch(pcanbnn_session_t *session,
+                                                                                const pcanbnn_batch_t *batch,
+                                                                                const uint32_t *codes);
 /** Same for a real-valued map: vectors is n_vectors × dim row-major (borrowed); 1 row for dcnn/pca (normalised
  *  here), 1..32 rows for bodf. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *session,
@@ -753,14 +765,14 @@ PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features(pc
                                                                              pcanbnn_result_t *results, size_t k,
                                                                              size_t *n_results, const float *desc,
                                                                              size_t n_parts, size_t dim);
-/** Many frames at once: query i is the descriptors desc[part_off[i] .. part_off[i+1]) (rows of dim floats; ≥ 1
- *  part each; part_off: n_queries + 1 entries from 0; borrowed), prepared as query_features prepares one, then
- *  answered as pcanbnn_session_query_codes_batch (binary maps; results, n_results, rank_images and ranks as
- *  there) or one at a time (real-valued maps). */
-PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features_batch(
-    pcanbnn_session_t *session, const pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k, size_t *n_results,
-    const float *desc, const uint32_t *part_off, size_t n_queries, size_t dim, const uint32_t *rank_images,
-    double *ranks);
+/** Many frames at once: query i is the descriptor rows desc[batch->off[i] .. batch->off[i+1]) (rows of dim
+ *  floats; ≥ 1 part each; borrowed), prepared as query_features prepares one, then answered as
+ *  pcanbnn_session_query_codes_batch (binary maps) or one at a time (real-valued maps); results and ranks as
+ *  described at pcanbnn_batch_t. */
+PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_session_query_features_batch(pcanbnn_session_t *session,
+                                                                                   const pcanbnn_codec_t *codec,
+                                                                                   const pcanbnn_batch_t *batch,
+                                                                                   const float *desc, size_t dim);
 /** Score one query against a shortlist of map images only (a prior from odometry, an evaluation's candidates):
  *  scores[i] (caller-owned, n_images entries) is image images[i]'s score, as pcanbnn_session_scores gives after
  *  the brute-force query with the same codes or vectors (the session's probe radius applies to binary maps).

@@ -284,9 +284,18 @@ pcanbnn_status_t pcanbnn_session_query_codes(pcanbnn_session_t *session,
     pcanbnn_result_t *results, size_t k,
     size_t *n_results,
     const uint32_t *codes, size_t n_codes);
-pcanbnn_status_t pcanbnn_session_query_codes_batch(
-    pcanbnn_session_t *session, pcanbnn_result_t *results, size_t k, size_t *n_results, const uint32_t *codes,
-    const uint32_t *q_off, size_t n_queries, const uint32_t *rank_images, double *ranks);
+typedef struct pcanbnn_batch {
+    size_t n_queries;
+    const uint32_t *off;
+    size_t k;
+    pcanbnn_result_t *results;
+    size_t *n_results;
+    const uint32_t *rank_images;
+    double *ranks;
+} pcanbnn_batch_t;
+pcanbnn_status_t pcanbnn_session_query_codes_batch(pcanbnn_session_t *session,
+    const pcanbnn_batch_t *batch,
+    const uint32_t *codes);
 pcanbnn_status_t pcanbnn_session_query_vectors(pcanbnn_session_t *session,
     pcanbnn_result_t *results, size_t k,
     size_t *n_results,
@@ -297,10 +306,10 @@ pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *session,
     pcanbnn_result_t *results, size_t k,
     size_t *n_results, const float *desc,
     size_t n_parts, size_t dim);
-pcanbnn_status_t pcanbnn_session_query_features_batch(
-    pcanbnn_session_t *session, const pcanbnn_codec_t *codec, pcanbnn_result_t *results, size_t k, size_t *n_results,
-    const float *desc, const uint32_t *part_off, size_t n_queries, size_t dim, const uint32_t *rank_images,
-    double *ranks);
+pcanbnn_status_t pcanbnn_session_query_features_batch(pcanbnn_session_t *session,
+    const pcanbnn_codec_t *codec,
+    const pcanbnn_batch_t *batch,
+    const float *desc, size_t dim);
 pcanbnn_status_t pcanbnn_session_score_codes(pcanbnn_session_t *session,
     double *scores, const uint32_t *images,
     size_t n_images,

@@ -746,12 +746,16 @@ static pcanbnn_status_t batch_group(pcanbnn_session_t *s, pcanbnn_result_t *resu
     return st;
 }
 
-PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes_batch(pcanbnn_session_t *s, pcanbnn_result_t *results,
-                                                               size_t k, size_t *n_results, const uint32_t *codes,
-                                                               const uint32_t *q_off, size_t n_queries,
-                                                               const uint32_t *rank_images, double *ranks)
+PCANBNN_API pcanbnn_status_t pcanbnn_session_query_codes_batch(pcanbnn_session_t *s, const pcanbnn_batch_t *batch,
+                                                               const uint32_t *codes)
 {
     static const char fn[] = "pcanbnn_session_query_codes_batch";
+    ARG_CHECK(batch, "%s: batch is NULL", fn);
+    pcanbnn_result_t *results = batch->results;
+    const size_t k = batch->k, n_queries = batch->n_queries;
+    size_t *n_results = batch->n_results;
+    const uint32_t *q_off = batch->off, *rank_images = batch->rank_images;
+    double *ranks = batch->ranks;
     ARG_CHECK(s && q_off && (n_results || n_queries == 0) && (results || k == 0 || n_queries == 0) &&
                   (codes || n_queries == 0) && (!rank_images || ranks),
               "%s: NULL argument", fn);

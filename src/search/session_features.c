@@ -39,13 +39,16 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features(pcanbnn_session_t *s
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features_batch(pcanbnn_session_t *session, const pcanbnn_codec_t *codec,
-                                                                  pcanbnn_result_t *results, size_t k,
-                                                                  size_t *n_results, const float *desc,
-                                                                  const uint32_t *part_off, size_t n_queries,
-                                                                  size_t dim, const uint32_t *rank_images,
-                                                                  double *ranks)
+                                                                  const pcanbnn_batch_t *batch, const float *desc,
+                                                                  size_t dim)
 {
     static const char fn[] = "pcanbnn_session_query_features_batch";
+    ARG_CHECK(batch, "%s: batch is NULL", fn);
+    pcanbnn_result_t *results = batch->results;
+    const size_t k = batch->k, n_queries = batch->n_queries;
+    size_t *n_results = batch->n_results;
+    const uint32_t *part_off = batch->off, *rank_images = batch->rank_images;
+    double *ranks = batch->ranks;
     ARG_CHECK(session && part_off && (n_results || n_queries == 0) && (desc || n_queries == 0) &&
                   (!rank_images || ranks),
               "%s: NULL argument", fn);
@@ -85,9 +88,11 @@ PCANBNN_API pcanbnn_status_t pcanbnn_session_query_features_batch(pcanbnn_sessio
         if (st) st = err_prefix(st, "%s: query %zu", fn, i);
         q_off[i + 1] = q_off[i] + r;
     }
-    if (!st)
-        st = pcanbnn_session_query_codes_batch(session, results, k, n_results, codes, q_off, n_queries, rank_images,
-                                               ranks);
+    if (!st) {
+        pcanbnn_batch_t coded = *batch; /* the same queries and outputs, over the codes */
+        coded.off = q_off;
+        st = pcanbnn_session_query_codes_batch(session, &coded, codes);
+    }
     free(codes);
     free(q_off);
     return st;
