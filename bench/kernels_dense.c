@@ -7,12 +7,15 @@
  * "median_s", "runs", "gflops", "max_err"}; gflops counts 2·B·K·N. Our sides time the whole call (pack X, GEMM
  * with bias and ReLU, read back); OpenBLAS times the bare sgemm. max_err is the largest |Y − Y_openblas − b|
  * after ReLU on both, a sanity check that each side computed the product it was timed on. The sides take turns
- * run by run (after one warm-up call each), so that drifting load on a shared machine hits all three alike. Each
+ * run by run (after one warm-up call each), so that drifting load on a shared machine hits all three alike.
+ * ratio_vs_openblas (OpenCL and host sides) is OpenBLAS's median ÷ the side's, from the same run; the OpenCL side
+ * also names the dense knobs it ran with and where they came from (tuned, rule, PCANBNN_DENSE_KNOBS). Each
  * layer's weights are uploaded once per backend and reused for its batch sizes (as a real caller would). */
 #include <cblas.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "common.h"
@@ -46,7 +49,10 @@ static void run_sgemm(void *p)
                 a->W, (int)a->K, 0.0f, a->Y, (int)a->N);
 }
 
-static void report(const char *backend, const char *level, const dense_case_t *c, double t, int runs, double err)
+/* ratio: OpenBLAS's median ÷ this side's (> 1: faster than OpenBLAS), < 0 for OpenBLAS itself; knobs: the OpenCL
+ * dense knobs in use (pcanbnn_context_knobs' line for this layer's class), or NULL. */
+static void report(const char *backend, const char *level, const dense_case_t *c, double t, int runs, double err,
+                   double ratio, const char *knobs)
 {
     bench_result_begin("dense", backend);
     if (level) bench_kv_str("level", level);
@@ -57,14 +63,19 @@ static void report(const char *backend, const char *level, const dense_case_t *c
     bench_kv_int("runs", runs);
     bench_kv_num("gflops", 2.0 * (double)c->B * (double)c->K * (double)c->N / t * 1e-9);
     if (err >= 0) bench_kv_num("max_err", err);
+    if (ratio >= 0) bench_kv_num("ratio_vs_openblas", ratio);
+    if (knobs) bench_kv_str("knobs", knobs);
     bench_result_end();
 }
 
 #define BENCH_MAX_RUNS 64
 /* Pause before each timed call: lets the previous side's worker threads go idle. libgomp's threads spin after a
- * parallel region (GOMP_SPINCOUNT, 300k PAUSEs: milliseconds on this CPU) and OpenBLAS's threads do too; on 2
- * cores a spinning pool slows whichever side runs next. */
-#define SIDE_PAUSE_MS 30
+ * parallel region (GOMP_SPINCOUNT, 300k PAUSEs: milliseconds on this CPU) and OpenBLAS's threads do too, for
+ * 2^28 cycles by default (OPENBLAS_THREAD_TIMEOUT, ~0.1 s); on 2 cores a spinning pool slows whichever side runs
+ * next. With 30 ms the OpenCL side, run right after OpenBLAS, lost up to 40 % at the PCA shape (measured on a
+ * quiet AVX2 EPYC: 58.7 GFLOP/s against 105 with 150 ms) while OpenBLAS itself was no faster with the shorter
+ * pause. */
+#define SIDE_PAUSE_MS 150
 
 static void pause_ms(int ms)
 {
@@ -118,6 +129,15 @@ static void bench_layer(const bench_opts_t *o, pcanbnn_context_t *const ctx[2], 
     snprintf(names[blas], sizeof names[blas], "openblas");
     size_t B_max = 0;
     for (size_t i = 0; i < n_b; i++) B_max = Bs[i] > B_max ? Bs[i] : B_max;
+    /* The knob line of this layer's class ("dense.wide: mr=… (tuned)"), for the OpenCL side's results. */
+    char knobs[256] = "";
+    if (ctx[0] && pcanbnn_context_knobs(ctx[0], knobs, sizeof knobs) == PCANBNN_OK) {
+        char *nl = strchr(knobs, '\n');
+        if (N < 256 && nl) memmove(knobs, nl + 1, strlen(nl + 1) + 1);
+        else if (nl) *nl = 0;
+    } else {
+        pcanbnn_clear_error();
+    }
     float *X = malloc(B_max * K * sizeof(float));
     float *W = malloc(N * K * sizeof(float));
     float *bias = malloc(N * sizeof(float));
@@ -163,12 +183,16 @@ static void bench_layer(const bench_opts_t *o, pcanbnn_context_t *const ctx[2], 
                 else run_forward(&arg[s]);
                 if (r >= 0) t[s][r] = bench_now() - t0;
             }
+        const double t_blas = median(t[blas], runs);
         for (int s = 0; s < ns; s++) {
             if (!on[s]) continue;
-            if (arg[s].failed) fprintf(stderr, "bench dense: %s forward failed: %s\n", names[s], pcanbnn_last_error());
-            else
-                report(names[s], levels[s], &c, median(t[s], runs), runs,
-                       s < blas ? max_err(out[s], out[blas], bias, c.B, N) : -1);
+            if (arg[s].failed) {
+                fprintf(stderr, "bench dense: %s forward failed: %s\n", names[s], pcanbnn_last_error());
+                continue;
+            }
+            const double ts = s == blas ? t_blas : median(t[s], runs);
+            report(names[s], levels[s], &c, ts, runs, s < blas ? max_err(out[s], out[blas], bias, c.B, N) : -1,
+                   s < blas ? t_blas / ts : -1, s == 0 ? knobs : NULL);
         }
     }
 done:

@@ -51,6 +51,14 @@ static void run_sgemm(void *v)
                 a->Z, N_OUT);
 }
 
+/* Before each side's timed block: OpenBLAS's threads spin for ~0.1 s after a call (OPENBLAS_THREAD_TIMEOUT 28,
+ * 2^28 cycles) and would slow the side timed right after them on 2 cores. */
+static void idle_pause(void)
+{
+    const struct timespec ts = {0, 150 * 1000000L};
+    nanosleep(&ts, NULL);
+}
+
 static void report(const char *backend, const char *level, int codes, double t, double cpu, int runs, double err)
 {
     bench_result_begin("project", backend);
@@ -126,6 +134,7 @@ void bench_kernels_project(const bench_opts_t *o)
             continue;
         }
         proj_arg_t a = {p, Z, codes, X, P, 0};
+        idle_pause();
         double cpu, t = bench_median_cpu(run_project, &a, o->runs, &cpu);
         double err = 0;
         for (size_t i = 0; i < (size_t)B_ROWS * N_OUT; i++) {
@@ -135,6 +144,7 @@ void bench_kernels_project(const bench_opts_t *o)
         if (a.failed) fprintf(stderr, "bench project: %s project failed: %s\n", names[0], pcanbnn_last_error());
         else report(names[0], level, 0, t, cpu, o->runs, err);
         a.failed = 0;
+        idle_pause();
         t = bench_median_cpu(run_encode, &a, o->runs, &cpu);
         if (a.failed) fprintf(stderr, "bench project: %s encode failed: %s\n", names[0], pcanbnn_last_error());
         else report(names[0], level, 1, t, cpu, o->runs, -1);

@@ -74,6 +74,15 @@ static int run_info(int argc, char **argv)
         pcanbnn_hamdb_destroy(db);
         (void)ks;
         pcanbnn_clear_error();
+        char kn[512];
+        if (pcanbnn_context_knobs(ctx, kn, sizeof kn) == PCANBNN_OK) {
+            printf("kernel knobs (PCANBNN_DENSE_KNOBS / PCANBNN_PROJECT_KNOBS, else the tune file of `pcanbnn tune`, "
+                   "else the device rule):\n");
+            for (char *line = strtok(kn, "\n"); line; line = strtok(NULL, "\n")) printf("  %s\n", line);
+        } else {
+            printf("kernel knobs: %s\n", pcanbnn_last_error());
+            pcanbnn_clear_error();
+        }
         printf("programs (knobs as built; unset knobs take the defaults in kernels/NAME.cl):\n");
         static const char *progs[] = {"dense", "project", "hamming"};
         for (int i = 0; i < 3; i++) {

@@ -21,26 +21,47 @@
  */
 
 #ifndef MR
-#define MR 12 /* rows per register tile; 8..14 with NR = 32 (MR · NR/16 accumulators must fit the registers) */
+#define MR 12 /* rows per register tile: MR · NR / VW accumulator vectors must fit the registers */
 #endif
 #ifndef NR
-#define NR 32 /* columns per register tile and per W panel; a multiple of 16 (float16 lanes): 32 or 64 */
+#define NR 32 /* columns per register tile and per W panel; a multiple of VW */
+#endif
+#ifndef VW
+#define VW 16 /* lanes of the vector type the tile is written in: 4, 8 or 16 */
 #endif
 #ifndef KC
-#define KC 384 /* K block: KC · NR · 4 bytes of W panel kept hot (48 KiB at 384 × 32); 128..512 */
+#define KC 384 /* K block: KC · NR · 4 bytes of W panel kept hot (48 KiB at 384 × 32); 64..1024 */
 #endif
 
 #ifndef PACK_KC
 #define PACK_KC 256 /* K elements per dense_pack_x work-item; any value ≥ 16 */
 #endif
 #ifndef POOL_NC
-#define POOL_NC 256 /* columns per dense_pool work-item; a multiple of 16 */
+#define POOL_NC 256 /* columns per dense_pool work-item; a multiple of VW */
 #endif
 
-#if NR % 16 != 0
-#error "NR must be a multiple of 16"
+#if VW == 16
+typedef float16 floatv;
+#define VLOAD vload16
+#define VSTORE vstore16
+#elif VW == 8
+typedef float8 floatv;
+#define VLOAD vload8
+#define VSTORE vstore8
+#elif VW == 4
+typedef float4 floatv;
+#define VLOAD vload4
+#define VSTORE vstore4
+#else
+#error "VW must be 4, 8 or 16"
 #endif
-#define NV (NR / 16)
+#if NR % VW != 0
+#error "NR must be a multiple of VW"
+#endif
+#if POOL_NC % VW != 0
+#error "POOL_NC must be a multiple of VW"
+#endif
+#define NV (NR / VW)
 
 /* Row tiles [t0, t1) against column panels [jp0, jp1), over all of K: C = act(bias + X · Wᵀ) on that block.
  * xsrc is Xp (packed = 1) or the caller's B × K rows (packed = 0); the two kernels below inline this with a
@@ -56,14 +77,14 @@ static inline void gemm_block(__global const float *restrict xsrc, const int pac
         /* The block's KC-slice of X stays in L2 across the item's panels; each panel's slice of W in L1 across
          * the row tiles. */
         for (int jp = jp0; jp < jp1; jp++) {
-            __global const float16 *w = (__global const float16 *)(Wp + ((size_t)jp * K + k0) * NR);
+            __global const floatv *w = (__global const floatv *)(Wp + ((size_t)jp * K + k0) * NR);
             for (int t = t0; t < t1; t++) {
-                float16 acc[MR][NV];
+                floatv acc[MR][NV];
                 __global float *c = C + (size_t)t * MR * (size_t)Npad + (size_t)jp * NR;
                 if (k0 == 0) {
 #pragma unroll
                     for (int v = 0; v < NV; v++) {
-                        const float16 b = vload16(0, bias + (size_t)jp * NR + 16 * v);
+                        const floatv b = VLOAD(0, bias + (size_t)jp * NR + VW * v);
 #pragma unroll
                         for (int r = 0; r < MR; r++) acc[r][v] = b;
                     }
@@ -71,18 +92,18 @@ static inline void gemm_block(__global const float *restrict xsrc, const int pac
 #pragma unroll
                     for (int r = 0; r < MR; r++)
 #pragma unroll
-                        for (int v = 0; v < NV; v++) acc[r][v] = vload16(0, c + (size_t)r * Npad + 16 * v);
+                        for (int v = 0; v < NV; v++) acc[r][v] = VLOAD(0, c + (size_t)r * Npad + VW * v);
                 }
                 if (packed) {
                     /* Xp tile: MR consecutive floats per k, one stream. */
                     __global const float *x = xsrc + ((size_t)t * K + k0) * MR;
                     for (int k = 0; k < kn; k++) {
-                        float16 wv[NV];
+                        floatv wv[NV];
 #pragma unroll
                         for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
 #pragma unroll
                         for (int r = 0; r < MR; r++) {
-                            const float16 xr = (float16)(x[k * MR + r]);
+                            const floatv xr = (floatv)(x[k * MR + r]);
 #pragma unroll
                             for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
                         }
@@ -94,12 +115,12 @@ static inline void gemm_block(__global const float *restrict xsrc, const int pac
 #pragma unroll
                     for (int r = 0; r < MR; r++) x[r] = xsrc + (size_t)min(t * MR + r, B - 1) * K + k0;
                     for (int k = 0; k < kn; k++) {
-                        float16 wv[NV];
+                        floatv wv[NV];
 #pragma unroll
                         for (int v = 0; v < NV; v++) wv[v] = w[k * NV + v];
 #pragma unroll
                         for (int r = 0; r < MR; r++) {
-                            const float16 xr = (float16)(x[r][k]);
+                            const floatv xr = (floatv)(x[r][k]);
 #pragma unroll
                             for (int v = 0; v < NV; v++) acc[r][v] = fma(xr, wv[v], acc[r][v]);
                         }
@@ -110,14 +131,14 @@ static inline void gemm_block(__global const float *restrict xsrc, const int pac
                     for (int r = 0; r < MR; r++)
 #pragma unroll
                         for (int v = 0; v < NV; v++) {
-                            acc[r][v] = fmax(acc[r][v], (float16)0.0f);
-                            if (act == 2) acc[r][v] = fmin(acc[r][v], (float16)6.0f);
+                            acc[r][v] = fmax(acc[r][v], (floatv)0.0f);
+                            if (act == 2) acc[r][v] = fmin(acc[r][v], (floatv)6.0f);
                         }
                 }
 #pragma unroll
                 for (int r = 0; r < MR; r++)
 #pragma unroll
-                    for (int v = 0; v < NV; v++) vstore16(acc[r][v], 0, c + (size_t)r * Npad + 16 * v);
+                    for (int v = 0; v < NV; v++) VSTORE(acc[r][v], 0, c + (size_t)r * Npad + VW * v);
             }
         }
     }
@@ -174,17 +195,17 @@ void dense_pack_x(__global const float *restrict X, __global float *restrict Xp,
 }
 
 /* Yp[g][n] = (1/P) Σ_p C[g·P + p][n]. One work-item per (POOL_NC columns, group), work-group size 1 (see above).
- * Same order as the host twin: sequential sum over p, then one multiply. Npad is a multiple of 16. */
+ * Same order as the host twin: sequential sum over p, then one multiply. Npad is a multiple of VW. */
 __kernel __attribute__((reqd_work_group_size(1, 1, 1)))
 void dense_pool(__global const float *restrict C, __global float *restrict Yp, const int Npad, const int P,
                 const float inv_p)
 {
-    const int v0 = get_global_id(0) * (POOL_NC / 16);
-    const int v1 = min(v0 + POOL_NC / 16, Npad / 16);
+    const int v0 = get_global_id(0) * (POOL_NC / VW);
+    const int v1 = min(v0 + POOL_NC / VW, Npad / VW);
     const int g = get_global_id(1);
     for (int v = v0; v < v1; v++) {
-        float16 s = (float16)0.0f;
-        for (int p = 0; p < P; p++) s += vload16(v, C + ((size_t)g * P + p) * (size_t)Npad);
-        vstore16(s * inv_p, v, Yp + (size_t)g * Npad);
+        floatv s = (floatv)0.0f;
+        for (int p = 0; p < P; p++) s += VLOAD(v, C + ((size_t)g * P + p) * (size_t)Npad);
+        VSTORE(s * inv_p, v, Yp + (size_t)g * Npad);
     }
 }

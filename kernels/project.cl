@@ -15,20 +15,36 @@
  */
 
 #ifndef MR
-#define MR 8 /* rows per work-item: 4 .. 12; 8 × 32 outputs is 16 zmm accumulators on AVX-512 */
+#define MR 8 /* rows per work-item, 1 .. 16: MR · NR / VW accumulator vectors must fit the registers */
 #endif
 #ifndef NR
-#define NR 32 /* columns per work-item and panel: 16 or 32 (one or two float16) */
+#define NR 32 /* columns per work-item and panel: a multiple of VW, at most 64 */
+#endif
+#ifndef VW
+#define VW 16 /* lanes of the vector type the tile is written in: 4, 8 or 16 */
 #endif
 #ifndef CBITS
 #define CBITS 20 /* code bits for project_codes (1 .. 64), set by the host */
 #endif
 
-#if NR != 16 && NR != 32
-#error "NR must be 16 or 32"
+#if VW == 16
+typedef float16 floatv;
+#define VSTORE vstore16
+#elif VW == 8
+typedef float8 floatv;
+#define VSTORE vstore8
+#elif VW == 4
+typedef float4 floatv;
+#define VSTORE vstore4
+#else
+#error "VW must be 4, 8 or 16"
 #endif
+#if NR % VW != 0
+#error "NR must be a multiple of VW"
+#endif
+#define NV (NR / VW)
 
-kernel void project_gemm(global const float *Xc, const uint n, const uint D, global const float16 *Pp,
+kernel void project_gemm(global const float *Xc, const uint n, const uint D, global const floatv *Pp,
                          global float *Z, const uint d)
 {
     const uint r0 = get_global_id(0) * MR;
@@ -36,30 +52,21 @@ kernel void project_gemm(global const float *Xc, const uint n, const uint D, glo
     global const float *xr[MR];
 #pragma unroll
     for (int r = 0; r < MR; r++) xr[r] = Xc + (size_t)min(r0 + r, n - 1) * D; /* tail rows repeat the last row */
-    float16 acc0[MR];
-#if NR == 32
-    float16 acc1[MR];
-#endif
+    floatv acc[MR][NV];
 #pragma unroll
-    for (int r = 0; r < MR; r++) {
-        acc0[r] = (float16)(0.0f);
-#if NR == 32
-        acc1[r] = (float16)(0.0f);
-#endif
-    }
-    global const float16 *pp = Pp + (size_t)j * D * (NR / 16);
+    for (int r = 0; r < MR; r++)
+#pragma unroll
+        for (int v = 0; v < NV; v++) acc[r][v] = (floatv)(0.0f);
+    global const floatv *pp = Pp + (size_t)j * D * NV;
     for (uint k = 0; k < D; k++) {
-        const float16 b0 = pp[(size_t)k * (NR / 16)];
-#if NR == 32
-        const float16 b1 = pp[(size_t)k * 2 + 1];
-#endif
+        floatv b[NV];
+#pragma unroll
+        for (int v = 0; v < NV; v++) b[v] = pp[(size_t)k * NV + v];
 #pragma unroll
         for (int r = 0; r < MR; r++) {
-            const float16 a = (float16)(xr[r][k]);
-            acc0[r] = fma(a, b0, acc0[r]);
-#if NR == 32
-            acc1[r] = fma(a, b1, acc1[r]);
-#endif
+            const floatv a = (floatv)(xr[r][k]);
+#pragma unroll
+            for (int v = 0; v < NV; v++) acc[r][v] = fma(a, b[v], acc[r][v]);
         }
     }
     const uint c0 = j * NR;
@@ -68,16 +75,12 @@ kernel void project_gemm(global const float *Xc, const uint n, const uint D, glo
         if (r0 + r >= n) break;
         global float *zr = Z + (size_t)(r0 + r) * d;
         if (c0 + NR <= d) {
-            vstore16(acc0[r], 0, zr + c0);
-#if NR == 32
-            vstore16(acc1[r], 0, zr + c0 + 16);
-#endif
+#pragma unroll
+            for (int v = 0; v < NV; v++) VSTORE(acc[r][v], 0, zr + c0 + VW * v);
         } else {
             float tmp[NR];
-            vstore16(acc0[r], 0, tmp);
-#if NR == 32
-            vstore16(acc1[r], 0, tmp + 16);
-#endif
+#pragma unroll
+            for (int v = 0; v < NV; v++) VSTORE(acc[r][v], 0, tmp + VW * v);
             for (uint c = c0; c < d; c++) zr[c] = tmp[c - c0];
         }
     }

@@ -193,6 +193,40 @@ PCANBNN_API const char *pcanbnn_kernel_cache_dir(void);
  *  copied into buf (NUL-terminated, truncated to size). PCANBNN_ERR_NOT_FOUND if not built yet. */
 PCANBNN_API pcanbnn_status_t pcanbnn_context_program_options(pcanbnn_context_t *ctx, const char *program,
                                                              char *buf, size_t size);
+/** The dense and projection kernels' knobs this context's device uses, one line per class ("dense.wide: mr=6
+ *  nr=16 vw=8 kc=384 ppi=8 pack=1 (tuned)"; classes dense.wide, dense.narrow, project), with where they come from:
+ *  "PCANBNN_DENSE_KNOBS" / "PCANBNN_PROJECT_KNOBS" (environment), "tuned" (the device's tune file,
+ *  pcanbnn_context_tune) or "rule" (from the device's properties). PCANBNN_ERR_UNSUPPORTED for a host context. */
+PCANBNN_API pcanbnn_status_t pcanbnn_context_knobs(pcanbnn_context_t *ctx, char *buf, size_t size);
+
+/** What pcanbnn_context_tune chose, per knob class ([0] "dense.wide": dense layers of ≥ 256 outputs such as
+ *  fc6; [1] "dense.narrow": narrower ones such as a PCA head; [2] "project": the projector), and what the device
+ *  rule reached on the same shape. */
+typedef struct pcanbnn_tune_report {
+    char knobs[3][96];       /* "mr=6 nr=16 vw=8 kc=384 ppi=8 pack=1" ("mr=6 nr=16 vw=8" for project) */
+    char rule_knobs[3][96];
+    double gflops[3], rule_gflops[3];
+    int tried[3];            /* knob sets timed */
+    char path[1024];         /* the device's tune file (written unless the effort was SMOKE) */
+} pcanbnn_tune_report_t;
+
+/** How long pcanbnn_context_tune searches. */
+typedef enum pcanbnn_tune_effort {
+    PCANBNN_TUNE_FULL = 0,  /* the real shapes, the whole knob space: a minute or two on 2 cores */
+    PCANBNN_TUNE_QUICK = 1, /* a quarter of K, fewer candidates: about half a minute */
+    PCANBNN_TUNE_SMOKE = 2  /* tiny shapes, a handful of candidates: checks the machinery; writes no tune file */
+} pcanbnn_tune_effort_t;
+
+/** Time the dense and projection kernels over a knob space on this context's device (the fc6 shape B = 210,
+ *  9216 → 4096, the PCA shape 672 × 4096 → 128 as a dense layer and as a projector with 20-bit codes, or smaller
+ *  as `effort` says), re-time the best few, and write the best knobs to the
+ *  device's tune file in the kernel cache, which dense layers and projectors created afterwards (in any process)
+ *  use. Takes
+ *  minutes; progress (may be NULL) sees each knob set timed and may cancel. report may be NULL. Run it on a quiet
+ *  machine: the choice is only as good as the timings. PCANBNN_ERR_UNSUPPORTED for a host context. */
+PCANBNN_API pcanbnn_status_t pcanbnn_context_tune(pcanbnn_context_t *ctx, pcanbnn_tune_effort_t effort,
+                                                  pcanbnn_progress_fn progress, void *user,
+                                                  pcanbnn_tune_report_t *report);
 /** Build all of the context's OpenCL programs now (normally built on first use). No-op for host. */
 PCANBNN_API pcanbnn_status_t pcanbnn_context_warmup(pcanbnn_context_t *ctx);
 

@@ -76,6 +76,22 @@ pcanbnn_status_t pcanbnn_context_device(const pcanbnn_context_t *ctx, pcanbnn_de
 const char *pcanbnn_kernel_cache_dir(void);
 pcanbnn_status_t pcanbnn_context_program_options(pcanbnn_context_t *ctx, const char *program,
     char *buf, size_t size);
+pcanbnn_status_t pcanbnn_context_knobs(pcanbnn_context_t *ctx, char *buf, size_t size);
+typedef struct pcanbnn_tune_report {
+    char knobs[3][96];
+    char rule_knobs[3][96];
+    double gflops[3], rule_gflops[3];
+    int tried[3];
+    char path[1024];
+} pcanbnn_tune_report_t;
+typedef enum pcanbnn_tune_effort {
+    PCANBNN_TUNE_FULL = 0,
+    PCANBNN_TUNE_QUICK = 1,
+    PCANBNN_TUNE_SMOKE = 2
+} pcanbnn_tune_effort_t;
+pcanbnn_status_t pcanbnn_context_tune(pcanbnn_context_t *ctx, pcanbnn_tune_effort_t effort,
+    pcanbnn_progress_fn progress, void *user,
+    pcanbnn_tune_report_t *report);
 pcanbnn_status_t pcanbnn_context_warmup(pcanbnn_context_t *ctx);
 pcanbnn_status_t pcanbnn_file_read(const char *path, size_t max_bytes, int text, char **data,
     size_t *size);

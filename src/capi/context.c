@@ -1,5 +1,6 @@
 /* context.c — context create/destroy, backend choice (auto → OpenCL if a device builds our programs, else host
  * with one warning line), options by key, device description. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -9,6 +10,7 @@
 #include "host/cpu.h"
 #ifndef PCANBNN_NO_OPENCL
 #include "cl/cl_runtime.h"
+#include "cl/cl_tune.h"
 #endif
 
 #define MAX_THREADS 1024
@@ -161,6 +163,62 @@ PCANBNN_API pcanbnn_status_t pcanbnn_context_program_options(pcanbnn_context_t *
     }
 #endif
     return err_set(PCANBNN_ERR_UNSUPPORTED, "the context uses the host backend: no OpenCL programs");
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_knobs(pcanbnn_context_t *ctx, char *buf, size_t size)
+{
+    ARG_CHECK(ctx && buf && size, "pcanbnn_context_knobs: NULL argument or zero size");
+#ifndef PCANBNN_NO_OPENCL
+    if (ctx->cl) {
+        size_t len = 0;
+        buf[0] = 0;
+        for (int c = 0; c < CLTUNE_CLASSES; c++) {
+            cl_knobs_t k;
+            const char *src = NULL;
+            pcanbnn_status_t st = cltune_knobs(ctx->cl, c, &k, &src);
+            if (st) return st;
+            int n = snprintf(buf + len, size - len, "%s%s: %s (%s)", c ? "\n" : "", cltune_class_name(c),
+                             cltune_str(c, &k).s, src);
+            if (n < 0 || (size_t)n >= size - len) break; /* truncated */
+            len += (size_t)n;
+        }
+        return PCANBNN_OK;
+    }
+#endif
+    (void)size;
+    return err_set(PCANBNN_ERR_UNSUPPORTED, "the context uses the host backend: no OpenCL kernels to tune");
+}
+
+PCANBNN_API pcanbnn_status_t pcanbnn_context_tune(pcanbnn_context_t *ctx, pcanbnn_tune_effort_t effort,
+                                                  pcanbnn_progress_fn progress, void *user,
+                                                  pcanbnn_tune_report_t *report)
+{
+    ARG_CHECK(ctx, "pcanbnn_context_tune: ctx is NULL");
+    if (effort != PCANBNN_TUNE_FULL && effort != PCANBNN_TUNE_QUICK && effort != PCANBNN_TUNE_SMOKE)
+        return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "pcanbnn_context_tune: effort %d is not FULL (0), QUICK (1) "
+                       "or SMOKE (2)", (int)effort);
+#ifndef PCANBNN_NO_OPENCL
+    if (ctx->cl) {
+        cltune_result_t r;
+        pthread_mutex_lock(&ctx->lock);
+        pcanbnn_status_t st = cltune_dense_search(ctx->cl, (int)effort, ctx_threads(ctx), progress, user, &r);
+        if (report) {
+            memset(report, 0, sizeof *report);
+            for (int c = 0; c < CLTUNE_CLASSES && c < 3; c++) {
+                snprintf(report->knobs[c], sizeof report->knobs[c], "%s", cltune_str(c, &r.best[c]).s);
+                snprintf(report->rule_knobs[c], sizeof report->rule_knobs[c], "%s", cltune_str(c, &r.rule[c]).s);
+                report->gflops[c] = r.best_gflops[c];
+                report->rule_gflops[c] = r.rule_gflops[c];
+                report->tried[c] = r.tried[c];
+            }
+            cltune_path(ctx->cl, report->path, sizeof report->path);
+        }
+        pthread_mutex_unlock(&ctx->lock);
+        return st;
+    }
+#endif
+    (void)progress, (void)user, (void)report;
+    return err_set(PCANBNN_ERR_UNSUPPORTED, "the context uses the host backend: no OpenCL kernels to tune");
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_context_warmup(pcanbnn_context_t *ctx)

@@ -2,43 +2,30 @@
 #include "cl/cl_dense.h"
 
 #include <limits.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "host/dense.h"
 
-/* Knobs passed to kernels/dense.cl; W is packed here with the same NR and X tiles use the same MR. On PoCL 3.1 /
- * skylake-avx512 (2 cores, quiet machine) 12 × 32 with K blocks of 384 reached 230–264 GFLOP/s on the fc6 shapes
- * (B = 210, 672); 8 × 32, 14 × 32, 8 × 48, 6 × 64 and KC 128 / 256 were slower or within run-to-run noise. */
-#define CLD_MR 12
-#define CLD_NR 32
-#define CLD_KC 384
 /* Work per item of the packing and pooling kernels (their defaults in dense.cl). */
 #define PACK_KC 256
 #define POOL_NC 256
-#define STR_(x) #x
-#define STR(x) STR_(x)
-static const char dense_options[] = "-DMR=" STR(CLD_MR) " -DNR=" STR(CLD_NR) " -DKC=" STR(CLD_KC)
-                                    " -DPACK_KC=" STR(PACK_KC) " -DPOOL_NC=" STR(POOL_NC);
 
 /* Rows of X sharing one K block (their slices stay in L2, see dense.cl); work items wanted for 2+ cores. */
 #define CLD_BLOCK_ROWS 336
 #define CLD_MIN_ITEMS 16
-/* Below this many column panels each row of X is reused too few times for packing it to pay: dense_gemm_rows
- * reads X in place (PCA shape 672 × 4096 → 128: 2× faster than pack + dense_gemm; fc6 with 128 panels: packing
- * saves ~10%). */
-#define CLD_PACK_MIN_PANELS 8
 /* A work item takes up to this many column panels in turn for each K block, so that the block's KC-slice of X,
  * loaded into L2 once, serves them all: X traffic from L3 drops by that factor (at B = 672 with one panel per
  * item it is ~16 GB/s, and the loaded shared machine made that the bottleneck: 8 panels ran ~1.4× faster than 1,
  * 4 panels ~1.3×). Kept to at least CLD_PPI_MIN_ITEMS items for load balance. */
-#define CLD_PPI_MAX 8
 #define CLD_PPI_MIN_ITEMS 32
 
 struct cl_dense {
     cl_runtime_t *rt;
     size_t N, K, Npad;
     int act;
+    cl_knobs_t kn;            /* register tile, K block, panels per item (cl_tune.h) */
     cl_ulong max_alloc;
     cl_kernel k_gemm, k_gemm_rows, k_pack, k_pool;
     cl_mem w, bias;
@@ -83,7 +70,7 @@ static pcanbnn_status_t upload(cl_dense_t *d, const float *W, const float *bias,
     /* Pack straight into the mapped buffer: no second full-size copy of W on the host. */
     float *wp = clEnqueueMapBuffer(q, d->w, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, w_bytes, 0, NULL, NULL, &err);
     CL_CHECK(err);
-    host_dense_pack_w(wp, W, d->N, d->K, CLD_NR, threads);
+    host_dense_pack_w(wp, W, d->N, d->K, (size_t)d->kn.nr, threads);
     CL_CHECK(clEnqueueUnmapMemObject(q, d->w, wp, 0, NULL, NULL));
 
     float *b = calloc(d->Npad, sizeof *b);
@@ -99,19 +86,36 @@ static pcanbnn_status_t upload(cl_dense_t *d, const float *W, const float *bias,
 pcanbnn_status_t cl_dense_create(cl_dense_t **out, cl_runtime_t *rt, const float *W, const float *bias, size_t N,
                                  size_t K, pcanbnn_activation_t act, int threads)
 {
-    const size_t np = (N + CLD_NR - 1) / CLD_NR;
-    if (K > INT_MAX || np * CLD_NR > INT_MAX)
+    cl_knobs_t kn;
+    pcanbnn_status_t st = cltune_dense_knobs(rt, N, &kn, NULL);
+    if (st) return st;
+    return cl_dense_create_knobs(out, rt, W, bias, N, K, act, threads, &kn);
+}
+
+pcanbnn_status_t cl_dense_create_knobs(cl_dense_t **out, cl_runtime_t *rt, const float *W, const float *bias,
+                                       size_t N, size_t K, pcanbnn_activation_t act, int threads,
+                                       const cl_knobs_t *kn)
+{
+    const char *why = cltune_check(kn);
+    if (why) return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "dense knobs %s: %s", cltune_str(cltune_dense_class(N), kn).s, why);
+    const size_t NR = (size_t)kn->nr;
+    const size_t np = (N + NR - 1) / NR;
+    if (K > INT_MAX || np * NR > INT_MAX)
         return err_set(PCANBNN_ERR_UNSUPPORTED, "dense: K = %zu, N = %zu exceed the OpenCL kernel's int range", K, N);
+    char options[160];
+    snprintf(options, sizeof options, "-DMR=%d -DNR=%d -DVW=%d -DKC=%d -DPACK_KC=%d -DPOOL_NC=%d", kn->mr, kn->nr,
+             kn->vw, kn->kc, PACK_KC, POOL_NC);
     cl_program prog;
-    pcanbnn_status_t st = clrt_program(rt, "dense", dense_options, &prog);
+    pcanbnn_status_t st = clrt_program(rt, "dense", options, &prog);
     if (st) return st;
     cl_dense_t *d = calloc(1, sizeof *d);
     if (!d) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "dense: out of memory");
     d->rt = rt;
     d->N = N;
     d->K = K;
-    d->Npad = np * CLD_NR;
+    d->Npad = np * NR;
     d->act = (int)act;
+    d->kn = *kn;
     cl_int err = clGetDeviceInfo(clrt_device(rt), CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof d->max_alloc, &d->max_alloc,
                                  NULL);
     if (err != CL_SUCCESS) {
@@ -145,13 +149,14 @@ static pcanbnn_status_t ensure(cl_dense_t *d, cl_mem *buf, size_t *cap, size_t b
 
 pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_t B, size_t pool)
 {
-    const size_t tiles = (B + CLD_MR - 1) / CLD_MR;
-    const size_t rows = tiles * CLD_MR;
-    const size_t np = d->Npad / CLD_NR;
+    const size_t MR = (size_t)d->kn.mr;
+    const size_t tiles = (B + MR - 1) / MR;
+    const size_t rows = tiles * MR;
+    const size_t np = d->Npad / (size_t)d->kn.nr;
     const size_t groups = pool > 1 ? B / pool : B;
     if (rows > INT_MAX / 2 || pool > INT_MAX)
         return err_set(PCANBNN_ERR_UNSUPPORTED, "dense: B = %zu rows exceed the OpenCL kernel's int range", B);
-    const int packed = np >= CLD_PACK_MIN_PANELS;
+    const int packed = d->kn.pack;
     pcanbnn_status_t st;
     if ((packed && (st = ensure(d, &d->xp, &d->xp_bytes, rows * d->K * sizeof(float), "the packed input"))) ||
         (st = ensure(d, &d->c, &d->c_bytes, rows * d->Npad * sizeof(float), "the output")))
@@ -171,7 +176,7 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
 
     const cl_int iB = (cl_int)B, iK = (cl_int)d->K, iNpad = (cl_int)d->Npad, iact = d->act;
     size_t tpb, nb;
-    host_dense_blocking(tiles, np, CLD_MR, CLD_BLOCK_ROWS, CLD_MIN_ITEMS, &tpb, &nb);
+    host_dense_blocking(tiles, np, MR, CLD_BLOCK_ROWS, CLD_MIN_ITEMS, &tpb, &nb);
     const cl_int itpb = (cl_int)tpb, itiles = (cl_int)tiles;
 
     cl_kernel kg = packed ? d->k_gemm : d->k_gemm_rows;
@@ -187,7 +192,7 @@ pcanbnn_status_t cl_dense_forward(cl_dense_t *d, float *Y, const float *X, size_
         ARG(kg, 0, xbuf);
         ARG(kg, 11, iB);
     }
-    const size_t ppi = host_dense_panels_per_item(np, nb, CLD_PPI_MAX, CLD_PPI_MIN_ITEMS);
+    const size_t ppi = host_dense_panels_per_item(np, nb, (size_t)d->kn.ppi, CLD_PPI_MIN_ITEMS);
     const cl_int ippi = (cl_int)ppi, inp = (cl_int)np;
     ARG(kg, 9, ippi);
     ARG(kg, 10, inp);

@@ -6,14 +6,11 @@
 #include <string.h>
 
 #include "cl/cl_runtime.h"
+#include "cl/cl_tune.h"
 #include "host/project.h"
 
-/* 8 rows × 32 columns per work-item: 16 float16 accumulators fill half the zmm file and leave room for the two
- * panel vectors; the rows share one streamed panel of P. */
-#ifndef CLP_MR
-#define CLP_MR 8
-#endif
-#define CLP_NR 32
+/* The register tile (rows × columns per work-item, vector width) is the device's "project" knobs (cl_tune.h):
+ * by the rule 8 × 32 in float16 on AVX-512, 6 × 16 in float8 on AVX2; the rows share one streamed panel of P. */
 #ifndef CLP_CHUNK_BYTES
 #define CLP_CHUNK_BYTES ((size_t)256 << 20) /* most input bytes of one launch */
 #endif
@@ -22,6 +19,7 @@ struct cl_project {
     cl_runtime_t *rt;
     pthread_mutex_t *lock;
     size_t D, d, dp, panels;
+    cl_knobs_t kn;
     unsigned bits, flags;
     float *mean; /* host copy, for centring while uploading */
     char options[96];
@@ -58,6 +56,19 @@ pcanbnn_status_t cl_project_create(cl_project_t **out, cl_runtime_t *rt, pthread
                                    const float *P, size_t D, size_t d, const float *R, size_t dp, unsigned bits,
                                    unsigned flags, int threads)
 {
+    cl_knobs_t kn;
+    pcanbnn_status_t st = cltune_knobs(rt, CLTUNE_PROJECT, &kn, NULL);
+    if (st) return st;
+    return cl_project_create_knobs(out, rt, lock, mean, P, D, d, R, dp, bits, flags, threads, &kn);
+}
+
+pcanbnn_status_t cl_project_create_knobs(cl_project_t **out, cl_runtime_t *rt, pthread_mutex_t *lock,
+                                         const float *mean, const float *P, size_t D, size_t d, const float *R,
+                                         size_t dp, unsigned bits, unsigned flags, int threads, const cl_knobs_t *kn)
+{
+    const char *why = cltune_check(kn);
+    if (why) return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "project knobs %s: %s", cltune_str(CLTUNE_PROJECT, kn).s, why);
+    const size_t NR = (size_t)kn->nr;
     cl_project_t *p = calloc(1, sizeof *p);
     if (!p) return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "projector: out of memory");
     p->rt = rt;
@@ -67,11 +78,13 @@ pcanbnn_status_t cl_project_create(cl_project_t **out, cl_runtime_t *rt, pthread
     p->dp = dp;
     p->bits = bits;
     p->flags = flags;
-    p->panels = (d + CLP_NR - 1) / CLP_NR;
-    snprintf(p->options, sizeof p->options, "-DMR=%d -DNR=%d -DCBITS=%u", CLP_MR, CLP_NR, bits ? bits : 1);
+    p->kn = *kn;
+    p->panels = (d + NR - 1) / NR;
+    snprintf(p->options, sizeof p->options, "-DMR=%d -DNR=%d -DVW=%d -DCBITS=%u", kn->mr, kn->nr, kn->vw,
+             bits ? bits : 1);
     pcanbnn_status_t st = PCANBNN_OK;
     p->mean = calloc(D, sizeof *p->mean);
-    size_t pp_n = p->panels * D * CLP_NR;
+    size_t pp_n = p->panels * D * NR;
     float *pp = malloc(pp_n * sizeof *pp);
     if (!p->mean || !pp) {
         free(pp);
@@ -79,7 +92,7 @@ pcanbnn_status_t cl_project_create(cl_project_t **out, cl_runtime_t *rt, pthread
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "projector: out of memory for %zu × %zu", D, d);
     }
     if (mean) memcpy(p->mean, mean, D * sizeof *p->mean);
-    host_project_pack(pp, P, D, d, CLP_NR, threads);
+    host_project_pack(pp, P, D, d, NR, threads);
     cl_program prog;
     st = clrt_program(rt, "project", p->options, &prog);
     if (!st) st = make_kernel(prog, "project_gemm", &p->k_gemm);
@@ -131,7 +144,8 @@ static pcanbnn_status_t run_locked(cl_project_t *p, float *Z, void *codes, const
     CL_CHECK(clSetKernelArg(p->k_gemm, 3, sizeof(cl_mem), &p->pp));
     CL_CHECK(clSetKernelArg(p->k_gemm, 4, sizeof(cl_mem), &p->z));
     CL_CHECK(clSetKernelArg(p->k_gemm, 5, sizeof(cl_uint), &d32));
-    size_t g2[2] = {(n + CLP_MR - 1) / CLP_MR, p->panels}, l2[2] = {1, 1};
+    const size_t MR = (size_t)p->kn.mr;
+    size_t g2[2] = {(n + MR - 1) / MR, p->panels}, l2[2] = {1, 1};
     CL_CHECK(clEnqueueNDRangeKernel(q, p->k_gemm, 2, NULL, g2, l2, 0, NULL, NULL));
     size_t g1 = n, l1 = 1;
     if (p->flags & PCANBNN_PROJECT_L2_AFTER) {
@@ -157,7 +171,7 @@ pcanbnn_status_t cl_project_run(cl_project_t *p, float *Z, void *codes, const fl
 {
     /* rows in chunks whose input fits CLP_CHUNK_BYTES of device memory (16384 rows of 4096 floats) */
     size_t rows = CLP_CHUNK_BYTES / (p->D * sizeof(float));
-    if (rows < CLP_MR) rows = CLP_MR;
+    if (rows < (size_t)p->kn.mr) rows = (size_t)p->kn.mr;
     const size_t wsz = p->bits <= 32 ? 4 : 8;
     pcanbnn_status_t st = PCANBNN_OK;
     pthread_mutex_lock(p->lock);

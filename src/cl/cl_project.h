@@ -14,12 +14,19 @@ extern "C" {
 #endif
 
 struct cl_runtime;
+struct cl_knobs;
 typedef struct cl_project cl_project_t;
 
 /* The object borrows rt and lock (held around every use of the queue); both must outlive it. */
 pcanbnn_status_t cl_project_create(cl_project_t **out, struct cl_runtime *rt, pthread_mutex_t *lock,
                                    const float *mean, const float *P, size_t D, size_t d, const float *R, size_t dp,
                                    unsigned bits, unsigned flags, int threads);
+/* Same with explicit knobs (the "project" class of cl_tune.h: mr, nr, vw; checked here), as `pcanbnn tune`
+ * times them; cl_project_create takes the device's. */
+pcanbnn_status_t cl_project_create_knobs(cl_project_t **out, struct cl_runtime *rt, pthread_mutex_t *lock,
+                                         const float *mean, const float *P, size_t D, size_t d, const float *R,
+                                         size_t dp, unsigned bits, unsigned flags, int threads,
+                                         const struct cl_knobs *kn);
 void cl_project_destroy(cl_project_t *p);
 
 /* Z (n × d) = projection of X (n × D); when codes is not NULL, also (or, with Z = NULL, only) the codes. `threads`

@@ -30,7 +30,7 @@ extern const struct {
     size_t len;
 } pcanbnn_embedded_kernels[];
 
-#define MAX_PROGRAMS 64
+#define MAX_PROGRAMS 256 /* `pcanbnn tune` builds ~40 dense variants in one runtime */
 
 typedef struct program_entry {
     char name[32];
@@ -347,6 +347,15 @@ static uint64_t cache_key(const cl_runtime_t *rt, const char *src, size_t len, c
     key = fnv1a(key, rt->info.driver_version, strlen(rt->info.driver_version));
     return key;
 }
+
+uint64_t clrt_program_key(const cl_runtime_t *rt, const char *name, const char *options)
+{
+    size_t len = 0;
+    const char *src = clrt_source(name, &len);
+    return cache_key(rt, src ? src : "", len, options ? options : "");
+}
+
+int clrt_cache_dir_ready(int create) { return cache_dir_ok(create); }
 
 static void cache_path(const cl_runtime_t *rt, const char *name, uint64_t key, char *buf, size_t n)
 {

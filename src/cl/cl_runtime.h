@@ -6,6 +6,8 @@
 #define CL_TARGET_OPENCL_VERSION 120
 #include <CL/cl.h>
 
+#include <stdint.h>
+
 #include "core/error.h"
 
 #ifdef __cplusplus
@@ -38,6 +40,11 @@ const char *clrt_program_name(int i);
 /* Path of the cache file that holds program `name` built with `options` on this device. */
 pcanbnn_status_t clrt_cache_file(const cl_runtime_t *rt, const char *name, const char *options, char *buf,
                                  size_t size);
+
+/* FNV-1a-64 of (program source, options, platform version, device name, driver version): the cache's key. */
+uint64_t clrt_program_key(const cl_runtime_t *rt, const char *name, const char *options);
+/* 1 when the kernel cache folder may be used (created when `create`), else 0 (said once at INFO level). */
+int clrt_cache_dir_ready(int create);
 
 /* Make *buf hold at least `bytes` (contents not kept): keeps a large enough buffer, else releases it and creates
  * one of exactly `bytes` with `flags`; *cap tracks the size. For per-call scratch that grows on demand. */
