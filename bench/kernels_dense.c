@@ -132,9 +132,10 @@ static void bench_layer(const bench_opts_t *o, pcanbnn_context_t *const ctx[2], 
     /* The knob line of this layer's class ("dense.wide: mr=… (tuned)"), for the OpenCL side's results. */
     char knobs[256] = "";
     if (ctx[0] && pcanbnn_context_knobs(ctx[0], knobs, sizeof knobs) == PCANBNN_OK) {
+        /* line 0: dense.wide (N ≥ 256), line 1: dense.narrow */
         char *nl = strchr(knobs, '\n');
         if (N < 256 && nl) memmove(knobs, nl + 1, strlen(nl + 1) + 1);
-        else if (nl) *nl = 0;
+        if ((nl = strchr(knobs, '\n'))) *nl = 0;
     } else {
         pcanbnn_clear_error();
     }
