@@ -6,7 +6,12 @@
  * rounding error is a few ulps of Σ_k |x_k w_k| (it grows like √K relative to that sum), so we allow
  * 1e-6 + 1e-5 · (Σ_k |x_k w_k| + |b|) per output. A missing or doubled term shows as ~Σ/K, far above that for the
  * K used here (≤ 9216 → ≥ 1.1e-4 · Σ). OpenCL and host, summing in the same order, must agree within the same
- * margin (in practice they agree to a few ulps). */
+ * margin (in practice they agree to a few ulps).
+ *
+ * Knobs: the OpenCL layer is also run under six knob sets (PCANBNN_DENSE_KNOBS) spanning tiles, vector widths,
+ * K blocks, panels per item and X packing, bad values of the variable are refused with their message, a smoke
+ * tune runs and writes nothing, and the tune file is used when valid and ignored when damaged. */
+#define _GNU_SOURCE
 #include <math.h>
 #include <pthread.h>
 #include <setjmp.h>
@@ -16,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
@@ -343,14 +349,194 @@ static void test_bad_arguments(void **state)
     }
 }
 
+/* ---- knobs: every knob set computes the same layer; the tune file; PCANBNN_DENSE_KNOBS ---------------- */
+
+/* Shapes that straddle the tiles of every knob set below (tails in rows, columns and k; pool; both classes). */
+static const size_t knob_shapes[] = {2, 6, 7, 10, 12};
+
+/* Knob sets of both classes: the AVX-512 rule, the AVX2 rule, the smallest tile, odd tiles in float4, the
+ * largest tile, K blocks that do not divide K, every panels-per-item, X packed and not. */
+static const char *const knob_sets[] = {
+    "mr=12 nr=32 vw=16 kc=384 ppi=8 pack=1", "mr=6 nr=16 vw=8 kc=384 ppi=8 pack=0",
+    "mr=1 nr=8 vw=8 kc=16 ppi=1 pack=1",     "mr=5 nr=12 vw=4 kc=100 ppi=3 pack=0",
+    "mr=3 nr=20 vw=4 kc=777 ppi=64 pack=1",  "mr=16 nr=64 vw=16 kc=64 ppi=2 pack=0",
+};
+
+static void check_shapes_on(pcanbnn_context_t *cl, const char *what)
+{
+    for (size_t i = 0; i < sizeof knob_shapes / sizeof *knob_shapes; i++) {
+        data_t d;
+        data_make(&d, &shapes[knob_shapes[i]], 2000 + i);
+        float *Y = run_forward(cl, &d);
+        check_close(&d, Y, what);
+        free(Y);
+        data_free(&d);
+    }
+}
+
+static void test_opencl_knob_sets(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *cl = opencl_or_skip();
+    if (!cl) skip();
+    for (size_t k = 0; k < sizeof knob_sets / sizeof *knob_sets; k++) {
+        assert_int_equal(setenv("PCANBNN_DENSE_KNOBS", knob_sets[k], 1), 0);
+        char what[128], kn[512];
+        snprintf(what, sizeof what, "opencl with %s", knob_sets[k]);
+        check_shapes_on(cl, what);
+        /* the layer was built with these knobs, and the context says where they came from */
+        char opts[256];
+        assert_int_equal(pcanbnn_context_program_options(cl, "dense", opts, sizeof opts), PCANBNN_OK);
+        char mr[16];
+        snprintf(mr, sizeof mr, "-DMR=%.*s ", (int)strcspn(knob_sets[k] + 3, " "), knob_sets[k] + 3);
+        if (!strstr(opts, mr)) fail_msg("%s: program built with '%s'", knob_sets[k], opts);
+        assert_int_equal(pcanbnn_context_knobs(cl, kn, sizeof kn), PCANBNN_OK);
+        if (!strstr(kn, knob_sets[k]) || !strstr(kn, "(PCANBNN_DENSE_KNOBS)")) fail_msg("knobs: %s", kn);
+    }
+    unsetenv("PCANBNN_DENSE_KNOBS");
+    pcanbnn_context_destroy(cl);
+}
+
+/* A bad PCANBNN_DENSE_KNOBS is refused at create with the variable, the value and what is wrong. */
+static void test_knobs_env_refused(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *cl = opencl_or_skip();
+    if (!cl) skip();
+    static const struct {
+        const char *value, *says;
+    } bad[] = {
+        {"mr=0", "mr must be"},          {"nr=24 vw=16", "multiple of vw"}, {"vw=2", "vw must be"},
+        {"kc=8", "kc must be"},          {"ppi=0", "ppi must be"},          {"pack=2", "pack must be"},
+        {"mr=16 nr=64 vw=4", "at most 64"}, {"tile=3", "unknown knob 'tile'"}, {"mr=3.5", "whole number"},
+        {"mr", "expected key=value"},    {"mr=x", "expected a number"},
+    };
+    float W[4] = {1, 2, 3, 4};
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        assert_int_equal(setenv("PCANBNN_DENSE_KNOBS", bad[i].value, 1), 0);
+        pcanbnn_dense_t *d = NULL;
+        assert_int_equal(pcanbnn_dense_create(&d, cl, W, NULL, 2, 2, PCANBNN_ACT_NONE), PCANBNN_ERR_INVALID_ARGUMENT);
+        assert_null(d);
+        const char *e = pcanbnn_last_error();
+        if (!strstr(e, "PCANBNN_DENSE_KNOBS") || !strstr(e, bad[i].value) || !strstr(e, bad[i].says))
+            fail_msg("PCANBNN_DENSE_KNOBS='%s': message '%s' lacks '%s'", bad[i].value, e, bad[i].says);
+    }
+    unsetenv("PCANBNN_DENSE_KNOBS");
+    pcanbnn_context_destroy(cl);
+}
+
+static void write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    assert_int_equal(fputs(text, f) >= 0, 1);
+    assert_int_equal(fclose(f), 0);
+}
+
+/* A smoke tune runs every stage and writes nothing; a tune file at the path it names is then used by new
+ * layers (and correct); a damaged or incomplete one is ignored for the rule. */
+static void test_tune_file(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *cl = opencl_or_skip();
+    if (!cl) skip();
+    pcanbnn_tune_report_t rep;
+    assert_int_equal(pcanbnn_context_tune(cl, (pcanbnn_tune_effort_t)7, NULL, NULL, &rep),
+                     PCANBNN_ERR_INVALID_ARGUMENT);
+    pcanbnn_status_t st = pcanbnn_context_tune(cl, PCANBNN_TUNE_SMOKE, NULL, NULL, &rep);
+    if (st) fail_msg("smoke tune: %s: %s", pcanbnn_status_string(st), pcanbnn_last_error());
+    for (int c = 0; c < 3; c++) {
+        assert_true(rep.gflops[c] > 0);
+        assert_true(rep.tried[c] >= 3);
+        assert_true(rep.knobs[c][0] == 'm');
+    }
+    assert_non_null(strstr(rep.path, "/tune-"));
+    assert_int_equal(access(rep.path, F_OK), -1); /* a smoke run writes no file */
+    char kn[512];
+    assert_int_equal(pcanbnn_context_knobs(cl, kn, sizeof kn), PCANBNN_OK);
+    assert_non_null(strstr(kn, "dense.wide: "));
+    assert_non_null(strstr(kn, "(rule)"));
+    assert_null(strstr(kn, "(tuned)"));
+
+    write_text(rep.path, "pcanbnn-tune 1\ndevice test\n"
+                         "dense.wide mr=2 nr=24 vw=8 kc=100 ppi=3 pack=1 gflops=1.0\n"
+                         "dense.narrow mr=3 nr=8 vw=4 kc=64 ppi=1 pack=0 gflops=1.0\n"
+                         "project mr=2 nr=8 vw=8 gflops=1.0\n");
+    assert_int_equal(pcanbnn_context_knobs(cl, kn, sizeof kn), PCANBNN_OK);
+    if (!strstr(kn, "dense.wide: mr=2 nr=24 vw=8 kc=100 ppi=3 pack=1 (tuned)") ||
+        !strstr(kn, "dense.narrow: mr=3 nr=8 vw=4 kc=64 ppi=1 pack=0 (tuned)") ||
+        !strstr(kn, "project: mr=2 nr=8 vw=8 (tuned)"))
+        fail_msg("tuned knobs not in use: %s", kn);
+    check_shapes_on(cl, "opencl with the tune file's knobs");
+
+    /* damaged: each is ignored (the rule again), never misapplied */
+    static const char *const damaged[] = {
+        "pcanbnn-tune 2\ndense.wide mr=2\ndense.narrow mr=2\nproject mr=2\n",  /* another version */
+        "pcanbnn-tune 1\ndense.wide mr=2 nr=24 vw=8\ndense.narrow mr=3\n",     /* no project line */
+        "pcanbnn-tune 1\ndense.wide mr=0\ndense.narrow mr=3\nproject mr=2\n",  /* a knob out of range */
+        "pcanbnn-tune 1\ndense.wide mr=2\ndense.narrow kc=64\nproject kc=64\n", /* project has no kc */
+        "pcanbnn-tune 1\ndense.wide mr=2\nsparse mr=3\nproject mr=2\n",        /* unknown class */
+        "",
+    };
+    for (size_t i = 0; i < sizeof damaged / sizeof *damaged; i++) {
+        write_text(rep.path, damaged[i]);
+        assert_int_equal(pcanbnn_context_knobs(cl, kn, sizeof kn), PCANBNN_OK);
+        if (strstr(kn, "(tuned)")) fail_msg("damaged tune file %zu used: %s", i, kn);
+    }
+    check_shapes_on(cl, "opencl after a damaged tune file");
+    assert_int_equal(unlink(rep.path), 0);
+
+    pcanbnn_context_t *host = NULL;
+    assert_int_equal(pcanbnn_context_create(&host, PCANBNN_BACKEND_HOST, NULL), PCANBNN_OK);
+    assert_int_equal(pcanbnn_context_tune(host, PCANBNN_TUNE_SMOKE, NULL, NULL, NULL), PCANBNN_ERR_UNSUPPORTED);
+    assert_int_equal(pcanbnn_context_knobs(host, kn, sizeof kn), PCANBNN_ERR_UNSUPPORTED);
+    pcanbnn_context_destroy(host);
+    pcanbnn_context_destroy(cl);
+}
+
+/* Progress sees every knob set and a non-zero return cancels. */
+static int stop_after_two(void *user, const char *stage, uint64_t done, uint64_t total)
+{
+    (void)stage;
+    int *calls = user;
+    assert_true(done <= total);
+    return ++*calls >= 2;
+}
+
+static void test_tune_cancel(void **state)
+{
+    (void)state;
+    pcanbnn_context_t *cl = opencl_or_skip();
+    if (!cl) skip();
+    int calls = 0;
+    assert_int_equal(pcanbnn_context_tune(cl, PCANBNN_TUNE_SMOKE, stop_after_two, &calls, NULL),
+                     PCANBNN_ERR_CANCELLED);
+    assert_int_equal(calls, 2);
+    pcanbnn_context_destroy(cl);
+}
+
 int main(void)
 {
+    /* A private kernel cache for this process: the tune file test writes there, and knob sets compile there.
+     * (Set before the library first asks for the cache folder.) */
+    char cache[] = "/tmp/pcanbnn-test-dense-XXXXXX";
+    if (!mkdtemp(cache)) return 1;
+    setenv("XDG_CACHE_HOME", cache, 1);
+    unsetenv("PCANBNN_DENSE_KNOBS");
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_host_vs_reference),
         cmocka_unit_test(test_opencl_vs_reference_and_host),
         cmocka_unit_test(test_reuse),
         cmocka_unit_test(test_concurrent),
         cmocka_unit_test(test_bad_arguments),
+        cmocka_unit_test(test_opencl_knob_sets),
+        cmocka_unit_test(test_knobs_env_refused),
+        cmocka_unit_test(test_tune_file),
+        cmocka_unit_test(test_tune_cancel),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    const int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", cache);
+    if (system(cmd) != 0) fprintf(stderr, "test_dense: could not remove %s\n", cache);
+    return failed;
 }

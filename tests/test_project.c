@@ -7,6 +7,7 @@
  * y_b = Σ_c Z_ref,c R_cb is farther from 0 than the error Z may carry into it (Σ_c tol_c |R_cb|, ×2, plus 1e-6 of
  * Σ_c |Z_ref,c R_cb|); a sign that close to 0 may legitimately differ between fp32 paths. The test asserts that
  * fewer than 1% of the bits are skipped that way, so it cannot pass by skipping. */
+#define _GNU_SOURCE
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -239,6 +240,42 @@ static void test_pca_shape(void **state)
     pcase_free(&c);
 }
 
+/* Every projection knob set (PCANBNN_PROJECT_KNOBS) gives the same projection and codes: the AVX-512 and AVX2
+ * rules, the smallest tile, odd tiles in float4, the largest; a bad value is refused naming the variable. */
+static void test_opencl_knob_sets(void **state)
+{
+    (void)state;
+    if (!cl_ctx) skip();
+    static const char *const sets[] = {"mr=8 nr=32 vw=16", "mr=6 nr=16 vw=8", "mr=1 nr=4 vw=4", "mr=5 nr=12 vw=4",
+                                       "mr=16 nr=64 vw=16"};
+    for (size_t k = 0; k < sizeof sets / sizeof *sets; k++) {
+        assert_int_equal(setenv("PCANBNN_PROJECT_KNOBS", sets[k], 1), 0);
+        pcase_t c;
+        pcase_make(&c, 13, 512, 40, 40, 20, PCANBNN_PROJECT_L2_BEFORE, 1, 0);
+        check_case(cl_ctx, &c);
+        pcase_free(&c);
+        pcase_make(&c, 3, 97, 130, 100, 33, 3, 1, 0);
+        check_case(cl_ctx, &c);
+        pcase_free(&c);
+        char kn[512];
+        assert_int_equal(pcanbnn_context_knobs(cl_ctx, kn, sizeof kn), PCANBNN_OK);
+        char want[64];
+        snprintf(want, sizeof want, "project: %s (PCANBNN_PROJECT_KNOBS)", sets[k]);
+        if (!strstr(kn, want)) fail_msg("knobs '%s' lack '%s'", kn, want);
+    }
+    static const char *const bad[] = {"kc=256", "nr=12 vw=8", "mr=17"};
+    float P[4] = {1, 2, 3, 4};
+    for (size_t k = 0; k < sizeof bad / sizeof *bad; k++) {
+        assert_int_equal(setenv("PCANBNN_PROJECT_KNOBS", bad[k], 1), 0);
+        pcanbnn_projector_t *p = NULL;
+        assert_int_equal(pcanbnn_projector_create(&p, cl_ctx, NULL, P, 2, 2, NULL, 0, 0, 0),
+                         PCANBNN_ERR_INVALID_ARGUMENT);
+        if (!strstr(pcanbnn_last_error(), "PCANBNN_PROJECT_KNOBS")) fail_msg("'%s': %s", bad[k], pcanbnn_last_error());
+        pcanbnn_clear_error();
+    }
+    unsetenv("PCANBNN_PROJECT_KNOBS");
+}
+
 static void expect_invalid(pcanbnn_status_t st, const char *what)
 {
     if (st != PCANBNN_ERR_INVALID_ARGUMENT) fail_msg("%s: status %d, want INVALID_ARGUMENT", what, (int)st);
@@ -296,6 +333,7 @@ int main(void)
         cmocka_unit_test(test_host_shapes),
         cmocka_unit_test(test_opencl_shapes),
         cmocka_unit_test(test_pca_shape),
+        cmocka_unit_test(test_opencl_knob_sets),
         cmocka_unit_test(test_bad_arguments),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
