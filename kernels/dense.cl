@@ -11,11 +11,13 @@
  *   Yp    [B/P][Npad]   mean of each group of P consecutive rows of C (dense_pool).
  *
  * Scheme (dense_gemm, dense_gemm_rows): one work-item per (group of column panels, block of row tiles),
- * work-group size 1, so that PoCL's CPU device turns each work-item into straight-line code on explicit float16
- * vectors (one AVX-512 register each). The K loop is blocked by KC; per K block the item visits its panels in turn:
- * a panel's KC × NR slice of Wp (48 KiB by default) is reused from L1/L2 while every row tile of the block streams
- * its MR × KC slice of X, which stays in L2 across the tiles and the panels. MR × NR accumulators live in
- * registers (12 × 2 float16 = 24 of the 32 zmm registers by default) and are spilled to C between K blocks.
+ * work-group size 1, so that PoCL's CPU device turns each work-item into straight-line code on explicit vectors
+ * of VW lanes. The K loop is blocked by KC; per K block the item visits its panels in turn: a panel's KC × NR
+ * slice of Wp is reused from L1/L2 while every row tile of the block streams its MR × KC slice of X, which stays
+ * in L2 across the tiles and the panels. MR × NR / VW accumulator vectors live in registers and are spilled to C
+ * between K blocks. The knobs follow the device (src/cl/cl_tune.c, docs/benchmarks.md "Kernel knobs"): by rule
+ * 12 × 32 in float16 on AVX-512 (24 of 32 zmm), 6 × 16 in float8 on AVX2 (12 of 16 ymm), or what `pcanbnn tune`
+ * measured best.
  * This is a CPU scheme: on a GPU it runs correctly but slowly (no local-memory tiling, one lane per work-group).
  * Summation order per output: bias, then k = 0 .. K-1 with fused multiply-add (the host twin does the same).
  */

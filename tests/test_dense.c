@@ -33,7 +33,8 @@ typedef struct shape {
     int with_bias;
 } shape_t;
 
-/* Tile sizes in use: MR = 12 (host without AVX-512: 3), NR = 32, KC = 384; OpenCL packs X from 8 panels (N > 224)
+/* Tile sizes of the default knobs: MR = 12 (host without AVX-512: 3; OpenCL on AVX2: 6, NR 16), NR = 32, KC = 384;
+ * OpenCL packs X from 8 panels (N > 224)
  * on and gives a work item up to 8 panels while 32 items remain; the shapes straddle all of them. */
 static const shape_t shapes[] = {
     {1, 1, 1, 1, PCANBNN_ACT_NONE, 1},      /* smallest */

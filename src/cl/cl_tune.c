@@ -107,7 +107,7 @@ static cl_uint native_float_width(cl_runtime_t *rt)
     return w;
 }
 
-/* The rule. Measured (docs/performance.md, "Kernel knobs"): an AVX-512 Xeon (native float16, 32 registers) ran
+/* The rule. Measured (docs/benchmarks.md, "Kernel knobs"): an AVX-512 Xeon (native float16, 32 registers) ran
  * the fc6 shape best at 12 × 32 and the projection at 8 × 32; an AVX2 EPYC (native float8, 16 registers) both at
  * 6 × 16 (12 ymm accumulators). Other devices get a small tile in their native width (unmeasured). */
 void cltune_rule(cl_runtime_t *rt, int cls, cl_knobs_t *out)
