@@ -150,6 +150,33 @@ class Context(_Handle):
     def backend(self):
         return _str(lib.pcanbnn_backend_name(lib.pcanbnn_context_backend(self.ptr)))
 
+    def knobs(self):
+        """The OpenCL kernels' knobs in use, {class: (knobs, source)}: classes "dense.wide", "dense.narrow",
+        "project"; source "rule", "tuned" or the environment variable that set them. OpenCL contexts only."""
+        buf = ffi.new("char[1024]")
+        _check(lib.pcanbnn_context_knobs(self.ptr, buf, 1024), "knobs")
+        out = {}
+        for line in _str(buf).splitlines():
+            cls, rest = line.split(": ", 1)
+            knobs, src = rest.rsplit(" (", 1)
+            out[cls] = (knobs, src.rstrip(")"))
+        return out
+
+    def tune(self, effort="full"):
+        """Time the OpenCL kernels' knobs on this device and write the best to its tune file (effort "full",
+        "quick" or "smoke"; smoke writes nothing). Returns {class: {"knobs", "gflops", "rule_knobs",
+        "rule_gflops", "tried"}} and "path"."""
+        efforts = {"full": lib.PCANBNN_TUNE_FULL, "quick": lib.PCANBNN_TUNE_QUICK, "smoke": lib.PCANBNN_TUNE_SMOKE}
+        if effort not in efforts:
+            raise ValueError("effort: expected one of %s, got %r" % (sorted(efforts), effort))
+        rep = ffi.new("pcanbnn_tune_report_t *")
+        _check(lib.pcanbnn_context_tune(self.ptr, efforts[effort], ffi.NULL, ffi.NULL, rep), "tune")
+        out = {"path": _str(rep.path)}
+        for c, name in enumerate(("dense.wide", "dense.narrow", "project")):
+            out[name] = {"knobs": _str(rep.knobs[c]), "gflops": rep.gflops[c], "rule_knobs": _str(rep.rule_knobs[c]),
+                         "rule_gflops": rep.rule_gflops[c], "tried": rep.tried[c]}
+        return out
+
 
 def _ctx(ctx):
     if not isinstance(ctx, Context):

@@ -173,3 +173,27 @@ def test_dataset_csv_and_vpr_layout(tmp_path):
     with pytest.raises(pcanbnn.Error) as e:
         pcanbnn.Dataset.read_vpr(str(tmp_path / "vpr" / "nothing"))
     assert e.value.status == "PCANBNN_ERR_NOT_FOUND"
+
+
+def test_kernel_knobs_and_smoke_tune():
+    with pcanbnn.Context("host") as h:
+        with pytest.raises(pcanbnn.Error):
+            h.knobs()
+    try:
+        c = pcanbnn.Context("opencl")
+    except pcanbnn.Error:
+        pytest.skip("no OpenCL device")
+    with c:
+        k = c.knobs()
+        assert set(k) == {"dense.wide", "dense.narrow", "project"}
+        assert k["dense.wide"][0].startswith("mr=") and " pack=" in k["dense.wide"][0]
+        assert k["project"][0].count("=") == 3
+        assert k["dense.narrow"][1] in ("rule", "tuned", "PCANBNN_DENSE_KNOBS")
+        with pytest.raises(ValueError):
+            c.tune("slow")
+        r = c.tune("smoke")
+        assert "/tune-" in r["path"]
+        if k["dense.wide"][1] != "tuned":  # no earlier real tune: the smoke run wrote no file
+            assert not os.path.exists(r["path"])
+        for name in ("dense.wide", "dense.narrow", "project"):
+            assert r[name]["gflops"] > 0 and r[name]["tried"] >= 3 and r[name]["knobs"].startswith("mr=")
