@@ -23,6 +23,7 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "core/clock.h"
 #include "core/context.h"
 #include "core/error.h"
 #include "eval/eval.h"
@@ -34,12 +35,6 @@
 
 typedef ev_feats_t feats_t;
 
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 static void feats_free(feats_t *F)
 {
@@ -570,9 +565,9 @@ pcanbnn_status_t eval_methods(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
 {
     feats_t F = {0};
     const char *why = "";
-    double t0 = now_s();
+    double t0 = clock_now_s();
     pcanbnn_status_t st = feats_get(&F, ev, ctx, &why);
-    ev->seconds_features = now_s() - t0;
+    ev->seconds_features = clock_now_s() - t0;
     if (st == PCANBNN_ERR_CANCELLED || st == PCANBNN_ERR_OUT_OF_MEMORY) {
         feats_free(&F);
         return st;
@@ -603,7 +598,7 @@ pcanbnn_status_t eval_methods_run(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, co
     size_t kept = 0;
     for (size_t i = 0; i < ev->n_methods; i++) {
         ev_method_t m = ev->methods[i];
-        double t1 = now_s();
+        double t1 = clock_now_s();
         why = "";
         st = run_method(&m, ev, ctx, F, &C, &kps, &why);
         if (st == PCANBNN_ERR_CANCELLED || st == PCANBNN_ERR_OUT_OF_MEMORY) break;
@@ -612,7 +607,7 @@ pcanbnn_status_t eval_methods_run(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx, co
             st = PCANBNN_OK;
             continue;
         }
-        m.seconds = now_s() - t1;
+        m.seconds = clock_now_s() - t1;
         ev->methods[kept++] = m;
     }
     for (size_t i = kept; i < ev->n_methods; i++) memset(&ev->methods[i], 0, sizeof ev->methods[i]);

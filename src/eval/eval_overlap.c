@@ -12,6 +12,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/context.h"
 #include "core/fileio.h"
@@ -200,17 +201,11 @@ static pcanbnn_status_t measure_pair(pcanbnn_kpcache_t *cache, const pcanbnn_vfc
     return PCANBNN_OK;
 }
 
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 pcanbnn_status_t eval_overlaps(pcanbnn_eval_t *ev, pcanbnn_context_t *ctx)
 {
     const size_t n = ev->tasks.n;
-    double t0 = now_s();
+    double t0 = clock_now_s();
     char path[4096];
     if (eval_path(path, sizeof path, ev->out_dir, CACHE_NAME))
         return err_set(PCANBNN_ERR_INVALID_ARGUMENT, "output folder path too long: %s", ev->out_dir);
@@ -352,6 +347,6 @@ done:
     pcanbnn_kpcache_destroy(cache);
     pcanbnn_vfc_options_destroy(vo);
     pcanbnn_vfc_options_destroy(po);
-    ev->seconds_overlap = now_s() - t0;
+    ev->seconds_overlap = clock_now_s() - t0;
     return st;
 }

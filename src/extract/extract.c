@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/fileio.h"
 #include "cnn/cnn.h"
@@ -15,12 +16,6 @@
 #include "features/featset.h"
 #include "parts/parts.h"
 
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 pcanbnn_status_t extract_whole_image(void *user, const uint8_t *bgr, int width, int height, size_t stride,
                                      int32_t *boxes, size_t capacity, size_t *count)
@@ -145,7 +140,7 @@ static pcanbnn_status_t roi_batch(pcanbnn_model_t *model, work_t *batch, size_t 
             if (w2 != rw || h2 != rh) break;
         }
         const size_t nr = j - i, in_sz = (size_t)3 * rw * rh;
-        double t = now_s();
+        double t = clock_now_s();
         if (grow((void **)&input, &input_cap, nr, in_sz * sizeof(float))) {
             st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature extraction: %zu frames of %d×%d", nr, rw, rh);
             break;
@@ -165,14 +160,14 @@ static pcanbnn_status_t roi_batch(pcanbnn_model_t *model, work_t *batch, size_t 
             st = err_set(PCANBNN_ERR_BACKEND, "feature extraction: frame preprocessing failed (%s)", pcanbnn_last_error());
             break;
         }
-        sum->seconds_parts += now_s() - t;
-        t = now_s();
+        sum->seconds_parts += clock_now_s() - t;
+        t = clock_now_s();
         float *maps = NULL;
         int hf = 0, wf = 0;
         st = cnn_trunk_maps(model, input, nr, rw, rh, &maps, &hf, &wf);
-        sum->seconds_trunk += now_s() - t;
+        sum->seconds_trunk += clock_now_s() - t;
         if (st) break;
-        t = now_s();
+        t = clock_now_s();
         const size_t map_sz = (size_t)hf * wf * model->map_c;
         size_t first[CNN_ROI_CHUNK];
         for (size_t k = 0, o = at; k < nr; k++) {
@@ -187,7 +182,7 @@ static pcanbnn_status_t roi_batch(pcanbnn_model_t *model, work_t *batch, size_t 
                 bad = 1;
         }
         free(maps);
-        sum->seconds_pool += now_s() - t;
+        sum->seconds_pool += clock_now_s() - t;
         if (bad) {
             st = err_set(PCANBNN_ERR_INTERNAL, "feature extraction: roi pooling failed (%s)", pcanbnn_last_error());
             break;
@@ -211,7 +206,7 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
     ARG_CHECK(model && boxes_fn && proposer && images && out_path, "extract_run: NULL argument");
     ARG_CHECK(n_images >= 1, "extract_run: no images");
     for (size_t i = 0; i < n_images; i++) ARG_CHECK(images[i] != NULL, "extract_run: image %zu is NULL", i);
-    const double t0 = now_s();
+    const double t0 = clock_now_s();
     const cnn_manifest_t *man = &model->man;
     const size_t in_sz = (size_t)3 * man->input_width * man->input_height;
     const size_t row_sz = model->rows * model->K; /* dense-input floats per part */
@@ -233,7 +228,7 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
 
     for (size_t b0 = 0; b0 < n_images && st == PCANBNN_OK; b0 += EXTRACT_BATCH_IMAGES) {
         const size_t nb = n_images - b0 < EXTRACT_BATCH_IMAGES ? n_images - b0 : EXTRACT_BATCH_IMAGES;
-        double t = now_s();
+        double t = clock_now_s();
         memset(batch, 0, nb * sizeof *batch);
         for (size_t i = 0; i < nb; i++) batch[i].path = images[b0 + i];
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
@@ -248,14 +243,14 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
             st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature extraction: %zu parts", n_pending + n_crops);
             break;
         }
-        sum.seconds_parts += now_s() - t;
+        sum.seconds_parts += clock_now_s() - t;
         if (roi) {
             size_t added = 0;
             st = roi_batch(model, batch, nb, threads, pending, n_pending, &acc, &sum, &added);
             n_pending += added;
             for (size_t i = 0; i < nb; i++) cv_image_free(&batch[i].img);
         } else {
-            t = now_s();
+            t = clock_now_s();
             if (n_crops && grow((void **)&input, &input_cap, n_crops, in_sz * sizeof(float))) {
                 st = err_set(PCANBNN_ERR_OUT_OF_MEMORY, "feature extraction: %zu crops", n_crops);
                 break;
@@ -278,10 +273,10 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
                 free(scratch);
                 cv_image_free(&w->img);
             }
-            sum.seconds_parts += now_s() - t;
+            sum.seconds_parts += clock_now_s() - t;
 
             /* the trunk over the batch's crops, appended to the pending dense rows (failed images skipped) */
-            t = now_s();
+            t = clock_now_s();
             for (size_t i = 0; i < nb && st == PCANBNN_OK; i++) {
                 work_t *w = &batch[i];
                 if (w->failed) continue;
@@ -295,7 +290,7 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
                 n_pending += run;
                 i = j - 1;
             }
-            sum.seconds_trunk += now_s() - t;
+            sum.seconds_trunk += clock_now_s() - t;
         }
         for (size_t i = 0; i < nb; i++)
             if (batch[i].failed) {
@@ -307,10 +302,10 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
         /* the dense stage once enough parts wait, or at the end */
         const int last = b0 + nb >= n_images;
         if (n_pending && (n_pending >= EXTRACT_DENSE_PARTS || last)) {
-            t = now_s();
+            t = clock_now_s();
             st = cnn_dense(model, pending, n_pending, acc.desc + (acc.n_parts - n_pending) * acc.dim);
             n_pending = 0;
-            sum.seconds_dense += now_s() - t;
+            sum.seconds_dense += clock_now_s() - t;
             if (st) break;
         }
         if (progress && progress(progress_user, "features", b0 + nb, n_images))
@@ -355,7 +350,7 @@ pcanbnn_status_t extract_run(pcanbnn_model_t *model, extract_boxes_fn boxes_fn, 
     sum.written = st == PCANBNN_OK ? acc.n_images : 0;
     sum.parts = st == PCANBNN_OK ? acc.n_parts : 0;
     acc_free(&acc);
-    sum.seconds_total = now_s() - t0;
+    sum.seconds_total = clock_now_s() - t0;
     if (summary) *summary = sum;
     return st;
 }
@@ -454,12 +449,12 @@ PCANBNN_API pcanbnn_status_t pcanbnn_extract_image(pcanbnn_model_t *model, const
     ARG_CHECK(model && path && desc && boxes && count, "pcanbnn_extract_image: NULL argument");
     const size_t need = parts ? pcanbnn_parts_max(parts) : 1;
     ARG_CHECK(capacity >= need, "pcanbnn_extract_image: capacity %zu < %zu parts", capacity, need);
-    const double t0 = now_s();
+    const double t0 = clock_now_s();
     cv_image_t img;
     memset(&img, 0, sizeof img);
     size_t n = 0;
     pcanbnn_status_t st = cv_image_read(path, &img);
-    const double t1 = now_s();
+    const double t1 = clock_now_s();
     if (st == PCANBNN_OK) {
         st = pcanbnn_extract_frame(model, parts, img.data, img.width, img.height, img.stride, desc, boxes, capacity,
                                    &n);
@@ -473,7 +468,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_extract_image(pcanbnn_model_t *model, const
         timing->failed = st != PCANBNN_OK;
         timing->parts = st == PCANBNN_OK ? n : 0;
         timing->seconds_parts = t1 - t0; /* decoding; the rest of the frame runs overlapped in roi mode */
-        timing->seconds_total = now_s() - t0;
+        timing->seconds_total = clock_now_s() - t0;
     }
     *count = st == PCANBNN_OK ? n : 0;
     return st;

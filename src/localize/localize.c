@@ -5,6 +5,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "index/map.h"
 #include "pcanbnn.h"
@@ -22,12 +23,6 @@ struct pcanbnn_localizer {
     pcanbnn_localize_stats_t stats;
 };
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 PCANBNN_API void pcanbnn_localizer_destroy(pcanbnn_localizer_t *loc)
 {
@@ -115,13 +110,13 @@ PCANBNN_API pcanbnn_status_t pcanbnn_localizer_stats(const pcanbnn_localizer_t *
 static pcanbnn_status_t search(pcanbnn_localizer_t *loc, pcanbnn_result_t *results, size_t k, size_t *n_results,
                                const float *desc, size_t n_parts, size_t dim, double seconds_features)
 {
-    double t0 = now_s();
+    double t0 = clock_now_s();
     pcanbnn_status_t st =
         pcanbnn_session_query_features(loc->session, loc->codec, results, k, n_results, desc, n_parts, dim);
     if (st) return st;
     loc->stats.parts = n_parts;
     loc->stats.seconds_features = seconds_features;
-    loc->stats.seconds_search = now_s() - t0;
+    loc->stats.seconds_search = clock_now_s() - t0;
     return PCANBNN_OK;
 }
 
@@ -150,10 +145,10 @@ PCANBNN_API pcanbnn_status_t pcanbnn_localizer_query_image(pcanbnn_localizer_t *
     pcanbnn_status_t st = need_model(loc, "pcanbnn_localizer_query_image");
     if (st) return st;
     size_t n_parts = 0;
-    double t0 = now_s();
+    double t0 = clock_now_s();
     st = pcanbnn_extract_image(loc->model, loc->parts, path, loc->desc, loc->boxes, loc->capacity, &n_parts, NULL);
     if (st) return st;
-    return search(loc, results, k, n_results, loc->desc, n_parts, loc->dim, now_s() - t0);
+    return search(loc, results, k, n_results, loc->desc, n_parts, loc->dim, clock_now_s() - t0);
 }
 
 PCANBNN_API pcanbnn_status_t pcanbnn_localizer_query_frame(pcanbnn_localizer_t *loc, pcanbnn_result_t *results,
@@ -165,9 +160,9 @@ PCANBNN_API pcanbnn_status_t pcanbnn_localizer_query_frame(pcanbnn_localizer_t *
     pcanbnn_status_t st = need_model(loc, "pcanbnn_localizer_query_frame");
     if (st) return st;
     size_t n_parts = 0;
-    double t0 = now_s();
+    double t0 = clock_now_s();
     st = pcanbnn_extract_frame(loc->model, loc->parts, bgr, width, height, stride, loc->desc, loc->boxes,
                                loc->capacity, &n_parts);
     if (st) return st;
-    return search(loc, results, k, n_results, loc->desc, n_parts, loc->dim, now_s() - t0);
+    return search(loc, results, k, n_results, loc->desc, n_parts, loc->dim, clock_now_s() - t0);
 }
