@@ -20,6 +20,7 @@
 
 #include "cl/cl_dense.h"
 #include "cl/cl_project.h"
+#include "core/clock.h"
 #include "core/fileio.h"
 #include "core/rng.h"
 
@@ -216,12 +217,6 @@ pcanbnn_status_t cltune_dense_knobs(cl_runtime_t *rt, size_t N, cl_knobs_t *out,
 
 /* ---- search ------------------------------------------------------------------------------------------ */
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int cmp_d(const void *a, const void *b)
 {
@@ -273,9 +268,9 @@ static double time_knobs(cl_runtime_t *rt, const tune_shape_t *s, const cl_knobs
     const int runs = s->runs < MAX_RUNS ? s->runs : MAX_RUNS;
     int ok = obj_run(&o, s, threads) == PCANBNN_OK;
     for (int r = 0; ok && r < runs; r++) {
-        const double t0 = now_s();
+        const double t0 = clock_now_s();
         ok = obj_run(&o, s, threads) == PCANBNN_OK;
-        t[r] = now_s() - t0;
+        t[r] = clock_now_s() - t0;
     }
     cl_dense_destroy(o.d);
     cl_project_destroy(o.p);
@@ -291,9 +286,11 @@ static double time_knobs(cl_runtime_t *rt, const tune_shape_t *s, const cl_knobs
 #define MAX_CAND 96
 
 /* Register tiles worth trying on this device: accumulator vectors (in native registers) from 4 up to a little
- * under the register file, so that the broadcast and W vectors still fit. */
-static int tile_candidates(cl_runtime_t *rt, int quick, cl_knobs_t base, cl_knobs_t *out)
+ * under the register file, so that the broadcast and W vectors still fit. Quick: the native width only, fewer
+ * heights; smoke: the first two. */
+static int tile_candidates(cl_runtime_t *rt, int effort, cl_knobs_t base, cl_knobs_t *out)
 {
+    const int quick = effort != CLTUNE_FULL, most = effort == CLTUNE_SMOKE ? 2 : MAX_CAND;
     pcanbnn_device_info_t info;
     clrt_device_info(rt, &info);
     int w = (int)native_float_width(rt);
@@ -315,7 +312,7 @@ static int tile_candidates(cl_runtime_t *rt, int quick, cl_knobs_t base, cl_knob
                 if (!info.is_gpu && (acc < 4 || acc > regs - 3)) continue;
                 if (info.is_gpu && mr * nr > 128) continue;
                 if (quick && (mr == 5 || mr == 10 || mr == 14)) continue;
-                if (n == MAX_CAND) return n;
+                if (n == most) return n;
                 cl_knobs_t k = base;
                 k.mr = mr, k.nr = nr, k.vw = vw;
                 if (!cltune_check(&k)) out[n++] = k;
@@ -425,8 +422,9 @@ pcanbnn_status_t cltune_dense_search(cl_runtime_t *rt, int effort, int threads, 
         if (shapes[c][0] * shapes[c][2] > maxy) maxy = shapes[c][0] * shapes[c][2];
     }
     float *W = malloc(maxw * sizeof *W), *X = malloc(maxx * sizeof *X), *Y = malloc(maxy * sizeof *Y);
-    float *R = malloc(128 * TUNE_BITS * sizeof *R);
-    uint32_t *codes = malloc(672 * sizeof *codes);
+    const size_t pn = shapes[CLTUNE_PROJECT][0], pd = shapes[CLTUNE_PROJECT][2]; /* projector rows, outputs */
+    float *R = malloc(pd * TUNE_BITS * sizeof *R);
+    uint32_t *codes = malloc(pn * sizeof *codes);
     if (!W || !X || !Y || !R || !codes) {
         free(W), free(X), free(Y), free(R), free(codes);
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "tune: out of memory for the test shapes");
@@ -434,17 +432,14 @@ pcanbnn_status_t cltune_dense_search(cl_runtime_t *rt, int effort, int threads, 
     uint64_t st = 0x7475ull;
     for (size_t i = 0; i < maxw; i++) W[i] = (float)((double)(splitmix64_next(&st) >> 40) / 16777216.0 - 0.5) * 0.05f;
     for (size_t i = 0; i < maxx; i++) X[i] = (float)((double)(splitmix64_next(&st) >> 40) / 16777216.0);
-    for (size_t i = 0; i < 128 * TUNE_BITS; i++) R[i] = (float)((double)(splitmix64_next(&st) >> 40) / 16777216.0 - 0.5);
+    for (size_t i = 0; i < pd * TUNE_BITS; i++) R[i] = (float)((double)(splitmix64_next(&st) >> 40) / 16777216.0 - 0.5);
 
     pcanbnn_status_t status = PCANBNN_OK;
     tune_progress_t pr = {progress, user, 0, 0};
     cl_knobs_t cand[MAX_CAND];
-    int ncand[CLTUNE_CLASSES];
     for (int c = 0; c < CLTUNE_CLASSES; c++) {
         cltune_rule(rt, c, &res->rule[c]);
-        ncand[c] = tile_candidates(rt, quick, res->rule[c], cand);
-        if (smoke && ncand[c] > 2) ncand[c] = 2;
-        pr.total += (uint64_t)ncand[c] + 1 + TOP_N; /* rule, tiles, top */
+        pr.total += (uint64_t)tile_candidates(rt, effort, res->rule[c], cand) + 1 + TOP_N; /* rule, tiles, top */
         if (c != CLTUNE_PROJECT) pr.total += smoke ? 3 : quick ? 5 : 9; /* kc, ppi, pack */
     }
     static const int kcs[] = {128, 256, 512, 768};
@@ -467,9 +462,8 @@ pcanbnn_status_t cltune_dense_search(cl_runtime_t *rt, int effort, int threads, 
         }
         /* 1. register tile at the rule's K block and panels per item */
         top_add(&top, &best, g);
-        ncand[c] = tile_candidates(rt, quick, res->rule[c], cand);
-        if (smoke && ncand[c] > 2) ncand[c] = 2;
-        status = try_all(rt, &s, cand, ncand[c], threads, stage, &pr, &best, &g, &res->tried[c], &top);
+        const int ntiles = tile_candidates(rt, effort, res->rule[c], cand);
+        status = try_all(rt, &s, cand, ntiles, threads, stage, &pr, &best, &g, &res->tried[c], &top);
         /* 2. K block, 3. panels per item, 4. packing X or not, each around the best so far (dense only) */
         int n = 0;
         for (size_t i = 0; !status && c != CLTUNE_PROJECT && i < sizeof kcs / sizeof *kcs; i++) {
