@@ -36,6 +36,8 @@ static void usage(FILE *f)
     fprintf(f, "usage: bench_campus [--quick] [--json] [--dataset DIR | --preset small|medium --seed N]\n"
                "                    [--matching ratio|unique|mutual|all] [--per-band N] [--repetition low|high]\n"
                "                    [--no-consecutive]   (skip the consecutive-view matches)\n"
+               "                    [--ratio R] [--contrast C]   (the ratio test's R on squared distances and the\n"
+               "                    SIFT contrast threshold; default the library's 3 and 0.01; the paper's: 1.5, 0.04)\n"
                "                    [--candidates N]   (N^D; default the eval's 100, a quarter of the views on\n"
                "                    smaller campuses)\n");
 }
@@ -45,6 +47,7 @@ int main(int argc, char **argv)
     const char *dataset = NULL, *matching = "all", *preset_name = NULL, *repetition = NULL;
     unsigned long long seed = 1;
     size_t per_band = 100, candidates = 0;
+    double ratio = 0, contrast = 0; /* 0: the library's defaults */
     int quick = 0, json = 0, consecutive = 1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -58,6 +61,8 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--per-band") && v) per_band = (size_t)strtoull(v, NULL, 10), i++;
         else if (!strcmp(a, "--candidates") && v) candidates = (size_t)strtoull(v, NULL, 10), i++;
         else if (!strcmp(a, "--repetition") && v) repetition = v, i++;
+        else if (!strcmp(a, "--ratio") && v) ratio = strtod(v, NULL), i++;
+        else if (!strcmp(a, "--contrast") && v) contrast = strtod(v, NULL), i++;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return 0;
@@ -138,7 +143,9 @@ int main(int argc, char **argv)
 
     for (int mi = 0; mi < n_modes; mi++) {
         pcanbnn_vfc_options_t *vo = NULL;
-        if (pcanbnn_vfc_options_create(&vo) || pcanbnn_vfc_set_option(vo, PCANBNN_VFC_OPT_MATCHING, modes[mi]))
+        if (pcanbnn_vfc_options_create(&vo) || pcanbnn_vfc_set_option(vo, PCANBNN_VFC_OPT_MATCHING, modes[mi]) ||
+            (ratio > 0 && pcanbnn_vfc_set_option(vo, PCANBNN_VFC_OPT_RATIO, ratio)) ||
+            (contrast > 0 && pcanbnn_vfc_set_option(vo, PCANBNN_VFC_OPT_CONTRAST, contrast)))
             die("options");
         int failed = 0;
 #pragma omp parallel for schedule(dynamic, 1)

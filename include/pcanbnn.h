@@ -158,12 +158,16 @@ typedef enum pcanbnn_vfc_option {
     PCANBNN_VFC_OPT_SEED = 12,              /* seed of the control-point draw; 0 */
     PCANBNN_VFC_OPT_GAMMA_UPDATE = 13,      /* 0: γ = #{P > θ}/N (reference, default); 1: γ = ΣP/N */
     PCANBNN_VFC_OPT_STAGES = 14,            /* 0: reference (full/fast two stages, sparse one); 1; 2 */
-    PCANBNN_VFC_OPT_RATIO = 20,             /* ratio test: keep if ratio·d1² < d2² (squared distances); 1.5 */
+    PCANBNN_VFC_OPT_RATIO = 20,             /* ratio test: keep if ratio·d1² < d2² (squared distances); 3
+                                             * (the VFC demo's vl_ubcmatch used 1.5) */
     PCANBNN_VFC_OPT_VERIFY = 21,            /* pcanbnn_verify_t; default PCANBNN_VERIFY_VFC */
     PCANBNN_VFC_OPT_MAX_KEYPOINTS = 22,     /* SIFT keypoints kept per image (strongest); 0 = no cap (default) */
     PCANBNN_VFC_OPT_RANSAC_THRESHOLD = 23,  /* RANSAC max epipolar distance, pixels; 3 */
     PCANBNN_VFC_OPT_RANSAC_CONFIDENCE = 24, /* RANSAC confidence; 0.99 */
-    PCANBNN_VFC_OPT_MATCHING = 25           /* pcanbnn_matching_t; default PCANBNN_MATCHING_UNIQUE */
+    PCANBNN_VFC_OPT_MATCHING = 25,          /* pcanbnn_matching_t; default PCANBNN_MATCHING_UNIQUE */
+    PCANBNN_VFC_OPT_CONTRAST = 26           /* SIFT contrast threshold of pcanbnn_overlap's keypoints, (0, 1];
+                                             * 0.01 (OpenCV's default is 0.04). Keypoint stores of the
+                                             * re-ranking keep OpenCV's 0.04 and their cap. */
 } pcanbnn_vfc_option_t;
 
 /** Names of the VFC solvers ("sparse", "full", "fast"), verifications ("vfc", "ransac", "none") and matching modes
@@ -249,20 +253,22 @@ PCANBNN_API void pcanbnn_vfc_result_keypoints(const pcanbnn_vfc_result_t *res, s
 
 typedef struct pcanbnn_kpcache pcanbnn_kpcache_t;
 
-/** A cache of SIFT keypoints + descriptors per image path, so pair loops detect each image once.
+/** A cache of SIFT keypoints + descriptors per image path and contrast threshold (PCANBNN_VFC_OPT_CONTRAST of
+ *  the options each pcanbnn_overlap call passes), so pair loops detect each image once.
  *  max_keypoints: strongest keypoints kept per image, 0 = no cap. Thread-safe. The caller owns *out. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_kpcache_create(pcanbnn_kpcache_t **out, int max_keypoints);
 /** Destroy a cache; NULL is a no-op. */
 PCANBNN_API void pcanbnn_kpcache_destroy(pcanbnn_kpcache_t *cache);
-/** Detect (or look up) the keypoints of the image at path (copied as the key, byte for byte);
+/** Detect (or look up) the keypoints of the image at path (copied as the key, byte for byte) at the default
+ *  contrast threshold, 0.01;
  *  *n receives their count. Unreadable image → PCANBNN_ERR_NOT_FOUND / PCANBNN_ERR_IO naming the path. */
 PCANBNN_API pcanbnn_status_t pcanbnn_kpcache_keypoints(pcanbnn_kpcache_t *cache, const char *path, size_t *n);
 /** Images held, and lookups answered from the cache / by detection since creation; pointers may be NULL. */
 PCANBNN_API void pcanbnn_kpcache_stats(const pcanbnn_kpcache_t *cache, size_t *images, uint64_t *hits,
                                        uint64_t *misses);
 
-/** The overlap of an image pair: SIFT in both (through cache if not NULL, which then decides max_keypoints;
- *  else PCANBNN_VFC_OPT_MAX_KEYPOINTS), putative matches a → b by the ratio test and the one-to-one rule of
+/** The overlap of an image pair: SIFT in both at contrast threshold PCANBNN_VFC_OPT_CONTRAST (through cache if
+ *  not NULL, which then decides max_keypoints; else PCANBNN_VFC_OPT_MAX_KEYPOINTS), putative matches a → b by the ratio test and the one-to-one rule of
  *  PCANBNN_VFC_OPT_MATCHING, then the verification chosen
  *  by PCANBNN_VFC_OPT_VERIFY. O = pcanbnn_vfc_result_inliers(*out, NULL); the putative count is
  *  pcanbnn_vfc_result_matches; when O = 0 for lack of matches or keypoints the reason says so. opts NULL =

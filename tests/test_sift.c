@@ -387,6 +387,24 @@ static void test_overlap_shifted_pair(void **state)
     assert_int_equal(pcanbnn_overlap(&r, NULL, o, path_a, missing), PCANBNN_ERR_NOT_FOUND);
     pcanbnn_kpcache_stats(cache, &images, NULL, NULL);
     assert_int_equal(images, 3);
+
+    /* another contrast threshold: entries of their own (detected again), fewer keypoints at OpenCV's 0.04 than at
+     * the default 0.01, and the same overlap as without the cache */
+    size_t na01, nb01, na04, nb04;
+    assert_int_equal(pcanbnn_overlap(&r, cache, o, path_a, path_b), PCANBNN_OK);
+    pcanbnn_vfc_result_keypoints(r, &na01, &nb01);
+    pcanbnn_vfc_result_destroy(r);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_CONTRAST, 0.04), PCANBNN_OK);
+    assert_int_equal(pcanbnn_overlap(&r1, cache, o, path_a, path_b), PCANBNN_OK);
+    assert_int_equal(pcanbnn_overlap(&r2, NULL, o, path_a, path_b), PCANBNN_OK);
+    pcanbnn_vfc_result_keypoints(r1, &na04, &nb04);
+    print_message("keypoints at contrast 0.01: %zu / %zu, at 0.04: %zu / %zu\n", na01, nb01, na04, nb04);
+    assert_true(na04 < na01 && nb04 < nb01);
+    assert_int_equal(pcanbnn_vfc_result_inliers(r1, NULL), pcanbnn_vfc_result_inliers(r2, NULL));
+    pcanbnn_vfc_result_destroy(r1);
+    pcanbnn_vfc_result_destroy(r2);
+    pcanbnn_kpcache_stats(cache, &images, NULL, &misses);
+    assert_int_equal(images, 5);
     pcanbnn_vfc_options_destroy(o);
     pcanbnn_kpcache_destroy(cache);
     pcanbnn_kpcache_destroy(NULL);

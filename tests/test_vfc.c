@@ -502,8 +502,9 @@ static void test_options(void **state)
     } defs[] = {{PCANBNN_VFC_OPT_METHOD, PCANBNN_VFC_SPARSE}, {PCANBNN_VFC_OPT_MAX_ITER, 500},
                 {PCANBNN_VFC_OPT_GAMMA, 0.9},  {PCANBNN_VFC_OPT_BETA, 0.1}, {PCANBNN_VFC_OPT_LAMBDA, 3},
                 {PCANBNN_VFC_OPT_THETA, 0.75}, {PCANBNN_VFC_OPT_A, 10},     {PCANBNN_VFC_OPT_ECR, 1e-5},
-                {PCANBNN_VFC_OPT_MIN_P, 1e-5}, {PCANBNN_VFC_OPT_CTRL_POINTS, 16}, {PCANBNN_VFC_OPT_RATIO, 1.5},
-                {PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_VFC}, {PCANBNN_VFC_OPT_RANK, 0}};
+                {PCANBNN_VFC_OPT_MIN_P, 1e-5}, {PCANBNN_VFC_OPT_CTRL_POINTS, 16}, {PCANBNN_VFC_OPT_RATIO, 3.0},
+                {PCANBNN_VFC_OPT_VERIFY, PCANBNN_VERIFY_VFC}, {PCANBNN_VFC_OPT_RANK, 0},
+                {PCANBNN_VFC_OPT_CONTRAST, 0.01}, {PCANBNN_VFC_OPT_MATCHING, PCANBNN_MATCHING_UNIQUE}};
     for (size_t i = 0; i < sizeof defs / sizeof defs[0]; i++) {
         assert_int_equal(pcanbnn_vfc_get_option(o, defs[i].k, &v), PCANBNN_OK);
         assert_true(v == defs[i].v);
@@ -515,6 +516,10 @@ static void test_options(void **state)
     assert_non_null(strstr(pcanbnn_last_error(), "beta"));
     assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_CTRL_POINTS, 2.5), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_METHOD, 3), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_CONTRAST, 0), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_non_null(strstr(pcanbnn_last_error(), "contrast"));
+    assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_CONTRAST, 1.5), PCANBNN_ERR_INVALID_ARGUMENT);
+    assert_string_equal(pcanbnn_vfc_option_name(PCANBNN_VFC_OPT_CONTRAST), "contrast");
     assert_int_equal(pcanbnn_vfc_set_option(o, (pcanbnn_vfc_option_t)999, 1), PCANBNN_ERR_INVALID_ARGUMENT);
     assert_int_equal(pcanbnn_vfc_set_option(o, PCANBNN_VFC_OPT_BETA, 0.2), PCANBNN_OK);
     assert_int_equal(pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_BETA, &v), PCANBNN_OK);

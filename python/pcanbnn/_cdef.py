@@ -418,7 +418,8 @@ typedef enum pcanbnn_vfc_option {
     PCANBNN_VFC_OPT_MAX_KEYPOINTS = 22,
     PCANBNN_VFC_OPT_RANSAC_THRESHOLD = 23,
     PCANBNN_VFC_OPT_RANSAC_CONFIDENCE = 24,
-    PCANBNN_VFC_OPT_MATCHING = 25
+    PCANBNN_VFC_OPT_MATCHING = 25,
+    PCANBNN_VFC_OPT_CONTRAST = 26
 } pcanbnn_vfc_option_t;
 const char *pcanbnn_vfc_method_name(pcanbnn_vfc_method_t method);
 pcanbnn_status_t pcanbnn_vfc_method_from_name(pcanbnn_vfc_method_t *out, const char *name);

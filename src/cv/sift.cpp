@@ -28,9 +28,9 @@ template <typename F> pcanbnn_status_t cvsift_guard(const char *what, F &&body)
     return cxx_guard("OpenCV", what, std::forward<F>(body));
 }
 
-pcanbnn_status_t detect_mat(const cv::Mat &gray, int max_keypoints, cv_keypoints_t *out)
+pcanbnn_status_t detect_mat(const cv::Mat &gray, int max_keypoints, double contrast, cv_keypoints_t *out)
 {
-    cv::Ptr<cv::SIFT> sift = cv::SIFT::create(max_keypoints > 0 ? max_keypoints : 0);
+    cv::Ptr<cv::SIFT> sift = cv::SIFT::create(max_keypoints > 0 ? max_keypoints : 0, 3, contrast);
     std::vector<cv::KeyPoint> kps;
     cv::Mat desc;
     sift->detectAndCompute(gray, cv::noArray(), kps, desc);
@@ -61,16 +61,18 @@ pcanbnn_status_t detect_mat(const cv::Mat &gray, int max_keypoints, cv_keypoints
 
 } // namespace
 
-extern "C" pcanbnn_status_t cvsift_detect(const char *image_path, int max_keypoints, cv_keypoints_t *out)
+extern "C" pcanbnn_status_t cvsift_detect_contrast(const char *image_path, int max_keypoints, double contrast,
+                                                   cv_keypoints_t *out)
 {
     ARG_CHECK(image_path != NULL, "cvsift_detect: image_path is NULL");
     ARG_CHECK(out != NULL, "cvsift_detect: out is NULL");
     ARG_CHECK(max_keypoints >= 0, "cvsift_detect: max_keypoints must be >= 0, got %d", max_keypoints);
+    ARG_CHECK(contrast > 0 && contrast <= 1, "cvsift_detect: contrast threshold must be in (0, 1], got %g", contrast);
     return cvsift_guard(image_path, [&]() -> pcanbnn_status_t {
         cv::Mat gray;
         pcanbnn_status_t st = cvio_decode(image_path, 1, gray);
         if (st != PCANBNN_OK) return st;
-        st = detect_mat(gray, max_keypoints, out);
+        st = detect_mat(gray, max_keypoints, contrast, out);
         if (st != PCANBNN_OK) return err_prefix(st, "%s", image_path);
         return PCANBNN_OK;
     });
@@ -85,8 +87,13 @@ extern "C" pcanbnn_status_t cvsift_detect_gray(const uint8_t *pixels, int rows, 
     ARG_CHECK(max_keypoints >= 0, "cvsift_detect_gray: max_keypoints must be >= 0, got %d", max_keypoints);
     return cvsift_guard("SIFT", [&]() -> pcanbnn_status_t {
         cv::Mat gray(rows, cols, CV_8UC1, const_cast<uint8_t *>(pixels), stride);
-        return detect_mat(gray, max_keypoints, out);
+        return detect_mat(gray, max_keypoints, CVSIFT_CONTRAST_OPENCV, out);
     });
+}
+
+extern "C" pcanbnn_status_t cvsift_detect(const char *image_path, int max_keypoints, cv_keypoints_t *out)
+{
+    return cvsift_detect_contrast(image_path, max_keypoints, CVSIFT_CONTRAST_OPENCV, out);
 }
 
 extern "C" void cvsift_free(cv_keypoints_t *k)

@@ -26,6 +26,15 @@ typedef struct cv_keypoints {
  * an unreadable one → PCANBNN_ERR_IO, both naming the path. On failure *out is left untouched. */
 pcanbnn_status_t cvsift_detect(const char *image_path, int max_keypoints /* 0 = no cap */, cv_keypoints_t *out);
 
+/* OpenCV's default contrast threshold (on the difference of Gaussians, image values in [0, 1], before OpenCV
+ * divides it by the 3 layers per octave). */
+#define CVSIFT_CONTRAST_OPENCV 0.04
+
+/* cvsift_detect with a contrast threshold of its own (0 < contrast ≤ 1): lower keeps weaker extrema, so more
+ * keypoints in low-contrast texture. cvsift_detect is this with CVSIFT_CONTRAST_OPENCV. */
+pcanbnn_status_t cvsift_detect_contrast(const char *image_path, int max_keypoints, double contrast,
+                                        cv_keypoints_t *out);
+
 /* The same on an 8-bit grey image already in memory (rows × cols, row stride `stride` bytes; borrowed). */
 pcanbnn_status_t cvsift_detect_gray(const uint8_t *pixels, int rows, int cols, size_t stride, int max_keypoints,
                                     cv_keypoints_t *out);

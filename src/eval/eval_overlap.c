@@ -54,7 +54,7 @@ static char *pair_key(const pcanbnn_eval_t *ev, const char *a, const char *b)
 /* The settings that change the numbers; a cache made with others is not reused. */
 static void settings_line(char *buf, size_t size, const pcanbnn_vfc_options_t *o)
 {
-    double m = 0, ratio = 0, kp = 0, ctrl = 0, th = 0, conf = 0, seed = 0, matching = 0;
+    double m = 0, ratio = 0, kp = 0, ctrl = 0, th = 0, conf = 0, seed = 0, matching = 0, contrast = 0;
     (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_METHOD, &m);
     (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_RATIO, &ratio);
     (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_MATCHING, &matching);
@@ -63,8 +63,10 @@ static void settings_line(char *buf, size_t size, const pcanbnn_vfc_options_t *o
     (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_RANSAC_THRESHOLD, &th);
     (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_RANSAC_CONFIDENCE, &conf);
     (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_SEED, &seed);
-    snprintf(buf, size, "%s method=%g ratio=%.15g max_kp=%g ctrl=%g ransac=%.15g/%.15g seed=%g matching=%g",
-             CACHE_MAGIC, m, ratio, kp, ctrl, th, conf, seed, matching);
+    (void)pcanbnn_vfc_get_option(o, PCANBNN_VFC_OPT_CONTRAST, &contrast);
+    snprintf(buf, size,
+             "%s method=%g ratio=%.15g max_kp=%g ctrl=%g ransac=%.15g/%.15g seed=%g matching=%g contrast=%.15g",
+             CACHE_MAGIC, m, ratio, kp, ctrl, th, conf, seed, matching, contrast);
 }
 
 /* Parse the cache; entries sorted by key. A missing file gives 0 entries; a bad one a warning and 0 entries. */

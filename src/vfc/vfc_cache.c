@@ -8,10 +8,12 @@
 #include "core/error.h"
 #include "cv/sift.h"
 #include "vfc/vfc_cache.h"
+#include "vfc/vfc_result.h"
 
 typedef struct kp_entry {
     char *path;
     uint64_t hash;
+    double contrast;
     cv_keypoints_t kp;
 } kp_entry_t;
 
@@ -64,12 +66,12 @@ PCANBNN_API void pcanbnn_kpcache_destroy(pcanbnn_kpcache_t *cache)
 }
 
 /* caller holds the lock */
-static kp_entry_t *find(const pcanbnn_kpcache_t *c, const char *path, uint64_t h)
+static kp_entry_t *find(const pcanbnn_kpcache_t *c, const char *path, double contrast, uint64_t h)
 {
     for (size_t i = h & (c->cap - 1);; i = (i + 1) & (c->cap - 1)) {
         kp_entry_t *e = c->slots[i];
         if (!e) return NULL;
-        if (e->hash == h && strcmp(e->path, path) == 0) return e;
+        if (e->hash == h && e->contrast == contrast && strcmp(e->path, path) == 0) return e;
     }
 }
 
@@ -98,12 +100,13 @@ static pcanbnn_status_t insert(pcanbnn_kpcache_t *c, kp_entry_t *e)
     return PCANBNN_OK;
 }
 
-pcanbnn_status_t vfc_kpcache_get(pcanbnn_kpcache_t *c, const char *path, const cv_keypoints_t **kp)
+pcanbnn_status_t vfc_kpcache_get(pcanbnn_kpcache_t *c, const char *path, double contrast,
+                                 const cv_keypoints_t **kp)
 {
     ARG_CHECK(c != NULL && path != NULL && kp != NULL, "keypoint cache: NULL argument");
-    uint64_t h = fnv1a(path);
+    uint64_t h = fnv1a(path) ^ (uint64_t)(contrast * 1e6) * 0x9e3779b97f4a7c15ull;
     pthread_mutex_lock(&c->lock);
-    kp_entry_t *e = find(c, path, h);
+    kp_entry_t *e = find(c, path, contrast, h);
     if (e) {
         c->hits++;
         pthread_mutex_unlock(&c->lock);
@@ -121,7 +124,7 @@ pcanbnn_status_t vfc_kpcache_get(pcanbnn_kpcache_t *c, const char *path, const c
         free(p);
         return err_set(PCANBNN_ERR_OUT_OF_MEMORY, "keypoint cache entry for %s", path);
     }
-    pcanbnn_status_t st = cvsift_detect(path, c->max_keypoints, &ne->kp);
+    pcanbnn_status_t st = cvsift_detect_contrast(path, c->max_keypoints, contrast, &ne->kp);
     if (st != PCANBNN_OK) {
         free(ne);
         free(p);
@@ -129,10 +132,11 @@ pcanbnn_status_t vfc_kpcache_get(pcanbnn_kpcache_t *c, const char *path, const c
     }
     ne->path = p;
     ne->hash = h;
+    ne->contrast = contrast;
 
     pthread_mutex_lock(&c->lock);
     c->misses++;
-    e = find(c, path, h); /* another thread may have detected it meanwhile: keep theirs */
+    e = find(c, path, contrast, h); /* another thread may have detected it meanwhile: keep theirs */
     if (!e) {
         st = insert(c, ne);
         if (st == PCANBNN_OK) {
@@ -157,7 +161,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_kpcache_keypoints(pcanbnn_kpcache_t *cache,
 {
     ARG_CHECK(n != NULL, "pcanbnn_kpcache_keypoints: n is NULL");
     const cv_keypoints_t *kp;
-    pcanbnn_status_t st = vfc_kpcache_get(cache, path, &kp);
+    pcanbnn_status_t st = vfc_kpcache_get(cache, path, VFC_CONTRAST_DEFAULT, &kp);
     if (st == PCANBNN_OK) *n = kp->n;
     return st;
 }

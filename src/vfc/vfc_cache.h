@@ -5,8 +5,10 @@
 #include "cv/sift.h"
 #include "pcanbnn.h"
 
-/* Keypoints of the image at path, detected on first use; *kp is borrowed from the cache until it is destroyed. */
-pcanbnn_status_t vfc_kpcache_get(pcanbnn_kpcache_t *c, const char *path, const cv_keypoints_t **kp);
+/* Keypoints of the image at path at SIFT contrast threshold `contrast`, detected on first use (an entry per path
+ * and contrast); *kp is borrowed from the cache until it is destroyed. */
+pcanbnn_status_t vfc_kpcache_get(pcanbnn_kpcache_t *c, const char *path, double contrast,
+                                 const cv_keypoints_t **kp);
 int vfc_kpcache_max_keypoints(const pcanbnn_kpcache_t *c);
 
 #endif

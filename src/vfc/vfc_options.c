@@ -47,6 +47,7 @@ static const opt_key_t KEYS[] = {
     {PCANBNN_VFC_OPT_RANSAC_THRESHOLD, "ransac_threshold", 1e-6, 1e6, 0},
     {PCANBNN_VFC_OPT_RANSAC_CONFIDENCE, "ransac_confidence", 1e-6, 0.999999, 0},
     {PCANBNN_VFC_OPT_MATCHING, "matching", 0, 2, 1},
+    {PCANBNN_VFC_OPT_CONTRAST, "contrast", 1e-4, 1, 0},
 };
 
 static const opt_key_t *key_find(pcanbnn_vfc_option_t key)
@@ -81,7 +82,11 @@ void vfc_options_init(pcanbnn_vfc_options_t *o)
 {
     memset(o, 0, sizeof *o);
     vfc_params_default(&o->prm);
-    o->ratio = 1.5; /* vl_ubcmatch(d1, d2, 1.5) of the VFC demo, on squared distances */
+    /* The VFC demo calls vl_ubcmatch(d1, d2, 1.5) on squared distances. The overlap measure is stricter and
+     * denser (docs/algorithms.md §1.7): pairs sharing no surface must keep (almost) no putative match, so the
+     * ratio is 3 (Lowe's 0.58) on keypoints down to contrast 0.01 (OpenCV's default 0.04). */
+    o->ratio = VFC_RATIO_DEFAULT;
+    o->contrast = VFC_CONTRAST_DEFAULT;
     o->matching = PCANBNN_MATCHING_UNIQUE; /* one-to-one: the ratio test alone lets many keypoints match one */
     o->verify = PCANBNN_VERIFY_VFC;
     o->max_keypoints = 0;
@@ -152,6 +157,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_set_option(pcanbnn_vfc_options_t *opts,
     case PCANBNN_VFC_OPT_RANSAC_THRESHOLD: opts->ransac_threshold = value; break;
     case PCANBNN_VFC_OPT_RANSAC_CONFIDENCE: opts->ransac_confidence = value; break;
     case PCANBNN_VFC_OPT_MATCHING: opts->matching = (int)value; break;
+    case PCANBNN_VFC_OPT_CONTRAST: opts->contrast = value; break;
     }
     return PCANBNN_OK;
 }
@@ -182,6 +188,7 @@ PCANBNN_API pcanbnn_status_t pcanbnn_vfc_get_option(const pcanbnn_vfc_options_t 
     case PCANBNN_VFC_OPT_RANSAC_THRESHOLD: *value = opts->ransac_threshold; break;
     case PCANBNN_VFC_OPT_RANSAC_CONFIDENCE: *value = opts->ransac_confidence; break;
     case PCANBNN_VFC_OPT_MATCHING: *value = (double)opts->matching; break;
+    case PCANBNN_VFC_OPT_CONTRAST: *value = opts->contrast; break;
     default: return opt_unknown("VFC", (int)key);
     }
     return PCANBNN_OK;

@@ -23,11 +23,11 @@ PCANBNN_API pcanbnn_status_t pcanbnn_overlap(pcanbnn_vfc_result_t **out, pcanbnn
     const cv_keypoints_t *ka, *kb;
     pcanbnn_status_t st;
     if (cache) {
-        st = vfc_kpcache_get(cache, image_a, &ka);
-        if (st == PCANBNN_OK) st = vfc_kpcache_get(cache, image_b, &kb);
+        st = vfc_kpcache_get(cache, image_a, opts->contrast, &ka);
+        if (st == PCANBNN_OK) st = vfc_kpcache_get(cache, image_b, opts->contrast, &kb);
     } else {
-        st = cvsift_detect(image_a, opts->max_keypoints, &own[0]);
-        if (st == PCANBNN_OK) st = cvsift_detect(image_b, opts->max_keypoints, &own[1]);
+        st = cvsift_detect_contrast(image_a, opts->max_keypoints, opts->contrast, &own[0]);
+        if (st == PCANBNN_OK) st = cvsift_detect_contrast(image_b, opts->max_keypoints, opts->contrast, &own[1]);
         ka = &own[0];
         kb = &own[1];
     }

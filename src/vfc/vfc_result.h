@@ -4,12 +4,17 @@
 
 #include "vfc/vfc.h"
 
+/* The overlap measure's defaults of the ratio test and the SIFT contrast threshold (vfc_options_init). */
+#define VFC_RATIO_DEFAULT 3.0
+#define VFC_CONTRAST_DEFAULT 0.01
+
 struct pcanbnn_vfc_options {
     vfc_params_t prm;
     double ratio;         /* ratio test on squared distances */
     int matching;         /* pcanbnn_matching_t: one-to-one rule after the ratio test */
     pcanbnn_verify_t verify;
     int max_keypoints;
+    double contrast;      /* SIFT contrast threshold of the overlap measure's keypoints */
     double ransac_threshold, ransac_confidence;
     double *ctrl;         /* explicit control points, n_ctrl × 2 pixels of set 1; owned */
     size_t n_ctrl;
