@@ -48,7 +48,8 @@ static void usage(FILE *f)
             "  file order) and, with --json, the posteriors too.\n"
             "  --method   sparse (SparseVFC, 16 control points; default), full, fast (low-rank FastVFC)\n"
             "  --opt      any VFC option: max_iter gamma beta lambda theta a ecr min_p ctrl_points rank seed\n"
-            "             gamma_update stages (defaults: the reference VFC_init.m values)\n");
+            "             gamma_update stages (defaults: the reference VFC_init.m values); on `pcanbnn overlap`\n"
+            "             also ratio (3), max_keypoints (0 = all), contrast (SIFT, 0.01) and matching\n");
 }
 
 static int run_vfc(int argc, char **argv)
