@@ -1,6 +1,7 @@
 /* test_synth_sift.c — the synthetic campus has texture SIFT can use: OpenCV SIFT (src/cv/sift.h, ratio test 1.5
  * on squared distances) finds well over 100 matches between consecutive views of the small preset, few between
- * views whose true overlap is zero, and many between cross-path views with a high true overlap. */
+ * views whose true overlap is zero, and many between cross-path views with a high true overlap; and the overlap
+ * measure with its defaults keeps (almost) nothing on the first and many inliers on the last. */
 #define _GNU_SOURCE
 #include <setjmp.h>
 #include <stdarg.h>
@@ -131,11 +132,59 @@ static void test_overlap_predicts_matches(void **state)
     assert_true(high[nh / 2] > 4 * zero[nz / 2] + 40);
 }
 
+/* The overlap measure with its defaults (ratio 3 on keypoints down to contrast 0.01, one-to-one, VFC): every
+ * nearest-viewpoint pair the renderer says shares nothing gets O <= 3, most of them O = 0 (the NO band exists),
+ * while every pair of high true overlap keeps many inliers. */
+static void test_overlap_measure_separates(void **state)
+{
+    (void)state;
+    char p[512];
+    snprintf(p, sizeof p, "%s/overlap.csv", dir);
+    FILE *f = fopen(p, "r");
+    assert_non_null(f);
+    char line[512];
+    assert_non_null(fgets(line, sizeof line, f));
+    pcanbnn_kpcache_t *cache = NULL;
+    assert_int_equal(pcanbnn_kpcache_create(&cache, 0), PCANBNN_OK);
+    size_t n_zero = 0, zero_le3 = 0, zero_eq0 = 0, n_high = 0, high_min = (size_t)-1;
+    while (fgets(line, sizeof line, f)) {
+        char ia[64], ib[64];
+        int ta, tb, rank;
+        double d, dh, o;
+        assert_int_equal(sscanf(line, "%63[^,],%d,%63[^,],%d,%d,%lf,%lf,%lf", ia, &ta, ib, &tb, &rank, &d, &dh, &o), 8);
+        if (rank != 1 || (o != 0 && o < 0.7)) continue;
+        char pa[512], pb[512];
+        snprintf(pa, sizeof pa, "%s/%s", dir, ia);
+        snprintf(pb, sizeof pb, "%s/%s", dir, ib);
+        pcanbnn_vfc_result_t *r = NULL;
+        assert_int_equal(pcanbnn_overlap(&r, cache, NULL, pa, pb), PCANBNN_OK);
+        size_t O = pcanbnn_vfc_result_inliers(r, NULL);
+        pcanbnn_vfc_result_destroy(r);
+        if (o == 0) {
+            n_zero++;
+            zero_le3 += O <= 3;
+            zero_eq0 += O == 0;
+        } else {
+            n_high++;
+            if (O < high_min) high_min = O;
+        }
+    }
+    fclose(f);
+    pcanbnn_kpcache_destroy(cache);
+    print_message("true overlap 0: %zu pairs, O <= 3 on %zu, O = 0 on %zu; true overlap > 0.7: %zu pairs, fewest "
+                  "inliers %zu\n", n_zero, zero_le3, zero_eq0, n_high, high_min);
+    assert_true(n_zero >= 10 && n_high >= 10);
+    assert_true(zero_le3 == n_zero);
+    assert_true(2 * zero_eq0 >= n_zero);
+    assert_true(high_min >= 10); /* 18 on this campus at 320 × 240 */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_consecutive_views),
         cmocka_unit_test(test_overlap_predicts_matches),
+        cmocka_unit_test(test_overlap_measure_separates),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
