@@ -701,17 +701,30 @@ class Session(_Handle):
 _VERIFY = {"vfc": lib.PCANBNN_VERIFY_VFC, "ransac": lib.PCANBNN_VERIFY_RANSAC, "none": lib.PCANBNN_VERIFY_NONE}
 
 
-def overlap(a, b, verify="vfc", max_keypoints=0):
-    """The view overlap of two image files: SIFT, ratio-test matches, then VFC ("vfc"), a RANSAC fundamental
-    matrix ("ransac") or none. Returns a dict: inliers (O), matches, keypoints (a, b), reason."""
+_MATCHING = {"ratio": lib.PCANBNN_MATCHING_RATIO, "unique": lib.PCANBNN_MATCHING_UNIQUE,
+             "mutual": lib.PCANBNN_MATCHING_MUTUAL}
+
+
+def overlap(a, b, verify="vfc", max_keypoints=0, ratio=None, contrast=None, matching=None):
+    """The view overlap of two image files: SIFT, ratio-test matches made one-to-one, then VFC ("vfc"), a RANSAC
+    fundamental matrix ("ransac") or none. ratio (default 3, on squared distances), contrast (SIFT contrast
+    threshold, default 0.01) and matching ("unique" by default, "mutual" or "ratio") override the library's
+    defaults; ratio=1.5, contrast=0.04, matching="ratio" is the VFC demo's matcher. Returns a dict: inliers (O),
+    matches, keypoints (a, b), reason."""
     if verify not in _VERIFY:
         raise ValueError("verify: expected one of %s, got %r" % (sorted(_VERIFY), verify))
+    if matching is not None and matching not in _MATCHING:
+        raise ValueError("matching: expected one of %s, got %r" % (sorted(_MATCHING), matching))
     o = ffi.new("pcanbnn_vfc_options_t **")
     _check(lib.pcanbnn_vfc_options_create(o), "overlap")
     opts = ffi.gc(o[0], lib.pcanbnn_vfc_options_destroy)
     _check(lib.pcanbnn_vfc_set_option(opts, lib.PCANBNN_VFC_OPT_VERIFY, _VERIFY[verify]), "verify")
     if max_keypoints:
         _check(lib.pcanbnn_vfc_set_option(opts, lib.PCANBNN_VFC_OPT_MAX_KEYPOINTS, max_keypoints), "max_keypoints")
+    for key, name, v in ((lib.PCANBNN_VFC_OPT_RATIO, "ratio", ratio), (lib.PCANBNN_VFC_OPT_CONTRAST, "contrast", contrast),
+                         (lib.PCANBNN_VFC_OPT_MATCHING, "matching", None if matching is None else _MATCHING[matching])):
+        if v is not None:
+            _check(lib.pcanbnn_vfc_set_option(opts, key, float(v)), name)
     r = ffi.new("pcanbnn_vfc_result_t **")
     _check(lib.pcanbnn_overlap(r, ffi.NULL, opts, _path("a", a), _path("b", b)), "overlap")
     res = ffi.gc(r[0], lib.pcanbnn_vfc_result_destroy)

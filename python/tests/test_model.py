@@ -37,6 +37,13 @@ def test_overlap(campus):
     assert raw["inliers"] == raw["matches"] >= same["inliers"]
     with pytest.raises(ValueError):
         pcanbnn.overlap(a, a, verify="magic")
+    # the VFC demo's matcher on OpenCV's default keypoints: fewer keypoints, and options reach the library
+    demo = pcanbnn.overlap(a, a, ratio=1.5, contrast=0.04, matching="ratio")
+    assert demo["keypoints"][0] < same["keypoints"][0] and demo["inliers"] > 20
+    with pytest.raises(ValueError):
+        pcanbnn.overlap(a, a, matching="nearest")
+    with pytest.raises(pcanbnn.Error):
+        pcanbnn.overlap(a, a, contrast=0)
 
 
 def test_recall_on_two_traversals(ctx, model, campus, tmp_path):
