@@ -268,9 +268,9 @@ PCANBNN_API void pcanbnn_kpcache_stats(const pcanbnn_kpcache_t *cache, size_t *i
                                        uint64_t *misses);
 
 /** The overlap of an image pair: SIFT in both at contrast threshold PCANBNN_VFC_OPT_CONTRAST (through cache if
- *  not NULL, which then decides max_keypoints; else PCANBNN_VFC_OPT_MAX_KEYPOINTS), putative matches a → b by the ratio test and the one-to-one rule of
- *  PCANBNN_VFC_OPT_MATCHING, then the verification chosen
- *  by PCANBNN_VFC_OPT_VERIFY. O = pcanbnn_vfc_result_inliers(*out, NULL); the putative count is
+ *  not NULL, which then decides max_keypoints; else PCANBNN_VFC_OPT_MAX_KEYPOINTS), putative matches a → b by
+ *  the ratio test and the one-to-one rule of PCANBNN_VFC_OPT_MATCHING, then the verification chosen by
+ *  PCANBNN_VFC_OPT_VERIFY. O = pcanbnn_vfc_result_inliers(*out, NULL); the putative count is
  *  pcanbnn_vfc_result_matches; when O = 0 for lack of matches or keypoints the reason says so. opts NULL =
  *  defaults. Paths borrowed. The caller owns *out. */
 PCANBNN_API PCANBNN_NODISCARD pcanbnn_status_t pcanbnn_overlap(pcanbnn_vfc_result_t **out,
